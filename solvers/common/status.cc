@@ -1,0 +1,25 @@
+#include "solvers/common/status.h"
+
+namespace drc {
+
+const char* StatusCodeName(StatusCode code) {
+  switch (code) {
+    case StatusCode::kOk: return "ok";
+    case StatusCode::kInvalidArgument: return "invalid_argument";
+    case StatusCode::kResourceExhausted: return "resource_exhausted";
+    case StatusCode::kDeadlineExceeded: return "deadline_exceeded";
+    case StatusCode::kNotFound: return "not_found";
+    case StatusCode::kInternal: return "internal";
+    case StatusCode::kUnavailable: return "unavailable";
+  }
+  return "unknown";
+}
+
+std::string Status::ToString() const {
+  if (ok()) return "ok";
+  std::string text = StatusCodeName(code_);
+  if (!field_.empty()) text += " at " + field_;
+  return text + ": " + message_;
+}
+
+}  // namespace drc

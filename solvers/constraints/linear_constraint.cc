@@ -1,0 +1,19 @@
+#include "solvers/constraints/linear_constraint.h"
+
+namespace drc {
+
+LinearConstraint::LinearConstraint(Eigen::VectorXd a, Eigen::VectorXd g, double b)
+    : UncertainConstraintImpl(static_cast<int>(a.size()), static_cast<int>(g.size())),
+      a_(std::move(a)), g_(std::move(g)), b_(b) {}
+
+StatusOr<std::unique_ptr<LinearConstraint>> LinearConstraint::Create(Eigen::VectorXd a, Eigen::VectorXd g,
+                                                                     double b) {
+  if (a.size() == 0) return Status::Invalid("/a", "must have at least one coefficient");
+  if (!a.allFinite()) return Status::Invalid("/a", "coefficients must be finite");
+  if (!g.allFinite()) return Status::Invalid("/g", "coefficients must be finite");
+  if (!std::isfinite(b)) return Status::Invalid("/b", "must be finite");
+  if (g.size() == 0) g = a;
+  return std::unique_ptr<LinearConstraint>(new LinearConstraint(std::move(a), std::move(g), b));
+}
+
+}  // namespace drc

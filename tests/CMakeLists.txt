@@ -1,0 +1,1 @@
+# Cross-layer tests (CLI, contracts) live here; unit tests sit beside their code.
