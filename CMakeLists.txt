@@ -45,11 +45,12 @@ function(drc_add_layer name dir)
 endfunction()
 
 drc_add_layer(drc_solvers solvers Eigen3::Eigen PkgConfig::IPOPT)
-#drc_add_layer(drc_api api drc_solvers nlohmann_json::nlohmann_json)
-#drc_add_layer(drc_core server/core drc_api)
+drc_add_layer(drc_api api drc_solvers nlohmann_json::nlohmann_json)
+drc_add_layer(drc_core server/core drc_api)
 
-#add_executable(drc clients/drc/main.cc)
-#target_link_libraries(drc PRIVATE drc_core)
+drc_add_layer(drc_cli clients/drc drc_core)
+add_executable(drc clients/drc/main.cc)
+target_link_libraries(drc PRIVATE drc_cli)
 
 add_subdirectory(bench)
 add_subdirectory(tests)

@@ -6,6 +6,12 @@ LinearConstraint::LinearConstraint(Eigen::VectorXd a, Eigen::VectorXd g, double 
     : UncertainConstraintImpl(static_cast<int>(a.size()), static_cast<int>(g.size())),
       a_(std::move(a)), g_(std::move(g)), b_(b) {}
 
+StatusOr<std::unique_ptr<LinearConstraint>> LinearConstraint::CreatePlain(Eigen::VectorXd a, double b) {
+  StatusOr<std::unique_ptr<LinearConstraint>> constraint = Create(a, a, b);
+  if (!constraint.ok()) return constraint.status();
+  return std::unique_ptr<LinearConstraint>(new LinearConstraint(std::move(a), Eigen::VectorXd(), b));
+}
+
 StatusOr<std::unique_ptr<LinearConstraint>> LinearConstraint::Create(Eigen::VectorXd a, Eigen::VectorXd g,
                                                                      double b) {
   if (a.size() == 0) return Status::Invalid("/a", "must have at least one coefficient");

@@ -13,6 +13,9 @@ class LinearConstraint final : public UncertainConstraintImpl<LinearConstraint> 
   static StatusOr<std::unique_ptr<LinearConstraint>> Create(Eigen::VectorXd a, Eigen::VectorXd g,
                                                             double b);
 
+  /// a.x - b with no uncertainty (m = 0), for plain constraints.
+  static StatusOr<std::unique_ptr<LinearConstraint>> CreatePlain(Eigen::VectorXd a, double b);
+
   ConstraintKind kind() const override { return ConstraintKind::kLinear; }
   const LinearConstraint* AsLinear() const override { return this; }
 

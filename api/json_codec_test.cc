@@ -1,0 +1,602 @@
+#include "api/json_codec.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace drc::api {
+// The model has no comparisons (it is plain data for several transports);
+// the round-trip tests need them. Internal linkage keeps them out of other
+// test binaries, and being in drc::api lets std::vector/optional/variant
+// find them.
+#define DRC_TEST_EQUALITY(Type, ...)                              \
+  [[maybe_unused]] static bool operator==(const Type& left, const Type& right) { \
+    auto tie = [](const Type& v) { return std::tie(__VA_ARGS__); };              \
+    return tie(left) == tie(right);                                              \
+  }
+DRC_TEST_EQUALITY(LinearSpec, v.a, v.g, v.b)
+DRC_TEST_EQUALITY(ExpressionSpec, v.expr)
+DRC_TEST_EQUALITY(SvmSpec, v.support_vectors, v.coefficients, v.intercept, v.gamma)
+DRC_TEST_EQUALITY(LayerSpec, v.weights, v.bias, v.activation)
+DRC_TEST_EQUALITY(MlpSpec, v.layers)
+DRC_TEST_EQUALITY(GridSpec, v.points_per_dim, v.margin)
+DRC_TEST_EQUALITY(MethodSpec, v.name, v.epsilon, v.bandwidth, v.grid)
+DRC_TEST_EQUALITY(TightenRequest, v.constraint, v.scenarios, v.method, v.points)
+DRC_TEST_EQUALITY(KernelCertificateModel, v.f0, v.alpha, v.bandwidth, v.support_points,
+                  v.rkhs_norm)
+DRC_TEST_EQUALITY(TightenPoint, v.x, v.scenario_value, v.regularizer, v.robust_value,
+                  v.satisfied, v.argmax_scenario, v.gradient, v.certificate)
+DRC_TEST_EQUALITY(LinearTightening, v.a, v.b_tightened)
+DRC_TEST_EQUALITY(TightenResponse, v.method, v.epsilon, v.scenario_count, v.linear, v.points)
+DRC_TEST_EQUALITY(VariablesSpec, v.dimension, v.lower, v.upper, v.initial)
+DRC_TEST_EQUALITY(QuadraticObjective, v.H, v.c, v.constant)
+DRC_TEST_EQUALITY(ObjectiveSpec, v.expr, v.quadratic)
+DRC_TEST_EQUALITY(ProgramConstraintSpec, v.constraint, v.scenarios, v.method, v.variables,
+                  v.equality)
+DRC_TEST_EQUALITY(SolveOptionsSpec, v.tolerance, v.max_iterations, v.time_limit_s,
+                  v.print_level)
+DRC_TEST_EQUALITY(SolveRequest, v.variables, v.objective, v.constraints, v.options)
+DRC_TEST_EQUALITY(ConstraintReport, v.robust_value, v.slack, v.satisfied)
+DRC_TEST_EQUALITY(SolveResponse, v.status, v.x, v.objective, v.constraints, v.iterations,
+                  v.solve_time_ms)
+DRC_TEST_EQUALITY(ScenarioCountRequest, v.level, v.beta, v.dimension)
+DRC_TEST_EQUALITY(ScenarioCountResponse, v.simplified_bound, v.simplified, v.exact)
+DRC_TEST_EQUALITY(MmdRequest, v.x, v.y, v.bandwidth)
+DRC_TEST_EQUALITY(MmdResponse, v.mmd2_unbiased, v.mmd, v.bandwidth)
+DRC_TEST_EQUALITY(ShiftSpec, v.train, v.test, v.bandwidth)
+DRC_TEST_EQUALITY(RadiusRequest, v.n, v.alpha, v.kernel_bound, v.shift)
+DRC_TEST_EQUALITY(RadiusResponse, v.epsilon, v.concentration, v.shift_mmd)
+#undef DRC_TEST_EQUALITY
+
+namespace {
+
+using nlohmann::json;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+json Parse(const std::string& text) {
+  StatusOr<json> parsed = ParseJson(text);
+  EXPECT_TRUE(parsed.ok()) << parsed.status().ToString() << " in " << text;
+  return parsed.ok() ? *parsed : json();
+}
+
+// Encode -> text -> ParseJson -> Decode, so that number formatting and the
+// SAX parser are part of every round trip.
+template <typename T, typename Decoder>
+void ExpectRoundTrip(const T& original, Decoder decode) {
+  std::string text = Encode(original).dump();
+  StatusOr<T> decoded = decode(Parse(text));
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString() << " in " << text;
+  EXPECT_TRUE(*decoded == original) << text;
+  EXPECT_EQ(Encode(*decoded), Encode(original));
+}
+
+// ---- sample values ---------------------------------------------------------
+
+LinearSpec Linear(bool with_g) {
+  LinearSpec linear{{1.0, -2.5}, {}, 3};
+  if (with_g) linear.g = {0.5, 0.25, 1e-12};
+  return linear;
+}
+SvmSpec Svm() { return SvmSpec{{{0, 0}, {1.5, -1}, {0.1, 0.2}}, {1, -0.5, 0.25}, 0.1, 0.5}; }
+MlpSpec Mlp() {
+  return MlpSpec{{LayerSpec{{{1, 2}, {3, 4}, {5, 6}}, {0.1, 0.2, 0.3}, "tanh"},
+                  LayerSpec{{{1, -1, 0.5}}, {0}, "identity"}}};
+}
+MethodSpec Method(const std::string& name) {
+  MethodSpec method;
+  method.name = name;
+  method.epsilon = name == "scenario" ? 0 : 0.2;
+  return method;
+}
+MethodSpec KernelMethod(bool with_options) {
+  MethodSpec method = Method("kernel");
+  if (with_options) {
+    method.bandwidth = 0.75;
+    method.grid = GridSpec{9, 0.5};
+  }
+  return method;
+}
+KernelCertificateModel Certificate() {
+  return KernelCertificateModel{-0.5, {0.1, -0.2}, 0.75, {{0, 0}, {1, 1}, {2, 2}}, 1.25};
+}
+
+// ---- round trips -----------------------------------------------------------
+
+TEST(JsonCodecRoundTrip, TightenRequestEveryConstraintAndMethod) {
+  std::vector<ConstraintSpec> constraints = {Linear(true), Linear(false),
+                                             ExpressionSpec{"exp(0.1*(x1+xi1)) - x2 - xi2 - 5"},
+                                             Svm(), Mlp()};
+  std::vector<MethodSpec> methods = {Method("scenario"), Method("gradient"), KernelMethod(true),
+                                     KernelMethod(false), Method("rkhs_norm")};
+  for (const ConstraintSpec& constraint : constraints) {
+    for (const MethodSpec& method : methods) {
+      TightenRequest request{constraint, {{0.1, 0.2}, {-0.3, 0.4}}, method, {{1, 2}, {3, 4}}};
+      ExpectRoundTrip(request, DecodeTightenRequest);
+    }
+  }
+  TightenRequest without_points{Linear(false), {{1}}, Method("gradient"), {}};
+  ExpectRoundTrip(without_points, DecodeTightenRequest);
+}
+
+TEST(JsonCodecRoundTrip, SolveRequestFullAndMinimal) {
+  SolveRequest full;
+  full.variables = VariablesSpec{3, {-1, -2, -3}, {1, 2, 3}, {0, 0.5, 0}};
+  full.objective.quadratic = QuadraticObjective{{{2, 0, 0}, {0, 2, 0}, {0, 0, 1}}, {1, 0, -1}, 4};
+  ProgramConstraintSpec robust{Svm(), {{0.1, 0.1}, {0.2, 0.3}}, KernelMethod(true), {2, 0}, false};
+  ProgramConstraintSpec plain{Linear(false), {}, MethodSpec{}, {}, true};
+  ProgramConstraintSpec defaulted_method{ExpressionSpec{"x1 - xi1"}, {{1}}, MethodSpec{}, {}, false};
+  full.constraints = {robust, plain, defaulted_method};
+  full.options = SolveOptionsSpec{1e-10, 50, 2.5, 5};
+  ExpectRoundTrip(full, DecodeSolveRequest);
+
+  SolveRequest minimal;
+  minimal.variables.dimension = 1;
+  minimal.objective.expr = "(x1 - 2)^2";
+  ExpectRoundTrip(minimal, DecodeSolveRequest);
+}
+
+TEST(JsonCodecRoundTrip, StatisticsRequests) {
+  ExpectRoundTrip(ScenarioCountRequest{0.9, 0.01, 5}, DecodeScenarioCountRequest);
+  ExpectRoundTrip(MmdRequest{{{0, 0}, {1, 1}}, {{0, 1}, {1, 0}, {2, 2}}, 0.5}, DecodeMmdRequest);
+  ExpectRoundTrip(MmdRequest{{{0}, {1}}, {{2}, {3}}, std::nullopt}, DecodeMmdRequest);
+  ExpectRoundTrip(RadiusRequest{34, 0.05, 1, std::nullopt}, DecodeRadiusRequest);
+  ExpectRoundTrip(RadiusRequest{10, 0.1, 2, ShiftSpec{{{0}, {1}}, {{0.5}, {1.5}}, 0.3}},
+                  DecodeRadiusRequest);
+  ExpectRoundTrip(RadiusRequest{10, 0.1, 2, ShiftSpec{{{0}, {1}}, {{0.5}, {1.5}}, std::nullopt}},
+                  DecodeRadiusRequest);
+}
+
+TEST(JsonCodecRoundTrip, Responses) {
+  TightenPoint plain{{1, 2}, -0.5, 0.1, -0.4, true, 1, {0.3, -0.3}, std::nullopt};
+  TightenPoint certified = plain;
+  certified.certificate = Certificate();
+  ExpectRoundTrip(TightenResponse{KernelMethod(true), 0.2, 34, std::nullopt, {plain, certified}},
+                  DecodeTightenResponse);
+  ExpectRoundTrip(TightenResponse{Method("gradient"), 0.2, 3, LinearTightening{{1, -2.5}, 2.25},
+                                  {plain}},
+                  DecodeTightenResponse);
+  ExpectRoundTrip(TightenResponse{Method("scenario"), 0, 1, std::nullopt, {}},
+                  DecodeTightenResponse);
+  ExpectRoundTrip(SolveResponse{"optimal", {1, 2}, 276.558784802708, {{-1, 1, true}, {0.5, -0.5, false}},
+                                17, 15.1},
+                  DecodeSolveResponse);
+  ExpectRoundTrip(SolveResponse{"infeasible", {}, 0, {}, 0, 0}, DecodeSolveResponse);
+  ExpectRoundTrip(ScenarioCountResponse{34.5437, 35, 22}, DecodeScenarioCountResponse);
+  ExpectRoundTrip(MmdResponse{-0.01, 0, 0.8}, DecodeMmdResponse);
+  ExpectRoundTrip(RadiusResponse{0.6, 0.5, 0.1}, DecodeRadiusResponse);
+}
+
+// ---- encoder shape -----------------------------------------------------------
+
+TEST(JsonCodecEncode, OptionalPartsAreOmittedWhenAbsent) {
+  EXPECT_EQ(Encode(Linear(false)), Parse(R"({"type":"linear","a":[1,-2.5],"b":3})"));
+  EXPECT_EQ(Encode(Method("gradient")), Parse(R"({"name":"gradient","epsilon":0.2})"));
+  EXPECT_EQ(Encode(KernelMethod(false)),
+            Parse(R"({"name":"kernel","epsilon":0.2,"grid":{"points_per_dim":7,"margin":1.0}})"));
+  json response = Encode(TightenResponse{Method("gradient"), 0.2, 3, std::nullopt,
+                                         {TightenPoint{{1}, 0, 0, 0, true, 0, {1}, std::nullopt}}});
+  EXPECT_FALSE(response.contains("linear"));
+  EXPECT_FALSE(response["points"][0].contains("certificate"));
+  json plain_constraint = Encode(SolveRequest{VariablesSpec{1, {}, {}, {}}, ObjectiveSpec{"x1", {}},
+                                              {ProgramConstraintSpec{Linear(false), {}, {}, {}, false}},
+                                              {}})["constraints"][0];
+  EXPECT_EQ(plain_constraint, json::object({{"constraint", Encode(Linear(false))}}));
+}
+
+TEST(JsonCodecEncode, NonFiniteResponseNumbersTravelAsNull) {
+  double nan = std::numeric_limits<double>::quiet_NaN();
+  SolveResponse diverged{"numerical_error", {nan, 1}, nan, {}, 3, 1};
+  std::string text = Encode(diverged).dump();
+  EXPECT_THAT(text, HasSubstr(R"("objective":null)"));
+  StatusOr<SolveResponse> decoded = DecodeSolveResponse(Parse(text));
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_TRUE(std::isnan(decoded->objective));
+  EXPECT_TRUE(std::isnan(decoded->x[0]));
+  EXPECT_EQ(decoded->x[1], 1);
+}
+
+// ---- decoder details -------------------------------------------------------
+
+TEST(JsonCodecDecode, SpecExampleAndDefaults) {
+  StatusOr<ScenarioCountRequest> count =
+      DecodeScenarioCountRequest(Parse(R"({"level":0.85,"beta":0.15,"dimension":2.0})"));
+  ASSERT_TRUE(count.ok()) << count.status().ToString();
+  EXPECT_EQ(count->dimension, 2);  // 2.0 is an integer
+
+  StatusOr<RadiusRequest> radius = DecodeRadiusRequest(Parse(R"({"n":34,"alpha":0.05})"));
+  ASSERT_TRUE(radius.ok()) << radius.status().ToString();
+  EXPECT_EQ(radius->kernel_bound, 1);
+  EXPECT_FALSE(radius->shift.has_value());
+
+  StatusOr<SolveRequest> solve = DecodeSolveRequest(Parse(
+      R"({"variables":{"dimension":2},"objective":{"quadratic":{"H":[[1,0],[0,1]]}},
+          "constraints":[{"constraint":{"type":"expression","expr":"x1-xi1"},"scenarios":[[1]]}]})"));
+  ASSERT_TRUE(solve.ok()) << solve.status().ToString();
+  EXPECT_EQ(solve->objective.quadratic->c, Vector({0, 0}));  // absent c is zero
+  EXPECT_EQ(solve->constraints[0].method.name, "scenario");
+  EXPECT_EQ(solve->options.max_iterations, 3000);
+
+  StatusOr<MethodSpec> scenario = DecodeMethod(Parse(R"({"name":"scenario"})"), "/method");
+  ASSERT_TRUE(scenario.ok());
+  EXPECT_EQ(scenario->epsilon, 0);  // not required for scenario
+}
+
+TEST(JsonCodecDecode, EmbeddedDecodersReportFromTheirRoot) {
+  StatusOr<ConstraintSpec> constraint =
+      DecodeConstraint(Parse(R"({"type":"linear","b":1})"), "/state_constraints/1");
+  ASSERT_FALSE(constraint.ok());
+  EXPECT_EQ(constraint.status().field(), "/state_constraints/1/a");
+  EXPECT_EQ(constraint.status().message(), "is required");
+
+  StatusOr<MethodSpec> method =
+      DecodeMethod(Parse(R"({"name":"gradient","epsilonn":0.2})"), "/method");
+  ASSERT_FALSE(method.ok());
+  EXPECT_EQ(method.status().field(), "/method/epsilonn");
+  EXPECT_EQ(method.status().message(), "unknown field");
+  EXPECT_EQ(method.status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(JsonCodecDecode, NonFiniteValuesBuiltInMemoryAreRejected) {
+  json request = Parse(R"({"level":0.85,"beta":0.15,"dimension":2})");
+  request["level"] = std::numeric_limits<double>::infinity();
+  Status status = DecodeScenarioCountRequest(request).status();
+  EXPECT_EQ(status.field(), "/level");
+  EXPECT_EQ(status.message(), "must be a finite number");
+
+  json mmd = Parse(R"({"x":[[0],[1]],"y":[[2],[3]]})");
+  mmd["y"][1][0] = std::numeric_limits<double>::quiet_NaN();
+  status = DecodeMmdRequest(mmd).status();
+  EXPECT_EQ(status.field(), "/y/1/0");
+  EXPECT_EQ(status.message(), "must be a finite number");
+}
+
+// ---- the table of bad inputs -------------------------------------------------
+
+using Decoder = Status (*)(const json&);
+template <auto DecodeFunction>
+Status StatusOf(const json& value) {
+  return DecodeFunction(value).status();
+}
+
+constexpr const char* kRemove = "<remove>";
+
+// A valid document, one edit (replace or remove the value at a JSON pointer;
+// "" replaces the whole document), and the error it must produce.
+struct BadInput {
+  Decoder decode;
+  const char* base;
+  const char* edit_at;
+  const char* edit_value;
+  const char* field;
+  const char* message;
+};
+
+constexpr const char* kTighten =
+    R"({"constraint":{"type":"linear","a":[1,2],"b":3},"scenarios":[[0.1,0.2],[0.3,0.4]],
+        "method":{"name":"gradient","epsilon":0.2},"points":[[1,2]]})";
+constexpr const char* kSolve =
+    R"({"variables":{"dimension":2,"lower":[-1,-1],"upper":[1,1]},
+        "objective":{"quadratic":{"H":[[2,0],[0,2]],"c":[1,1]}},
+        "constraints":[{"constraint":{"type":"expression","expr":"x1+x2+xi1"},"scenarios":[[0.1],[0.2]],
+                        "method":{"name":"gradient","epsilon":0.1}},
+                       {"constraint":{"type":"linear","a":[1,-1],"b":0},"equality":true}],
+        "options":{"tolerance":1e-8}})";
+constexpr const char* kCount = R"({"level":0.85,"beta":0.15,"dimension":2})";
+constexpr const char* kMmd = R"({"x":[[0,0],[1,1]],"y":[[0,1],[1,0],[2,2]],"bandwidth":0.5})";
+constexpr const char* kRadius =
+    R"({"n":34,"alpha":0.05,"kernel_bound":1,"shift":{"train":[[0],[1]],"test":[[0.5],[1.5]],"bandwidth":0.5}})";
+constexpr const char* kSolveResponse =
+    R"({"status":"optimal","x":[1,2],"objective":3,"constraints":[{"robust_value":-1,"slack":1,"satisfied":true}],
+        "iterations":10,"solve_time_ms":1.5})";
+constexpr const char* kTightenResponse =
+    R"({"method":{"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":7,"margin":1}},"epsilon":0.1,
+        "scenario_count":2,"points":[{"x":[1],"scenario_value":0,"regularizer":0.1,"robust_value":0.1,
+        "satisfied":false,"argmax_scenario":0,"gradient":[1],"certificate":{"f0":0,"alpha":[1,2],
+        "bandwidth":0.5,"support_points":[[0],[1]],"rkhs_norm":1}}]})";
+
+const Decoder kTightenDecoder = StatusOf<DecodeTightenRequest>;
+const Decoder kSolveDecoder = StatusOf<DecodeSolveRequest>;
+const Decoder kCountDecoder = StatusOf<DecodeScenarioCountRequest>;
+const Decoder kMmdDecoder = StatusOf<DecodeMmdRequest>;
+const Decoder kRadiusDecoder = StatusOf<DecodeRadiusRequest>;
+const Decoder kSolveResponseDecoder = StatusOf<DecodeSolveResponse>;
+const Decoder kTightenResponseDecoder = StatusOf<DecodeTightenResponse>;
+
+const BadInput kBadInputs[] = {
+    // tighten: constraint
+    {kTightenDecoder, kTighten, "/constraint/a", kRemove, "/constraint/a", "is required"},
+    {kTightenDecoder, kTighten, "/constraint/a", "[]", "/constraint/a", "must not be empty"},
+    {kTightenDecoder, kTighten, "/constraint/b", R"("3")", "/constraint/b", "must be a number"},
+    {kTightenDecoder, kTighten, "/constraint/b", "null", "/constraint/b", "must be a number"},
+    {kTightenDecoder, kTighten, "/constraint/c", "1", "/constraint/c", "unknown field"},
+    {kTightenDecoder, kTighten, "/constraint", "[]", "/constraint", "must be an object"},
+    {kTightenDecoder, kTighten, "/constraint/type", kRemove, "/constraint/type", "is required"},
+    {kTightenDecoder, kTighten, "/constraint/type", R"("quadratic")", "/constraint/type",
+     "must be one of linear, expression, svm, mlp"},
+    {kTightenDecoder, kTighten, "/constraint/type", R"("expression")", "/constraint/a",
+     "unknown field"},
+    {kTightenDecoder, kTighten, "/constraint", R"({"type":"expression","expr":""})",
+     "/constraint/expr", "must not be empty"},
+    {kTightenDecoder, kTighten, "/constraint", R"({"type":"expression","expr":3})",
+     "/constraint/expr", "must be a string"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"svm","support_vectors":[[0,0],[1,1]],"coefficients":[1],"gamma":0.5})",
+     "/constraint/coefficients", "has 1 entries but support_vectors has 2 rows"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"svm","support_vectors":[[0,0]],"coefficients":[1],"gamma":0})",
+     "/constraint/gamma", "must be > 0"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"svm","support_vectors":[[0,0]],"coefficients":[1]})", "/constraint/gamma",
+     "is required"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"mlp","layers":[{"weights":[[1,2],[3,4]],"bias":[0]}]})",
+     "/constraint/layers/0/bias", "has 1 entries but weights has 2 rows"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"mlp","layers":[{"weights":[[1,2],[3,4]],"bias":[0,0],"activation":"tanh"},
+                                {"weights":[[1,2,3]],"bias":[0]}]})",
+     "/constraint/layers/1/weights", "has rows of 3 entries but layer 0 has 2 outputs"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"mlp","layers":[{"weights":[[1,2],[3,4]],"bias":[0,0]}]})",
+     "/constraint/layers/0/weights", "has 2 rows but the last layer must have 1 output"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"mlp","layers":[{"weights":[[1]],"bias":[0],"activation":"swish"}]})",
+     "/constraint/layers/0/activation", "must be one of tanh, relu, softplus, sigmoid, identity"},
+    {kTightenDecoder, kTighten, "/constraint",
+     R"({"type":"mlp","layers":[{"weight":[[1]],"bias":[0]}]})", "/constraint/layers/0/weight",
+     "unknown field"},
+    {kTightenDecoder, kTighten, "/constraint", R"({"type":"mlp","layers":[]})",
+     "/constraint/layers", "must not be empty"},
+    // tighten: method
+    {kTightenDecoder, kTighten, "/method/epsilonn", "0.3", "/method/epsilonn", "unknown field"},
+    {kTightenDecoder, kTighten, "/method/epsilon", kRemove, "/method/epsilon", "is required"},
+    {kTightenDecoder, kTighten, "/method/epsilon", "-1", "/method/epsilon", "must be >= 0"},
+    {kTightenDecoder, kTighten, "/method/name", R"("foo")", "/method/name",
+     "must be one of scenario, gradient, kernel, rkhs_norm"},
+    {kTightenDecoder, kTighten, "/method", R"({"epsilon":0.1})", "/method/name", "is required"},
+    {kTightenDecoder, kTighten, "/method", R"("gradient")", "/method", "must be an object"},
+    {kTightenDecoder, kTighten, "/method", kRemove, "/method", "is required"},
+    {kTightenDecoder, kTighten, "/method/bandwidth", "0.5", "/method/bandwidth",
+     "only allowed with name kernel"},
+    {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":0.1,"bandwidth":0})",
+     "/method/bandwidth", "must be > 0"},
+    {kTightenDecoder, kTighten, "/method",
+     R"({"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":2.5}})",
+     "/method/grid/points_per_dim", "must be an integer"},
+    {kTightenDecoder, kTighten, "/method",
+     R"({"name":"kernel","epsilon":0.1,"grid":{"points":3}})", "/method/grid/points",
+     "unknown field"},
+    // tighten: matrices and the root
+    {kTightenDecoder, kTighten, "/scenarios", "[[1,2],[3,4],[5,6,7]]", "/scenarios/2",
+     "has 3 entries but row 0 has 2"},
+    {kTightenDecoder, kTighten, "/scenarios", R"([[1,2],[3,4],[5,6],[7,"x"]])", "/scenarios/3/1",
+     "must be a number"},
+    {kTightenDecoder, kTighten, "/scenarios/0/0", "true", "/scenarios/0/0", "must be a number"},
+    {kTightenDecoder, kTighten, "/scenarios", "[]", "/scenarios", "must not be empty"},
+    {kTightenDecoder, kTighten, "/scenarios", "[[]]", "/scenarios/0", "must not be empty"},
+    {kTightenDecoder, kTighten, "/scenarios", "[1,2]", "/scenarios/0", "must be an array"},
+    {kTightenDecoder, kTighten, "/scenarios", "{}", "/scenarios", "must be an array"},
+    {kTightenDecoder, kTighten, "/points", "[[1,2],[3]]", "/points/1",
+     "has 1 entries but row 0 has 2"},
+    {kTightenDecoder, kTighten, "/extra", "1", "/extra", "unknown field"},
+    {kTightenDecoder, kTighten, "/a~1b~0c", "1", "/a~1b~0c", "unknown field"},
+    {kTightenDecoder, kTighten, "", "[1]", "", "must be an object"},
+    // solve
+    {kSolveDecoder, kSolve, "/variables", kRemove, "/variables", "is required"},
+    {kSolveDecoder, kSolve, "/variables/dimension", "1.5", "/variables/dimension",
+     "must be an integer"},
+    {kSolveDecoder, kSolve, "/variables/dimension", "0", "/variables/dimension", "must be >= 1"},
+    {kSolveDecoder, kSolve, "/variables/dimension", "3000000000", "/variables/dimension",
+     "must be between 1 and 2147483647"},
+    {kSolveDecoder, kSolve, "/variables/lower", "[0]", "/variables/lower",
+     "has 1 entries but dimension is 2"},
+    {kSolveDecoder, kSolve, "/variables/lower", "[0,2]", "/variables/lower/1", "exceeds upper/1"},
+    {kSolveDecoder, kSolve, "/objective/expr", R"("x1")", "/objective",
+     "must have exactly one of expr, quadratic"},
+    {kSolveDecoder, kSolve, "/objective", "{}", "/objective",
+     "must have exactly one of expr, quadratic"},
+    {kSolveDecoder, kSolve, "/objective", R"({"expr":""})", "/objective/expr",
+     "must not be empty"},
+    {kSolveDecoder, kSolve, "/objective/quadratic/H", "[[1,2,3],[4,5,6]]",
+     "/objective/quadratic/H", "must be square, is 2 x 3"},
+    {kSolveDecoder, kSolve, "/objective/quadratic/c", "[1]", "/objective/quadratic/c",
+     "has 1 entries but H has 2 rows"},
+    {kSolveDecoder, kSolve, "/constraints", "{}", "/constraints", "must be an array"},
+    {kSolveDecoder, kSolve, "/constraints/0/scenarios", "[]", "/constraints/0/scenarios",
+     "must not be empty"},
+    {kSolveDecoder, kSolve, "/constraints/0/variables", "[0,-1]", "/constraints/0/variables/1",
+     "must be >= 0"},
+    {kSolveDecoder, kSolve, "/constraints/0/variables", R"([0,"a"])",
+     "/constraints/0/variables/1", "must be an integer"},
+    {kSolveDecoder, kSolve, "/constraints/0/equality", "true", "/constraints/0/equality",
+     "only allowed without scenarios"},
+    {kSolveDecoder, kSolve, "/constraints/0/method/epsilonn", "1",
+     "/constraints/0/method/epsilonn", "unknown field"},
+    {kSolveDecoder, kSolve, "/constraints/1/method", R"({"name":"scenario"})",
+     "/constraints/1/method", "only allowed with scenarios"},
+    {kSolveDecoder, kSolve, "/constraints/1/equality", R"("yes")", "/constraints/1/equality",
+     "must be a boolean"},
+    {kSolveDecoder, kSolve, "/constraints/1/constraint/a/1", R"("x")",
+     "/constraints/1/constraint/a/1", "must be a number"},
+    {kSolveDecoder, kSolve, "/options/tol", "1", "/options/tol", "unknown field"},
+    {kSolveDecoder, kSolve, "/options/max_iterations", "10.5", "/options/max_iterations",
+     "must be an integer"},
+    {kSolveDecoder, kSolve, "/options/print_level", "13", "/options/print_level",
+     "must be between 0 and 12"},
+    {kSolveDecoder, kSolve, "/options/time_limit_s", "0", "/options/time_limit_s", "must be > 0"},
+    // statistics
+    {kCountDecoder, kCount, "/level", "1", "/level", "must be in (0, 1)"},
+    {kCountDecoder, kCount, "/beta", kRemove, "/beta", "is required"},
+    {kCountDecoder, kCount, "/dimension", R"("2")", "/dimension", "must be an integer"},
+    {kCountDecoder, kCount, "/dimension", "-3", "/dimension", "must be >= 1"},
+    {kCountDecoder, kCount, "/confidence", "0.9", "/confidence", "unknown field"},
+    {kMmdDecoder, kMmd, "/x", "[[0,0]]", "/x", "must have at least 2 rows"},
+    {kMmdDecoder, kMmd, "/y", "[[0,1,2],[1,0,2]]", "/y/0", "has 3 entries but rows of x have 2"},
+    {kMmdDecoder, kMmd, "/bandwidth", "-1", "/bandwidth", "must be > 0"},
+    {kMmdDecoder, kMmd, "/y", kRemove, "/y", "is required"},
+    {kRadiusDecoder, kRadius, "/n", "0", "/n", "must be >= 1"},
+    {kRadiusDecoder, kRadius, "/alpha", kRemove, "/alpha", "is required"},
+    {kRadiusDecoder, kRadius, "/alpha", "1.5", "/alpha", "must be in (0, 1)"},
+    {kRadiusDecoder, kRadius, "/kernel_bound", "0", "/kernel_bound", "must be > 0"},
+    {kRadiusDecoder, kRadius, "/shift/test", kRemove, "/shift/test", "is required"},
+    {kRadiusDecoder, kRadius, "/shift/foo", "1", "/shift/foo", "unknown field"},
+    {kRadiusDecoder, kRadius, "/shift/train/1", "[1,2]", "/shift/train/1",
+     "has 2 entries but row 0 has 1"},
+    // responses
+    {kSolveResponseDecoder, kSolveResponse, "/status", R"("done")", "/status",
+     "must be one of optimal, infeasible, iteration_limit, time_limit, numerical_error"},
+    {kSolveResponseDecoder, kSolveResponse, "/constraints/0/satisfied", kRemove,
+     "/constraints/0/satisfied", "is required"},
+    {kSolveResponseDecoder, kSolveResponse, "/constraints/0/slak", "1", "/constraints/0/slak",
+     "unknown field"},
+    {kTightenResponseDecoder, kTightenResponse, "/points/0/certificate/rkhs_norm", kRemove,
+     "/points/0/certificate/rkhs_norm", "is required"},
+    {kTightenResponseDecoder, kTightenResponse, "/points/0/argmax_scenario", "-1",
+     "/points/0/argmax_scenario", "must be >= 0"},
+    {kTightenResponseDecoder, kTightenResponse, "/points/0/x/0", R"("a")", "/points/0/x/0",
+     "must be a number"},
+    {kTightenResponseDecoder, kTightenResponse, "/linear", R"({"a":[1]})", "/linear/b_tightened",
+     "is required"},
+    {kTightenResponseDecoder, kTightenResponse, "/points/0/certificate/extra", "1",
+     "/points/0/certificate/extra", "unknown field"},
+};
+
+json Edited(const BadInput& input) {
+  json document = Parse(input.base);
+  json::json_pointer at(input.edit_at);
+  if (std::string(input.edit_value) == kRemove) {
+    document.at(at.parent_pointer()).erase(at.back());
+  } else {
+    document[at] = Parse(input.edit_value);
+  }
+  return document;
+}
+
+TEST(JsonCodecBadInput, BaseDocumentsAreValid) {
+  for (auto [decode, base] : {std::pair{kTightenDecoder, kTighten}, std::pair{kSolveDecoder, kSolve},
+                              std::pair{kCountDecoder, kCount}, std::pair{kMmdDecoder, kMmd},
+                              std::pair{kRadiusDecoder, kRadius},
+                              std::pair{kSolveResponseDecoder, kSolveResponse},
+                              std::pair{kTightenResponseDecoder, kTightenResponse}}) {
+    Status status = decode(Parse(base));
+    EXPECT_TRUE(status.ok()) << status.ToString() << " in " << base;
+  }
+}
+
+TEST(JsonCodecBadInput, EachEditFailsAtTheExpectedField) {
+  for (const BadInput& input : kBadInputs) {
+    json document = Edited(input);
+    SCOPED_TRACE(document.dump());
+    Status status = input.decode(document);
+    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(status.field(), input.field);
+    EXPECT_EQ(status.message(), input.message);
+  }
+}
+
+TEST(JsonCodecBadInput, ResponsesAcceptNullNumbersButRequestsDoNot) {
+  json response = Parse(kTightenResponse);
+  response["points"][0]["robust_value"] = nullptr;
+  StatusOr<TightenResponse> decoded = DecodeTightenResponse(response);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  EXPECT_TRUE(std::isnan(decoded->points[0].robust_value));
+  json request = Parse(kCount);
+  request["level"] = nullptr;
+  EXPECT_EQ(DecodeScenarioCountRequest(request).status().message(), "must be a number");
+}
+
+// ---- ParseJson -------------------------------------------------------------
+
+Status ParseStatus(const std::string& text) { return ParseJson(text).status(); }
+
+TEST(JsonCodecParse, MatchesNlohmannOnValidInput) {
+  std::string text = std::string(kTighten) + "\n";
+  EXPECT_EQ(Parse(text), json::parse(text));
+  EXPECT_EQ(Parse(R"([{"a":[1,-2,3.5e-3,true,null,"x\u00e9"]},[],{},18446744073709551615])"),
+            json::parse(R"([{"a":[1,-2,3.5e-3,true,null,"x\u00e9"]},[],{},18446744073709551615])"));
+}
+
+TEST(JsonCodecParse, MalformedJsonNamesTheByte) {
+  Status status = ParseStatus("[1,");
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(status.field(), "");
+  EXPECT_THAT(status.message(), StartsWith("malformed JSON at byte 4: "));
+  EXPECT_THAT(status.message(), HasSubstr("unexpected end of input"));
+
+  EXPECT_THAT(ParseStatus(R"({"a":1} x)").message(), StartsWith("malformed JSON at byte 9: "));
+  EXPECT_THAT(ParseStatus("").message(), StartsWith("malformed JSON at byte 1: "));
+  EXPECT_THAT(ParseStatus("{\"a\":1,}").message(), StartsWith("malformed JSON at byte 8: "));
+  EXPECT_THAT(ParseStatus("// comment\n{}").message(), StartsWith("malformed JSON at byte 1: "));
+  EXPECT_THAT(ParseStatus("\"\xff\"").message(), StartsWith("malformed JSON at byte 2: "));
+}
+
+TEST(JsonCodecParse, LongBadTokensDoNotBloatTheMessage) {
+  Status status = ParseStatus("[\"" + std::string(100000, 'a'));
+  EXPECT_THAT(status.message(), StartsWith("malformed JSON at byte "));
+  EXPECT_LT(status.message().size(), 250u);
+}
+
+TEST(JsonCodecParse, OversizeIsResourceExhausted) {
+  std::string text = R"({"level":0.85})";
+  Status status = ParseJson(text, text.size() - 1).status();
+  EXPECT_EQ(status.code(), StatusCode::kResourceExhausted);
+  EXPECT_THAT(status.message(), HasSubstr("exceeds the limit of 13 bytes"));
+  EXPECT_TRUE(ParseJson(text, text.size()).ok());
+  // The default limit is 8 MiB.
+  std::string big = "[" + std::string(kDefaultMaxJsonBytes, ' ') + "]";
+  EXPECT_EQ(ParseJson(big).status().code(), StatusCode::kResourceExhausted);
+}
+
+TEST(JsonCodecParse, OverflowingNumbersAreFieldErrors) {
+  Status status = ParseStatus(R"({"scenarios":[[1,2],[3,1e999]]})");
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(status.field(), "/scenarios/1/1");
+  EXPECT_EQ(status.message(), "must be a finite number");
+  EXPECT_EQ(ParseStatus(R"({"method":{"name":"gradient","epsilon":-1e999}})").field(),
+            "/method/epsilon");
+  EXPECT_EQ(ParseStatus(R"({"a~b/c":1e400})").field(), "/a~0b~1c");
+  status = ParseStatus("1e999");
+  EXPECT_EQ(status.field(), "");
+  EXPECT_EQ(status.message(), "must be a finite number");
+  // Underflow is harmless: it reads as zero.
+  EXPECT_EQ(Parse("[1e-999]"), json::parse("[0.0]"));
+}
+
+TEST(JsonCodecParse, DuplicateKeysAreRejected) {
+  Status status = ParseStatus(R"({"method":{"name":"gradient","epsilon":0.1,"epsilon":0.2}})");
+  EXPECT_EQ(status.field(), "/method/epsilon");
+  EXPECT_EQ(status.message(), "duplicate field");
+  EXPECT_EQ(ParseStatus(R"([0,{"a/b":1,"a/b":2}])").field(), "/1/a~1b");
+}
+
+TEST(JsonCodecParse, NestingIsBounded) {
+  auto nested = [](int depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_TRUE(ParseJson(nested(kMaxJsonDepth)).ok());
+  Status status = ParseStatus(nested(100000));
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(status.message(), "nesting is deeper than 128 levels");
+  std::string expected_field;
+  for (int i = 0; i < kMaxJsonDepth; ++i) expected_field += "/0";
+  EXPECT_EQ(status.field(), expected_field);
+}
+
+TEST(JsonCodecParse, TextToRequestEndToEnd) {
+  StatusOr<json> parsed = ParseJson(R"({"x":[[0,0],[1,1]],"y":[[0,1],[1e999,0]]})");
+  ASSERT_FALSE(parsed.ok());
+  EXPECT_EQ(parsed.status().field(), "/y/1/0");
+  parsed = ParseJson(R"({"level":0.85,"beta":0.15,"dimension":2})");
+  ASSERT_TRUE(parsed.ok());
+  StatusOr<ScenarioCountRequest> request = DecodeScenarioCountRequest(*parsed);
+  ASSERT_TRUE(request.ok());
+  EXPECT_EQ(request->level, 0.85);
+  EXPECT_EQ(request->beta, 0.15);
+  EXPECT_EQ(request->dimension, 2);
+}
+
+}  // namespace
+}  // namespace drc::api

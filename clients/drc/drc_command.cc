@@ -1,0 +1,59 @@
+#include "clients/drc/drc_command.h"
+
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+
+#include "api/json_codec.h"
+#include "server/core/json_operations.h"
+
+namespace drc::cli {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: drc tighten|solve|scenario-count|mmd|radius [FILE]\n"
+    "  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n";
+
+int Fail(std::ostream& error, const Status& status) {
+  error << "drc: " << status.ToString() << "\n";
+  return status.code() == StatusCode::kInvalidArgument || status.code() == StatusCode::kResourceExhausted ||
+                 status.code() == StatusCode::kNotFound
+             ? kExitBadInput
+             : kExitFailure;
+}
+
+}  // namespace
+
+int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input, std::ostream& output,
+                  std::ostream& error) {
+  if (arguments.empty() || arguments[0] == "--help" || arguments[0] == "-h") {
+    (arguments.empty() ? error : output) << kUsage;
+    return arguments.empty() ? kExitBadInput : kExitOk;
+  }
+  const std::string& operation = arguments[0];
+  if (!core::IsJsonOperation(operation) || arguments.size() > 2) {
+    error << "drc: unknown command '" << operation << "'\n" << kUsage;
+    return kExitBadInput;
+  }
+  std::string text;
+  if (arguments.size() == 2 && arguments[1] != "-") {
+    std::ifstream file(arguments[1], std::ios::binary);
+    if (!file) {
+      error << "drc: cannot read " << arguments[1] << "\n";
+      return kExitBadInput;
+    }
+    text.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+  } else {
+    text.assign(std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>());
+  }
+  StatusOr<nlohmann::json> request = api::ParseJson(text);
+  if (!request.ok()) return Fail(error, request.status());
+  core::DrcService service;
+  StatusOr<nlohmann::json> response = core::RunJsonOperation(service, operation, *request);
+  if (!response.ok()) return Fail(error, response.status());
+  output << response->dump(2) << "\n";
+  return kExitOk;
+}
+
+}  // namespace drc::cli

@@ -1,0 +1,40 @@
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "api/model.h"
+#include "solvers/common/status.h"
+#include "solvers/constraints/uncertain_constraint.h"
+#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/robust/robust_method.h"
+
+namespace drc::core {
+
+/// Row-major api matrix as Eigen (rows x cols; an empty matrix has 0 x `columns`).
+Eigen::MatrixXd ToEigen(const api::Matrix& rows, int columns = 0);
+Eigen::VectorXd ToEigen(const api::Vector& values);
+api::Matrix FromEigen(const Eigen::MatrixXd& matrix);
+api::Vector FromEigen(const Eigen::VectorXd& vector);
+
+/// Size of x the constraint spec implies on its own: len(a) for linear, the
+/// input size for svm/mlp, the largest x index for an expression (at least 1).
+int ImpliedDecisionDimension(const api::ConstraintSpec& spec);
+
+/// Builds the solver's constraint C(x, xi) with x in R^num_decision and xi in
+/// R^num_uncertain from a spec; errors carry fields under `pointer`
+/// ("/constraint/expr"). A linear spec with no `g` and num_uncertain == 0
+/// becomes a plain a.x - b.
+StatusOr<std::shared_ptr<const UncertainConstraint>> BuildConstraint(const api::ConstraintSpec& spec,
+                                                                     int num_decision, int num_uncertain,
+                                                                     const std::string& pointer);
+
+/// The solver's method from its spec (fields under `pointer`).
+StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::string& pointer);
+
+/// The solver's options from the request's options.
+IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec);
+
+}  // namespace drc::core

@@ -1,0 +1,122 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "solvers/common/autodiff.h"
+#include "solvers/common/status.h"
+
+namespace drc {
+
+/// Bounds on what Compile accepts, so that a hostile or mistaken request
+/// cannot make the daemon recurse deeply or build a huge program.
+struct ExpressionLimits {
+  /// Longest accepted text, in bytes.
+  int max_length = 4096;
+  /// Deepest accepted nesting; each parenthesis, function call, unary sign
+  /// and exponent adds one level (a plain `x1 + x2` is at level 0).
+  int max_depth = 64;
+  /// Most accepted syntax nodes before constant folding: one per number,
+  /// name, operator, unary minus and function call.
+  int max_nodes = 2048;
+};
+
+/// A scalar formula over decision variables x1..xn and uncertainties
+/// xi1..xim, parsed and constant-folded once into a flat postfix program so
+/// that evaluation (on double or any drc::AutoDiff scalar) never re-parses.
+///
+/// Grammar: `+ - * / ^` (`^` is right-associative and binds tighter than a
+/// unary sign, so `-x1^2` is -(x1^2) and `2^-1` is 0.5), unary `-` and `+`,
+/// parentheses, C floating literals, the constant `pi`, and the functions
+/// exp log sqrt abs sin cos tan tanh sinh cosh atan (one argument) and
+/// pow min max (two). `a^c` with a constant exponent c uses pow(a, c), so an
+/// integer c works for negative a; with a non-constant exponent the
+/// derivative in the exponent is log(a) a^b, which is NaN for a < 0.
+/// min/max pass on the derivatives of the selected argument (the first on a
+/// tie); abs takes the derivative +1 at 0.
+///
+/// Immutable once compiled; concurrent Evaluate calls on one object are safe.
+class CompiledExpression {
+ public:
+  /// Parses `text` for `num_x` decision variables and `num_xi` uncertainties
+  /// (either may be 0). Fails with an invalid-argument status whose field is
+  /// empty (the caller prefixes the JSON pointer) and whose message names
+  /// the 1-based byte position and the offending token, e.g.
+  /// "position 7: unexpected token ')'". Unknown names and out-of-range
+  /// indices (including x0) are errors, as is a literal beyond double range.
+  static StatusOr<CompiledExpression> Compile(std::string_view text, int num_x, int num_xi,
+                                              const ExpressionLimits& limits = {});
+
+  /// The formula's value at (x, xi); derivatives propagate as seeded. `x`
+  /// needs at least max_x_index() entries and `xi` at least max_xi_index().
+  /// Instantiated for double, AutoDiff, AutoDiff2 and AutoDiff3 only. On
+  /// double it does not allocate unless the program needs a deep stack.
+  /// A derivative vector left empty by the caller counts as zero.
+  template <typename T>
+  T Evaluate(const VectorX<T>& x, const VectorX<T>& xi) const;
+
+  /// Largest 1-based x index the formula reads; 0 when it reads none.
+  int max_x_index() const { return max_x_index_; }
+  /// Largest 1-based xi index the formula reads; 0 when it reads none.
+  int max_xi_index() const { return max_xi_index_; }
+  /// Length of the compiled program after constant folding (a measure of
+  /// evaluation cost, not of the text: `x1 * (2 + 3)` has 3).
+  size_t num_nodes() const { return program_.size(); }
+
+ private:
+  enum class Opcode : uint8_t {
+    kConstant,       // push constants_[operand]
+    kX,              // push x[operand]
+    kXi,             // push xi[operand]
+    kAdd,
+    kSubtract,
+    kMultiply,
+    kDivide,
+    kNegate,
+    kPow,            // a^b, both from the stack
+    kPowConstant,    // a^constants_[operand]
+    kExp,
+    kLog,
+    kSqrt,
+    kAbs,
+    kSin,
+    kCos,
+    kTan,
+    kTanh,
+    kSinh,
+    kCosh,
+    kAtan,
+    kMin,
+    kMax,
+  };
+  struct Instruction {
+    Opcode opcode;
+    int32_t operand;
+  };
+  class Compiler;
+
+  CompiledExpression() = default;
+
+  // Runs the program on `stack`, which has room for max_stack_ values.
+  template <typename T>
+  T Run(const VectorX<T>& x, const VectorX<T>& xi, T* stack) const;
+
+  std::vector<Instruction> program_;
+  std::vector<double> constants_;
+  int max_stack_ = 0;
+  int max_x_index_ = 0;
+  int max_xi_index_ = 0;
+};
+
+extern template double CompiledExpression::Evaluate<double>(const VectorX<double>&,
+                                                            const VectorX<double>&) const;
+extern template AutoDiff CompiledExpression::Evaluate<AutoDiff>(const VectorX<AutoDiff>&,
+                                                                const VectorX<AutoDiff>&) const;
+extern template AutoDiff2 CompiledExpression::Evaluate<AutoDiff2>(const VectorX<AutoDiff2>&,
+                                                                  const VectorX<AutoDiff2>&) const;
+extern template AutoDiff3 CompiledExpression::Evaluate<AutoDiff3>(const VectorX<AutoDiff3>&,
+                                                                  const VectorX<AutoDiff3>&) const;
+
+}  // namespace drc

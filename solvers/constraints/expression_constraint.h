@@ -1,0 +1,47 @@
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "solvers/common/status.h"
+#include "solvers/constraints/expression.h"
+#include "solvers/constraints/uncertain_constraint.h"
+
+namespace drc {
+
+/// C(x, xi) given as a formula text (see CompiledExpression for the
+/// grammar), compiled once at creation. With num_uncertain = 0 it is a plain
+/// objective or constraint C(x) and only x names are accepted.
+class ExpressionConstraint final : public UncertainConstraintImpl<ExpressionConstraint> {
+ public:
+  /// Compiles `text` for x of length `num_decision` (at least 1) and xi of
+  /// length `num_uncertain` (at least 0). Fails with the compiler's
+  /// invalid-argument status (empty field: the caller prefixes the JSON
+  /// pointer of the text) on a syntax error, unknown name, out-of-range
+  /// index or exceeded limit.
+  static StatusOr<std::unique_ptr<ExpressionConstraint>> Create(std::string text, int num_decision,
+                                                                int num_uncertain,
+                                                                const ExpressionLimits& limits = {});
+
+  ConstraintKind kind() const override { return ConstraintKind::kExpression; }
+
+  /// The formula exactly as given, for echoing back to clients.
+  const std::string& text() const { return text_; }
+  /// The compiled program (also tells which indices the formula reads).
+  const CompiledExpression& compiled() const { return compiled_; }
+
+ private:
+  friend class UncertainConstraintImpl<ExpressionConstraint>;
+
+  ExpressionConstraint(std::string text, CompiledExpression compiled, int num_decision, int num_uncertain);
+
+  template <typename T>
+  T DoEvalGeneric(const VectorX<T>& x, const VectorX<T>& xi) const {
+    return compiled_.Evaluate(x, xi);
+  }
+
+  std::string text_;
+  CompiledExpression compiled_;
+};
+
+}  // namespace drc

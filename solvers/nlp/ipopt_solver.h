@@ -1,0 +1,85 @@
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "solvers/common/status.h"
+#include "solvers/nlp/nonlinear_program.h"
+#include "solvers/nlp/solve_status.h"
+
+namespace drc {
+
+/// Settings of one Ipopt solve. Defaults suit the small, well-scaled
+/// programs drc builds; IsValid explains any value out of range.
+struct IpoptOptions {
+  double tolerance = 1e-8;         ///< Ipopt `tol` (scaled NLP error).
+  int max_iterations = 3000;       ///< Ipopt `max_iter`.
+  double time_limit_s = 10;        ///< Wall-clock limit, checked every iteration.
+  int print_level = 0;             ///< 0..12; above 0 the log goes to NlpSolution::log, never stdout.
+  bool adaptive_barrier = true;    ///< `mu_strategy adaptive` (fewer iterations here).
+  double bound_relax_factor = 1e-8;  ///< Ipopt's default; 0 for exact bounds.
+
+  /// True when every field is in range; otherwise false with `why` naming
+  /// the field ("time_limit_s must be positive").
+  bool IsValid(std::string* why) const;
+};
+
+/// Primal-dual point to start from (a previous solution of the same
+/// structure). Vectors must match the program's sizes.
+struct NlpWarmStart {
+  Eigen::VectorXd w;
+  Eigen::VectorXd bound_lower_multipliers;
+  Eigen::VectorXd bound_upper_multipliers;
+  Eigen::VectorXd constraint_multipliers;
+};
+
+/// What a solve produced. Multipliers follow Ipopt's sign convention
+/// (Lagrangian f + lambda' g; lambda_i >= 0 at an active upper bound).
+struct NlpSolution {
+  SolveStatus status = SolveStatus::kNumericalError;
+  Eigen::VectorXd w;
+  double objective = 0;
+  Eigen::VectorXd constraint_values;
+  Eigen::VectorXd constraint_multipliers;
+  Eigen::VectorXd bound_lower_multipliers;
+  Eigen::VectorXd bound_upper_multipliers;
+  int iterations = 0;
+  double solve_time_ms = 0;
+  double constraint_violation = 0;  ///< max violation of g and w bounds at w
+  std::string backend_status;       ///< Ipopt's own return code name
+  std::string log;                  ///< Ipopt's output when print_level > 0
+
+  /// The point and multipliers, to warm-start the next solve.
+  NlpWarmStart AsWarmStart() const;
+};
+
+class IpoptApplicationHolder;
+
+/// Solves NonlinearPrograms with Ipopt (exact Hessians, MUMPS). Holds one
+/// Ipopt application, reused across solves. Not thread-safe, and since MUMPS
+/// is not reentrant, at most one IpoptSolver may solve at a time in a process
+/// (drc runs solves in single-threaded worker processes).
+class IpoptSolver {
+ public:
+  IpoptSolver();
+  ~IpoptSolver();
+  IpoptSolver(const IpoptSolver&) = delete;
+  IpoptSolver& operator=(const IpoptSolver&) = delete;
+
+  /// Solves `program` from its initial guess, or from `warm_start` if not
+  /// null. `should_stop`, if set, is polled every iteration; returning true
+  /// ends the solve with kCancelled. Returns a failed Status only when the
+  /// problem could not be attempted (bad options, inconsistent sizes,
+  /// Ipopt internal failure); the verdict on the problem is solution->status.
+  Status Solve(const NonlinearProgram& program, const IpoptOptions& options,
+               const NlpWarmStart* warm_start, NlpSolution* solution,
+               const std::function<bool()>& should_stop = {});
+
+ private:
+  std::unique_ptr<IpoptApplicationHolder> application_;
+};
+
+}  // namespace drc

@@ -1,0 +1,212 @@
+#include "solvers/robust/kernel_majorant.h"
+
+#include <cmath>
+#include <limits>
+
+#include "solvers/kernel/gaussian_kernel.h"
+#include "solvers/kernel/support_points.h"
+#include "solvers/nlp/nonlinear_program.h"
+
+namespace drc {
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Variables w = [f0, alpha (N), t, tau]; rows: N scenario rows, S support
+// rows, one norm row. All rows but the last are linear.
+class KernelMajorantProgram final : public NonlinearProgram {
+ public:
+  KernelMajorantProgram(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support)
+      : basis_(basis), values_(constraint_at_support), n_(static_cast<int>(basis.scenarios.rows())),
+        s_(static_cast<int>(basis.support_points.rows())) {}
+
+  int num_variables() const override { return n_ + 3; }
+  int num_constraints() const override { return n_ + s_ + 1; }
+  int t_index() const { return n_ + 1; }
+  int tau_index() const { return n_ + 2; }
+
+  void Bounds(Eigen::VectorXd* w_lower, Eigen::VectorXd* w_upper, Eigen::VectorXd* g_lower,
+              Eigen::VectorXd* g_upper) const override {
+    *w_lower = Eigen::VectorXd::Constant(num_variables(), -kInfinity);
+    *w_upper = Eigen::VectorXd::Constant(num_variables(), kInfinity);
+    (*w_lower)[tau_index()] = 0;
+    *g_lower = Eigen::VectorXd::Constant(num_constraints(), -kInfinity);
+    *g_upper = Eigen::VectorXd::Zero(num_constraints());
+    g_upper->segment(n_, s_) = -values_;  // -h(z_s) <= -c_s
+  }
+
+  Eigen::VectorXd InitialGuess() const override {
+    // h = constant max c: feasible, and tau > 0 keeps the norm row regular.
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(num_variables());
+    w[0] = values_.maxCoeff() + 1e-3;
+    w[t_index()] = w[0] + 1e-3;
+    w[tau_index()] = 1;
+    return w;
+  }
+
+  std::vector<SparseEntry> JacobianStructure() const override {
+    std::vector<SparseEntry> entries;
+    entries.reserve(static_cast<size_t>((n_ + s_) * (n_ + 1) + n_ + n_ + 1));
+    for (int j = 0; j < n_; ++j) {
+      for (int l = 0; l <= n_; ++l) entries.push_back({j, l});
+      entries.push_back({j, t_index()});
+    }
+    for (int s = 0; s < s_; ++s) {
+      for (int l = 0; l <= n_; ++l) entries.push_back({n_ + s, l});
+    }
+    for (int l = 1; l <= n_; ++l) entries.push_back({n_ + s_, l});
+    entries.push_back({n_ + s_, tau_index()});
+    return entries;
+  }
+
+  std::vector<SparseEntry> HessianStructure() const override {
+    std::vector<SparseEntry> entries;
+    for (int a = 1; a <= n_; ++a) {
+      for (int b = 1; b <= a; ++b) entries.push_back({a, b});
+    }
+    entries.push_back({tau_index(), tau_index()});
+    return entries;
+  }
+
+  bool Objective(const Eigen::VectorXd& w, double* value) const override {
+    *value = w[t_index()] + basis_.epsilon * w[tau_index()];
+    return true;
+  }
+  bool ObjectiveGradient(const Eigen::VectorXd&, Eigen::VectorXd* gradient) const override {
+    *gradient = Eigen::VectorXd::Zero(num_variables());
+    (*gradient)[t_index()] = 1;
+    (*gradient)[tau_index()] = basis_.epsilon;
+    return true;
+  }
+  bool Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values) const override {
+    const double f0 = w[0];
+    const auto alpha = w.segment(1, n_);
+    values->resize(num_constraints());
+    values->head(n_) = (basis_.gram * alpha).array() + f0 - w[t_index()];
+    values->segment(n_, s_) = -((basis_.support_gram * alpha).array() + f0);
+    (*values)[n_ + s_] = alpha.dot(basis_.gram * alpha) - w[tau_index()] * w[tau_index()];
+    return true;
+  }
+  bool JacobianValues(const Eigen::VectorXd& w, double* values) const override {
+    int k = 0;
+    for (int j = 0; j < n_; ++j) {
+      values[k++] = 1;
+      for (int l = 0; l < n_; ++l) values[k++] = basis_.gram(j, l);
+      values[k++] = -1;
+    }
+    for (int s = 0; s < s_; ++s) {
+      values[k++] = -1;
+      for (int l = 0; l < n_; ++l) values[k++] = -basis_.support_gram(s, l);
+    }
+    const Eigen::VectorXd gradient = 2 * basis_.gram * w.segment(1, n_);
+    for (int l = 0; l < n_; ++l) values[k++] = gradient[l];
+    values[k++] = -2 * w[tau_index()];
+    return true;
+  }
+  bool HessianValues(const Eigen::VectorXd&, double, const Eigen::VectorXd& multipliers,
+                     double* values) const override {
+    const double weight = multipliers[n_ + s_];
+    int k = 0;
+    for (int a = 0; a < n_; ++a) {
+      for (int b = 0; b <= a; ++b) values[k++] = 2 * weight * basis_.gram(a, b);
+    }
+    values[k] = -2 * weight;
+    return true;
+  }
+
+ private:
+  const KernelBasis& basis_;
+  const Eigen::VectorXd& values_;
+  int n_;
+  int s_;
+};
+
+}  // namespace
+
+StatusOr<KernelBasis> KernelBasis::Create(const Eigen::MatrixXd& scenarios, const RobustMethod& method) {
+  KernelBasis basis;
+  basis.scenarios = scenarios;
+  basis.epsilon = method.epsilon;
+  if (method.bandwidth) {
+    basis.bandwidth = *method.bandwidth;
+  } else {
+    StatusOr<double> median = MedianHeuristicBandwidth(scenarios);
+    if (!median.ok()) {
+      return Status::Invalid("/method/bandwidth",
+                             "cannot be chosen by the median heuristic (" + median.status().message() +
+                                 "); give it explicitly");
+    }
+    basis.bandwidth = *median;
+  }
+  basis.support_points = SupportPoints(scenarios, method.grid);
+  basis.gram = KernelMatrix(scenarios, scenarios, basis.bandwidth);
+  basis.support_gram = KernelMatrix(basis.support_points, scenarios, basis.bandwidth);
+  return basis;
+}
+
+StatusOr<CertificateCheck> VerifyKernelCertificate(const KernelCertificate& certificate,
+                                                   const Eigen::VectorXd& constraint_at_support,
+                                                   double tolerance) {
+  const Eigen::Index n = certificate.scenarios.rows(), s = certificate.support_points.rows();
+  if (certificate.alpha.size() != n || constraint_at_support.size() != s ||
+      certificate.support_points.cols() != certificate.scenarios.cols() || !(certificate.bandwidth > 0)) {
+    return Status::Invalid("/certificate", "sizes of alpha, scenarios and support points do not agree");
+  }
+  // Recomputed from the definition of h, not from the solver's matrices.
+  auto h = [&](const Eigen::VectorXd& z) {
+    double sum = certificate.f0;
+    for (Eigen::Index l = 0; l < n; ++l) {
+      sum += certificate.alpha[l] *
+             GaussianKernel(certificate.scenarios.row(l).transpose(), z, certificate.bandwidth);
+    }
+    return sum;
+  };
+  CertificateCheck check;
+  check.max_shortfall = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < s; ++k) {
+    check.max_shortfall =
+        std::max(check.max_shortfall, constraint_at_support[k] - h(certificate.support_points.row(k).transpose()));
+  }
+  double norm_squared = 0;
+  for (Eigen::Index a = 0; a < n; ++a) {
+    for (Eigen::Index b = 0; b < n; ++b) {
+      norm_squared += certificate.alpha[a] * certificate.alpha[b] *
+                      GaussianKernel(certificate.scenarios.row(a).transpose(),
+                                     certificate.scenarios.row(b).transpose(), certificate.bandwidth);
+    }
+  }
+  check.rkhs_norm = std::sqrt(std::max(0.0, norm_squared));
+  double scenario_max = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index j = 0; j < n; ++j) scenario_max = std::max(scenario_max, h(certificate.scenarios.row(j).transpose()));
+  check.certified_value = scenario_max + certificate.epsilon * check.rkhs_norm;
+  check.majorizes = check.max_shortfall <= tolerance;
+  check.certifies_satisfied = check.majorizes && check.certified_value <= tolerance;
+  return check;
+}
+
+Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
+                           IpoptSolver* solver, KernelMajorantSolution* solution) {
+  if (constraint_at_support.size() != basis.support_points.rows()) {
+    return Status(StatusCode::kInternal, "constraint values do not match the support points");
+  }
+  const KernelMajorantProgram program(basis, constraint_at_support);
+  IpoptOptions options;
+  options.tolerance = 1e-10;
+  options.bound_relax_factor = 0;
+  NlpSolution nlp;
+  DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
+  const int n = static_cast<int>(basis.scenarios.rows()), s = static_cast<int>(basis.support_points.rows());
+  solution->status = nlp.status;
+  solution->iterations = nlp.iterations;
+  solution->f0 = nlp.w[0];
+  solution->alpha = nlp.w.segment(1, n);
+  solution->rkhs_norm = std::sqrt(std::max(0.0, solution->alpha.dot(basis.gram * solution->alpha)));
+  // Evaluate the value from (f0, alpha) rather than (t, tau), which can sit
+  // slightly above their tight values at the solver's tolerance.
+  solution->value = ((basis.gram * solution->alpha).array() + solution->f0).maxCoeff() +
+                    basis.epsilon * solution->rkhs_norm;
+  solution->support_multipliers = nlp.constraint_multipliers.segment(n, s).cwiseMax(0.0);
+  return Status();
+}
+
+}  // namespace drc

@@ -1,0 +1,79 @@
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "solvers/common/status.h"
+#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/robust/robust_method.h"
+
+namespace drc {
+
+/// The data of Kernel DRC that depends on the scenarios alone, computed
+/// once: h(z) = f0 + sum_l alpha_l k(xi_l, z) expands over the scenarios
+/// and must majorize C(x, .) at the support points (scenarios + grid).
+struct KernelBasis {
+  Eigen::MatrixXd scenarios;       ///< N x m expansion points xi_l
+  Eigen::MatrixXd support_points;  ///< S x m, the scenarios first
+  double bandwidth = 0;            ///< Gaussian sigma
+  double epsilon = 0;              ///< MMD radius
+  Eigen::MatrixXd gram;            ///< N x N, k(xi_j, xi_l)
+  Eigen::MatrixXd support_gram;    ///< S x N, k(z_s, xi_l)
+
+  /// Builds the basis; the bandwidth is `method.bandwidth` or the median
+  /// heuristic of the scenarios (which fails on fewer than two distinct
+  /// scenarios: field "/method/bandwidth").
+  static StatusOr<KernelBasis> Create(const Eigen::MatrixXd& scenarios, const RobustMethod& method);
+};
+
+/// A checkable Kernel DRC certificate: h = f0 + sum_l alpha_l k(xi_l, .)
+/// with h(z) >= C(x, z) at every support point and
+/// max_j h(xi_j) + epsilon * ||h||_H <= 0 when the constraint holds.
+struct KernelCertificate {
+  double f0 = 0;
+  Eigen::VectorXd alpha;           ///< over the scenarios, in their order
+  double bandwidth = 0;
+  double epsilon = 0;
+  Eigen::MatrixXd scenarios;       ///< N x m expansion points
+  Eigen::MatrixXd support_points;  ///< S x m
+  double rkhs_norm = 0;            ///< sqrt(alpha' K alpha) as the solver reported it
+};
+
+/// What an independent re-check of a certificate found.
+struct CertificateCheck {
+  bool majorizes = false;        ///< h(z) >= C(x, z) - tolerance at every support point
+  double max_shortfall = 0;      ///< max_z (C(x, z) - h(z)), <= tolerance when majorizes
+  double rkhs_norm = 0;          ///< sqrt(alpha' K alpha), recomputed
+  double certified_value = 0;    ///< max_j h(xi_j) + epsilon * rkhs_norm
+  bool certifies_satisfied = false;  ///< majorizes and certified_value <= tolerance
+};
+
+/// Re-checks `certificate` for constraint values `constraint_at_support`
+/// (C(x, z_s) for each support point, computed by the caller) from its
+/// numbers alone, without the solver that produced it. Fails when the
+/// certificate's sizes are inconsistent.
+StatusOr<CertificateCheck> VerifyKernelCertificate(const KernelCertificate& certificate,
+                                                   const Eigen::VectorXd& constraint_at_support,
+                                                   double tolerance = 1e-6);
+
+/// The optimal majorant for given constraint values at the support points.
+struct KernelMajorantSolution {
+  SolveStatus status = SolveStatus::kNumericalError;
+  double value = 0;  ///< max_j h(xi_j) + epsilon * ||h||_H at the optimum
+  double f0 = 0;
+  Eigen::VectorXd alpha;                ///< length N
+  double rkhs_norm = 0;
+  Eigen::VectorXd support_multipliers;  ///< d value / d C(x, z_s), length S, >= 0
+  int iterations = 0;
+};
+
+/// Solves min over (f0, alpha) of max_j h(xi_j) + epsilon sqrt(alpha' K alpha)
+/// subject to h(z_s) >= c_s, as the conic program in (f0, alpha, t, tau):
+/// min t + epsilon tau, h(xi_j) <= t, h(z_s) >= c_s, alpha' K alpha <= tau^2.
+/// `constraint_at_support` has length S. Runs Ipopt on `solver`.
+Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
+                           IpoptSolver* solver, KernelMajorantSolution* solution);
+
+}  // namespace drc
