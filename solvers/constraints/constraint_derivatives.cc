@@ -121,8 +121,10 @@ GradientNormInX EvalGradientNorm(const UncertainConstraint& constraint, const Ei
   out.grad_x = out.mixed.transpose() * out.grad_xi / out.norm;
   if (with_hessian) {
     const AutoDiff2 r = Norm(grad);
-    for (int j = 0; j < n; ++j) {
-      if (r.derivatives()[j].derivatives().size() == n) out.hess_x.row(j) = r.derivatives()[j].derivatives();
+    if (r.derivatives().size() == n) {
+      for (int j = 0; j < n; ++j) {
+        if (r.derivatives()[j].derivatives().size() == n) out.hess_x.row(j) = r.derivatives()[j].derivatives();
+      }
     }
     out.hess_x = 0.5 * (out.hess_x + out.hess_x.transpose()).eval();
   }

@@ -33,7 +33,8 @@ struct ExpressionLimits {
 /// exp log sqrt abs sin cos tan tanh sinh cosh atan (one argument) and
 /// pow min max (two). `a^c` with a constant exponent c uses pow(a, c), so an
 /// integer c works for negative a; with a non-constant exponent the
-/// derivative in the exponent is log(a) a^b, which is NaN for a < 0.
+/// derivative in the exponent is log(a) a^b, which is NaN for a <= 0 (and
+/// stays NaN even when that exponent's seeds are zero, as 0 * NaN is NaN).
 /// min/max pass on the derivatives of the selected argument (the first on a
 /// tie); abs takes the derivative +1 at 0.
 ///
@@ -53,7 +54,10 @@ class CompiledExpression {
   /// needs at least max_x_index() entries and `xi` at least max_xi_index().
   /// Instantiated for double, AutoDiff, AutoDiff2 and AutoDiff3 only. On
   /// double it does not allocate unless the program needs a deep stack.
-  /// A derivative vector left empty by the caller counts as zero.
+  /// A derivative vector left empty by the caller counts as zero; one the
+  /// formula leaves empty (it ignores its inputs, or min/max picked a
+  /// constant) is filled with zeros shaped like x[0] (else xi[0]), so the
+  /// result can be indexed as seeded.
   template <typename T>
   T Evaluate(const VectorX<T>& x, const VectorX<T>& xi) const;
 

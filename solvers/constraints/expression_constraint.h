@@ -23,6 +23,7 @@ class ExpressionConstraint final : public UncertainConstraintImpl<ExpressionCons
                                                                 int num_uncertain,
                                                                 const ExpressionLimits& limits = {});
 
+  /// Always kExpression: lets serializers echo the text instead of numbers.
   ConstraintKind kind() const override { return ConstraintKind::kExpression; }
 
   /// The formula exactly as given, for echoing back to clients.

@@ -149,14 +149,14 @@ TEST(CompiledExpression, EveryFunctionMatchesStd) {
   };
   std::mt19937 random(7);
   for (const auto& f : unary) {
-    const CompiledExpression e = MustCompile(std::string(f.name) + "(x1)", 1, 0);
+    const CompiledExpression expression = MustCompile(std::string(f.name) + "(x1)", 1, 0);
     std::uniform_real_distribution<double> point(f.low, f.high);
     for (int trial = 0; trial < 20; ++trial) {
       const double v = point(random);
-      EXPECT_EQ(e.Evaluate(AsVector(v), Eigen::VectorXd()), f.reference(v)) << f.name << " at " << v;
-      const AutoDiff ad = e.Evaluate(Single(AutoDiff(v, Eigen::VectorXd::Ones(1))),
+      EXPECT_EQ(expression.Evaluate(AsVector(v), Eigen::VectorXd()), f.reference(v)) << f.name << " at " << v;
+      const AutoDiff differentiated = expression.Evaluate(Single(AutoDiff(v, Eigen::VectorXd::Ones(1))),
                                      VectorX<AutoDiff>());
-      EXPECT_EQ(ad.value(), f.reference(v)) << f.name << " at " << v;
+      EXPECT_EQ(differentiated.value(), f.reference(v)) << f.name << " at " << v;
     }
   }
   const CompiledExpression pow_function = MustCompile("pow(x1, x2)", 2, 0);
@@ -220,20 +220,20 @@ TEST(CompiledExpression, ThirdOrderAutoDiffOfEveryFunction) {
   std::mt19937 random(11);
   const double step = 1e-4;
   for (const OneVariableCase& c : kOneVariableCases) {
-    const CompiledExpression e = MustCompile(c.text, 1, 0);
+    const CompiledExpression expression = MustCompile(c.text, 1, 0);
     std::uniform_real_distribution<double> point(c.low, c.high);
     for (int trial = 0; trial < 5; ++trial) {
       const double v = point(random);
       const auto first = [&](double at) {
-        return e.Evaluate(Single(Seed1(at)), VectorX<AutoDiff>()).derivatives()[0];
+        return expression.Evaluate(Single(Seed1(at)), VectorX<AutoDiff>()).derivatives()[0];
       };
       const auto second = [&](double at) {
-        return e.Evaluate(Single(Seed2(at)), VectorX<AutoDiff2>())
+        return expression.Evaluate(Single(Seed2(at)), VectorX<AutoDiff2>())
             .derivatives()[0]
             .derivatives()[0];
       };
-      const AutoDiff3 r = e.Evaluate(Single(Seed3(v)), VectorX<AutoDiff3>());
-      const double value = e.Evaluate(AsVector(v), Eigen::VectorXd());
+      const AutoDiff3 r = expression.Evaluate(Single(Seed3(v)), VectorX<AutoDiff3>());
+      const double value = expression.Evaluate(AsVector(v), Eigen::VectorXd());
       ASSERT_EQ(r.derivatives().size(), 1) << c.text;
       ASSERT_EQ(r.derivatives()[0].derivatives().size(), 1) << c.text;
       ASSERT_EQ(r.derivatives()[0].derivatives()[0].derivatives().size(), 1) << c.text;
@@ -245,7 +245,7 @@ TEST(CompiledExpression, ThirdOrderAutoDiffOfEveryFunction) {
       EXPECT_EQ(r.derivatives()[0].derivatives()[0].value(), second(v)) << c.text;
       EXPECT_EQ(r.value().derivatives()[0].derivatives()[0], second(v)) << c.text;
       // Each order matches the central difference of the one below.
-      const auto f = [&](double at) { return e.Evaluate(AsVector(at), Eigen::VectorXd()); };
+      const auto f = [&](double at) { return expression.Evaluate(AsVector(at), Eigen::VectorXd()); };
       const double tolerance = 1e-5;
       EXPECT_NEAR(first(v), (f(v + step) - f(v - step)) / (2 * step), tolerance * (1 + std::abs(first(v))))
           << c.text << " at " << v;
@@ -274,16 +274,16 @@ TEST(CompiledExpression, ThirdOrderAutoDiffOfEveryFunction) {
 TEST(CompiledExpression, EmptyDerivativesCountAsZero) {
   // xi given as plain constants (empty derivative vectors at every level)
   // must give the same x-derivatives as xi seeded with explicit zeros.
-  const CompiledExpression e = MustCompile("x1 * xi1 + exp(xi1) / x1 - min(xi1, x1) ^ 2 + pow(xi1, x1)", 1, 1);
+  const CompiledExpression expression = MustCompile("x1 * xi1 + exp(xi1) / x1 - min(xi1, x1) ^ 2 + pow(xi1, x1)", 1, 1);
   const double x = 0.7, xi = 1.3;
   const VectorX<AutoDiff3> seeded_x = Single(Seed3(x));
-  const AutoDiff3 with_empty = e.Evaluate(seeded_x, Single(Constant<AutoDiff3>(xi)));
+  const AutoDiff3 with_empty = expression.Evaluate(seeded_x, Single(Constant<AutoDiff3>(xi)));
   const AutoDiff2 zero2(AutoDiff(0, Eigen::VectorXd::Zero(1)),
                         Single(AutoDiff(0, Eigen::VectorXd::Zero(1))));
   const AutoDiff3 xi_zeros(AutoDiff2(AutoDiff(xi, Eigen::VectorXd::Zero(1)),
                                      Single(AutoDiff(0, Eigen::VectorXd::Zero(1)))),
                            Single(zero2));
-  const AutoDiff3 with_zeros = e.Evaluate(seeded_x, Single(xi_zeros));
+  const AutoDiff3 with_zeros = expression.Evaluate(seeded_x, Single(xi_zeros));
   EXPECT_EQ(with_empty.value().value().value(), with_zeros.value().value().value());
   EXPECT_DOUBLE_EQ(with_empty.derivatives()[0].derivatives()[0].derivatives()[0],
                    with_zeros.derivatives()[0].derivatives()[0].derivatives()[0]);
@@ -544,10 +544,10 @@ TEST(CompiledExpression, DeepStackFallsBackToTheHeap) {
   const int levels = 400;
   const std::string text = Repeat("x1 + (", levels) + "x1" + Repeat(")", levels);
   const ExpressionLimits limits{.max_length = 100000, .max_depth = 1000, .max_nodes = 100000};
-  const CompiledExpression e = MustCompile(text, 1, 0, limits);
-  EXPECT_DOUBLE_EQ(e.Evaluate<double>(AsVector(0.5), Eigen::VectorXd()), 0.5 * (levels + 1));
-  const AutoDiff ad = e.Evaluate(Single(Seed1(0.5)), VectorX<AutoDiff>());
-  EXPECT_DOUBLE_EQ(ad.derivatives()[0], levels + 1);
+  const CompiledExpression expression = MustCompile(text, 1, 0, limits);
+  EXPECT_DOUBLE_EQ(expression.Evaluate<double>(AsVector(0.5), Eigen::VectorXd()), 0.5 * (levels + 1));
+  const AutoDiff differentiated = expression.Evaluate(Single(Seed1(0.5)), VectorX<AutoDiff>());
+  EXPECT_DOUBLE_EQ(differentiated.derivatives()[0], levels + 1);
 }
 
 TEST(ExpressionConstraint, CreateAndEvaluate) {

@@ -1,0 +1,175 @@
+#include "solvers/program/scenario_program.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "solvers/constraints/expression_constraint.h"
+#include "solvers/constraints/linear_constraint.h"
+
+namespace drc {
+namespace {
+
+std::shared_ptr<const UncertainConstraint> Expression(const std::string& text, int n, int m) {
+  auto built = ExpressionConstraint::Create(text, n, m);
+  EXPECT_TRUE(built.ok()) << built.status().ToString();
+  return std::move(*built);
+}
+
+RobustMethod Method(RobustMethodKind kind, double epsilon) {
+  RobustMethod method;
+  method.kind = kind;
+  method.epsilon = epsilon;
+  return method;
+}
+
+IpoptOptions Tight() {
+  IpoptOptions options;
+  options.tolerance = 1e-10;
+  options.bound_relax_factor = 0;
+  return options;
+}
+
+ScenarioProgramResult SolveOrDie(const ScenarioProgram& program, const IpoptOptions& options = Tight()) {
+  IpoptSolver solver;
+  ScenarioProgramResult result;
+  const Status status = SolveScenarioProgram(program, options, &solver, &result);
+  EXPECT_TRUE(status.ok()) << status.ToString();
+  return result;
+}
+
+// minimize (x1 - 2)^2 + (x2 - 1)^2 subject to a robust bound on x1.
+ScenarioProgram DistanceProgram() {
+  ScenarioProgram program(2);
+  EXPECT_TRUE(program.SetQuadraticObjective(2 * Eigen::Matrix2d::Identity(), Eigen::Vector2d(-4, -2), 5).ok());
+  return program;
+}
+
+Eigen::MatrixXd OneDimensionalScenarios() { return (Eigen::MatrixXd(2, 1) << 0.1, 0.3).finished(); }
+
+// The uncertain constraint x1 + xi - 1 <= 0 written through the nonlinear
+// path (expression) must give the closed form of the linear path.
+TEST(ScenarioProgram, ScenarioAndGradientMethodsMatchClosedForms) {
+  for (RobustMethodKind kind : {RobustMethodKind::kScenario, RobustMethodKind::kGradient}) {
+    const double epsilon = kind == RobustMethodKind::kGradient ? 0.2 : 0;
+    const double bound = 1 - 0.3 - epsilon;  // b - max xi - eps ||g||
+    for (bool as_expression : {false, true}) {
+      ScenarioProgram program = DistanceProgram();
+      std::shared_ptr<const UncertainConstraint> constraint =
+          as_expression ? Expression("x1 + xi1 - 1", 1, 1)
+                        : std::shared_ptr<const UncertainConstraint>(
+                              *LinearConstraint::Create(Eigen::VectorXd::Ones(1), Eigen::VectorXd::Ones(1), 1));
+      auto counterpart = RobustCounterpart::Create(constraint, OneDimensionalScenarios(), Method(kind, epsilon));
+      ASSERT_TRUE(counterpart.ok());
+      ASSERT_TRUE(program.AddRobustConstraint(std::move(*counterpart), {0}).ok());
+      const ScenarioProgramResult result = SolveOrDie(program);
+      EXPECT_EQ(result.status, SolveStatus::kOptimal);
+      EXPECT_NEAR(result.x[0], bound, 1e-7);
+      EXPECT_NEAR(result.x[1], 1, 1e-7);
+      EXPECT_NEAR(result.objective, (2 - bound) * (2 - bound), 1e-7);
+      EXPECT_NEAR(result.constraints[0].robust_value, 0, 1e-7);
+    }
+  }
+}
+
+// For the kernel method the NLP's in-program majorant and a separate
+// majorant solve at the optimum must agree: the constraint is active.
+TEST(ScenarioProgram, KernelMethodIsActiveAtTheOptimumAndMoreConservative) {
+  Eigen::MatrixXd scenarios(8, 1);
+  scenarios << -0.3, -0.1, 0.0, 0.05, 0.1, 0.2, 0.25, 0.3;
+  auto constraint = Expression("x1 + xi1 + 0.1*xi1^2 - 1", 1, 1);
+  auto counterpart = RobustCounterpart::Create(constraint, scenarios, Method(RobustMethodKind::kKernel, 0.1));
+  ASSERT_TRUE(counterpart.ok()) << counterpart.status().ToString();
+  ScenarioProgram program = DistanceProgram();
+  ASSERT_TRUE(program.AddRobustConstraint(std::move(*counterpart), {0}).ok());
+  const ScenarioProgramResult result = SolveOrDie(program);
+  ASSERT_EQ(result.status, SolveStatus::kOptimal) << result.backend_status;
+  EXPECT_NEAR(result.constraints[0].robust_value, 0, 1e-5);
+  // The scenario approach alone gives x1 = 1 - 0.3 - 0.009.
+  EXPECT_LT(result.x[0], 1 - 0.3 - 0.009);
+  EXPECT_GT(result.x[0], 0);
+}
+
+TEST(ScenarioProgram, ExpressionObjectiveWithPlainNonlinearConstraint) {
+  // minimize (x1 - 2)^2 + (x2 - 1)^2 on the unit disc: x* = (2, 1)/sqrt(5).
+  ScenarioProgram program(2);
+  ASSERT_TRUE(program.SetObjective(Expression("(x1 - 2)^2 + (x2 - 1)^2", 2, 0)).ok());
+  ASSERT_TRUE(program.AddPlainConstraint(Expression("x1^2 + x2^2 - 1", 2, 0)).ok());
+  const ScenarioProgramResult result = SolveOrDie(program);
+  EXPECT_EQ(result.status, SolveStatus::kOptimal);
+  EXPECT_NEAR(result.x[0], 2 / std::sqrt(5.0), 1e-7);
+  EXPECT_NEAR(result.x[1], 1 / std::sqrt(5.0), 1e-7);
+  EXPECT_NEAR(result.objective, std::pow(std::sqrt(5.0) - 1, 2), 1e-7);
+}
+
+TEST(ScenarioProgram, PlainLinearEquality) {
+  // minimize x1^2 + x2^2 with x1 + 2 x2 == 5: x* = (1, 2).
+  ScenarioProgram program(2);
+  ASSERT_TRUE(program.SetQuadraticObjective(2 * Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero(), 0).ok());
+  ASSERT_TRUE(program.AddPlainConstraint(*LinearConstraint::CreatePlain(Eigen::Vector2d(1, 2), 5), {}, true).ok());
+  const ScenarioProgramResult result = SolveOrDie(program);
+  EXPECT_NEAR(result.x[0], 1, 1e-8);
+  EXPECT_NEAR(result.x[1], 2, 1e-8);
+}
+
+TEST(ScenarioProgram, InfeasibleIsAStatusNotAnError) {
+  ScenarioProgram program = DistanceProgram();
+  ASSERT_TRUE(program.SetBounds(Eigen::Vector2d(2, -10), Eigen::Vector2d(10, 10)).ok());
+  auto counterpart = RobustCounterpart::Create(Expression("x1 + xi1 - 1", 1, 1), OneDimensionalScenarios(),
+                                               Method(RobustMethodKind::kScenario, 0));
+  ASSERT_TRUE(program.AddRobustConstraint(std::move(*counterpart), {0}).ok());
+  const ScenarioProgramResult result = SolveOrDie(program);
+  EXPECT_EQ(result.status, SolveStatus::kInfeasible) << result.backend_status;
+  EXPECT_FALSE(result.constraints[0].satisfied);
+}
+
+TEST(ScenarioProgram, IterationAndTimeLimitsAreStatuses) {
+  ScenarioProgram program(2);
+  ASSERT_TRUE(program.SetObjective(Expression("100*(x2 - x1^2)^2 + (1 - x1)^2", 2, 0)).ok());
+  ASSERT_TRUE(program.SetInitialGuess(Eigen::Vector2d(-1.2, 1)).ok());
+  IpoptOptions options;
+  options.max_iterations = 3;
+  EXPECT_EQ(SolveOrDie(program, options).status, SolveStatus::kIterationLimit);
+  options.max_iterations = 3000;
+  options.time_limit_s = 1e-9;
+  EXPECT_EQ(SolveOrDie(program, options).status, SolveStatus::kTimeLimit);
+  // Without limits Rosenbrock's minimum (1, 1) is found.
+  const ScenarioProgramResult result = SolveOrDie(program);
+  EXPECT_NEAR(result.x[0], 1, 1e-6);
+}
+
+TEST(ScenarioProgram, PrintLevelFillsTheLogNotStdout) {
+  ScenarioProgram program = DistanceProgram();
+  IpoptOptions options;
+  options.print_level = 5;
+  testing::internal::CaptureStdout();
+  const ScenarioProgramResult result = SolveOrDie(program, options);
+  EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
+  EXPECT_NE(result.log.find("EXIT: Optimal Solution Found"), std::string::npos);
+  options.print_level = 0;
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(SolveOrDie(program, options).log, "");
+  EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
+}
+
+TEST(ScenarioProgram, RejectsBadDescriptions) {
+  ScenarioProgram program(2);
+  EXPECT_EQ(program.SetBounds(Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1)).field(), "/upper/0");
+  EXPECT_EQ(program.SetQuadraticObjective(Eigen::Matrix2d::Identity(), Eigen::Vector3d::Zero(), 0).field(), "/c");
+  Eigen::Matrix2d asymmetric;
+  asymmetric << 1, 2, 0, 1;
+  EXPECT_EQ(program.SetQuadraticObjective(asymmetric, Eigen::Vector2d::Zero(), 0).field(), "/H");
+  auto counterpart = RobustCounterpart::Create(Expression("x1 + xi1 - 1", 1, 1), OneDimensionalScenarios(),
+                                               RobustMethod{});
+  EXPECT_EQ(program.AddRobustConstraint(*counterpart, {}).field(), "/variables");
+  EXPECT_EQ(program.AddRobustConstraint(*counterpart, {2}).field(), "/variables/0");
+  EXPECT_EQ(program.AddPlainConstraint(Expression("x1 + xi1", 1, 1), {0}).field(), "/scenarios");
+  IpoptOptions options;
+  options.tolerance = -1;
+  IpoptSolver solver;
+  ScenarioProgramResult result;
+  EXPECT_EQ(SolveScenarioProgram(DistanceProgram(), options, &solver, &result).field(), "/options");
+}
+
+}  // namespace
+}  // namespace drc
