@@ -139,22 +139,29 @@ TEST(DrcServiceTightenLinear, NoPointsStillGivesClosedForm) {
   EXPECT_TRUE(response->points.empty());
 }
 
+// The kernel tightening of the linear constraint above, from a point x0 != 0:
+// b* = a.x0 - g(x0). Its certificate is re-checked, so b* is a valid bound.
+double KernelLinearBound(DrcService& service, const api::MethodSpec& method);
+
 TEST(DrcServiceTightenLinear, KernelIsAffineInXWithTheClosedForm) {
   // For a linear C the majorant of C(x, .) is the majorant of C(0, .) shifted
-  // by a.x, so g(x) = a.x - b' at every x.
+  // by a.x, so g(x) = a.x - b' at every x, including x = 0, and b' is the
+  // reported closed form.
   DrcService service;
   api::MethodSpec method = Method("kernel", 0.2);
   method.grid.points_per_dim = 5;
+  const double b_star = KernelLinearBound(service, method);
+  // The kernel tightening is at least the scenario one (h majorizes C at the
+  // scenarios and the norm term is >= 0): b* <= 2.
+  EXPECT_LT(b_star, 2.0);
   StatusOr<api::TightenResponse> response =
-      service.Tighten(Tighten(kLinear, kLinearScenarios, method, {{1, 1}, {-2, 0.5}}));
+      service.Tighten(Tighten(kLinear, kLinearScenarios, method, {{0, 0}, {-2, 0.5}, {0.01, 0}}));
   ASSERT_TRUE(response.ok()) << response.status().ToString();
   ASSERT_TRUE(response->linear.has_value());
-  const double b_prime = response->linear->b_tightened;
-  // The kernel tightening is at least the scenario one (h majorizes C at the
-  // scenarios and the norm term is >= 0).
-  EXPECT_LE(b_prime, 2.0 + 1e-6);
+  EXPECT_NEAR(response->linear->b_tightened, b_star, 1e-6);
   for (const api::TightenPoint& point : response->points) {
-    EXPECT_NEAR(point.robust_value, Dot(kLinear.a, point.x) - b_prime, 1e-6);
+    SCOPED_TRACE(::testing::PrintToString(point.x));
+    EXPECT_NEAR(point.robust_value, Dot(kLinear.a, point.x) - b_star, 1e-6);
     EXPECT_NEAR(point.gradient.at(0), 1.0, 1e-5);
     EXPECT_NEAR(point.gradient.at(1), 2.0, 1e-5);
   }
@@ -286,6 +293,18 @@ void CheckCertificate(const api::TightenPoint& point, const api::Matrix& scenari
   EXPECT_NEAR(max_h + eps * norm, point.robust_value, 1e-6);
   EXPECT_GE(point.robust_value, point.scenario_value - 1e-9);
   EXPECT_NEAR(point.regularizer, point.robust_value - point.scenario_value, 1e-12);
+}
+
+double CLinear(const api::Vector& x, const api::Vector& xi) {
+  return Dot(kLinear.a, x) + Dot(kLinear.g, xi) - kLinear.b;
+}
+
+double KernelLinearBound(DrcService& service, const api::MethodSpec& method) {
+  StatusOr<api::TightenResponse> response = service.Tighten(Tighten(kLinear, kLinearScenarios, method, {{1, 1}}));
+  EXPECT_TRUE(response.ok()) << response.status().ToString();
+  if (!response.ok()) return std::nan("");
+  CheckCertificate(response->points.at(0), kLinearScenarios, method.epsilon, CLinear);
+  return 3.0 - response->points.at(0).robust_value;
 }
 
 TEST(DrcServiceTightenKernel, CertificateChecksOutFromItsNumbers) {
@@ -465,7 +484,9 @@ TEST(DrcServiceSolve, GradientMethodTightensByEpsilon) {
         service.Solve(Solve2(quadratic ? QuadraticObjectiveSpec() : ExprObjective(),
                              {RobustX1(api::LinearSpec{{1}, {1}, 1}, Method("gradient", 0.2))}));
     ExpectOptimum(response, 0.5, 1.0);
-    if (response.ok()) EXPECT_NEAR(response->objective, 2.25, kSolveTol);
+    if (response.ok()) {
+      EXPECT_NEAR(response->objective, 2.25, kSolveTol);
+    }
   }
 }
 
@@ -479,23 +500,43 @@ TEST(DrcServiceSolve, ExpressionConstraintMatchesLinear) {
   ExpectOptimum(gradient, 0.5, 1.0);
 }
 
-TEST(DrcServiceSolve, KernelMethodRespectsItsOwnTightening) {
-  // The solve's kernel constraint must agree with tighten's closed form for the
-  // same linear constraint: x1 <= b'.
+double CX1(const api::Vector& x, const api::Vector& xi) { return x[0] + xi[0] - 1; }
+
+TEST(DrcServiceSolve, KernelMethodMatchesCertifiedTightening) {
+  // b* = 1 - g(1) from a certified tighten at x = 1 (not at 0, where the
+  // closed form is computed); the solve must give x1 = min(2, b*).
   DrcService service;
   api::MethodSpec method = Method("kernel", 0.2);
   method.grid.points_per_dim = 5;
-  api::TightenRequest tighten;
-  tighten.constraint = api::LinearSpec{{1}, {1}, 1};
-  tighten.scenarios = {{0.1}, {0.3}};
-  tighten.method = method;
-  StatusOr<api::TightenResponse> closed = service.Tighten(tighten);
-  ASSERT_TRUE(closed.ok()) << closed.status().ToString();
-  const double b_prime = closed->linear->b_tightened;
-  EXPECT_LT(b_prime, 0.7);
+  api::TightenRequest tighten = Tighten(api::LinearSpec{{1}, {1}, 1}, {{0.1}, {0.3}}, method, {{1}});
+  StatusOr<api::TightenResponse> certified = service.Tighten(tighten);
+  ASSERT_TRUE(certified.ok()) << certified.status().ToString();
+  CheckCertificate(certified->points.at(0), tighten.scenarios, 0.2, CX1);
+  const double b_star = 1 - certified->points.at(0).robust_value;
+  EXPECT_LT(b_star, 0.7);
+  EXPECT_NEAR(certified->linear->b_tightened, b_star, 1e-6);
   StatusOr<api::SolveResponse> response =
       service.Solve(Solve2(ExprObjective(), {RobustX1(api::LinearSpec{{1}, {1}, 1}, method)}));
-  ExpectOptimum(response, b_prime, 1.0);
+  ExpectOptimum(response, b_star, 1.0);
+  // The same through an expression (no closed form: the NLP's own kernel rows).
+  response = service.Solve(Solve2(ExprObjective(), {RobustX1(api::ExpressionSpec{"x1 + xi1 - 1"}, method)}));
+  ExpectOptimum(response, b_star, 1.0);
+}
+
+TEST(DrcServiceSolve, KernelMethodTwoDimensionalLinear) {
+  // minimize ||x - (2, 1)||^2 s.t. kernel-robust a.x + g.xi <= 3: the
+  // projection onto a.x <= b*, a = (1, 2): x = p - (a.p - b*)/5 a.
+  DrcService service;
+  api::MethodSpec method = Method("kernel", 0.2);
+  method.grid.points_per_dim = 5;
+  const double b_star = KernelLinearBound(service, method);
+  api::ProgramConstraintSpec spec;
+  spec.constraint = kLinear;
+  spec.scenarios = kLinearScenarios;
+  spec.method = method;
+  StatusOr<api::SolveResponse> response = service.Solve(Solve2(QuadraticObjectiveSpec(), {spec}));
+  const double step = (4 - b_star) / 5;
+  ExpectOptimum(response, 2 - step, 1 - 2 * step);
 }
 
 TEST(DrcServiceSolve, InfeasibleIsAStatusNotAnError) {
@@ -530,7 +571,9 @@ TEST(DrcServiceSolve, PlainNonlinearConstraintUnitDisk) {
   // Projection of (2, 1) onto the unit disk: (2, 1)/sqrt(5); objective (sqrt(5) - 1)^2.
   StatusOr<api::SolveResponse> response = service.Solve(Solve2(ExprObjective(), {disk}));
   ExpectOptimum(response, 2 / std::sqrt(5.0), 1 / std::sqrt(5.0));
-  if (response.ok()) EXPECT_NEAR(response->objective, 6 - 2 * std::sqrt(5.0), kSolveTol);
+  if (response.ok()) {
+    EXPECT_NEAR(response->objective, 6 - 2 * std::sqrt(5.0), kSolveTol);
+  }
 }
 
 TEST(DrcServiceSolve, BoundsAloneWithExpressionObjective) {

@@ -47,8 +47,21 @@ ConstraintGradients EvalGradients(const UncertainConstraint& constraint, const E
   return out;
 }
 
-ConstraintHessianInX EvalHessianInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
-                                    const Eigen::VectorXd& xi) {
+ConstraintGradientInX AutoDiffGradientInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                          const Eigen::VectorXd& xi) {
+  const int n = static_cast<int>(x.size()), m = static_cast<int>(xi.size());
+  VectorX<AutoDiff> xa(n), xia(m);
+  for (int i = 0; i < n; ++i) xa[i] = Variable1(x[i], n, i);
+  for (int k = 0; k < m; ++k) xia[k] = Constant1(xi[k], n);
+  const AutoDiff c = constraint.Eval(xa, xia);
+  ConstraintGradientInX out;
+  out.value = c.value();
+  out.grad_x = c.derivatives().size() == n ? c.derivatives() : Eigen::VectorXd::Zero(n);
+  return out;
+}
+
+ConstraintHessianInX AutoDiffHessianInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                        const Eigen::VectorXd& xi) {
   const int n = static_cast<int>(x.size()), m = static_cast<int>(xi.size());
   VectorX<AutoDiff2> xa(n), xia(m);
   for (int i = 0; i < n; ++i) xa[i] = Variable2(x[i], n, i);
@@ -129,6 +142,14 @@ GradientNormInX EvalGradientNorm(const UncertainConstraint& constraint, const Ei
     out.hess_x = 0.5 * (out.hess_x + out.hess_x.transpose()).eval();
   }
   return out;
+}
+
+ConstraintHessianInX UncertainConstraint::HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const {
+  return AutoDiffHessianInX(*this, x, xi);
+}
+
+ConstraintGradientInX UncertainConstraint::GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const {
+  return AutoDiffGradientInX(*this, x, xi);
 }
 
 }  // namespace drc

@@ -1,23 +1,10 @@
 #pragma once
 
 #include "solvers/common/autodiff.h"
+#include "solvers/constraints/derivative_results.h"
 #include "solvers/constraints/uncertain_constraint.h"
 
 namespace drc {
-
-/// C and its first derivatives at (x, xi).
-struct ConstraintGradients {
-  double value = 0;
-  Eigen::VectorXd grad_x;   ///< dC/dx, length n.
-  Eigen::VectorXd grad_xi;  ///< dC/dxi, length m.
-};
-
-/// C, its gradient and Hessian in x at (x, xi), xi held fixed.
-struct ConstraintHessianInX {
-  double value = 0;
-  Eigen::VectorXd grad_x;  ///< length n.
-  Eigen::MatrixXd hess_x;  ///< n x n, symmetric.
-};
 
 /// r(x) = ||grad_xi C(x, xi)||_2 and its derivatives in x, xi held fixed:
 /// the gradient regularizer of one scenario.
@@ -33,9 +20,26 @@ struct GradientNormInX {
 ConstraintGradients EvalGradients(const UncertainConstraint& constraint,
                                   const Eigen::VectorXd& x, const Eigen::VectorXd& xi);
 
-/// Exact value, gradient and Hessian in x (nested AutoDiff over n inputs).
-ConstraintHessianInX EvalHessianInX(const UncertainConstraint& constraint,
-                                    const Eigen::VectorXd& x, const Eigen::VectorXd& xi);
+/// Exact value, gradient and Hessian in x: the constraint's own
+/// UncertainConstraint::HessianInX (nested AutoDiff unless overridden).
+inline ConstraintHessianInX EvalHessianInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                           const Eigen::VectorXd& xi) {
+  return constraint.HessianInX(x, xi);
+}
+
+/// Exact value and gradient in x only: UncertainConstraint::GradientInX.
+inline ConstraintGradientInX EvalGradientInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                             const Eigen::VectorXd& xi) {
+  return constraint.GradientInX(x, xi);
+}
+
+/// The nested-AutoDiff Hessian in x, whatever the constraint overrides
+/// (the reference that faster overrides are tested against).
+ConstraintHessianInX AutoDiffHessianInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                        const Eigen::VectorXd& xi);
+/// The AutoDiff gradient in x, whatever the constraint overrides.
+ConstraintGradientInX AutoDiffGradientInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                          const Eigen::VectorXd& xi);
 
 /// ||grad_xi C|| with its x-gradient, and with `with_hessian` its x-Hessian
 /// (three nested AutoDiff levels: third derivatives of C). Where the norm is

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "solvers/common/autodiff.h"
+#include "solvers/constraints/derivative_results.h"
 
 namespace drc {
 
@@ -47,6 +48,13 @@ class UncertainConstraint {
                   "UncertainConstraint evaluates on double and drc::AutoDiff{,2,3} only");
     return DoEval(x, xi);
   }
+
+  /// Value, gradient and Hessian in x at (x, xi), xi fixed: what the NLP
+  /// needs per scenario row. Exact; the default runs nested AutoDiff, and
+  /// kinds with a faster exact evaluation override it.
+  virtual ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
+  /// Value and gradient in x at (x, xi), xi fixed; AutoDiff by default.
+  virtual ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
 
   /// This constraint as linear `a.x + g.xi - b`, or nullptr when it is not.
   virtual const LinearConstraint* AsLinear() const { return nullptr; }

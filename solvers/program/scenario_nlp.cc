@@ -249,7 +249,7 @@ bool ScenarioNlp::ObjectiveGradient(const Eigen::VectorXd& w, Eigen::VectorXd* g
   const int n = program_.num_variables();
   *gradient = Eigen::VectorXd::Zero(num_variables_);
   if (program_.objective() != nullptr) {
-    gradient->head(n) = EvalGradients(*program_.objective(), w.head(n), Eigen::VectorXd()).grad_x;
+    gradient->head(n) = EvalGradientInX(*program_.objective(), w.head(n), Eigen::VectorXd()).grad_x;
   } else {
     gradient->head(n) = program_.objective_hessian() * w.head(n) + program_.objective_linear();
   }
@@ -290,7 +290,7 @@ bool ScenarioNlp::JacobianValues(const Eigen::VectorXd& w, double* values) const
       switch (block.function) {
         case RowBlock::Function::kNone: break;
         case RowBlock::Function::kValue: {
-          const Eigen::VectorXd g = EvalGradients(*block.constraint, x, block.points.row(r).transpose()).grad_x;
+          const Eigen::VectorXd g = EvalGradientInX(*block.constraint, x, block.points.row(r).transpose()).grad_x;
           values = std::copy(g.data(), g.data() + g.size(), values);
           break;
         }
