@@ -7,6 +7,7 @@
 
 #include "solvers/common/autodiff.h"
 #include "solvers/common/status.h"
+#include "solvers/constraints/derivative_results.h"
 
 namespace drc {
 
@@ -61,6 +62,19 @@ class CompiledExpression {
   template <typename T>
   T Evaluate(const VectorX<T>& x, const VectorX<T>& xi) const;
 
+  /// Value, gradient and Hessian in x at (x, xi) with xi held fixed, the
+  /// derivatives taken over all x.size() entries. Exists because the NLP asks
+  /// for this per scenario row, and nested AutoDiff allocates per operation:
+  /// this runs one forward second-order pass with no allocation (for stacks
+  /// up to the inline capacity) besides the result. It follows Evaluate's
+  /// conventions (abs, min/max, pow, and constants contributing no
+  /// derivative terms at all), so it matches AutoDiffHessianInX up to
+  /// rounding, and the value exactly. Same size requirements as Evaluate.
+  ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
+  /// Value and gradient in x at (x, xi), xi fixed: the first-order half of
+  /// HessianInX, for the NLP's Jacobian evaluations.
+  ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
+
   /// Largest 1-based x index the formula reads; 0 when it reads none.
   int max_x_index() const { return max_x_index_; }
   /// Largest 1-based xi index the formula reads; 0 when it reads none.
@@ -106,6 +120,15 @@ class CompiledExpression {
   // Runs the program on `stack`, which has room for max_stack_ values.
   template <typename T>
   T Run(const VectorX<T>& x, const VectorX<T>& xi, T* stack) const;
+
+  // Forward propagation of (value, gradient, packed lower Hessian) in x
+  // through the program; kFixedSize > 0 fixes n at compile time so that the
+  // per-instruction loops unroll, 0 reads it from x.size(). Writes n
+  // gradient entries and, with kWithHessian, n(n+1)/2 packed Hessian
+  // entries (row-major lower triangle) and returns the value.
+  template <int kFixedSize, bool kWithHessian>
+  double RunJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
+                 double* packed_hessian) const;
 
   std::vector<Instruction> program_;
   std::vector<double> constants_;

@@ -20,7 +20,9 @@ struct IpoptOptions {
   double time_limit_s = 10;        ///< Wall-clock limit, checked every iteration.
   int print_level = 0;             ///< 0..12; above 0 the log goes to NlpSolution::log, never stdout.
   bool adaptive_barrier = true;    ///< `mu_strategy adaptive` (fewer iterations here).
-  double bound_relax_factor = 1e-8;  ///< Ipopt's default; 0 for exact bounds.
+  /// 0: a robust solution must meet its tightened constraints exactly, not
+  /// Ipopt's default bounds relaxed by 1e-8.
+  double bound_relax_factor = 0;
 
   /// True when every field is in range; otherwise false with `why` naming
   /// the field ("time_limit_s must be positive").
