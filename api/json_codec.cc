@@ -427,8 +427,8 @@ void DecodeConstraintSpec(const Reader& reader, ConstraintSpec* constraint) {
 
 void DecodeGrid(const Reader& reader, GridSpec* grid) {
   if (!reader.StrictObject({"points_per_dim", "margin"})) return;
-  // 0 is meaningful: support points are then the scenarios alone.
-  reader.Field("points_per_dim").ReadInteger(&grid->points_per_dim, kNonNegativeInteger);
+  // A grid needs both ends of each interval; 64^3 caps the support points.
+  reader.Field("points_per_dim").ReadInteger(&grid->points_per_dim, IntegerRange{2, 64});
   reader.Field("margin").ReadNumber(&grid->margin, kNonNegative);
 }
 
@@ -592,7 +592,7 @@ void DecodeSolveResult(const Reader& reader, SolveResponse* response) {
     return;
   }
   reader.Required("status").ReadEnum(
-      &response->status, {"optimal", "infeasible", "iteration_limit", "time_limit", "numerical_error"});
+      &response->status, {"optimal", "infeasible", "iteration_limit", "time_limit", "numerical_error", "cancelled"});
   reader.Required("x").ReadNumbers(&response->x, Length::kAny);
   reader.Required("objective").ReadNumber(&response->objective);
   reader.Required("constraints").ReadArray(&response->constraints, Length::kAny,

@@ -368,6 +368,8 @@ const BadInput kBadInputs[] = {
     {kTightenDecoder, kTighten, "/method",
      R"({"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":2.5}})",
      "/method/grid/points_per_dim", "must be an integer"},
+    {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":0}})",
+     "/method/grid/points_per_dim", "must be between 2 and 64"},
     {kTightenDecoder, kTighten, "/method",
      R"({"name":"kernel","epsilon":0.1,"grid":{"points":3}})", "/method/grid/points",
      "unknown field"},

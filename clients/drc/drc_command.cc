@@ -32,8 +32,12 @@ int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input
     return arguments.empty() ? kExitBadInput : kExitOk;
   }
   const std::string& operation = arguments[0];
-  if (!core::IsJsonOperation(operation) || arguments.size() > 2) {
+  if (!core::IsJsonOperation(operation)) {
     error << "drc: unknown command '" << operation << "'\n" << kUsage;
+    return kExitBadInput;
+  }
+  if (arguments.size() > 2) {
+    error << "drc: too many arguments\n" << kUsage;
     return kExitBadInput;
   }
   std::string text;

@@ -73,6 +73,11 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
   for (size_t i = 0; i < request.points.size(); ++i) {
     StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), &solver_);
     if (!evaluation.ok()) return evaluation.status().WithFieldPrefix("/points/" + std::to_string(i));
+    if (evaluation->kernel_status != SolveStatus::kOptimal) {
+      return Status(StatusCode::kInternal,
+                    std::string("the kernel majorant solve ended ") + SolveStatusName(evaluation->kernel_status),
+                    "/points/" + std::to_string(i));
+    }
     api::TightenPoint point;
     point.x = request.points[i];
     point.scenario_value = evaluation->scenario_value;

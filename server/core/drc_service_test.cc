@@ -820,6 +820,14 @@ TEST(DrcServiceErrors, KernelWithZeroEpsilon) {
       StatusCode::kInvalidArgument, "/constraints/0/method/epsilon");
 }
 
+TEST(DrcServiceErrors, KernelMedianHeuristicOnIdenticalScenarios) {
+  // All pairwise distances are 0: no bandwidth can be chosen.
+  DrcService service;
+  ExpectError(service.Tighten(Tighten(api::ExpressionSpec{"x1 + xi1"}, {{0.5}, {0.5}, {0.5}}, Method("kernel", 0.1),
+                                      {{0}})).status(),
+              StatusCode::kInvalidArgument, "/method/bandwidth");
+}
+
 TEST(DrcServiceErrors, UnknownMethodName) {
   DrcService service;
   ExpectError(service.Tighten(Tighten(kLinear, kLinearScenarios, Method("wasserstein", 0.1), {})).status(),

@@ -35,29 +35,21 @@ double* AppendLowerTriangleValues(const Eigen::MatrixXd& matrix, double* values)
   return values;
 }
 
-// Appends `count` auxiliary variables; returns the index of the first.
-int AddAuxiliary(int count, double lower, double upper, double initial, Eigen::VectorXd* lowers,
-                 Eigen::VectorXd* uppers, Eigen::VectorXd* initials, int* num_variables) {
-  const int first = *num_variables;
-  const Eigen::Index old = lowers->size();
-  lowers->conservativeResize(old + count);
-  uppers->conservativeResize(old + count);
-  initials->conservativeResize(old + count);
-  lowers->tail(count).setConstant(lower);
-  uppers->tail(count).setConstant(upper);
-  initials->tail(count).setConstant(initial);
-  *num_variables += count;
-  return first;
-}
-
 }  // namespace
 
-ScenarioNlp::ScenarioNlp(const ScenarioProgram& program) : program_(program) {
+ScenarioNlp::ScenarioNlp(const ScenarioProgram& program)
+    : program_(program),
+      lower_(program.lower()),
+      upper_(program.upper()),
+      initial_(program.initial_guess()),
+      linear_(program.objective_linear()),
+      constant_(program.objective_constant()) {
   const int n = program.num_variables();
   num_variables_ = n;
   objective_variables_.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) objective_variables_[static_cast<size_t>(i)] = i;
   for (const ProgramConstraint& constraint : program.constraints()) {
+    constraint_starts_.push_back({blocks_.size(), num_variables_});
     if (constraint.robust) {
       AddRobust(constraint);
       continue;
@@ -118,8 +110,7 @@ void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
       for (int l = 0; l < num_scenarios; ++l) {
         start = std::max(start, EvalGradientNorm(c, x0, robust.scenarios().row(l).transpose(), false).norm);
       }
-      const int s = AddAuxiliary(1, 0, kInfinity, robust.method().epsilon * start, &aux_lower_, &aux_upper_,
-                                 &aux_initial_, &num_variables_);
+      const int s = AddAuxiliary(1, 0, kInfinity, robust.method().epsilon * start);
       RowBlock values = value_block(robust.scenarios(), 0);
       values.linear_variables = {s};
       values.linear = Eigen::MatrixXd::Ones(num_scenarios, 1);
@@ -134,11 +125,9 @@ void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
     }
     case RobustMethodKind::kKernel: {
       const KernelBasis& basis = *robust.kernel_basis();
-      const int f0 = AddAuxiliary(1, -kInfinity, kInfinity, robust.ConstraintAtSupport(x0).maxCoeff() + 1e-3,
-                                  &aux_lower_, &aux_upper_, &aux_initial_, &num_variables_);
-      AddAuxiliary(num_scenarios, -kInfinity, kInfinity, 0, &aux_lower_, &aux_upper_, &aux_initial_,
-                   &num_variables_);
-      const int tau = AddAuxiliary(1, 0, kInfinity, 1, &aux_lower_, &aux_upper_, &aux_initial_, &num_variables_);
+      const int f0 = AddAuxiliary(1, -kInfinity, kInfinity, robust.ConstraintAtSupport(x0).maxCoeff() + 1e-3);
+      AddAuxiliary(num_scenarios, -kInfinity, kInfinity, 0);
+      const int tau = AddAuxiliary(1, 0, kInfinity, 1);
       std::vector<int> f0_alpha, alpha_tau;
       for (int l = 0; l <= num_scenarios; ++l) f0_alpha.push_back(f0 + l);
       for (int l = 1; l <= num_scenarios + 1; ++l) alpha_tau.push_back(f0 + l);
@@ -172,11 +161,105 @@ void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
   }
 }
 
+int ScenarioNlp::AddAuxiliary(int count, double lower, double upper, double initial) {
+  if (updating_) {
+    // The same auxiliaries again: structure is fixed, only data may change.
+    const int first = update_next_auxiliary_;
+    update_next_auxiliary_ += count;
+    if (update_next_auxiliary_ > num_variables_) update_failed_ = true;
+    return first;
+  }
+  const int first = num_variables_;
+  const Eigen::Index old = aux_lower_.size();
+  aux_lower_.conservativeResize(old + count);
+  aux_upper_.conservativeResize(old + count);
+  aux_initial_.conservativeResize(old + count);
+  aux_lower_.tail(count).setConstant(lower);
+  aux_upper_.tail(count).setConstant(upper);
+  aux_initial_.tail(count).setConstant(initial);
+  num_variables_ += count;
+  return first;
+}
+
 void ScenarioNlp::AddBlock(RowBlock block) {
+  if (block.linear.rows() == 0) block.linear.resize(block.num_rows(), 0);
+  if (updating_) {
+    if (update_next_block_ >= blocks_.size()) {
+      update_failed_ = true;
+      return;
+    }
+    RowBlock& old = blocks_[update_next_block_++];
+    if (old.function != block.function || old.variables != block.variables ||
+        old.linear_variables != block.linear_variables || old.num_rows() != block.num_rows() ||
+        old.points.cols() != block.points.cols()) {
+      update_failed_ = true;
+      return;
+    }
+    block.first_row = old.first_row;
+    old = std::move(block);
+    return;
+  }
   block.first_row = num_rows_;
   num_rows_ += block.num_rows();
-  if (block.linear.rows() == 0) block.linear.resize(block.num_rows(), 0);
   blocks_.push_back(std::move(block));
+}
+
+Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& constraint) {
+  if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || !constraint.robust) {
+    return Status(StatusCode::kInternal, "no robust constraint " + std::to_string(index) + " to update");
+  }
+  updating_ = true;
+  update_failed_ = false;
+  update_next_block_ = constraint_starts_[static_cast<size_t>(index)].first;
+  update_next_auxiliary_ = constraint_starts_[static_cast<size_t>(index)].second;
+  const std::vector<RowBlock> saved(blocks_.begin() + static_cast<std::ptrdiff_t>(update_next_block_),
+                                    blocks_.begin() + static_cast<std::ptrdiff_t>(
+                                                          index + 1 < static_cast<int>(constraint_starts_.size())
+                                                              ? constraint_starts_[static_cast<size_t>(index) + 1].first
+                                                              : blocks_.size()));
+  AddRobust(constraint);
+  updating_ = false;
+  if (update_failed_) {
+    std::copy(saved.begin(), saved.end(),
+              blocks_.begin() + static_cast<std::ptrdiff_t>(constraint_starts_[static_cast<size_t>(index)].first));
+    return Status(StatusCode::kInternal, "the new constraint data changes the program's structure");
+  }
+  return Status();
+}
+
+Status ScenarioNlp::SetPlainBounds(int index, double lower, double upper) {
+  if (index < 0 || index >= static_cast<int>(constraint_starts_.size())) {
+    return Status(StatusCode::kInternal, "no constraint " + std::to_string(index));
+  }
+  RowBlock& block = blocks_[constraint_starts_[static_cast<size_t>(index)].first];
+  if (block.num_rows() != 1) return Status(StatusCode::kInternal, "not a plain constraint");
+  block.lower[0] = lower;
+  block.upper[0] = upper;
+  return Status();
+}
+
+Status ScenarioNlp::SetVariableBounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  if (lower.size() != lower_.size() || upper.size() != upper_.size() || (lower.array() > upper.array()).any()) {
+    return Status(StatusCode::kInternal, "variable bounds do not fit the program");
+  }
+  lower_ = lower;
+  upper_ = upper;
+  return Status();
+}
+
+Status ScenarioNlp::SetObjectiveLinear(const Eigen::VectorXd& linear, double constant) {
+  if (linear.size() != linear_.size() || program_.objective() != nullptr) {
+    return Status(StatusCode::kInternal, "the objective is not quadratic over these variables");
+  }
+  linear_ = linear;
+  constant_ = constant;
+  return Status();
+}
+
+Status ScenarioNlp::SetInitialGuess(const Eigen::VectorXd& initial) {
+  if (initial.size() != initial_.size()) return Status(StatusCode::kInternal, "initial guess has the wrong size");
+  initial_ = initial;
+  return Status();
 }
 
 void ScenarioNlp::Bounds(Eigen::VectorXd* w_lower, Eigen::VectorXd* w_upper, Eigen::VectorXd* g_lower,
@@ -184,8 +267,8 @@ void ScenarioNlp::Bounds(Eigen::VectorXd* w_lower, Eigen::VectorXd* w_upper, Eig
   const int n = program_.num_variables();
   w_lower->resize(num_variables_);
   w_upper->resize(num_variables_);
-  w_lower->head(n) = program_.lower();
-  w_upper->head(n) = program_.upper();
+  w_lower->head(n) = lower_;
+  w_upper->head(n) = upper_;
   w_lower->tail(num_variables_ - n) = aux_lower_;
   w_upper->tail(num_variables_ - n) = aux_upper_;
   g_lower->resize(num_rows_);
@@ -199,7 +282,7 @@ void ScenarioNlp::Bounds(Eigen::VectorXd* w_lower, Eigen::VectorXd* w_upper, Eig
 Eigen::VectorXd ScenarioNlp::InitialGuess() const {
   const int n = program_.num_variables();
   Eigen::VectorXd w(num_variables_);
-  w.head(n) = program_.initial_guess().cwiseMax(program_.lower()).cwiseMin(program_.upper());
+  w.head(n) = initial_.cwiseMax(lower_).cwiseMin(upper_);
   w.tail(num_variables_ - n) = aux_initial_.head(num_variables_ - n);
   return w;
 }
@@ -239,8 +322,7 @@ bool ScenarioNlp::Objective(const Eigen::VectorXd& w, double* value) const {
     *value = program_.objective()->Eval(w.head(n), Eigen::VectorXd());
   } else {
     const auto x = w.head(n);
-    *value = 0.5 * x.dot(program_.objective_hessian() * x) + program_.objective_linear().dot(x) +
-             program_.objective_constant();
+    *value = 0.5 * x.dot(program_.objective_hessian() * x) + linear_.dot(x) + constant_;
   }
   return std::isfinite(*value);
 }
@@ -251,7 +333,7 @@ bool ScenarioNlp::ObjectiveGradient(const Eigen::VectorXd& w, Eigen::VectorXd* g
   if (program_.objective() != nullptr) {
     gradient->head(n) = EvalGradientInX(*program_.objective(), w.head(n), Eigen::VectorXd()).grad_x;
   } else {
-    gradient->head(n) = program_.objective_hessian() * w.head(n) + program_.objective_linear();
+    gradient->head(n) = program_.objective_hessian() * w.head(n) + linear_;
   }
   return true;
 }

@@ -1,9 +1,11 @@
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
 
+#include "solvers/common/status.h"
 #include "solvers/nlp/nonlinear_program.h"
 #include "solvers/program/scenario_program.h"
 
@@ -54,12 +56,39 @@ class ScenarioNlp final : public NonlinearProgram {
 
   const std::vector<RowBlock>& blocks() const { return blocks_; }
 
+  // Parameters a repeated solve (an MPC step) changes without changing the
+  // structure, so that one Ipopt setup and warm start serve every solve.
+  // Failures are kInternal: they are the caller's programming errors.
+
+  /// Replaces program constraint `index` (robust) by `constraint`, which must
+  /// produce the same rows and auxiliaries (same method, scenario and
+  /// support counts, variables). `constraint.robust` must outlive this.
+  Status UpdateRobustConstraint(int index, const ProgramConstraint& constraint);
+  /// Sets the bounds of plain constraint `index` (one row; linear rows keep
+  /// their coefficients, so this moves the right-hand side).
+  Status SetPlainBounds(int index, double lower, double upper);
+  /// Bounds of the n decision variables.
+  Status SetVariableBounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
+  /// c and the constant of a quadratic objective (H stays).
+  Status SetObjectiveLinear(const Eigen::VectorXd& linear, double constant);
+  /// Starting point of the n decision variables for a cold start.
+  Status SetInitialGuess(const Eigen::VectorXd& initial);
+
  private:
   void AddBlock(RowBlock block);
   void AddRobust(const ProgramConstraint& constraint);
+  int AddAuxiliary(int count, double lower, double upper, double initial);
 
   const ScenarioProgram& program_;
+  Eigen::VectorXd lower_, upper_, initial_, linear_;
+  double constant_ = 0;
   std::vector<RowBlock> blocks_;
+  // Per program constraint: its first block and first auxiliary variable.
+  std::vector<std::pair<size_t, int>> constraint_starts_;
+  bool updating_ = false;
+  bool update_failed_ = false;
+  size_t update_next_block_ = 0;
+  int update_next_auxiliary_ = 0;
   std::vector<int> objective_variables_;  // all of x, for an expression objective
   Eigen::VectorXd aux_lower_, aux_upper_, aux_initial_;
   int num_variables_ = 0;

@@ -133,8 +133,7 @@ StatusOr<KernelBasis> KernelBasis::Create(const Eigen::MatrixXd& scenarios, cons
     StatusOr<double> median = MedianHeuristicBandwidth(scenarios);
     if (!median.ok()) {
       return Status::Invalid("/method/bandwidth",
-                             "cannot be chosen by the median heuristic (" + median.status().message() +
-                                 "); give it explicitly");
+                             "cannot be chosen by the median heuristic: " + median.status().message());
     }
     basis.bandwidth = *median;
   }
@@ -189,17 +188,30 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   if (constraint_at_support.size() != basis.support_points.rows()) {
     return Status(StatusCode::kInternal, "constraint values do not match the support points");
   }
-  const KernelMajorantProgram program(basis, constraint_at_support);
+  // The problem is equivariant: c -> (c - shift) / scale maps the optimum
+  // (f0, alpha, t, tau) to ((f0 - shift) / scale, alpha / scale, ...). Solving
+  // the normalized values (max 0, range 1) keeps Ipopt's start and scaling
+  // the same whatever the constraint's offset; unnormalized offsets made the
+  // restoration phase fail.
+  const double shift = constraint_at_support.maxCoeff();
+  const double range = constraint_at_support.maxCoeff() - constraint_at_support.minCoeff();
+  const double scale = range > 1e-12 ? range : 1.0;
+  const Eigen::VectorXd normalized = (constraint_at_support.array() - shift) / scale;
+  const KernelMajorantProgram program(basis, normalized);
   IpoptOptions options;
   options.tolerance = 1e-10;
-  options.bound_relax_factor = 0;
   NlpSolution nlp;
   DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
+  if (nlp.status != SolveStatus::kOptimal) {
+    // A second chance with the monotone barrier, which is slower but steadier.
+    options.adaptive_barrier = false;
+    DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
+  }
   const int n = static_cast<int>(basis.scenarios.rows()), s = static_cast<int>(basis.support_points.rows());
   solution->status = nlp.status;
   solution->iterations = nlp.iterations;
-  solution->f0 = nlp.w[0];
-  solution->alpha = nlp.w.segment(1, n);
+  solution->f0 = nlp.w[0] * scale + shift;
+  solution->alpha = nlp.w.segment(1, n) * scale;
   solution->rkhs_norm = std::sqrt(std::max(0.0, solution->alpha.dot(basis.gram * solution->alpha)));
   // Evaluate the value from (f0, alpha) rather than (t, tau), which can sit
   // slightly above their tight values at the solver's tolerance.

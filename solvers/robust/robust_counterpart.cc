@@ -40,6 +40,10 @@ StatusOr<RobustCounterpart> RobustCounterpart::Create(std::shared_ptr<const Unce
   if (const LinearConstraint* linear = counterpart.constraint_->AsLinear()) {
     StatusOr<RobustEvaluation> at_zero = counterpart.Evaluate(Eigen::VectorXd::Zero(linear->num_decision()));
     if (!at_zero.ok()) return at_zero.status();
+    if (at_zero->kernel_status != SolveStatus::kOptimal) {
+      return Status(StatusCode::kInternal, std::string("the kernel majorant of the linear closed form ended ") +
+                                               SolveStatusName(at_zero->kernel_status));
+    }
     counterpart.linear_closed_form_ = LinearTighteningResult{linear->a(), -at_zero->robust_value};
   }
   return counterpart;
