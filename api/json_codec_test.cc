@@ -451,7 +451,7 @@ const BadInput kBadInputs[] = {
      "has 2 entries but row 0 has 1"},
     // responses
     {kSolveResponseDecoder, kSolveResponse, "/status", R"("done")", "/status",
-     "must be one of optimal, infeasible, iteration_limit, time_limit, numerical_error"},
+     "must be one of optimal, infeasible, iteration_limit, time_limit, numerical_error, cancelled"},
     {kSolveResponseDecoder, kSolveResponse, "/constraints/0/satisfied", kRemove,
      "/constraints/0/satisfied", "is required"},
     {kSolveResponseDecoder, kSolveResponse, "/constraints/0/slak", "1", "/constraints/0/slak",
