@@ -1,0 +1,288 @@
+#include "solvers/mpc/tube_controller.h"
+
+#include <cmath>
+#include <limits>
+
+#include "solvers/constraints/linear_constraint.h"
+#include "solvers/robust/robust_counterpart.h"
+
+namespace drc {
+namespace {
+
+constexpr int kMaxHorizon = 200;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+std::string Field(const char* prefix, size_t index, const char* suffix = "") {
+  return std::string(prefix) + std::to_string(index) + suffix;
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<TubeController>> TubeController::Create(TubeControllerSpec spec,
+                                                                 ErrorScenarios scenarios) {
+  DRC_RETURN_IF_ERROR(ValidateLtiSystem(spec.system));
+  const int n = static_cast<int>(spec.system.A.rows()), m = static_cast<int>(spec.system.B.cols());
+  DRC_RETURN_IF_ERROR(ValidateCost(spec.cost, n, m));
+  if (spec.horizon < 1 || spec.horizon > kMaxHorizon) {
+    return Status::Invalid("/horizon", "must be between 1 and " + std::to_string(kMaxHorizon));
+  }
+  for (size_t c = 0; c < spec.constraints.size(); ++c) {
+    const StateConstraint& state_constraint = spec.constraints[c];
+    if (state_constraint.constraint == nullptr) return Status(StatusCode::kInternal, "no constraint");
+    if (state_constraint.constraint->num_decision() != n || state_constraint.constraint->num_uncertain() != n) {
+      return Status::Invalid(Field("/constraints/", c, "/constraint"),
+                             "must be over the " + std::to_string(n) + " states and their errors");
+    }
+    DRC_RETURN_IF_ERROR(state_constraint.method.Validate(n).WithFieldPrefix(Field("/constraints/", c, "/method")));
+  }
+  if (spec.input_lower.size() == 0) spec.input_lower = Eigen::VectorXd::Constant(m, -kInfinity);
+  if (spec.input_upper.size() == 0) spec.input_upper = Eigen::VectorXd::Constant(m, kInfinity);
+  if (spec.input_lower.size() != m) return Status::Invalid("/input_bounds/lower", "must have one entry per input");
+  if (spec.input_upper.size() != m) return Status::Invalid("/input_bounds/upper", "must have one entry per input");
+  for (int i = 0; i < m; ++i) {
+    if (std::isnan(spec.input_lower[i]) || std::isnan(spec.input_upper[i]) ||
+        spec.input_lower[i] > spec.input_upper[i]) {
+      return Status::Invalid("/input_bounds/upper/" + std::to_string(i), "must be at least the lower bound");
+    }
+  }
+  if (spec.initial_state.size() != n || !spec.initial_state.allFinite()) {
+    return Status::Invalid("/initial_state", "must be " + std::to_string(n) + " finite numbers");
+  }
+  if (scenarios.count() < 1 || scenarios.dimension() != n) {
+    return Status::Invalid("/scenarios", "the error scenarios must have the state dimension " + std::to_string(n));
+  }
+  std::string why;
+  if (!spec.options.IsValid(&why)) return Status::Invalid("/options", why);
+
+  StatusOr<DareSolution> gains = SolveDare(spec.system, spec.cost);
+  if (!gains.ok()) return gains.status();
+  std::unique_ptr<TubeController> controller(new TubeController());
+  controller->spec_ = std::move(spec);
+  controller->scenarios_ = std::move(scenarios);
+  controller->gains_ = std::move(*gains);
+  controller->num_states_ = n;
+  controller->num_inputs_ = m;
+  controller->state_.nominal = controller->spec_.initial_state;
+  DRC_RETURN_IF_ERROR(controller->Build());
+  return controller;
+}
+
+int TubeController::ScenarioTime(int stage) const {
+  if (spec_.stationary) return scenarios_.steps();
+  return std::min(state_.step + stage, scenarios_.steps());
+}
+
+StatusOr<const std::vector<ProgramConstraint>*> TubeController::ConstraintsAt(int t, int stage) {
+  auto found = counterparts_.find({t, stage});
+  if (found != counterparts_.end()) return &found->second;
+  std::vector<int> variables;
+  for (int r = 0; r < num_states_; ++r) variables.push_back(ZIndex(stage) + r);
+  std::vector<ProgramConstraint> built;
+  for (size_t c = 0; c < spec_.constraints.size(); ++c) {
+    StatusOr<RobustCounterpart> counterpart = RobustCounterpart::Create(
+        spec_.constraints[c].constraint, scenarios_.At(t), spec_.constraints[c].method);
+    if (!counterpart.ok()) return counterpart.status().WithFieldPrefix(Field("/constraints/", c));
+    ProgramConstraint constraint;
+    constraint.robust = std::move(*counterpart);
+    constraint.variables = variables;
+    built.push_back(std::move(constraint));
+  }
+  return &counterparts_.emplace(std::make_pair(t, stage), std::move(built)).first->second;
+}
+
+void TubeController::InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
+  // u = K e + v within [lower, upper] for every scenario e^j(t).
+  const Eigen::MatrixXd feedback = scenarios_.At(t) * gains_.K.transpose();  // N_s x m
+  *lower = spec_.input_lower - feedback.colwise().minCoeff().transpose();
+  *upper = spec_.input_upper - feedback.colwise().maxCoeff().transpose();
+}
+
+Status TubeController::Build() {
+  const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
+  const int num_variables = horizon * (m + n);
+  program_ = std::make_unique<ScenarioProgram>(num_variables);
+
+  // 0.5 w'Hw with H = 2 blockdiag(R.., Q.., P); the linear part follows e0.
+  Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(num_variables, num_variables);
+  for (int i = 0; i < horizon; ++i) hessian.block(VIndex(i), VIndex(i), m, m) = 2 * spec_.cost.R;
+  for (int i = 1; i <= horizon; ++i) {
+    hessian.block(ZIndex(i), ZIndex(i), n, n) = 2 * (i < horizon ? spec_.cost.Q : gains_.P);
+  }
+  DRC_RETURN_IF_ERROR(program_->SetQuadraticObjective(hessian, Eigen::VectorXd::Zero(num_variables), 0));
+
+  // z_{i+1} - A z_i - B v_i = 0; for i = 0 the right-hand side A z(k) is
+  // set at each step.
+  first_dynamics_index_ = 0;
+  for (int i = 0; i < horizon; ++i) {
+    for (int r = 0; r < n; ++r) {
+      std::vector<int> variables = {ZIndex(i + 1) + r};
+      std::vector<double> coefficients = {1};
+      for (int c = 0; c < m; ++c) {
+        variables.push_back(VIndex(i) + c);
+        coefficients.push_back(-spec_.system.B(r, c));
+      }
+      if (i > 0) {
+        for (int c = 0; c < n; ++c) {
+          variables.push_back(ZIndex(i) + c);
+          coefficients.push_back(-spec_.system.A(r, c));
+        }
+      }
+      auto row = LinearConstraint::CreatePlain(
+          Eigen::Map<Eigen::VectorXd>(coefficients.data(), static_cast<Eigen::Index>(coefficients.size())), 0);
+      if (!row.ok()) return row.status();
+      DRC_RETURN_IF_ERROR(program_->AddPlainConstraint(std::move(*row), variables, /*equality=*/true));
+    }
+  }
+  robust_indices_.clear();
+  for (int i = 1; i <= horizon; ++i) {
+    StatusOr<const std::vector<ProgramConstraint>*> constraints = ConstraintsAt(ScenarioTime(i), i);
+    if (!constraints.ok()) return constraints.status();
+    for (const ProgramConstraint& constraint : **constraints) {
+      robust_indices_.push_back(static_cast<int>(program_->constraints().size()));
+      DRC_RETURN_IF_ERROR(program_->AddRobustConstraint(*constraint.robust, constraint.variables));
+    }
+  }
+  nlp_ = std::make_unique<ScenarioNlp>(*program_);
+  return Status();
+}
+
+Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
+  const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
+  const Eigen::MatrixXd& phi = gains_.closed_loop;
+  const Eigen::MatrixXd& q = spec_.cost.Q;
+  const Eigen::MatrixXd& r = spec_.cost.R;
+  // Expected state xbar_i = z_i + Phi^i e0, input ubar_i = v_i + K Phi^i e0.
+  Eigen::VectorXd linear = Eigen::VectorXd::Zero(horizon * (m + n));
+  const Eigen::VectorXd x = state_.nominal + e0;
+  double constant = x.dot(q * x);
+  Eigen::VectorXd drift = e0;  // Phi^i e0
+  Eigen::VectorXd lower(horizon * (m + n)), upper(horizon * (m + n));
+  lower.setConstant(-kInfinity);
+  upper.setConstant(kInfinity);
+  for (int i = 0; i <= horizon; ++i) {
+    if (i < horizon) {
+      const Eigen::VectorXd feedback = gains_.K * drift;
+      linear.segment(VIndex(i), m) = 2 * r * feedback;
+      constant += feedback.dot(r * feedback);
+      Eigen::VectorXd input_lower, input_upper;
+      InputBoundsAt(ScenarioTime(i), &input_lower, &input_upper);
+      if ((input_lower.array() > input_upper.array()).any()) {
+        return Status::Invalid("/input_bounds", "the input bounds are narrower than the tube's feedback K e at step " +
+                                                    std::to_string(ScenarioTime(i)));
+      }
+      lower.segment(VIndex(i), m) = input_lower;
+      upper.segment(VIndex(i), m) = input_upper;
+    }
+    if (i >= 1) {
+      const Eigen::MatrixXd& weight = i < horizon ? q : gains_.P;
+      linear.segment(ZIndex(i), n) = 2 * weight * drift;
+      constant += drift.dot(weight * drift);
+    }
+    drift = phi * drift;
+  }
+  DRC_RETURN_IF_ERROR(nlp_->SetObjectiveLinear(linear, constant));
+  DRC_RETURN_IF_ERROR(nlp_->SetVariableBounds(lower, upper));
+  const Eigen::VectorXd start = spec_.system.A * state_.nominal;
+  for (int row = 0; row < n; ++row) {
+    DRC_RETURN_IF_ERROR(nlp_->SetPlainBounds(first_dynamics_index_ + row, start[row], start[row]));
+  }
+  if (!spec_.stationary) {
+    const int per_stage = static_cast<int>(spec_.constraints.size());
+    for (int i = 1; i <= horizon; ++i) {
+      StatusOr<const std::vector<ProgramConstraint>*> constraints = ConstraintsAt(ScenarioTime(i), i);
+      if (!constraints.ok()) return constraints.status();
+      for (int c = 0; c < per_stage; ++c) {
+        DRC_RETURN_IF_ERROR(nlp_->UpdateRobustConstraint(robust_indices_[static_cast<size_t>((i - 1) * per_stage + c)],
+                                                         (**constraints)[static_cast<size_t>(c)]));
+      }
+    }
+  }
+  // A cold start rolls the nominal forward with v = 0.
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(horizon * (m + n));
+  Eigen::VectorXd z = state_.nominal;
+  for (int i = 1; i <= horizon; ++i) {
+    z = spec_.system.A * z;
+    initial.segment(ZIndex(i), n) = z;
+  }
+  return nlp_->SetInitialGuess(initial);
+}
+
+StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
+  const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
+  if (x.size() != n) return Status::Invalid("/x", "must have " + std::to_string(n) + " entries");
+  if (!x.allFinite()) return Status::Invalid("/x", "must be finite");
+  const Eigen::VectorXd e0 = x - state_.nominal;
+  DRC_RETURN_IF_ERROR(UpdateParameters(e0));
+
+  NlpWarmStart warm;
+  if (state_.has_plan) {
+    // The previous plan shifted by one stage; auxiliaries and multipliers
+    // as they were.
+    warm = state_.plan;
+    const Eigen::VectorXd& old = state_.plan.w;
+    for (int i = 0; i + 1 < horizon; ++i) warm.w.segment(VIndex(i), m) = old.segment(VIndex(i + 1), m);
+    for (int i = 1; i < horizon; ++i) warm.w.segment(ZIndex(i), n) = old.segment(ZIndex(i + 1), n);
+    warm.w.segment(ZIndex(horizon), n) = spec_.system.A * old.segment(ZIndex(horizon), n) +
+                                         spec_.system.B * old.segment(VIndex(horizon - 1), m);
+  }
+  NlpSolution solution;
+  DRC_RETURN_IF_ERROR(solver_.Solve(*nlp_, spec_.options, state_.has_plan ? &warm : nullptr, &solution));
+
+  ControlStep step;
+  step.step = state_.step;
+  step.status = solution.status;
+  step.iterations = solution.iterations;
+  step.solve_time_ms = solution.solve_time_ms;
+  step.objective = solution.objective;
+  step.nominal_state = state_.nominal;
+  step.predicted_nominal.resize(horizon + 1, n);
+  step.predicted_nominal.row(0) = state_.nominal.transpose();
+  Eigen::VectorXd next_nominal;
+  if (solution.status == SolveStatus::kOptimal) {
+    step.v = solution.w.segment(VIndex(0), m);
+    for (int i = 1; i <= horizon; ++i) step.predicted_nominal.row(i) = solution.w.segment(ZIndex(i), n).transpose();
+    next_nominal = solution.w.segment(ZIndex(1), n);
+    state_.has_plan = true;
+    state_.plan = solution.AsWarmStart();
+  } else {
+    step.fallback = true;
+    Eigen::VectorXd lower, upper;
+    InputBoundsAt(ScenarioTime(0), &lower, &upper);
+    step.v = state_.has_plan ? Eigen::VectorXd(state_.plan.w.segment(VIndex(1 < horizon ? 1 : 0), m))
+                             : Eigen::VectorXd::Zero(m);
+    step.v = step.v.cwiseMax(lower).cwiseMin(upper);
+    next_nominal = spec_.system.A * state_.nominal + spec_.system.B * step.v;
+    Eigen::VectorXd z = state_.nominal;
+    for (int i = 1; i <= horizon; ++i) {
+      z = spec_.system.A * z + spec_.system.B * (i == 1 ? step.v : Eigen::VectorXd::Zero(m));
+      step.predicted_nominal.row(i) = z.transpose();
+    }
+    state_.has_plan = false;
+  }
+  step.u = gains_.K * e0 + step.v;
+  state_.nominal = next_nominal;
+  ++state_.step;
+  return step;
+}
+
+Status TubeController::Reset(const Eigen::VectorXd& x0) {
+  if (x0.size() != num_states_ || !x0.allFinite()) {
+    return Status::Invalid("/initial_state", "must be " + std::to_string(num_states_) + " finite numbers");
+  }
+  state_ = TubeControllerState{};
+  state_.nominal = x0;
+  return Status();
+}
+
+Status TubeController::RestoreState(TubeControllerState state) {
+  if (state.nominal.size() != num_states_ || state.step < 0) {
+    return Status::Invalid("/state", "does not belong to this controller");
+  }
+  if (state.has_plan && state.plan.w.size() != nlp_->num_variables()) {
+    return Status::Invalid("/state/plan", "does not match this controller's program");
+  }
+  state_ = std::move(state);
+  return Status();
+}
+
+}  // namespace drc

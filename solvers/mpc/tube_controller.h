@@ -1,0 +1,128 @@
+#pragma once
+
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "solvers/common/status.h"
+#include "solvers/constraints/uncertain_constraint.h"
+#include "solvers/mpc/dare.h"
+#include "solvers/mpc/error_scenarios.h"
+#include "solvers/mpc/lti_system.h"
+#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/program/scenario_nlp.h"
+#include "solvers/program/scenario_program.h"
+#include "solvers/robust/robust_method.h"
+
+namespace drc {
+
+/// One state constraint C(x, e) <= 0 of the plant (x and e both of the state
+/// dimension n), robustified over the error scenarios by `method`.
+struct StateConstraint {
+  std::shared_ptr<const UncertainConstraint> constraint;
+  RobustMethod method;
+};
+
+/// Everything that defines a tube MPC controller, except its scenarios.
+struct TubeControllerSpec {
+  LtiSystem system;
+  QuadraticCost cost;
+  int horizon = 10;                         ///< N >= 1
+  std::vector<StateConstraint> constraints;  ///< applied to z_1..z_N
+  Eigen::VectorXd input_lower;              ///< length m, or empty (unbounded)
+  Eigen::VectorXd input_upper;
+  /// Tighten every stage with the last stored step's scenarios instead of
+  /// those of time k + i.
+  bool stationary = false;
+  Eigen::VectorXd initial_state;  ///< x(0) = z(0), length n
+  IpoptOptions options;
+};
+
+/// The answer of one control step.
+struct ControlStep {
+  int step = 0;                          ///< k
+  Eigen::VectorXd u;                     ///< applied input K (x - z) + v_0
+  Eigen::VectorXd v;                     ///< v_0
+  Eigen::VectorXd nominal_state;         ///< z(k)
+  Eigen::MatrixXd predicted_nominal;     ///< (N + 1) x n: z_0 = z(k), ..., z_N
+  SolveStatus status = SolveStatus::kOptimal;
+  /// True when the solve failed and u came from the shifted previous plan
+  /// (v_0 = previous v_1, or 0 clipped to the tightened bounds on the first
+  /// step) with the tube feedback; z(k+1) = A z(k) + B v_0 keeps the nominal
+  /// consistent with the input actually applied.
+  bool fallback = false;
+  int iterations = 0;
+  double solve_time_ms = 0;
+  /// The MPC cost of the plan on the expected states (incl. x(k)'Q x(k)).
+  double objective = 0;
+};
+
+/// The state of a controller that changes with each step (what a daemon
+/// persists to resume it exactly).
+struct TubeControllerState {
+  int step = 0;                 ///< k
+  Eigen::VectorXd nominal;      ///< z(k)
+  bool has_plan = false;        ///< a previous solution exists
+  NlpWarmStart plan;            ///< the previous solution (shifted at the next step)
+};
+
+/// Tube-based stochastic MPC with indirect feedback (Hewing et al.; SPEC
+/// section 2): LQR gain K and terminal weight P from the DARE, time-varying
+/// tightening of the state constraints over the error scenarios, input bounds
+/// tightened with the scenarios of K e, cost on the expected state. The NLP
+/// is built once; each step updates its parameters and warm-starts Ipopt
+/// from the shifted previous plan. Not thread-safe; one step at a time.
+class TubeController {
+ public:
+  /// Validates the spec, solves the DARE, precomputes the robust
+  /// counterparts and builds the NLP. `scenarios` must have dimension n.
+  /// Fails with the field of the bad input ("/system/A", "/horizon", ...).
+  static StatusOr<std::unique_ptr<TubeController>> Create(TubeControllerSpec spec, ErrorScenarios scenarios);
+
+  /// One control step at measurement `x` (length n). A failed solve is a
+  /// status in the answer with the documented fallback, never an error;
+  /// errors are for bad input (wrong length, non-finite).
+  StatusOr<ControlStep> Step(const Eigen::VectorXd& x);
+  /// Starts again from x0: z(0) = x0, k = 0; the scenarios stay.
+  Status Reset(const Eigen::VectorXd& x0);
+
+  const DareSolution& gains() const { return gains_; }
+  const ErrorScenarios& scenarios() const { return scenarios_; }
+  const TubeControllerSpec& spec() const { return spec_; }
+  /// The current step state (for persistence).
+  const TubeControllerState& state() const { return state_; }
+  /// Restores a state saved from a controller of the same spec and scenarios.
+  Status RestoreState(TubeControllerState state);
+
+ private:
+  TubeController() = default;
+  Status Build();
+  /// The counterparts (one per state constraint) for time t, built once.
+  StatusOr<const std::vector<ProgramConstraint>*> ConstraintsAt(int t, int stage);
+  /// Input bounds of v at time t: the bounds minus the extremes of K e^j(t).
+  void InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
+  int ScenarioTime(int stage) const;
+  Status UpdateParameters(const Eigen::VectorXd& e0);
+
+  int VIndex(int stage) const { return stage * num_inputs_; }
+  int ZIndex(int stage) const { return spec_.horizon * num_inputs_ + (stage - 1) * num_states_; }
+
+  TubeControllerSpec spec_;
+  ErrorScenarios scenarios_;
+  DareSolution gains_;
+  int num_states_ = 0;
+  int num_inputs_ = 0;
+  std::unique_ptr<ScenarioProgram> program_;
+  std::unique_ptr<ScenarioNlp> nlp_;
+  IpoptSolver solver_;
+  // Counterparts by (time, stage): kept alive because the NLP's rows point
+  // into them. Stage is part of the key since variables differ per stage.
+  std::map<std::pair<int, int>, std::vector<ProgramConstraint>> counterparts_;
+  std::vector<int> robust_indices_;  // program constraint index of (stage, constraint)
+  int first_dynamics_index_ = 0;     // program constraint index of the first dynamics row
+  TubeControllerState state_;
+};
+
+}  // namespace drc

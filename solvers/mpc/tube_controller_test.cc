@@ -1,0 +1,137 @@
+#include "solvers/mpc/tube_controller.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "solvers/constraints/expression_constraint.h"
+
+namespace drc {
+namespace {
+
+// The shared P-exp scenarios, read without a JSON library: the numbers of
+// the "scenarios" array in order.
+Eigen::MatrixXd SharedScenarios() {
+  std::ifstream file(std::string(DRC_SHARED_DIR) + "/bench/p-exp-scenarios.json");
+  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const size_t begin = text.find("\"scenarios\"");
+  const size_t end = text.find("\"P_dare\"");
+  std::vector<double> numbers;
+  for (size_t i = begin; i < end;) {
+    if (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '-') {
+      size_t used = 0;
+      numbers.push_back(std::stod(text.substr(i), &used));
+      i += used;
+    } else {
+      ++i;
+    }
+  }
+  Eigen::MatrixXd scenarios(static_cast<Eigen::Index>(numbers.size() / 2), 2);
+  for (Eigen::Index j = 0; j < scenarios.rows(); ++j) scenarios.row(j) << numbers[2 * j], numbers[2 * j + 1];
+  return scenarios;
+}
+
+TubeControllerSpec DoubleIntegrator(RobustMethod method) {
+  TubeControllerSpec spec;
+  spec.system.A = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
+  spec.system.B = Eigen::Vector2d(0.5, 1);
+  spec.cost.Q = Eigen::Matrix2d::Identity();
+  spec.cost.R = Eigen::MatrixXd::Identity(1, 1);
+  spec.horizon = 10;
+  auto constraint = ExpressionConstraint::Create("-5 + exp(0.1*(x1 + xi1)) - x2 - xi2", 2, 2);
+  EXPECT_TRUE(constraint.ok());
+  spec.constraints.push_back({std::move(*constraint), method});
+  spec.initial_state = Eigen::Vector2d(10, 0);
+  spec.options.tolerance = 1e-10;
+  return spec;
+}
+
+TEST(TubeController, FirstStepIsPExp) {
+  // Stationary scenarios, e0 = 0 and no input bounds: step 0 is P-exp
+  // without its |v| <= 10, which is inactive at P-exp's optimum.
+  auto scenarios = ErrorScenarios::FromSamples(SharedScenarios());
+  ASSERT_TRUE(scenarios.ok());
+  TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+  spec.stationary = true;
+  auto controller = TubeController::Create(spec, *scenarios);
+  ASSERT_TRUE(controller.ok()) << controller.status().ToString();
+  auto step = (*controller)->Step(Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(step.ok()) << step.status().ToString();
+  ASSERT_EQ(step->status, SolveStatus::kOptimal);
+  EXPECT_LT(step->v.cwiseAbs().maxCoeff(), 10);
+  EXPECT_NEAR(step->objective, 276.558784802708, 1e-6);
+  // The DARE's P of SPEC section 5.
+  EXPECT_NEAR((*controller)->gains().P(0, 1), 1.118033988749895, 1e-9);
+  // u = K (x - z) + v_0 with x = z.
+  EXPECT_NEAR(step->u[0], step->v[0], 1e-12);
+  EXPECT_EQ(step->predicted_nominal.rows(), 11);
+}
+
+TEST(TubeController, WarmStartedStepEqualsColdSolve) {
+  RobustMethod method;
+  method.kind = RobustMethodKind::kGradient;
+  method.epsilon = 0.1;
+  const TubeControllerSpec spec = DoubleIntegrator(method);
+  auto gains = SolveDare(spec.system, spec.cost);
+  ASSERT_TRUE(gains.ok());
+  auto scenarios = ErrorScenarios::Sample(gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
+                                          ErrorScenarioOptions{20, 30, 7});
+  ASSERT_TRUE(scenarios.ok());
+  auto warm = TubeController::Create(spec, *scenarios);
+  auto cold = TubeController::Create(spec, *scenarios);
+  ASSERT_TRUE(warm.ok() && cold.ok());
+  const Eigen::Vector2d x0(10, 0), x1(9.2, -1.1), x2(7.9, -1.5);
+  ASSERT_TRUE((*warm)->Step(x0).ok());
+  ASSERT_TRUE((*warm)->Step(x1).ok());
+  auto warm_step = (*warm)->Step(x2);
+  ASSERT_TRUE(warm_step.ok());
+  // The cold controller jumps to the same state without a plan to start from.
+  ASSERT_TRUE((*cold)->Step(x0).ok());
+  ASSERT_TRUE((*cold)->Step(x1).ok());
+  TubeControllerState state = (*cold)->state();
+  state.has_plan = false;
+  ASSERT_TRUE((*cold)->RestoreState(state).ok());
+  auto cold_step = (*cold)->Step(x2);
+  ASSERT_TRUE(cold_step.ok());
+  EXPECT_EQ(warm_step->status, SolveStatus::kOptimal);
+  EXPECT_EQ(cold_step->status, SolveStatus::kOptimal);
+  EXPECT_NEAR(warm_step->u[0], cold_step->u[0], 1e-6);
+  EXPECT_NEAR((warm_step->predicted_nominal - cold_step->predicted_nominal).cwiseAbs().maxCoeff(), 0, 1e-5);
+}
+
+TEST(TubeController, InfeasibleStepFallsBackWithoutThrowing) {
+  // A constraint no nominal state can meet: x2 <= -100 and x2 >= 100.
+  TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+  auto impossible = ExpressionConstraint::Create("abs(x2 + xi2) + 100", 2, 2);
+  ASSERT_TRUE(impossible.ok());
+  spec.constraints.push_back({std::move(*impossible), RobustMethod{}});
+  spec.stationary = true;
+  spec.options.time_limit_s = 1;
+  auto controller = TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios()));
+  ASSERT_TRUE(controller.ok());
+  auto step = (*controller)->Step(Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(step.ok());
+  EXPECT_NE(step->status, SolveStatus::kOptimal);
+  EXPECT_TRUE(step->fallback);
+  EXPECT_TRUE(step->u.allFinite());
+  EXPECT_EQ((*controller)->state().step, 1);
+}
+
+TEST(TubeController, RejectsBadInput) {
+  TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+  spec.horizon = 0;
+  EXPECT_EQ(TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios())).status().field(),
+            "/horizon");
+  spec = DoubleIntegrator(RobustMethod{});
+  spec.system.A = Eigen::Matrix2d::Identity() * 2;
+  spec.system.B = Eigen::Vector2d(0, 0);
+  EXPECT_FALSE(TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios())).ok());
+  spec = DoubleIntegrator(RobustMethod{});
+  auto controller = TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios()));
+  ASSERT_TRUE(controller.ok());
+  EXPECT_EQ((*controller)->Step(Eigen::Vector3d(1, 2, 3)).status().field(), "/x");
+  EXPECT_EQ((*controller)->Step(Eigen::Vector2d(NAN, 0)).status().field(), "/x");
+}
+
+}  // namespace
+}  // namespace drc
