@@ -26,4 +26,13 @@ StatusOr<std::unique_ptr<ExpressionConstraint>> ExpressionConstraint::Create(std
       new ExpressionConstraint(std::move(text), std::move(compiled).value(), num_decision, num_uncertain));
 }
 
+ConstraintHessianInX ExpressionConstraint::HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const {
+  return compiled_.HessianInX(x, xi);
+}
+
+ConstraintGradientInX ExpressionConstraint::GradientInX(const Eigen::VectorXd& x,
+                                                        const Eigen::VectorXd& xi) const {
+  return compiled_.GradientInX(x, xi);
+}
+
 }  // namespace drc

@@ -26,6 +26,13 @@ class ExpressionConstraint final : public UncertainConstraintImpl<ExpressionCons
   /// Always kExpression: lets serializers echo the text instead of numbers.
   ConstraintKind kind() const override { return ConstraintKind::kExpression; }
 
+  /// Value, gradient and Hessian in x by one allocation-free forward pass
+  /// over the compiled program (CompiledExpression::HessianInX) instead of
+  /// nested AutoDiff: the NLP calls this once per scenario row.
+  ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
+  /// Value and gradient in x by the same pass at first order.
+  ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
+
   /// The formula exactly as given, for echoing back to clients.
   const std::string& text() const { return text_; }
   /// The compiled program (also tells which indices the formula reads).

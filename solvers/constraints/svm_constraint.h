@@ -51,6 +51,15 @@ class SvmConstraint final : public UncertainConstraintImpl<SvmConstraint> {
   /// c' K c can only be round-off and is reported as 0.
   double RkhsNorm() const { return rkhs_norm_; }
 
+  /// Value, gradient and Hessian in x in closed form, with k_l the kernel of
+  /// support vector l and s = x + xi: grad = -2 gamma sum_l c_l k_l (s - s_l),
+  /// Hess = sum_l c_l k_l (4 gamma^2 (s - s_l)(s - s_l)' - 2 gamma I). The
+  /// NLP calls this per scenario row, where nested AutoDiff over L kernels
+  /// would allocate per operation; the value is bitwise the double Eval's.
+  ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
+  /// Value and gradient in x, the first-order half of HessianInX.
+  ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
+
   /// C(x, xi); `x` and `xi` must both have length d.
   template <typename T>
   T DoEvalGeneric(const VectorX<T>& x, const VectorX<T>& xi) const {
@@ -75,6 +84,12 @@ class SvmConstraint final : public UncertainConstraintImpl<SvmConstraint> {
  private:
   SvmConstraint(Eigen::MatrixXd support_vectors, Eigen::VectorXd coefficients, double intercept,
                 double gamma);
+
+  // The shared pass of HessianInX and GradientInX: returns C and fills
+  // `gradient` (length d) and, when non-null, the lower triangle of
+  // `hessian` (d x d).
+  double AccumulateDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, Eigen::VectorXd* gradient,
+                               Eigen::MatrixXd* hessian) const;
 
   Eigen::MatrixXd support_vectors_;
   Eigen::VectorXd coefficients_;

@@ -1,0 +1,71 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "solvers/common/status.h"
+#include "solvers/mpc/error_scenarios.h"
+#include "solvers/mpc/tube_controller.h"
+
+namespace drc {
+
+/// A closed-loop experiment: R independent runs of T steps of the tube
+/// controller against a mismatched plant x+ = (A + lambda I) x + B u + w.
+struct ClosedLoopSpec {
+  /// The controller's model, cost, constraints, methods; initial_state is x(0).
+  TubeControllerSpec controller;
+  /// The disturbance: the plant's, and the one the offline scenarios sample.
+  NoiseModel noise;
+  int scenario_count = 34;    ///< N_s offline error trajectories per run
+  double mismatch_lambda = 0; ///< the plant's A + lambda I
+  int runs = 10;
+  int steps = 20;             ///< T
+  std::uint64_t seed = 1;
+};
+
+/// What one run produced.
+struct ClosedLoopRun {
+  Eigen::MatrixXd states;    ///< (T + 1) x n realized states x(0..T)
+  Eigen::MatrixXd nominal;   ///< (T + 1) x n nominal states z(0..T)
+  Eigen::MatrixXd inputs;    ///< T x m applied inputs
+  /// satisfied(k - 1, c): C_c(x(k)) <= 0 for k = 1..T (x(0) is given, not earned).
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> satisfied;
+  double cost = 0;           ///< sum over k < T of x'Qx + u'Ru
+  int failed_steps = 0;      ///< steps whose solve was not optimal
+  std::vector<double> solve_time_ms;
+};
+
+/// The aggregate over runs.
+struct ClosedLoopResult {
+  int runs = 0;
+  int steps = 0;
+  /// Fraction of (run, step) pairs with every constraint satisfied.
+  double satisfaction = 0;
+  double standard_error = 0;             ///< of `satisfaction` across runs
+  std::vector<double> satisfaction_by_constraint;
+  std::vector<double> satisfaction_by_step;  ///< length T
+  double mean_cost = 0;
+  double cost_standard_error = 0;
+  int failed_steps = 0;
+  double solve_time_p50_ms = 0;
+  double solve_time_p99_ms = 0;
+};
+
+/// Simulates run `run` (0-based) of `spec`: it draws its own offline
+/// scenarios and plant noise from (seed, run) alone, so that every method
+/// and mismatch sees the same draws (common random numbers) and runs can be
+/// computed anywhere, in any order.
+StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int run);
+
+/// Aggregates finished runs (any subset, e.g. those done so far).
+ClosedLoopResult AggregateClosedLoop(const std::vector<ClosedLoopRun>& runs);
+
+/// All runs in order; `progress(done, total)` after each, if set.
+StatusOr<ClosedLoopResult> EvaluateClosedLoop(const ClosedLoopSpec& spec,
+                                              const std::function<void(int, int)>& progress = {},
+                                              std::vector<ClosedLoopRun>* runs = nullptr);
+
+}  // namespace drc
