@@ -6,6 +6,7 @@
 
 #include "solvers/constraints/constraint_derivatives.h"
 #include "solvers/constraints/linear_constraint.h"
+#include "solvers/robust/smoothed_norm.h"
 
 namespace drc {
 namespace {
@@ -128,15 +129,15 @@ void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
       const int f0 = AddAuxiliary(1, -kInfinity, kInfinity, robust.ConstraintAtSupport(x0).maxCoeff() + 1e-3);
       AddAuxiliary(num_scenarios, -kInfinity, kInfinity, 0);
       const int tau = AddAuxiliary(1, 0, kInfinity, 1);
-      std::vector<int> f0_alpha, alpha_tau;
-      for (int l = 0; l <= num_scenarios; ++l) f0_alpha.push_back(f0 + l);
-      for (int l = 1; l <= num_scenarios + 1; ++l) alpha_tau.push_back(f0 + l);
-      // h(xi_j) + eps tau <= 0.
+      std::vector<int> f0_beta, beta;
+      for (int l = 0; l <= num_scenarios; ++l) f0_beta.push_back(f0 + l);
+      for (int l = 1; l <= num_scenarios; ++l) beta.push_back(f0 + l);
+      // h(xi_j) + eps tau <= 0, h = f0 + features . beta.
       RowBlock majorant_at_scenarios;
-      majorant_at_scenarios.linear_variables = f0_alpha;
+      majorant_at_scenarios.linear_variables = f0_beta;
       majorant_at_scenarios.linear_variables.push_back(tau);
       majorant_at_scenarios.linear.resize(num_scenarios, num_scenarios + 2);
-      majorant_at_scenarios.linear << Eigen::VectorXd::Ones(num_scenarios), basis.gram,
+      majorant_at_scenarios.linear << Eigen::VectorXd::Ones(num_scenarios), basis.scenario_features(),
           Eigen::VectorXd::Constant(num_scenarios, basis.epsilon);
       majorant_at_scenarios.lower = Eigen::VectorXd::Constant(num_scenarios, -kInfinity);
       majorant_at_scenarios.upper = Eigen::VectorXd::Zero(num_scenarios);
@@ -144,15 +145,16 @@ void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
       // C(x, z_s) - h(z_s) <= 0.
       const Eigen::Index num_support = basis.support_points.rows();
       RowBlock majorizes = value_block(basis.support_points, 0);
-      majorizes.linear_variables = f0_alpha;
+      majorizes.linear_variables = f0_beta;
       majorizes.linear.resize(num_support, num_scenarios + 1);
-      majorizes.linear << -Eigen::VectorXd::Ones(num_support), -basis.support_gram;
+      majorizes.linear << -Eigen::VectorXd::Ones(num_support), -basis.support_features;
       AddBlock(std::move(majorizes));
-      // alpha' K alpha - tau^2 <= 0.
+      // ||beta|| - tau <= 0 (smoothed), bounding ||h||_H.
       RowBlock norm;
-      norm.function = RowBlock::Function::kQuadraticNorm;
-      norm.gram = &basis.gram;
-      norm.variables = alpha_tau;
+      norm.function = RowBlock::Function::kNorm;
+      norm.variables = beta;
+      norm.linear_variables = {tau};
+      norm.linear = -Eigen::MatrixXd::Ones(1, 1);
       norm.lower = Eigen::VectorXd::Constant(1, -kInfinity);
       norm.upper = Eigen::VectorXd::Zero(1);
       AddBlock(std::move(norm));
@@ -353,11 +355,9 @@ bool ScenarioNlp::Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values)
         case RowBlock::Function::kGradientNorm:
           value += block.scale * EvalGradientNorm(*block.constraint, x, block.points.row(r).transpose(), false).norm;
           break;
-        case RowBlock::Function::kQuadraticNorm: {
-          const Eigen::Index k = x.size() - 1;
-          value += x.head(k).dot(*block.gram * x.head(k)) - x[k] * x[k];
+        case RowBlock::Function::kNorm:
+          value += SmoothedNorm(x);
           break;
-        }
       }
       (*values)[block.first_row + r] = value;
     }
@@ -382,11 +382,9 @@ bool ScenarioNlp::JacobianValues(const Eigen::VectorXd& w, double* values) const
           values = std::copy(g.data(), g.data() + g.size(), values);
           break;
         }
-        case RowBlock::Function::kQuadraticNorm: {
-          const Eigen::Index k = x.size() - 1;
-          const Eigen::VectorXd g = 2 * (*block.gram * x.head(k));
+        case RowBlock::Function::kNorm: {
+          const Eigen::VectorXd g = SmoothedNormGradient(x);
           values = std::copy(g.data(), g.data() + g.size(), values);
-          *values++ = -2 * x[k];
           break;
         }
       }
@@ -428,9 +426,8 @@ bool ScenarioNlp::HessianValues(const Eigen::VectorXd& w, double objective_facto
           sum += weight * block.scale *
                  EvalGradientNorm(*block.constraint, x, block.points.row(r).transpose(), true).hess_x;
           break;
-        case RowBlock::Function::kQuadraticNorm:
-          sum.topLeftCorner(k - 1, k - 1) += 2 * weight * *block.gram;
-          sum(k - 1, k - 1) -= 2 * weight;
+        case RowBlock::Function::kNorm:
+          sum += weight * SmoothedNormHessian(x);
           break;
       }
     }

@@ -14,13 +14,12 @@ namespace drc {
 /// A group of NLP rows sharing one shape:
 ///   row r = F_r(x_V) + L_r . w_A   with  lower_r <= row r <= upper_r,
 /// where F_r is C(x_V, point_r) (kValue), scale * ||grad_xi C(x_V, point_r)||
-/// (kGradientNorm), alpha' K alpha - tau^2 over V = (alpha, tau)
-/// (kQuadraticNorm), or absent (kNone: a purely linear row).
+/// (kGradientNorm), the smoothed norm sqrt(x_V'x_V + delta^2) of the kernel
+/// method's beta (kNorm), or absent (kNone: a purely linear row).
 struct RowBlock {
-  enum class Function { kNone, kValue, kGradientNorm, kQuadraticNorm };
+  enum class Function { kNone, kValue, kGradientNorm, kNorm };
   Function function = Function::kNone;
   const UncertainConstraint* constraint = nullptr;  ///< kValue, kGradientNorm
-  const Eigen::MatrixXd* gram = nullptr;            ///< kQuadraticNorm
   std::vector<int> variables;                       ///< V
   Eigen::MatrixXd points;                           ///< rows x m (kValue, kGradientNorm)
   double scale = 1;
@@ -34,7 +33,7 @@ struct RowBlock {
 
 /// The NLP of a ScenarioProgram. Variables w = [x (n) | auxiliaries]; the
 /// auxiliaries are one epigraph variable s per gradient constraint and
-/// (f0, alpha, tau) per kernel constraint. Keeps references into `program`,
+/// (f0, beta, tau) per kernel constraint (beta = L' alpha, see KernelBasis). Keeps references into `program`,
 /// which must outlive it.
 class ScenarioNlp final : public NonlinearProgram {
  public:

@@ -6,13 +6,14 @@
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/kernel/support_points.h"
 #include "solvers/nlp/nonlinear_program.h"
+#include "solvers/robust/smoothed_norm.h"
 
 namespace drc {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// Variables w = [f0, alpha (N), t, tau]; rows: N scenario rows, S support
+// Variables w = [f0, beta (N), t, tau]; rows: N scenario rows, S support
 // rows, one norm row. All rows but the last are linear.
 class KernelMajorantProgram final : public NonlinearProgram {
  public:
@@ -36,7 +37,7 @@ class KernelMajorantProgram final : public NonlinearProgram {
   }
 
   Eigen::VectorXd InitialGuess() const override {
-    // h = constant max c: feasible, and tau > 0 keeps the norm row regular.
+    // h = constant max c: feasible, with slack in the norm row.
     Eigen::VectorXd w = Eigen::VectorXd::Zero(num_variables());
     w[0] = values_.maxCoeff() + 1e-3;
     w[t_index()] = w[0] + 1e-3;
@@ -46,7 +47,6 @@ class KernelMajorantProgram final : public NonlinearProgram {
 
   std::vector<SparseEntry> JacobianStructure() const override {
     std::vector<SparseEntry> entries;
-    entries.reserve(static_cast<size_t>((n_ + s_) * (n_ + 1) + n_ + n_ + 1));
     for (int j = 0; j < n_; ++j) {
       for (int l = 0; l <= n_; ++l) entries.push_back({j, l});
       entries.push_back({j, t_index()});
@@ -64,7 +64,6 @@ class KernelMajorantProgram final : public NonlinearProgram {
     for (int a = 1; a <= n_; ++a) {
       for (int b = 1; b <= a; ++b) entries.push_back({a, b});
     }
-    entries.push_back({tau_index(), tau_index()});
     return entries;
   }
 
@@ -80,37 +79,36 @@ class KernelMajorantProgram final : public NonlinearProgram {
   }
   bool Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values) const override {
     const double f0 = w[0];
-    const auto alpha = w.segment(1, n_);
+    const Eigen::VectorXd beta = w.segment(1, n_);
     values->resize(num_constraints());
-    values->head(n_) = (basis_.gram * alpha).array() + f0 - w[t_index()];
-    values->segment(n_, s_) = -((basis_.support_gram * alpha).array() + f0);
-    (*values)[n_ + s_] = alpha.dot(basis_.gram * alpha) - w[tau_index()] * w[tau_index()];
+    values->head(n_) = (basis_.scenario_features() * beta).array() + f0 - w[t_index()];
+    values->segment(n_, s_) = -((basis_.support_features * beta).array() + f0);
+    (*values)[n_ + s_] = SmoothedNorm(beta) - w[tau_index()];
     return true;
   }
   bool JacobianValues(const Eigen::VectorXd& w, double* values) const override {
     int k = 0;
     for (int j = 0; j < n_; ++j) {
       values[k++] = 1;
-      for (int l = 0; l < n_; ++l) values[k++] = basis_.gram(j, l);
+      for (int l = 0; l < n_; ++l) values[k++] = basis_.support_features(j, l);
       values[k++] = -1;
     }
     for (int s = 0; s < s_; ++s) {
       values[k++] = -1;
-      for (int l = 0; l < n_; ++l) values[k++] = -basis_.support_gram(s, l);
+      for (int l = 0; l < n_; ++l) values[k++] = -basis_.support_features(s, l);
     }
-    const Eigen::VectorXd gradient = 2 * basis_.gram * w.segment(1, n_);
+    const Eigen::VectorXd gradient = SmoothedNormGradient(w.segment(1, n_));
     for (int l = 0; l < n_; ++l) values[k++] = gradient[l];
-    values[k++] = -2 * w[tau_index()];
+    values[k] = -1;
     return true;
   }
-  bool HessianValues(const Eigen::VectorXd&, double, const Eigen::VectorXd& multipliers,
+  bool HessianValues(const Eigen::VectorXd& w, double, const Eigen::VectorXd& multipliers,
                      double* values) const override {
-    const double weight = multipliers[n_ + s_];
+    const Eigen::MatrixXd hessian = multipliers[n_ + s_] * SmoothedNormHessian(w.segment(1, n_));
     int k = 0;
     for (int a = 0; a < n_; ++a) {
-      for (int b = 0; b <= a; ++b) values[k++] = 2 * weight * basis_.gram(a, b);
+      for (int b = 0; b <= a; ++b) values[k++] = hessian(a, b);
     }
-    values[k] = -2 * weight;
     return true;
   }
 
@@ -140,7 +138,24 @@ StatusOr<KernelBasis> KernelBasis::Create(const Eigen::MatrixXd& scenarios, cons
   basis.support_points = SupportPoints(scenarios, method.grid);
   basis.gram = KernelMatrix(scenarios, scenarios, basis.bandwidth);
   basis.support_gram = KernelMatrix(basis.support_points, scenarios, basis.bandwidth);
+  // The Gram matrix of close scenarios is near singular: add the least
+  // jitter that lets the Cholesky factorization succeed.
+  const Eigen::Index n = scenarios.rows();
+  for (basis.jitter = 1e-10; basis.jitter < 1; basis.jitter *= 100) {
+    Eigen::LLT<Eigen::MatrixXd> cholesky(basis.gram + basis.jitter * Eigen::MatrixXd::Identity(n, n));
+    if (cholesky.info() == Eigen::Success) {
+      basis.factor = cholesky.matrixL();
+      break;
+    }
+  }
+  if (basis.factor.rows() != n) return Status(StatusCode::kInternal, "the kernel Gram matrix cannot be factored");
+  basis.support_features =
+      basis.factor.triangularView<Eigen::Lower>().solve(basis.support_gram.transpose()).transpose();
   return basis;
+}
+
+Eigen::VectorXd KernelBasis::AlphaFromBeta(const Eigen::VectorXd& beta) const {
+  return factor.transpose().triangularView<Eigen::Upper>().solve(beta);
 }
 
 StatusOr<CertificateCheck> VerifyKernelCertificate(const KernelCertificate& certificate,
@@ -211,7 +226,7 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   solution->status = nlp.status;
   solution->iterations = nlp.iterations;
   solution->f0 = nlp.w[0] * scale + shift;
-  solution->alpha = nlp.w.segment(1, n) * scale;
+  solution->alpha = basis.AlphaFromBeta(nlp.w.segment(1, n)) * scale;
   solution->rkhs_norm = std::sqrt(std::max(0.0, solution->alpha.dot(basis.gram * solution->alpha)));
   // Evaluate the value from (f0, alpha) rather than (t, tau), which can sit
   // slightly above their tight values at the solver's tolerance.

@@ -21,6 +21,18 @@ struct KernelBasis {
   double epsilon = 0;              ///< MMD radius
   Eigen::MatrixXd gram;            ///< N x N, k(xi_j, xi_l)
   Eigen::MatrixXd support_gram;    ///< S x N, k(z_s, xi_l)
+  /// The programs work in beta = L' alpha with L L' = gram + jitter I (a
+  /// Cholesky factor): ||h||_H <= ||beta|| then, the norm's Hessian is the
+  /// identity instead of an ill-conditioned Gram matrix, and
+  /// h(z_s) = f0 + (support_gram L^-T beta)_s exactly.
+  Eigen::MatrixXd factor;            ///< N x N lower triangular L
+  Eigen::MatrixXd support_features;  ///< S x N, support_gram L^-T
+  double jitter = 0;                 ///< added to the diagonal for the factor
+
+  /// The first N support points are the scenarios: h(xi_j) = f0 + row j . beta.
+  auto scenario_features() const { return support_features.topRows(scenarios.rows()); }
+  /// alpha = L^-T beta.
+  Eigen::VectorXd AlphaFromBeta(const Eigen::VectorXd& beta) const;
 
   /// Builds the basis; the bandwidth is `method.bandwidth` or the median
   /// heuristic of the scenarios (which fails on fewer than two distinct
@@ -70,8 +82,9 @@ struct KernelMajorantSolution {
 };
 
 /// Solves min over (f0, alpha) of max_j h(xi_j) + epsilon sqrt(alpha' K alpha)
-/// subject to h(z_s) >= c_s, as the conic program in (f0, alpha, t, tau):
-/// min t + epsilon tau, h(xi_j) <= t, h(z_s) >= c_s, alpha' K alpha <= tau^2.
+/// subject to h(z_s) >= c_s, as the conic program in (f0, beta, t, tau):
+/// min t + epsilon tau, h(xi_j) <= t, h(z_s) >= c_s, ||beta|| <= tau
+/// (smoothed, see smoothed_norm.h).
 /// `constraint_at_support` has length S. Runs Ipopt on `solver`.
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
                            IpoptSolver* solver, KernelMajorantSolution* solution);
