@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "api/json_codec.h"
+#include "clients/drc/experiment_command.h"
 #include "server/core/json_operations.h"
 
 namespace drc::cli {
@@ -13,7 +14,9 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: drc tighten|solve|scenario-count|mmd|radius [FILE]\n"
-    "  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n";
+    "  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n"
+    "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
+    "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n";
 
 int Fail(std::ostream& error, const Status& status) {
   error << "drc: " << status.ToString() << "\n";
@@ -32,6 +35,9 @@ int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input
     return arguments.empty() ? kExitBadInput : kExitOk;
   }
   const std::string& operation = arguments[0];
+  if (operation == "experiment") {
+    return RunExperimentCommand(std::vector<std::string>(arguments.begin() + 1, arguments.end()), output, error);
+  }
   if (!core::IsJsonOperation(operation)) {
     error << "drc: unknown command '" << operation << "'\n" << kUsage;
     return kExitBadInput;
