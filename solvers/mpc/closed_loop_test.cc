@@ -1,0 +1,81 @@
+#include "solvers/mpc/closed_loop.h"
+
+#include <gtest/gtest.h>
+
+#include "solvers/mpc/paper_experiment.h"
+
+namespace drc {
+namespace {
+
+ClosedLoopSpec Paper(RobustMethodKind method, double epsilon, double lambda, int runs, int steps) {
+  PaperExperiment experiment;
+  experiment.method = method;
+  experiment.epsilon = epsilon;
+  experiment.lambda = lambda;
+  experiment.runs = runs;
+  experiment.steps = steps;
+  experiment.seed = 5;
+  StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
+  EXPECT_TRUE(spec.ok());
+  return *spec;
+}
+
+TEST(ClosedLoop, AggregatesByHand) {
+  ClosedLoopRun a, b;
+  a.satisfied.resize(2, 1);
+  a.satisfied << true, false;
+  a.cost = 10;
+  a.solve_time_ms = {1, 3};
+  b.satisfied.resize(2, 1);
+  b.satisfied << true, true;
+  b.cost = 20;
+  b.failed_steps = 1;
+  b.solve_time_ms = {2, 4};
+  const ClosedLoopResult result = AggregateClosedLoop({a, b});
+  EXPECT_DOUBLE_EQ(result.satisfaction, 0.75);
+  // Per-run rates 0.5 and 1: standard error sqrt(0.125 / 2) = 0.25.
+  EXPECT_DOUBLE_EQ(result.standard_error, 0.25);
+  EXPECT_DOUBLE_EQ(result.satisfaction_by_step[0], 1);
+  EXPECT_DOUBLE_EQ(result.satisfaction_by_step[1], 0.5);
+  EXPECT_DOUBLE_EQ(result.mean_cost, 15);
+  EXPECT_EQ(result.failed_steps, 1);
+  EXPECT_DOUBLE_EQ(result.solve_time_p50_ms, 2);
+  EXPECT_DOUBLE_EQ(result.solve_time_p99_ms, 4);
+}
+
+TEST(ClosedLoop, RunsAreReproducibleAndShareRandomNumbersAcrossMethods) {
+  const ClosedLoopSpec scenario = Paper(RobustMethodKind::kScenario, 0, 0.1, 2, 5);
+  auto first = SimulateClosedLoopRun(scenario, 1);
+  auto again = SimulateClosedLoopRun(scenario, 1);
+  ASSERT_TRUE(first.ok() && again.ok());
+  EXPECT_EQ(first->states, again->states);
+  // The same run of another method starts from the same x0 and sees the same
+  // first disturbance: x(1) differs only through u(0).
+  const ClosedLoopSpec gradient = Paper(RobustMethodKind::kGradient, 0.5, 0.1, 2, 5);
+  auto other = SimulateClosedLoopRun(gradient, 1);
+  ASSERT_TRUE(other.ok());
+  const Eigen::Vector2d b(0.5, 1);
+  const Eigen::Vector2d through_u =
+      (other->states.row(1) - first->states.row(1)).transpose() - b * (other->inputs(0, 0) - first->inputs(0, 0));
+  EXPECT_LT(through_u.norm(), 1e-12);
+}
+
+TEST(ClosedLoop, ScenarioMethodMeetsItsLevelWithoutShift) {
+  // p = 0.85 with confidence 1 - beta: without mismatch the fraction of
+  // satisfied steps must not fall below p beyond statistical error.
+  const auto result = EvaluateClosedLoop(Paper(RobustMethodKind::kScenario, 0, 0, 20, 20));
+  ASSERT_TRUE(result.ok());
+  EXPECT_GE(result->satisfaction, 0.85 - 2 * result->standard_error);
+  EXPECT_EQ(result->failed_steps, 0);
+}
+
+TEST(ClosedLoop, RobustMethodSatisfiesMoreUnderShiftAtAPrice) {
+  const auto scenario = EvaluateClosedLoop(Paper(RobustMethodKind::kScenario, 0, 0.1, 8, 20));
+  const auto gradient = EvaluateClosedLoop(Paper(RobustMethodKind::kGradient, 1.0, 0.1, 8, 20));
+  ASSERT_TRUE(scenario.ok() && gradient.ok());
+  EXPECT_GT(gradient->satisfaction, scenario->satisfaction);
+  EXPECT_GT(gradient->mean_cost, scenario->mean_cost);
+}
+
+}  // namespace
+}  // namespace drc
