@@ -8,3 +8,6 @@ target_link_libraries(solve_benchmark PRIVATE drc_bench_problems benchmark::benc
 add_executable(benchmark_problems_test benchmark_problems_test.cc)
 target_link_libraries(benchmark_problems_test PRIVATE drc_bench_problems GTest::gmock_main)
 gtest_discover_tests(benchmark_problems_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(step_benchmark step_benchmark.cc)
+target_link_libraries(step_benchmark PRIVATE drc_solvers benchmark::benchmark)

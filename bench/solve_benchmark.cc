@@ -29,7 +29,6 @@ void SolveProblem(benchmark::State& state, BenchmarkConstraint constraint, Robus
     }
     benchmark::DoNotOptimize(result.objective);
   }
-  state.counters["objective"] = result.objective;
   state.counters["iterations"] = result.iterations;
   state.counters["ipopt_ms"] = result.solve_time_ms;
 }

@@ -72,22 +72,23 @@ int TubeController::ScenarioTime(int stage) const {
   return std::min(state_.step + stage, scenarios_.steps());
 }
 
-StatusOr<const std::vector<ProgramConstraint>*> TubeController::ConstraintsAt(int t, int stage) {
-  auto found = counterparts_.find({t, stage});
-  if (found != counterparts_.end()) return &found->second;
+std::vector<int> TubeController::StageVariables(int stage) const {
   std::vector<int> variables;
   for (int r = 0; r < num_states_; ++r) variables.push_back(ZIndex(stage) + r);
-  std::vector<ProgramConstraint> built;
+  return variables;
+}
+
+StatusOr<const std::vector<std::shared_ptr<const RobustCounterpart>>*> TubeController::CounterpartsAt(int t) {
+  auto found = counterparts_.find(t);
+  if (found != counterparts_.end()) return &found->second;
+  std::vector<std::shared_ptr<const RobustCounterpart>> built;
   for (size_t c = 0; c < spec_.constraints.size(); ++c) {
     StatusOr<RobustCounterpart> counterpart = RobustCounterpart::Create(
         spec_.constraints[c].constraint, scenarios_.At(t), spec_.constraints[c].method);
     if (!counterpart.ok()) return counterpart.status().WithFieldPrefix(Field("/constraints/", c));
-    ProgramConstraint constraint;
-    constraint.robust = std::move(*counterpart);
-    constraint.variables = variables;
-    built.push_back(std::move(constraint));
+    built.push_back(std::make_shared<const RobustCounterpart>(std::move(*counterpart)));
   }
-  return &counterparts_.emplace(std::make_pair(t, stage), std::move(built)).first->second;
+  return &counterparts_.emplace(t, std::move(built)).first->second;
 }
 
 void TubeController::InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
@@ -133,13 +134,18 @@ Status TubeController::Build() {
       DRC_RETURN_IF_ERROR(program_->AddPlainConstraint(std::move(*row), variables, /*equality=*/true));
     }
   }
+  // The offline work: every time step's counterparts (kernel bases, linear
+  // closed forms) now, so that steps only solve.
+  // Stages start at i = 1, and e(0) = 0 carries no information.
+  for (int t = spec_.stationary ? scenarios_.steps() : std::min(1, scenarios_.steps()); t <= scenarios_.steps(); ++t) {
+    StatusOr<const std::vector<std::shared_ptr<const RobustCounterpart>>*> built = CounterpartsAt(t);
+    if (!built.ok()) return built.status();
+  }
   robust_indices_.clear();
   for (int i = 1; i <= horizon; ++i) {
-    StatusOr<const std::vector<ProgramConstraint>*> constraints = ConstraintsAt(ScenarioTime(i), i);
-    if (!constraints.ok()) return constraints.status();
-    for (const ProgramConstraint& constraint : **constraints) {
+    for (const auto& counterpart : counterparts_.at(ScenarioTime(i))) {
       robust_indices_.push_back(static_cast<int>(program_->constraints().size()));
-      DRC_RETURN_IF_ERROR(program_->AddRobustConstraint(*constraint.robust, constraint.variables));
+      DRC_RETURN_IF_ERROR(program_->AddRobustConstraint(counterpart, StageVariables(i)));
     }
   }
   nlp_ = std::make_unique<ScenarioNlp>(*program_);
@@ -188,12 +194,14 @@ Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
   }
   if (!spec_.stationary) {
     const int per_stage = static_cast<int>(spec_.constraints.size());
+    ProgramConstraint constraint;
     for (int i = 1; i <= horizon; ++i) {
-      StatusOr<const std::vector<ProgramConstraint>*> constraints = ConstraintsAt(ScenarioTime(i), i);
-      if (!constraints.ok()) return constraints.status();
+      const auto& at_time = counterparts_.at(ScenarioTime(i));
+      constraint.variables = StageVariables(i);
       for (int c = 0; c < per_stage; ++c) {
-        DRC_RETURN_IF_ERROR(nlp_->UpdateRobustConstraint(robust_indices_[static_cast<size_t>((i - 1) * per_stage + c)],
-                                                         (**constraints)[static_cast<size_t>(c)]));
+        constraint.robust = at_time[static_cast<size_t>(c)];
+        DRC_RETURN_IF_ERROR(
+            nlp_->UpdateRobustConstraint(robust_indices_[static_cast<size_t>((i - 1) * per_stage + c)], constraint));
       }
     }
   }
@@ -225,8 +233,11 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
     warm.w.segment(ZIndex(horizon), n) = spec_.system.A * old.segment(ZIndex(horizon), n) +
                                          spec_.system.B * old.segment(VIndex(horizon - 1), m);
   }
+  // From a warm start the adaptive barrier needs far fewer iterations.
+  IpoptOptions options = spec_.options;
+  if (state_.has_plan) options.adaptive_barrier = true;
   NlpSolution solution;
-  DRC_RETURN_IF_ERROR(solver_.Solve(*nlp_, spec_.options, state_.has_plan ? &warm : nullptr, &solution));
+  DRC_RETURN_IF_ERROR(solver_.Solve(*nlp_, options, state_.has_plan ? &warm : nullptr, &solution));
 
   ControlStep step;
   step.step = state_.step;

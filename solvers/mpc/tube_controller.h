@@ -14,6 +14,7 @@
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/program/scenario_nlp.h"
 #include "solvers/program/scenario_program.h"
+#include "solvers/robust/robust_counterpart.h"
 #include "solvers/robust/robust_method.h"
 
 namespace drc {
@@ -100,7 +101,9 @@ class TubeController {
   TubeController() = default;
   Status Build();
   /// The counterparts (one per state constraint) for time t, built once.
-  StatusOr<const std::vector<ProgramConstraint>*> ConstraintsAt(int t, int stage);
+  StatusOr<const std::vector<std::shared_ptr<const RobustCounterpart>>*> CounterpartsAt(int t);
+  /// Stage i's state variables z_i.
+  std::vector<int> StageVariables(int stage) const;
   /// Input bounds of v at time t: the bounds minus the extremes of K e^j(t).
   void InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
   int ScenarioTime(int stage) const;
@@ -117,9 +120,8 @@ class TubeController {
   std::unique_ptr<ScenarioProgram> program_;
   std::unique_ptr<ScenarioNlp> nlp_;
   IpoptSolver solver_;
-  // Counterparts by (time, stage): kept alive because the NLP's rows point
-  // into them. Stage is part of the key since variables differ per stage.
-  std::map<std::pair<int, int>, std::vector<ProgramConstraint>> counterparts_;
+  // Counterparts by scenario time, built once (all of them at Create).
+  std::map<int, std::vector<std::shared_ptr<const RobustCounterpart>>> counterparts_;
   std::vector<int> robust_indices_;  // program constraint index of (stage, constraint)
   int first_dynamics_index_ = 0;     // program constraint index of the first dynamics row
   TubeControllerState state_;

@@ -19,7 +19,9 @@ struct IpoptOptions {
   int max_iterations = 3000;       ///< Ipopt `max_iter`.
   double time_limit_s = 10;        ///< Wall-clock limit, checked every iteration.
   int print_level = 0;             ///< 0..12; above 0 the log goes to NlpSolution::log, never stdout.
-  bool adaptive_barrier = true;    ///< `mu_strategy adaptive` (fewer iterations here).
+  /// `mu_strategy adaptive`: fewer iterations from a warm start; the
+  /// monotone default is faster for cold solves (P-exp 18.5 vs 23 ms here).
+  bool adaptive_barrier = false;
   /// 0: a robust solution must meet its tightened constraints exactly, not
   /// Ipopt's default bounds relaxed by 1e-8.
   double bound_relax_factor = 0;

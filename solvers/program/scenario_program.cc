@@ -95,8 +95,14 @@ StatusOr<std::vector<int>> ScenarioProgram::CheckVariables(std::vector<int> vari
 }
 
 Status ScenarioProgram::AddRobustConstraint(RobustCounterpart counterpart, std::vector<int> variables) {
+  return AddRobustConstraint(std::make_shared<const RobustCounterpart>(std::move(counterpart)), std::move(variables));
+}
+
+Status ScenarioProgram::AddRobustConstraint(std::shared_ptr<const RobustCounterpart> counterpart,
+                                            std::vector<int> variables) {
+  if (counterpart == nullptr) return Status(StatusCode::kInternal, "no counterpart");
   StatusOr<std::vector<int>> checked =
-      CheckVariables(std::move(variables), counterpart.constraint().num_decision());
+      CheckVariables(std::move(variables), counterpart->constraint().num_decision());
   if (!checked.ok()) return checked.status();
   ProgramConstraint constraint;
   constraint.robust = std::move(counterpart);

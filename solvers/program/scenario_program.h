@@ -16,7 +16,8 @@ namespace drc {
 /// One constraint of a ScenarioProgram: robust (a counterpart over its
 /// scenarios) or plain (C(x) <= 0, or == 0 when `equality`).
 struct ProgramConstraint {
-  std::optional<RobustCounterpart> robust;
+  /// Shared: an MPC reuses one counterpart per time step across solves.
+  std::shared_ptr<const RobustCounterpart> robust;
   std::shared_ptr<const UncertainConstraint> plain;
   /// Decision indices that the constraint's x1..xk refer to, in order.
   std::vector<int> variables;
@@ -46,6 +47,8 @@ class ScenarioProgram {
   Status SetObjective(std::shared_ptr<const UncertainConstraint> objective);
   /// Adds g(x_V) <= 0. `variables` empty means 0..n-1 (then k must be n).
   Status AddRobustConstraint(RobustCounterpart counterpart, std::vector<int> variables = {});
+  /// The same for a shared counterpart (not null).
+  Status AddRobustConstraint(std::shared_ptr<const RobustCounterpart> counterpart, std::vector<int> variables = {});
   /// Adds C(x_V) <= 0, or == 0 with `equality`; C must have m = 0.
   Status AddPlainConstraint(std::shared_ptr<const UncertainConstraint> constraint,
                             std::vector<int> variables = {}, bool equality = false);

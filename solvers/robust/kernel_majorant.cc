@@ -218,8 +218,8 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   NlpSolution nlp;
   DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
   if (nlp.status != SolveStatus::kOptimal) {
-    // A second chance with the monotone barrier, which is slower but steadier.
-    options.adaptive_barrier = false;
+    // A second chance with the adaptive barrier, which takes other steps.
+    options.adaptive_barrier = true;
     DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
   }
   const int n = static_cast<int>(basis.scenarios.rows()), s = static_cast<int>(basis.support_points.rows());
