@@ -332,7 +332,9 @@ TEST(DrcCommand, UnknownCommandPrintsUsage) {
   CommandRun run = RunCommand({"frobnicate"}, "{}");
   EXPECT_EQ(run.code, kExitBadInput);
   EXPECT_EQ(run.err, std::string("drc: unknown command 'frobnicate'\n") + kUsageLine +
-                         "\n  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n");
+                         "\n  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n"
+                         "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
+                         "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n");
 }
 
 TEST(DrcCommand, OversizedInputIsResourceExhaustedExitTwo) {
