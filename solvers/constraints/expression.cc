@@ -1270,6 +1270,19 @@ double CompiledExpression::RunJets(const Eigen::VectorXd& x, const Eigen::Vector
   return result[0];
 }
 
+template <bool kWithHessian>
+double CompiledExpression::DispatchJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
+                                        double* hessian) const {
+  // Fixed-size jets for the common small n; 0 selects the run-time size.
+  switch (x.size()) {
+    case 1: return RunJets<1, kWithHessian>(x, xi, gradient, hessian);
+    case 2: return RunJets<2, kWithHessian>(x, xi, gradient, hessian);
+    case 3: return RunJets<3, kWithHessian>(x, xi, gradient, hessian);
+    case 4: return RunJets<4, kWithHessian>(x, xi, gradient, hessian);
+    default: return RunJets<0, kWithHessian>(x, xi, gradient, hessian);
+  }
+}
+
 ConstraintHessianInX CompiledExpression::HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const {
   assert(x.size() >= max_x_index_ && xi.size() >= max_xi_index_);
   ConstraintHessianInX out;
@@ -1278,23 +1291,7 @@ ConstraintHessianInX CompiledExpression::HessianInX(const Eigen::VectorXd& x, co
   out.hess_x.resize(n, n);
   double* gradient = out.grad_x.data();
   double* hessian = out.hess_x.data();
-  switch (n) {
-    case 1:
-      out.value = RunJets<1, true>(x, xi, gradient, hessian);
-      break;
-    case 2:
-      out.value = RunJets<2, true>(x, xi, gradient, hessian);
-      break;
-    case 3:
-      out.value = RunJets<3, true>(x, xi, gradient, hessian);
-      break;
-    case 4:
-      out.value = RunJets<4, true>(x, xi, gradient, hessian);
-      break;
-    default:
-      out.value = RunJets<0, true>(x, xi, gradient, hessian);
-      break;
-  }
+  out.value = DispatchJets<true>(x, xi, gradient, hessian);
   return out;
 }
 
@@ -1304,23 +1301,7 @@ ConstraintGradientInX CompiledExpression::GradientInX(const Eigen::VectorXd& x, 
   const Eigen::Index n = x.size();
   out.grad_x.resize(n);
   double* gradient = out.grad_x.data();
-  switch (n) {
-    case 1:
-      out.value = RunJets<1, false>(x, xi, gradient, nullptr);
-      break;
-    case 2:
-      out.value = RunJets<2, false>(x, xi, gradient, nullptr);
-      break;
-    case 3:
-      out.value = RunJets<3, false>(x, xi, gradient, nullptr);
-      break;
-    case 4:
-      out.value = RunJets<4, false>(x, xi, gradient, nullptr);
-      break;
-    default:
-      out.value = RunJets<0, false>(x, xi, gradient, nullptr);
-      break;
-  }
+  out.value = DispatchJets<false>(x, xi, gradient, nullptr);
   return out;
 }
 

@@ -126,6 +126,10 @@ class CompiledExpression {
   // per-instruction loops unroll, 0 reads it from x.size(). Writes n
   // gradient entries and, with kWithHessian, n(n+1)/2 packed Hessian
   // entries (row-major lower triangle) and returns the value.
+  // Picks RunJets' fixed size for x.size() (1..4, else run-time sized).
+  template <bool kWithHessian>
+  double DispatchJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
+                      double* hessian) const;
   template <int kFixedSize, bool kWithHessian>
   double RunJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
                  double* packed_hessian) const;

@@ -1,5 +1,7 @@
 #include "solvers/mpc/dare.h"
 
+#include "solvers/common/matrix_checks.h"
+
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
@@ -15,12 +17,6 @@ constexpr double kConvergenceTolerance = 1e-14;
 constexpr double kResidualTolerance = 1e-8;
 // P comes out of sums of PSD terms, so only rounding can make it indefinite.
 constexpr double kDefinitenessTolerance = 1e-10;
-
-std::string FormatNumber(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", value);
-  return buffer;
-}
 
 const char kNotStabilizable[] = "(A, B) is not stabilizable or (A, Q) not detectable: ";
 

@@ -1,5 +1,7 @@
 #include "solvers/mpc/error_scenarios.h"
 
+#include "solvers/common/matrix_checks.h"
+
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
@@ -12,18 +14,7 @@
 namespace drc {
 namespace {
 
-constexpr double kSymmetryTolerance = 1e-9;
 constexpr double kDefinitenessTolerance = 1e-12;
-
-std::string FormatNumber(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", value);
-  return buffer;
-}
-
-std::string Shape(const Eigen::MatrixXd& matrix) {
-  return std::to_string(matrix.rows()) + " x " + std::to_string(matrix.cols());
-}
 
 // Standard normals by the Marsaglia polar method on the raw engine output,
 // so the stream is fixed by the seed alone and not by how a standard library
@@ -134,28 +125,13 @@ Status NoiseModel::Validate(int dimension) const {
   if (kind == NoiseModelKind::kBootstrap) {
     if (samples.rows() < 1 || samples.cols() != dimension) {
       return Status::Invalid("/noise/samples", "the noise samples must have at least one row of " +
-                                                   std::to_string(dimension) + " numbers, got " + Shape(samples));
+                                                   std::to_string(dimension) + " numbers, got " + MatrixShape(samples));
     }
     if (!samples.allFinite()) return Status::Invalid("/noise/samples", "the noise samples must be finite");
     return Status();
   }
-  if (covariance.rows() != dimension || covariance.cols() != dimension) {
-    return Status::Invalid("/noise/covariance", "the covariance must be " + std::to_string(dimension) + " x " +
-                                                    std::to_string(dimension) + ", got " + Shape(covariance));
-  }
-  if (!covariance.allFinite()) return Status::Invalid("/noise/covariance", "the covariance must be finite");
-  const double scale = covariance.cwiseAbs().maxCoeff();
-  const double asymmetry = (covariance - covariance.transpose()).cwiseAbs().maxCoeff();
-  if (asymmetry > kSymmetryTolerance * scale) {
-    return Status::Invalid("/noise/covariance",
-                           "the covariance must be symmetric; |S - S'| reaches " + FormatNumber(asymmetry));
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(0.5 * (covariance + covariance.transpose()),
-                                                              Eigen::EigenvaluesOnly);
-  if (solver.info() != Eigen::Success) {
-    return Status::Invalid("/noise/covariance", "the eigenvalues of the covariance did not converge");
-  }
-  const Eigen::VectorXd& eigenvalues = solver.eigenvalues();
+  Eigen::VectorXd eigenvalues;
+  DRC_RETURN_IF_ERROR(CheckSymmetricMatrix(covariance, dimension, "/noise/covariance", "the covariance", &eigenvalues));
   if (eigenvalues(0) < -kDefinitenessTolerance * eigenvalues.cwiseAbs().maxCoeff()) {
     return Status::Invalid("/noise/covariance",
                            "the covariance must be positive semidefinite; its smallest eigenvalue is " +
@@ -176,7 +152,7 @@ StatusOr<ErrorScenarios> ErrorScenarios::Sample(const Eigen::MatrixXd& closed_lo
   if (n < 1 || closed_loop.cols() != n || n > kMaxLtiDimension) {
     return Status::Invalid("/system", "the closed loop must be square with 1 to " +
                                           std::to_string(kMaxLtiDimension) + " states, got " +
-                                          Shape(closed_loop));
+                                          MatrixShape(closed_loop));
   }
   if (!closed_loop.allFinite()) return Status::Invalid("/system", "the closed loop must be finite");
   DRC_RETURN_IF_ERROR(ValidateSizes(options.count, options.steps, n, "/scenarios/count", "/scenarios/steps"));
@@ -224,7 +200,7 @@ StatusOr<ErrorScenarios> ErrorScenarios::FromSamples(const Eigen::MatrixXd& samp
     return Status::Invalid("/scenarios/samples", "the error scenarios must have 1 to " +
                                                      std::to_string(kMaxErrorScenarioCount) + " rows and 1 to " +
                                                      std::to_string(kMaxLtiDimension) + " columns, got " +
-                                                     Shape(samples));
+                                                     MatrixShape(samples));
   }
   if (!samples.allFinite()) return Status::Invalid("/scenarios/samples", "the error scenarios must be finite");
   return ErrorScenarios(std::vector<Eigen::MatrixXd>{samples});
