@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev
+  gnuplot-nox
 )
 missing=()
 for package in "${packages[@]}"; do

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/drc/drc_command.h"
+#include "clients/drc/figures_command.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::cli {
@@ -16,7 +17,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T]\n"
-    "                             [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n";
+    "                             [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n"
+    "       drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
 struct TableOptions {
   bool json = false;
@@ -68,6 +70,9 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
 }  // namespace
 
 int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream& output, std::ostream& error) {
+  if (!arguments.empty() && arguments[0] == "figures") {
+    return RunFiguresCommand({arguments.begin() + 1, arguments.end()}, output, error);
+  }
   if (arguments.empty() || arguments[0] != "table1") {
     error << "drc: unknown experiment" << (arguments.empty() ? "" : " '" + arguments[0] + "'") << "\n" << kUsage;
     return kExitBadInput;
