@@ -16,13 +16,14 @@ namespace drc::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T]\n"
-    "                             [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n"
+    "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--method M]... [--runs R]\n"
+    "                             [--steps T] [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n"
     "       drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
 struct TableOptions {
   bool json = false;
   std::vector<double> lambdas;
+  std::vector<RobustMethodKind> methods;
   PaperExperiment base;
   double gradient_epsilon = 0.1;
   double kernel_epsilon = 0.1;
@@ -43,6 +44,14 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
       continue;
     }
     if (i + 1 >= arguments.size()) return flag + " needs a value";
+    if (flag == "--method") {
+      StatusOr<RobustMethodKind> method = ParseRobustMethodName(arguments[++i]);
+      if (!method.ok() || *method == RobustMethodKind::kRkhsNorm) {
+        return "--method must be scenario, gradient or kernel, got '" + arguments[i] + "'";
+      }
+      options->methods.push_back(*method);
+      continue;
+    }
     double value = 0;
     if (!ParseNumber(arguments[++i], &value)) return flag + " needs a number, got '" + arguments[i] + "'";
     if (flag == "--lambda") {
@@ -64,6 +73,9 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
     }
   }
   if (options->lambdas.empty()) options->lambdas = {0.075, 0.1};
+  if (options->methods.empty()) {
+    options->methods = {RobustMethodKind::kScenario, RobustMethodKind::kGradient, RobustMethodKind::kKernel};
+  }
   return "";
 }
 
@@ -90,7 +102,7 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
         << " I, " << options.base.scenario_count << " scenarios, seed " << options.base.seed << "\n"
         << "method     lambda  epsilon  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
   for (double lambda : options.lambdas) {
-    for (RobustMethodKind method : {RobustMethodKind::kScenario, RobustMethodKind::kGradient, RobustMethodKind::kKernel}) {
+    for (RobustMethodKind method : options.methods) {
       PaperExperiment experiment = options.base;
       experiment.method = method;
       experiment.lambda = lambda;

@@ -38,10 +38,24 @@ TEST(ExperimentCommand, TableOneJsonMatchesTheLibrary) {
   EXPECT_NE(error.str().find("table1: kernel lambda 0.1: 2/2 runs"), std::string::npos);
 }
 
+TEST(ExperimentCommand, MethodFilterRunsOnlyTheNamedMethods) {
+  std::ostringstream output, error;
+  ASSERT_EQ(RunExperimentCommand({"table1", "--json", "--runs", "1", "--steps", "2", "--lambda", "0.1", "--method",
+                                  "gradient", "--method", "scenario"},
+                                 output, error),
+            kExitOk)
+      << error.str();
+  const nlohmann::json table = nlohmann::json::parse(output.str());
+  ASSERT_EQ(table["rows"].size(), 2u);
+  EXPECT_EQ(table["rows"][0]["method"], "gradient");
+  EXPECT_EQ(table["rows"][1]["method"], "scenario");
+}
+
 TEST(ExperimentCommand, BadArgumentsExitTwo) {
   for (const std::vector<std::string>& arguments :
        std::vector<std::vector<std::string>>{{"table2"}, {"table1", "--runs"}, {"table1", "--runs", "0"},
-                                             {"table1", "--lambda", "x"}, {"table1", "--bogus", "1"}}) {
+                                             {"table1", "--lambda", "x"}, {"table1", "--bogus", "1"},
+                                             {"table1", "--method", "rkhs_norm"}}) {
     std::ostringstream output, error;
     EXPECT_EQ(RunExperimentCommand(arguments, output, error), kExitBadInput) << arguments.back();
     EXPECT_EQ(output.str(), "");
