@@ -18,6 +18,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--method M]... [--runs R]\n"
     "                             [--steps T] [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n"
+    "                             [--mismatch diagonal|every-entry]\n"
     "       drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
 struct TableOptions {
@@ -44,6 +45,14 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
       continue;
     }
     if (i + 1 >= arguments.size()) return flag + " needs a value";
+    if (flag == "--mismatch") {
+      const std::string& pattern = arguments[++i];
+      if (pattern != "diagonal" && pattern != "every-entry") {
+        return "--mismatch must be diagonal or every-entry, got '" + pattern + "'";
+      }
+      options->base.lambda_on_every_entry = pattern == "every-entry";
+      continue;
+    }
     if (flag == "--method") {
       StatusOr<RobustMethodKind> method = ParseRobustMethodName(arguments[++i]);
       if (!method.ok() || *method == RobustMethodKind::kRkhsNorm) {
@@ -99,7 +108,8 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
   std::ostringstream table;
   table << "Table 1: closed-loop satisfaction of C_exp over (run, step) pairs, x0 = (10, 0), "
         << options.base.runs << " runs x " << options.base.steps << " steps, noise " << options.base.noise_variance
-        << " I, " << options.base.scenario_count << " scenarios, seed " << options.base.seed << "\n"
+        << " I, " << options.base.scenario_count << " scenarios, seed " << options.base.seed << ", plant A + lambda "
+        << (options.base.lambda_on_every_entry ? "(all entries)" : "I") << "\n"
         << "method     lambda  epsilon  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
   for (double lambda : options.lambdas) {
     for (RobustMethodKind method : options.methods) {

@@ -45,7 +45,13 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
   StatusOr<std::unique_ptr<TubeController>> controller = TubeController::Create(model, std::move(*scenarios));
   if (!controller.ok()) return controller.status();
 
-  const Eigen::MatrixXd plant_a = model.system.A + spec.mismatch_lambda * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd pattern =
+      spec.mismatch_pattern.size() == 0 ? Eigen::MatrixXd::Identity(n, n) : spec.mismatch_pattern;
+  if (pattern.rows() != n || pattern.cols() != n || !pattern.allFinite()) {
+    return Status::Invalid("/plant/mismatch_pattern", "must be a finite " + std::to_string(n) + " x " +
+                                                          std::to_string(n) + " matrix");
+  }
+  const Eigen::MatrixXd plant_a = model.system.A + spec.mismatch_lambda * pattern;
   ClosedLoopRun out;
   out.states.resize(spec.steps + 1, n);
   out.nominal.resize(spec.steps + 1, n);

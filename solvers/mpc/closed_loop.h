@@ -20,7 +20,9 @@ struct ClosedLoopSpec {
   /// The disturbance: the plant's, and the one the offline scenarios sample.
   NoiseModel noise;
   int scenario_count = 34;    ///< N_s offline error trajectories per run
-  double mismatch_lambda = 0; ///< the plant's A + lambda I
+  double mismatch_lambda = 0; ///< the plant's A + lambda D
+  /// D, n x n; empty means the identity (the SPEC's A + lambda I).
+  Eigen::MatrixXd mismatch_pattern;
   int runs = 10;
   int steps = 20;             ///< T
   std::uint64_t seed = 1;

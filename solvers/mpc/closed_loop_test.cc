@@ -60,6 +60,22 @@ TEST(ClosedLoop, RunsAreReproducibleAndShareRandomNumbersAcrossMethods) {
   EXPECT_LT(through_u.norm(), 1e-12);
 }
 
+TEST(ClosedLoop, MismatchPatternShapesThePlant) {
+  // One step with u fixed by the same controller: x(1) differs between the
+  // diagonal and every-entry plants by lambda * (ones - I) x(0) = (0, 1) for
+  // x(0) = (10, 0) and lambda = 0.1.
+  ClosedLoopSpec diagonal = Paper(RobustMethodKind::kScenario, 0, 0.1, 1, 1);
+  ClosedLoopSpec every_entry = diagonal;
+  every_entry.mismatch_pattern = Eigen::Matrix2d::Ones();
+  auto a = SimulateClosedLoopRun(diagonal, 0);
+  auto b = SimulateClosedLoopRun(every_entry, 0);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(b->states(1, 0) - a->states(1, 0), 0, 1e-12);
+  EXPECT_NEAR(b->states(1, 1) - a->states(1, 1), 1.0, 1e-12);
+  every_entry.mismatch_pattern = Eigen::Matrix3d::Ones();
+  EXPECT_EQ(SimulateClosedLoopRun(every_entry, 0).status().field(), "/plant/mismatch_pattern");
+}
+
 TEST(ClosedLoop, ScenarioMethodMeetsItsLevelWithoutShift) {
   // p = 0.85 with confidence 1 - beta: without mismatch the fraction of
   // satisfied steps must not fall below p beyond statistical error.

@@ -31,6 +31,7 @@ StatusOr<ClosedLoopSpec> BuildPaperClosedLoop(const PaperExperiment& experiment)
   spec.noise = NoiseModel::Gaussian(experiment.noise_variance * Eigen::Matrix2d::Identity());
   spec.scenario_count = experiment.scenario_count;
   spec.mismatch_lambda = experiment.lambda;
+  if (experiment.lambda_on_every_entry) spec.mismatch_pattern = Eigen::Matrix2d::Ones();
   spec.runs = experiment.runs;
   spec.steps = experiment.steps;
   spec.seed = experiment.seed;

@@ -17,6 +17,9 @@ struct PaperExperiment {
   RobustMethodKind method = RobustMethodKind::kScenario;
   double epsilon = 0;          ///< radius of gradient / kernel
   double lambda = 0.1;         ///< model mismatch
+  /// Add lambda to every entry of A (one reading of the paper's "adding a
+  /// constant to the dynamics matrix") instead of to its diagonal.
+  bool lambda_on_every_entry = false;
   double noise_variance = 0.1;
   int scenario_count = 34;
   int runs = 400;
