@@ -190,15 +190,16 @@ void ScenarioNlp::AddBlock(RowBlock block) {
       update_failed_ = true;
       return;
     }
-    RowBlock& old = blocks_[update_next_block_++];
+    const RowBlock& old = blocks_[update_next_block_++];
     if (old.function != block.function || old.variables != block.variables ||
         old.linear_variables != block.linear_variables || old.num_rows() != block.num_rows() ||
         old.points.cols() != block.points.cols()) {
       update_failed_ = true;
       return;
     }
+    // Staged, so that a failed update leaves the program as it was.
     block.first_row = old.first_row;
-    old = std::move(block);
+    pending_blocks_.push_back(std::move(block));
     return;
   }
   block.first_row = num_rows_;
@@ -214,18 +215,17 @@ Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& c
   update_failed_ = false;
   update_next_block_ = constraint_starts_[static_cast<size_t>(index)].first;
   update_next_auxiliary_ = constraint_starts_[static_cast<size_t>(index)].second;
-  const std::vector<RowBlock> saved(blocks_.begin() + static_cast<std::ptrdiff_t>(update_next_block_),
-                                    blocks_.begin() + static_cast<std::ptrdiff_t>(
-                                                          index + 1 < static_cast<int>(constraint_starts_.size())
-                                                              ? constraint_starts_[static_cast<size_t>(index) + 1].first
-                                                              : blocks_.size()));
+  pending_blocks_.clear();
   AddRobust(constraint);
   updating_ = false;
-  if (update_failed_) {
-    std::copy(saved.begin(), saved.end(),
-              blocks_.begin() + static_cast<std::ptrdiff_t>(constraint_starts_[static_cast<size_t>(index)].first));
+  const size_t first = constraint_starts_[static_cast<size_t>(index)].first;
+  const size_t end = static_cast<size_t>(index) + 1 < constraint_starts_.size()
+                         ? constraint_starts_[static_cast<size_t>(index) + 1].first
+                         : blocks_.size();
+  if (update_failed_ || first + pending_blocks_.size() != end) {
     return Status(StatusCode::kInternal, "the new constraint data changes the program's structure");
   }
+  std::move(pending_blocks_.begin(), pending_blocks_.end(), blocks_.begin() + static_cast<std::ptrdiff_t>(first));
   return Status();
 }
 

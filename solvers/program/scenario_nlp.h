@@ -87,6 +87,7 @@ class ScenarioNlp final : public NonlinearProgram {
   bool updating_ = false;
   bool update_failed_ = false;
   size_t update_next_block_ = 0;
+  std::vector<RowBlock> pending_blocks_;  // an update's new blocks, reused
   int update_next_auxiliary_ = 0;
   std::vector<int> objective_variables_;  // all of x, for an expression objective
   Eigen::VectorXd aux_lower_, aux_upper_, aux_initial_;

@@ -6,6 +6,7 @@
 
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
+#include "solvers/program/scenario_nlp.h"
 
 namespace drc {
 namespace {
@@ -150,6 +151,36 @@ TEST(ScenarioProgram, PrintLevelFillsTheLogNotStdout) {
   testing::internal::CaptureStdout();
   EXPECT_EQ(SolveOrDie(program, options).log, "");
   EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
+}
+
+TEST(ScenarioNlp, UpdatesRobustDataInPlaceAndRefusesNewStructure) {
+  ScenarioProgram program = DistanceProgram();
+  auto constraint = Expression("x1 + xi1 - 1", 1, 1);
+  ASSERT_TRUE(program.AddRobustConstraint(*RobustCounterpart::Create(constraint, OneDimensionalScenarios(),
+                                                                     RobustMethod{}),
+                                          {0})
+                  .ok());
+  ScenarioNlp nlp(program);
+  const Eigen::Vector2d w(0.5, 0);
+  Eigen::VectorXd before, after;
+  ASSERT_TRUE(nlp.Constraints(w, &before));
+  // Same structure, new scenarios: the rows follow (x1 + xi - 1 at 0.5).
+  ProgramConstraint update;
+  update.variables = {0};
+  update.robust = std::make_shared<const RobustCounterpart>(
+      *RobustCounterpart::Create(constraint, (Eigen::MatrixXd(2, 1) << 0.2, -0.4).finished(), RobustMethod{}));
+  ASSERT_TRUE(nlp.UpdateRobustConstraint(0, update).ok());
+  ASSERT_TRUE(nlp.Constraints(w, &after));
+  EXPECT_NEAR(after[0], -0.3, 1e-15);
+  EXPECT_NEAR(after[1], -0.9, 1e-15);
+  // Three scenarios would change the rows: refused, and nothing changes.
+  update.robust = std::make_shared<const RobustCounterpart>(
+      *RobustCounterpart::Create(constraint, Eigen::MatrixXd::Zero(3, 1), RobustMethod{}));
+  EXPECT_EQ(nlp.UpdateRobustConstraint(0, update).code(), StatusCode::kInternal);
+  Eigen::VectorXd unchanged;
+  ASSERT_TRUE(nlp.Constraints(w, &unchanged));
+  EXPECT_EQ(unchanged, after);
+  EXPECT_EQ(nlp.num_constraints(), 2);
 }
 
 TEST(ScenarioProgram, RejectsBadDescriptions) {
