@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev coinor-libipopt-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev
   gnuplot-nox
 )
 missing=()
