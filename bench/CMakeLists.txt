@@ -11,3 +11,6 @@ gtest_discover_tests(benchmark_problems_test DISCOVERY_TIMEOUT 60 PROPERTIES TIM
 
 add_executable(step_benchmark step_benchmark.cc)
 target_link_libraries(step_benchmark PRIVATE drc_solvers benchmark::benchmark)
+
+add_executable(closed_loop_benchmark closed_loop_benchmark.cc)
+target_link_libraries(closed_loop_benchmark PRIVATE drc_solvers benchmark::benchmark)

@@ -1,8 +1,14 @@
 // A tube MPC controller step (the paper's double integrator, horizon 10, 34
 // error scenarios) for each method and constraint: each iteration is one
 // Step of a closed loop that restarts from x0 = (10, 0) every 20 steps, so
-// warm starts are measured as a control loop sees them.
+// warm starts are measured as a control loop sees them. The counters p50_ms
+// and p99_ms are over the individual steps (the first step of each loop is
+// cold, 1 in 20, so p99 is a cold step; p95_warm_ms leaves them out).
 #include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <vector>
 
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
@@ -10,6 +16,13 @@
 
 namespace drc::bench {
 namespace {
+
+double Percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const size_t index = static_cast<size_t>(fraction * static_cast<double>(values.size() - 1) + 0.5);
+  return values[std::min(index, values.size() - 1)];
+}
 
 void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box) {
   PaperExperiment experiment;
@@ -38,6 +51,7 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
   Eigen::VectorXd x = x0;
   const Eigen::Matrix2d plant = spec->controller.system.A + 0.1 * Eigen::Matrix2d::Identity();
   int k = 0;
+  std::vector<double> times_ms, warm_times_ms;
   for (auto _ : state) {
     if (k == 20) {
       state.PauseTiming();
@@ -46,14 +60,22 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
       k = 0;
       state.ResumeTiming();
     }
+    const auto start = std::chrono::steady_clock::now();
     StatusOr<ControlStep> step = (*controller)->Step(x);
+    const double elapsed_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!step.ok()) {
       state.SkipWithError(step.status().ToString().c_str());
       return;
     }
+    times_ms.push_back(elapsed_ms);
+    if (k > 0) warm_times_ms.push_back(elapsed_ms);
     x = plant * x + spec->controller.system.B * step->u;
     ++k;
   }
+  state.counters["p50_ms"] = Percentile(times_ms, 0.50);
+  state.counters["p99_ms"] = Percentile(times_ms, 0.99);
+  state.counters["p95_warm_ms"] = Percentile(warm_times_ms, 0.95);
 }
 
 BENCHMARK_CAPTURE(Step, PExp_scenario, RobustMethodKind::kScenario, 0.0, false)->Unit(benchmark::kMillisecond);

@@ -16,7 +16,11 @@ constexpr const char* kUsage =
     "usage: drc tighten|solve|scenario-count|mmd|radius [FILE]\n"
     "  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n"
     "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
-    "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n";
+    "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n"
+    "       drc experiment small-samples [--json] [--count N]... ...\n"
+    "  Scenario method against Kernel DRC with the Lemma 1 radius for small scenario counts.\n"
+    "       drc experiment figures --out DIR ...\n"
+    "  Writes the paper's Figure 2 and the appendix grids as CSV and PNG (gnuplot).\n";
 
 int Fail(std::ostream& error, const Status& status) {
   error << "drc: " << status.ToString() << "\n";

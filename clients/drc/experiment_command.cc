@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <iomanip>
 #include <iostream>
 #include <sstream>
 
@@ -10,6 +9,7 @@
 
 #include "clients/drc/drc_command.h"
 #include "clients/drc/figures_command.h"
+#include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::cli {
@@ -17,18 +17,26 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--method M]... [--runs R]\n"
-    "                             [--steps T] [--gradient-epsilon E] [--kernel-epsilon E] [--noise V]\n"
+    "                             [--steps T] [--gradient-epsilon E]... [--kernel-epsilon E]... [--noise V]\n"
     "                             [--mismatch diagonal|every-entry]\n"
+    "       drc experiment small-samples [--json] [--count N]... [--alpha A] [--lambda L]... [--method M]...\n"
+    "                             [--seed S] [--runs R] [--steps T] [--noise V]\n"
     "       drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
+// What both tables take from the command line; which flags a table accepts
+// is decided by the table (`gradient_epsilons` etc. stay empty otherwise).
 struct TableOptions {
   bool json = false;
   std::vector<double> lambdas;
   std::vector<RobustMethodKind> methods;
   PaperExperiment base;
-  double gradient_epsilon = 0.1;
-  double kernel_epsilon = 0.1;
+  std::vector<double> gradient_epsilons;
+  std::vector<double> kernel_epsilons;
+  std::vector<int> counts;
+  double alpha = 0.15;
 };
+
+enum class Table { kTableOne, kSmallSamples };
 
 bool ParseNumber(const std::string& text, double* value) {
   std::istringstream stream(text);
@@ -36,8 +44,12 @@ bool ParseNumber(const std::string& text, double* value) {
   return stream && stream.peek() == EOF && std::isfinite(*value);
 }
 
+bool IsInteger(double value, double low, double high) {
+  return value >= low && value <= high && value == std::floor(value);
+}
+
 // Returns an error message, empty on success.
-std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOptions* options) {
+std::string ParseTableOptions(Table table, const std::vector<std::string>& arguments, TableOptions* options) {
   for (size_t i = 1; i < arguments.size(); ++i) {
     const std::string& flag = arguments[i];
     if (flag == "--json") {
@@ -45,7 +57,7 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
       continue;
     }
     if (i + 1 >= arguments.size()) return flag + " needs a value";
-    if (flag == "--mismatch") {
+    if (flag == "--mismatch" && table == Table::kTableOne) {
       const std::string& pattern = arguments[++i];
       if (pattern != "diagonal" && pattern != "every-entry") {
         return "--mismatch must be diagonal or every-entry, got '" + pattern + "'";
@@ -55,8 +67,11 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
     }
     if (flag == "--method") {
       StatusOr<RobustMethodKind> method = ParseRobustMethodName(arguments[++i]);
-      if (!method.ok() || *method == RobustMethodKind::kRkhsNorm) {
-        return "--method must be scenario, gradient or kernel, got '" + arguments[i] + "'";
+      const bool allowed = method.ok() && *method != RobustMethodKind::kRkhsNorm &&
+                           (table == Table::kTableOne || *method != RobustMethodKind::kGradient);
+      if (!allowed) {
+        return std::string("--method must be scenario") + (table == Table::kTableOne ? ", gradient" : "") +
+               " or kernel, got '" + arguments[i] + "'";
       }
       options->methods.push_back(*method);
       continue;
@@ -69,23 +84,136 @@ std::string ParseTableOptions(const std::vector<std::string>& arguments, TableOp
       if (value < 0 || value != std::floor(value)) return "--seed needs a non-negative integer";
       options->base.seed = static_cast<std::uint64_t>(value);
     } else if (flag == "--runs" || flag == "--steps") {
-      if (value < 1 || value > 100000 || value != std::floor(value)) return flag + " needs an integer from 1 to 100000";
+      if (!IsInteger(value, 1, 100000)) return flag + " needs an integer from 1 to 100000";
       (flag == "--runs" ? options->base.runs : options->base.steps) = static_cast<int>(value);
-    } else if (flag == "--gradient-epsilon" || flag == "--kernel-epsilon") {
+    } else if ((flag == "--gradient-epsilon" || flag == "--kernel-epsilon") && table == Table::kTableOne) {
       if (value < 0) return flag + " must not be negative";
-      (flag == "--gradient-epsilon" ? options->gradient_epsilon : options->kernel_epsilon) = value;
+      (flag == "--gradient-epsilon" ? options->gradient_epsilons : options->kernel_epsilons).push_back(value);
     } else if (flag == "--noise") {
       if (!(value > 0)) return "--noise must be positive";
       options->base.noise_variance = value;
+    } else if (flag == "--count" && table == Table::kSmallSamples) {
+      if (!IsInteger(value, 1, 10000)) return "--count needs an integer from 1 to 10000";
+      options->counts.push_back(static_cast<int>(value));
+    } else if (flag == "--alpha" && table == Table::kSmallSamples) {
+      if (!(value > 0 && value < 1)) return "--alpha must be in (0, 1)";
+      options->alpha = value;
     } else {
       return "unknown option " + flag;
     }
   }
-  if (options->lambdas.empty()) options->lambdas = {0.075, 0.1};
-  if (options->methods.empty()) {
-    options->methods = {RobustMethodKind::kScenario, RobustMethodKind::kGradient, RobustMethodKind::kKernel};
+  if (table == Table::kTableOne) {
+    if (options->lambdas.empty()) options->lambdas = {0.075, 0.1};
+    if (options->methods.empty()) {
+      options->methods = {RobustMethodKind::kScenario, RobustMethodKind::kGradient, RobustMethodKind::kKernel};
+    }
+    if (options->gradient_epsilons.empty()) options->gradient_epsilons = {0.1};
+    if (options->kernel_epsilons.empty()) options->kernel_epsilons = {0.1};
+  } else {
+    if (options->lambdas.empty()) options->lambdas = {0};
+    if (options->methods.empty()) options->methods = {RobustMethodKind::kScenario, RobustMethodKind::kKernel};
+    if (options->counts.empty()) options->counts = {5, 10, 20, 34};
   }
   return "";
+}
+
+// Runs one row's closed loop; the row's JSON, or an error already reported.
+bool EvaluateRow(const PaperExperiment& experiment, std::ostream& error, nlohmann::json* row) {
+  StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
+  if (!spec.ok()) {
+    error << "drc: " << spec.status().ToString() << "\n";
+    return false;
+  }
+  auto progress = [&](int done, int total) {
+    if (done == total || done % 50 == 0) {
+      error << "experiment: " << RobustMethodName(experiment.method) << " lambda " << experiment.lambda << " eps "
+            << experiment.epsilon << " N " << experiment.scenario_count << ": " << done << "/" << total << " runs\n";
+    }
+  };
+  StatusOr<ClosedLoopResult> result = EvaluateClosedLoop(*spec, progress);
+  if (!result.ok()) {
+    error << "drc: " << result.status().ToString() << "\n";
+    return false;
+  }
+  *row = {{"method", RobustMethodName(experiment.method)},
+          {"lambda", experiment.lambda},
+          {"epsilon", experiment.epsilon},
+          {"scenario_count", experiment.scenario_count},
+          {"satisfaction", result->satisfaction},
+          {"standard_error", result->standard_error},
+          {"mean_cost", result->mean_cost},
+          {"cost_standard_error", result->cost_standard_error},
+          {"failed_steps", result->failed_steps},
+          {"solve_time_p50_ms", result->solve_time_p50_ms},
+          {"solve_time_p99_ms", result->solve_time_p99_ms},
+          {"runs", result->runs},
+          {"steps", result->steps}};
+  const double paper = PaperTableOneRate(experiment.method, experiment.lambda);
+  if (paper >= 0 && experiment.scenario_count == PaperExperiment{}.scenario_count) (*row)["paper"] = paper;
+  return true;
+}
+
+std::string FormatRow(const nlohmann::json& row) {
+  const std::string paper = row.contains("paper") ? std::to_string(row["paper"].get<double>()).substr(0, 5) : "-";
+  char line[256];
+  std::snprintf(line, sizeof line, "%-9s  %6.3f  %7.3f  %4d  %.4f (%.4f)      %-6s  %8.2f (%6.2f)  %6d  %6.2f/%.2f\n",
+                row["method"].get<std::string>().c_str(), row["lambda"].get<double>(), row["epsilon"].get<double>(),
+                row["scenario_count"].get<int>(), row["satisfaction"].get<double>(),
+                row["standard_error"].get<double>(), paper.c_str(), row["mean_cost"].get<double>(),
+                row["cost_standard_error"].get<double>(), row["failed_steps"].get<int>(),
+                row["solve_time_p50_ms"].get<double>(), row["solve_time_p99_ms"].get<double>());
+  return line;
+}
+
+// Every row of `table` in order: lambda, then scenario count, then method,
+// then the method's radii.
+StatusOr<std::vector<PaperExperiment>> TableRows(Table table, const TableOptions& options) {
+  std::vector<PaperExperiment> rows;
+  const std::vector<int> counts = table == Table::kTableOne ? std::vector<int>{options.base.scenario_count}
+                                                            : options.counts;
+  for (double lambda : options.lambdas) {
+    for (int count : counts) {
+      for (RobustMethodKind method : options.methods) {
+        PaperExperiment experiment = options.base;
+        experiment.method = method;
+        experiment.lambda = lambda;
+        experiment.scenario_count = count;
+        std::vector<double> radii = {0};
+        if (table == Table::kSmallSamples && method == RobustMethodKind::kKernel) {
+          // Lemma 1 with the Gaussian kernel's bound sup k(x, x) = 1.
+          StatusOr<double> radius = MmdBallRadius(count, options.alpha, 1.0);
+          if (!radius.ok()) return radius.status();
+          radii = {*radius};
+        } else if (table == Table::kTableOne && method == RobustMethodKind::kGradient) {
+          radii = options.gradient_epsilons;
+        } else if (table == Table::kTableOne && method == RobustMethodKind::kKernel) {
+          radii = options.kernel_epsilons;
+        }
+        for (double radius : radii) {
+          experiment.epsilon = radius;
+          rows.push_back(experiment);
+        }
+      }
+    }
+  }
+  return rows;
+}
+
+std::string TableHeading(Table table, const TableOptions& options) {
+  std::ostringstream heading;
+  const PaperExperiment& base = options.base;
+  if (table == Table::kTableOne) {
+    heading << "Table 1: closed-loop satisfaction of C_exp over (run, step) pairs";
+  } else {
+    heading << "Small samples: closed-loop satisfaction of C_exp, Kernel DRC with the Lemma 1 radius "
+               "sqrt(1/N) + sqrt(2 ln(1/alpha) / N), alpha "
+            << options.alpha;
+  }
+  heading << ", x0 = (10, 0), " << base.runs << " runs x " << base.steps << " steps, noise " << base.noise_variance
+          << " I, seed " << base.seed << ", plant A + lambda " << (base.lambda_on_every_entry ? "(all entries)" : "I")
+          << "\n"
+          << "method     lambda  epsilon     N  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
+  return heading.str();
 }
 
 }  // namespace
@@ -94,75 +222,40 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
   if (!arguments.empty() && arguments[0] == "figures") {
     return RunFiguresCommand({arguments.begin() + 1, arguments.end()}, output, error);
   }
-  if (arguments.empty() || arguments[0] != "table1") {
+  if (arguments.empty() || (arguments[0] != "table1" && arguments[0] != "small-samples")) {
     error << "drc: unknown experiment" << (arguments.empty() ? "" : " '" + arguments[0] + "'") << "\n" << kUsage;
     return kExitBadInput;
   }
+  const Table table = arguments[0] == "table1" ? Table::kTableOne : Table::kSmallSamples;
   TableOptions options;
-  const std::string problem = ParseTableOptions(arguments, &options);
+  if (table == Table::kSmallSamples) {
+    options.base.noise_variance = 0.2;  // the paper's Figure 2(c)
+    // The Lemma 1 radii make many steps infeasible; Ipopt's restoration
+    // phase would spend thousands of iterations proving each of them.
+    options.base.max_iterations = 300;
+  }
+  const std::string problem = ParseTableOptions(table, arguments, &options);
   if (!problem.empty()) {
     error << "drc: " << problem << "\n" << kUsage;
     return kExitBadInput;
   }
+  StatusOr<std::vector<PaperExperiment>> experiments = TableRows(table, options);
+  if (!experiments.ok()) {
+    error << "drc: " << experiments.status().ToString() << "\n";
+    return kExitBadInput;
+  }
   nlohmann::json rows = nlohmann::json::array();
-  std::ostringstream table;
-  table << "Table 1: closed-loop satisfaction of C_exp over (run, step) pairs, x0 = (10, 0), "
-        << options.base.runs << " runs x " << options.base.steps << " steps, noise " << options.base.noise_variance
-        << " I, " << options.base.scenario_count << " scenarios, seed " << options.base.seed << ", plant A + lambda "
-        << (options.base.lambda_on_every_entry ? "(all entries)" : "I") << "\n"
-        << "method     lambda  epsilon  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
-  for (double lambda : options.lambdas) {
-    for (RobustMethodKind method : options.methods) {
-      PaperExperiment experiment = options.base;
-      experiment.method = method;
-      experiment.lambda = lambda;
-      experiment.epsilon = method == RobustMethodKind::kGradient ? options.gradient_epsilon
-                           : method == RobustMethodKind::kKernel ? options.kernel_epsilon
-                                                                  : 0;
-      StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
-      if (!spec.ok()) {
-        error << "drc: " << spec.status().ToString() << "\n";
-        return kExitBadInput;
-      }
-      auto progress = [&](int done, int total) {
-        if (done == total || done % 50 == 0) {
-          error << "table1: " << RobustMethodName(method) << " lambda " << lambda << ": " << done << "/" << total
-                << " runs\n";
-        }
-      };
-      StatusOr<ClosedLoopResult> result = EvaluateClosedLoop(*spec, progress);
-      if (!result.ok()) {
-        error << "drc: " << result.status().ToString() << "\n";
-        return kExitFailure;
-      }
-      const double paper = PaperTableOneRate(method, lambda);
-      char line[256];
-      std::snprintf(line, sizeof line, "%-9s  %6.3f  %7.3f  %.4f (%.4f)      %-6s  %8.2f (%6.2f)  %6d  %6.2f/%.2f\n",
-                    RobustMethodName(method), lambda, experiment.epsilon, result->satisfaction,
-                    result->standard_error, paper < 0 ? "-" : std::to_string(paper).substr(0, 5).c_str(),
-                    result->mean_cost, result->cost_standard_error, result->failed_steps, result->solve_time_p50_ms,
-                    result->solve_time_p99_ms);
-      table << line;
-      nlohmann::json row = {{"method", RobustMethodName(method)},
-                            {"lambda", lambda},
-                            {"epsilon", experiment.epsilon},
-                            {"satisfaction", result->satisfaction},
-                            {"standard_error", result->standard_error},
-                            {"mean_cost", result->mean_cost},
-                            {"cost_standard_error", result->cost_standard_error},
-                            {"failed_steps", result->failed_steps},
-                            {"solve_time_p50_ms", result->solve_time_p50_ms},
-                            {"solve_time_p99_ms", result->solve_time_p99_ms},
-                            {"runs", result->runs},
-                            {"steps", result->steps}};
-      if (paper >= 0) row["paper"] = paper;
-      rows.push_back(std::move(row));
-    }
+  std::string text = TableHeading(table, options);
+  for (const PaperExperiment& experiment : *experiments) {
+    nlohmann::json row;
+    if (!EvaluateRow(experiment, error, &row)) return kExitFailure;
+    text += FormatRow(row);
+    rows.push_back(std::move(row));
   }
   if (options.json) {
     output << nlohmann::json{{"rows", rows}}.dump(2) << "\n";
   } else {
-    output << table.str();
+    output << text;
   }
   return kExitOk;
 }

@@ -1,5 +1,6 @@
 #include "clients/drc/experiment_command.h"
 
+#include <cmath>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -35,7 +36,7 @@ TEST(ExperimentCommand, TableOneJsonMatchesTheLibrary) {
   ASSERT_TRUE(result.ok());
   EXPECT_DOUBLE_EQ(table["rows"][1]["satisfaction"].get<double>(), result->satisfaction);
   EXPECT_DOUBLE_EQ(table["rows"][1]["mean_cost"].get<double>(), result->mean_cost);
-  EXPECT_NE(error.str().find("table1: kernel lambda 0.1: 2/2 runs"), std::string::npos);
+  EXPECT_NE(error.str().find("experiment: kernel lambda 0.1 eps 0.1 N 34: 2/2 runs"), std::string::npos);
 }
 
 TEST(ExperimentCommand, MethodFilterRunsOnlyTheNamedMethods) {
@@ -51,11 +52,62 @@ TEST(ExperimentCommand, MethodFilterRunsOnlyTheNamedMethods) {
   EXPECT_EQ(table["rows"][1]["method"], "scenario");
 }
 
+TEST(ExperimentCommand, RepeatedRadiiSweepEachMethod) {
+  std::ostringstream output, error;
+  ASSERT_EQ(RunExperimentCommand({"table1", "--json", "--runs", "1", "--steps", "2", "--lambda", "0.1", "--method",
+                                  "gradient", "--gradient-epsilon", "0.2", "--gradient-epsilon", "0.4"},
+                                 output, error),
+            kExitOk)
+      << error.str();
+  const nlohmann::json table = nlohmann::json::parse(output.str());
+  ASSERT_EQ(table["rows"].size(), 2u);
+  EXPECT_DOUBLE_EQ(table["rows"][0]["epsilon"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(table["rows"][1]["epsilon"].get<double>(), 0.4);
+}
+
+TEST(ExperimentCommand, SmallSamplesUseTheLemmaOneRadius) {
+  std::ostringstream output, error;
+  ASSERT_EQ(RunExperimentCommand({"small-samples", "--json", "--runs", "2", "--steps", "3", "--count", "5",
+                                  "--count", "10", "--seed", "4"},
+                                 output, error),
+            kExitOk)
+      << error.str();
+  const nlohmann::json table = nlohmann::json::parse(output.str());
+  ASSERT_EQ(table["rows"].size(), 4u);
+  // Rows: N = 5 scenario, N = 5 kernel, N = 10 scenario, N = 10 kernel; no shift.
+  EXPECT_EQ(table["rows"][1]["method"], "kernel");
+  EXPECT_EQ(table["rows"][1]["scenario_count"], 5);
+  EXPECT_DOUBLE_EQ(table["rows"][1]["lambda"].get<double>(), 0);
+  EXPECT_NEAR(table["rows"][1]["epsilon"].get<double>(), std::sqrt(1.0 / 5) + std::sqrt(2 * std::log(1 / 0.15) / 5),
+              1e-12);
+  EXPECT_NEAR(table["rows"][3]["epsilon"].get<double>(), std::sqrt(0.1) + std::sqrt(2 * std::log(1 / 0.15) / 10),
+              1e-12);
+  EXPECT_DOUBLE_EQ(table["rows"][0]["epsilon"].get<double>(), 0);
+  EXPECT_FALSE(table["rows"][0].contains("paper"));
+  PaperExperiment experiment;
+  experiment.method = RobustMethodKind::kKernel;
+  experiment.epsilon = table["rows"][3]["epsilon"].get<double>();
+  experiment.lambda = 0;
+  experiment.noise_variance = 0.2;
+  experiment.scenario_count = 10;
+  experiment.max_iterations = 300;
+  experiment.runs = 2;
+  experiment.steps = 3;
+  experiment.seed = 4;
+  auto result = EvaluateClosedLoop(*BuildPaperClosedLoop(experiment));
+  ASSERT_TRUE(result.ok());
+  EXPECT_DOUBLE_EQ(table["rows"][3]["satisfaction"].get<double>(), result->satisfaction);
+  EXPECT_DOUBLE_EQ(table["rows"][3]["mean_cost"].get<double>(), result->mean_cost);
+}
+
 TEST(ExperimentCommand, BadArgumentsExitTwo) {
   for (const std::vector<std::string>& arguments :
        std::vector<std::vector<std::string>>{{"table2"}, {"table1", "--runs"}, {"table1", "--runs", "0"},
                                              {"table1", "--lambda", "x"}, {"table1", "--bogus", "1"},
-                                             {"table1", "--method", "rkhs_norm"}}) {
+                                             {"table1", "--method", "rkhs_norm"}, {"table1", "--count", "5"},
+                                             {"small-samples", "--method", "gradient"},
+                                             {"small-samples", "--count", "0"}, {"small-samples", "--alpha", "1"},
+                                             {"small-samples", "--kernel-epsilon", "0.1"}}) {
     std::ostringstream output, error;
     EXPECT_EQ(RunExperimentCommand(arguments, output, error), kExitBadInput) << arguments.back();
     EXPECT_EQ(output.str(), "");

@@ -39,9 +39,10 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
   if (!scenarios.ok()) return scenarios.status();
   // The plant's noise w(0..T-1): a single "trajectory" through a zero
   // closed loop is exactly a sequence of independent draws.
-  StatusOr<ErrorScenarios> noise = ErrorScenarios::Sample(Eigen::MatrixXd::Zero(n, n), spec.noise,
+  const NoiseModel& plant_noise = spec.plant_noise.has_value() ? *spec.plant_noise : spec.noise;
+  StatusOr<ErrorScenarios> noise = ErrorScenarios::Sample(Eigen::MatrixXd::Zero(n, n), plant_noise,
                                                           ErrorScenarioOptions{1, spec.steps, StreamSeed(spec.seed, run, 1)});
-  if (!noise.ok()) return noise.status();
+  if (!noise.ok()) return spec.plant_noise.has_value() ? noise.status().WithFieldPrefix("/plant") : noise.status();
   StatusOr<std::unique_ptr<TubeController>> controller = TubeController::Create(model, std::move(*scenarios));
   if (!controller.ok()) return controller.status();
 
@@ -52,6 +53,10 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
                                                           std::to_string(n) + " matrix");
   }
   const Eigen::MatrixXd plant_a = model.system.A + spec.mismatch_lambda * pattern;
+  const Eigen::MatrixXd plant_b = spec.plant_input.size() == 0 ? model.system.B : spec.plant_input;
+  if (plant_b.rows() != n || plant_b.cols() != m || !plant_b.allFinite()) {
+    return Status::Invalid("/plant/B", "must be a finite " + std::to_string(n) + " x " + std::to_string(m) + " matrix");
+  }
   ClosedLoopRun out;
   out.states.resize(spec.steps + 1, n);
   out.nominal.resize(spec.steps + 1, n);
@@ -68,7 +73,7 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
     out.solve_time_ms.push_back(step->solve_time_ms);
     out.cost += x.dot(model.cost.Q * x) + step->u.dot(model.cost.R * step->u);
     out.inputs.row(k) = step->u.transpose();
-    x = plant_a * x + model.system.B * step->u + noise->At(k + 1).row(0).transpose();
+    x = plant_a * x + plant_b * step->u + noise->At(k + 1).row(0).transpose();
     out.states.row(k + 1) = x.transpose();
     out.nominal.row(k + 1) = (*controller)->state().nominal.transpose();
     for (size_t c = 0; c < model.constraints.size(); ++c) {

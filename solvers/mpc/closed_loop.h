@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -13,12 +14,18 @@
 namespace drc {
 
 /// A closed-loop experiment: R independent runs of T steps of the tube
-/// controller against a mismatched plant x+ = (A + lambda I) x + B u + w.
+/// controller against a mismatched plant x+ = (A + lambda D) x + B_p u + w_p,
+/// where the controller knows only its model (A, B) and `noise`.
 struct ClosedLoopSpec {
   /// The controller's model, cost, constraints, methods; initial_state is x(0).
   TubeControllerSpec controller;
-  /// The disturbance: the plant's, and the one the offline scenarios sample.
+  /// The disturbance the offline scenarios sample (the controller's belief),
+  /// and the plant's unless `plant_noise` is set.
   NoiseModel noise;
+  /// The plant's own disturbance law w_p, n columns; unset means `noise`.
+  std::optional<NoiseModel> plant_noise;
+  /// The plant's input matrix B_p, n x m; empty means the model's B.
+  Eigen::MatrixXd plant_input;
   int scenario_count = 34;    ///< N_s offline error trajectories per run
   double mismatch_lambda = 0; ///< the plant's A + lambda D
   /// D, n x n; empty means the identity (the SPEC's A + lambda I).

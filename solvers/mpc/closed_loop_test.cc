@@ -76,6 +76,38 @@ TEST(ClosedLoop, MismatchPatternShapesThePlant) {
   EXPECT_EQ(SimulateClosedLoopRun(every_entry, 0).status().field(), "/plant/mismatch_pattern");
 }
 
+TEST(ClosedLoop, PlantHasItsOwnInputMatrixAndNoiseLaw) {
+  // The controller is the same in all three loops, so u(0) is too; x(1)
+  // differs only through the plant: by (B_p - B) u(0) for another B, and
+  // for a 4x covariance the Gaussian draw is the same standard normal draw
+  // scaled by 2, so the noise part of x(1) doubles.
+  const ClosedLoopSpec base = Paper(RobustMethodKind::kScenario, 0, 0.1, 1, 1);
+  ClosedLoopSpec other_input = base;
+  other_input.plant_input = Eigen::Vector2d(0.4, 1.2);
+  ClosedLoopSpec other_noise = base;
+  other_noise.plant_noise = NoiseModel::Gaussian(0.4 * Eigen::Matrix2d::Identity());
+  auto a = SimulateClosedLoopRun(base, 0);
+  auto b = SimulateClosedLoopRun(other_input, 0);
+  auto c = SimulateClosedLoopRun(other_noise, 0);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  const double u0 = a->inputs(0, 0);
+  EXPECT_DOUBLE_EQ(b->inputs(0, 0), u0);
+  EXPECT_DOUBLE_EQ(c->inputs(0, 0), u0);
+  const Eigen::Vector2d delta = (b->states.row(1) - a->states.row(1)).transpose();
+  EXPECT_LT((delta - Eigen::Vector2d(0.4 - 0.5, 1.2 - 1.0) * u0).norm(), 1e-12);
+  const Eigen::Matrix2d plant = (Eigen::Matrix2d() << 1.1, 1, 0, 1.1).finished();
+  const Eigen::Vector2d deterministic = plant * Eigen::Vector2d(10, 0) + Eigen::Vector2d(0.5, 1) * u0;
+  const Eigen::Vector2d w_base = a->states.row(1).transpose() - deterministic;
+  const Eigen::Vector2d w_other = c->states.row(1).transpose() - deterministic;
+  EXPECT_GT(w_base.norm(), 1e-3);
+  EXPECT_LT((w_other - 2 * w_base).norm(), 1e-12);
+
+  other_input.plant_input = Eigen::Matrix2d::Identity();
+  EXPECT_EQ(SimulateClosedLoopRun(other_input, 0).status().field(), "/plant/B");
+  other_noise.plant_noise = NoiseModel::Gaussian(Eigen::Matrix3d::Identity());
+  EXPECT_EQ(SimulateClosedLoopRun(other_noise, 0).status().field().rfind("/plant/noise", 0), 0u);
+}
+
 TEST(ClosedLoop, ScenarioMethodMeetsItsLevelWithoutShift) {
   // p = 0.85 with confidence 1 - beta: without mismatch the fraction of
   // satisfied steps must not fall below p beyond statistical error.

@@ -28,6 +28,11 @@ StatusOr<ClosedLoopSpec> BuildPaperClosedLoop(const PaperExperiment& experiment)
   controller.input_lower = Eigen::VectorXd::Constant(1, -10);
   controller.input_upper = Eigen::VectorXd::Constant(1, 10);
   controller.initial_state = Eigen::Vector2d(10, 0);
+  if (experiment.max_iterations < 1) return Status::Invalid("/max_iterations", "must be at least 1");
+  controller.options.max_iterations = experiment.max_iterations;
+  // The wall clock only guards against a hung solve; the iteration cap is
+  // what ends a hopeless one.
+  controller.options.time_limit_s = 600;
   spec.noise = NoiseModel::Gaussian(experiment.noise_variance * Eigen::Matrix2d::Identity());
   spec.scenario_count = experiment.scenario_count;
   spec.mismatch_lambda = experiment.lambda;

@@ -22,6 +22,10 @@ struct PaperExperiment {
   bool lambda_on_every_entry = false;
   double noise_variance = 0.1;
   int scenario_count = 34;
+  /// Ipopt's iteration cap per step. A deterministic cap rather than the
+  /// wall-clock limit decides when an infeasible step gives up, so that a
+  /// loaded machine gives the same table.
+  int max_iterations = 3000;
   int runs = 400;
   int steps = 20;
   std::uint64_t seed = 1;

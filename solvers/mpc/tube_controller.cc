@@ -215,6 +215,18 @@ Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
   return nlp_->SetInitialGuess(initial);
 }
 
+NlpWarmStart TubeController::ShiftedPlan(const NlpWarmStart& plan) const {
+  const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
+  NlpWarmStart shifted = plan;
+  const Eigen::VectorXd& old = plan.w;
+  for (int i = 0; i + 1 < horizon; ++i) shifted.w.segment(VIndex(i), m) = old.segment(VIndex(i + 1), m);
+  for (int i = 1; i < horizon; ++i) shifted.w.segment(ZIndex(i), n) = old.segment(ZIndex(i + 1), n);
+  const Eigen::VectorXd terminal = old.segment(ZIndex(horizon), n);
+  shifted.w.segment(VIndex(horizon - 1), m) = gains_.K * terminal;
+  shifted.w.segment(ZIndex(horizon), n) = (spec_.system.A + spec_.system.B * gains_.K) * terminal;
+  return shifted;
+}
+
 StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
   const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
   if (x.size() != n) return Status::Invalid("/x", "must have " + std::to_string(n) + " entries");
@@ -223,16 +235,7 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
   DRC_RETURN_IF_ERROR(UpdateParameters(e0));
 
   NlpWarmStart warm;
-  if (state_.has_plan) {
-    // The previous plan shifted by one stage; auxiliaries and multipliers
-    // as they were.
-    warm = state_.plan;
-    const Eigen::VectorXd& old = state_.plan.w;
-    for (int i = 0; i + 1 < horizon; ++i) warm.w.segment(VIndex(i), m) = old.segment(VIndex(i + 1), m);
-    for (int i = 1; i < horizon; ++i) warm.w.segment(ZIndex(i), n) = old.segment(ZIndex(i + 1), n);
-    warm.w.segment(ZIndex(horizon), n) = spec_.system.A * old.segment(ZIndex(horizon), n) +
-                                         spec_.system.B * old.segment(VIndex(horizon - 1), m);
-  }
+  if (state_.has_plan) warm = ShiftedPlan(state_.plan);
   // From a warm start the adaptive barrier needs far fewer iterations.
   IpoptOptions options = spec_.options;
   if (state_.has_plan) options.adaptive_barrier = true;
@@ -259,16 +262,23 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
     step.fallback = true;
     Eigen::VectorXd lower, upper;
     InputBoundsAt(ScenarioTime(0), &lower, &upper);
-    step.v = state_.has_plan ? Eigen::VectorXd(state_.plan.w.segment(VIndex(1 < horizon ? 1 : 0), m))
-                             : Eigen::VectorXd::Zero(m);
+    const Eigen::MatrixXd closed_loop = spec_.system.A + spec_.system.B * gains_.K;
+    if (state_.has_plan) {
+      // Walk the last optimal plan on, so that failures in a row keep
+      // following it rather than coasting.
+      state_.plan = ShiftedPlan(state_.plan);
+      step.v = state_.plan.w.segment(VIndex(0), m);
+    } else {
+      step.v = gains_.K * state_.nominal;
+    }
     step.v = step.v.cwiseMax(lower).cwiseMin(upper);
     next_nominal = spec_.system.A * state_.nominal + spec_.system.B * step.v;
-    Eigen::VectorXd z = state_.nominal;
-    for (int i = 1; i <= horizon; ++i) {
-      z = spec_.system.A * z + spec_.system.B * (i == 1 ? step.v : Eigen::VectorXd::Zero(m));
-      step.predicted_nominal.row(i) = z.transpose();
+    step.predicted_nominal.row(1) = next_nominal.transpose();
+    for (int i = 2; i <= horizon; ++i) {
+      step.predicted_nominal.row(i) =
+          state_.has_plan ? Eigen::RowVectorXd(state_.plan.w.segment(ZIndex(i - 1), n).transpose())
+                          : Eigen::RowVectorXd((closed_loop * step.predicted_nominal.row(i - 1).transpose()).transpose());
     }
-    state_.has_plan = false;
   }
   step.u = gains_.K * e0 + step.v;
   state_.nominal = next_nominal;

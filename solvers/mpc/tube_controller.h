@@ -49,9 +49,12 @@ struct ControlStep {
   Eigen::VectorXd nominal_state;         ///< z(k)
   Eigen::MatrixXd predicted_nominal;     ///< (N + 1) x n: z_0 = z(k), ..., z_N
   SolveStatus status = SolveStatus::kOptimal;
-  /// True when the solve failed and u came from the shifted previous plan
-  /// (v_0 = previous v_1, or 0 clipped to the tightened bounds on the first
-  /// step) with the tube feedback; z(k+1) = A z(k) + B v_0 keeps the nominal
+  /// True when the solve failed (see `status`) and v_0 came from the
+  /// fallback: the last optimal plan shifted by one stage, with the terminal
+  /// law v = K z appended (the candidate of MPC's recursive-feasibility
+  /// argument; failures in a row keep walking it), or v_0 = K z(k) when no
+  /// plan exists yet; clipped to the tightened input bounds, and applied
+  /// with the tube feedback. z(k+1) = A z(k) + B v_0 keeps the nominal
   /// consistent with the input actually applied.
   bool fallback = false;
   int iterations = 0;
@@ -108,6 +111,11 @@ class TubeController {
   void InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
   int ScenarioTime(int stage) const;
   Status UpdateParameters(const Eigen::VectorXd& e0);
+
+  /// `plan` one stage on: v_i = v_(i+1), z_i = z_(i+1), then the terminal
+  /// law v_(N-1) = K z_N, z_N = (A + B K) z_N; auxiliaries and multipliers
+  /// as they were (a warm start needs only be close).
+  NlpWarmStart ShiftedPlan(const NlpWarmStart& plan) const;
 
   int VIndex(int stage) const { return stage * num_inputs_; }
   int ZIndex(int stage) const { return spec_.horizon * num_inputs_ + (stage - 1) * num_states_; }

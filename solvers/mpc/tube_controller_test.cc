@@ -115,6 +115,45 @@ TEST(TubeController, InfeasibleStepFallsBackWithoutThrowing) {
   EXPECT_TRUE(step->fallback);
   EXPECT_TRUE(step->u.allFinite());
   EXPECT_EQ((*controller)->state().step, 1);
+  // No plan yet: the nominal follows the LQR law, v_0 = K z, inside |v| <= 10
+  // here (K z = -6.2 at z = (10, 0)), and the prediction is (A + B K)^i z_1.
+  const Eigen::RowVectorXd K = (*controller)->gains().K;
+  const Eigen::Vector2d z0(10, 0);
+  ASSERT_LT(std::abs(K.dot(z0)), 9);
+  EXPECT_NEAR(step->v[0], K.dot(z0), 1e-12);
+  const Eigen::Matrix2d A = spec.system.A;
+  const Eigen::Vector2d B = spec.system.B;
+  const Eigen::Vector2d z1 = A * z0 + B * K.dot(z0);
+  EXPECT_LT((step->predicted_nominal.row(1).transpose() - z1).norm(), 1e-12);
+  EXPECT_LT((step->predicted_nominal.row(2).transpose() - (A + B * K) * z1).norm(), 1e-12);
+  EXPECT_LT(((*controller)->state().nominal - z1).norm(), 1e-12);
+}
+
+TEST(TubeController, FailuresInARowWalkTheLastOptimalPlan) {
+  // Two controllers of the same structure: one always feasible, one never.
+  // The infeasible one, given the feasible one's optimal plan, applies that
+  // plan's v_1, then v_2, ... as its fallback.
+  TubeControllerSpec feasible_spec = DoubleIntegrator(RobustMethod{});
+  feasible_spec.constraints.push_back({*ExpressionConstraint::Create("x2 + xi2 - 100", 2, 2), RobustMethod{}});
+  feasible_spec.stationary = true;
+  TubeControllerSpec impossible_spec = feasible_spec;
+  impossible_spec.constraints.back().constraint = *ExpressionConstraint::Create("abs(x2 + xi2) + 100", 2, 2);
+  impossible_spec.options.time_limit_s = 1;
+  auto feasible = TubeController::Create(feasible_spec, *ErrorScenarios::FromSamples(SharedScenarios()));
+  auto impossible = TubeController::Create(impossible_spec, *ErrorScenarios::FromSamples(SharedScenarios()));
+  ASSERT_TRUE(feasible.ok() && impossible.ok());
+  auto first = (*feasible)->Step(Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(first.ok());
+  ASSERT_EQ(first->status, SolveStatus::kOptimal);
+  ASSERT_TRUE((*impossible)->RestoreState((*feasible)->state()).ok());
+  const Eigen::VectorXd plan = (*feasible)->state().plan.w;  // v_0..v_(N-1), then z_1..z_N
+  for (int k = 1; k <= 2; ++k) {
+    auto step = (*impossible)->Step((*impossible)->state().nominal);
+    ASSERT_TRUE(step.ok());
+    EXPECT_TRUE(step->fallback);
+    EXPECT_NEAR(step->v[0], plan[k], 1e-12) << "step " << k;
+    EXPECT_TRUE((*impossible)->state().has_plan);
+  }
 }
 
 TEST(TubeController, RejectsBadInput) {
