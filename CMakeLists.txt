@@ -57,6 +57,7 @@ endfunction()
 drc_add_layer(drc_solvers solvers Eigen3::Eigen PkgConfig::IPOPT drc_libsvm)
 drc_add_layer(drc_api api drc_solvers nlohmann_json::nlohmann_json)
 drc_add_layer(drc_core server/core drc_api)
+drc_add_layer(drc_store server/store drc_solvers SQLite::SQLite3)
 
 drc_add_layer(drc_cli clients/drc drc_core)
 add_executable(drc clients/drc/main.cc)

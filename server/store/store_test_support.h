@@ -1,0 +1,86 @@
+#pragma once
+
+// Helpers shared by the store's tests: a temporary data dir and a raw
+// SQLite connection for looking at the file behind the Store's back.
+
+#include <sqlite3.h>
+#include <stdlib.h>
+
+#include <bit>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace drc::store::testing {
+
+/// A fresh directory under ::testing::TempDir(), removed with its contents
+/// at the end of the scope.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = ::testing::TempDir() + "drc_store_XXXXXX";
+    if (mkdtemp(pattern.data()) == nullptr) ADD_FAILURE() << "mkdtemp failed for " << pattern;
+    path_ = pattern;
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::permissions(path_, std::filesystem::perms::owner_all, ignored);
+    std::filesystem::remove_all(path_, ignored);
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// Runs `sql` on a separate connection to `file` and returns the first
+/// column of the first row as text ("" when there is no row).
+inline std::string RawQuery(const std::string& file, const std::string& sql) {
+  sqlite3* db = nullptr;
+  std::string result;
+  if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << "raw open of " << file << ": " << sqlite3_errmsg(db);
+    sqlite3_close(db);
+    return result;
+  }
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &statement, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << "raw prepare of " << sql << ": " << sqlite3_errmsg(db);
+  } else {
+    const int rc = sqlite3_step(statement);
+    if (rc == SQLITE_ROW) {
+      const unsigned char* text = sqlite3_column_text(statement, 0);
+      if (text != nullptr) result = reinterpret_cast<const char*>(text);
+    } else if (rc != SQLITE_DONE) {
+      ADD_FAILURE() << "raw step of " << sql << ": " << sqlite3_errmsg(db);
+    }
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(db);
+  return result;
+}
+
+/// Runs `sql` (any number of statements) on a separate connection to `file`.
+inline void RawExecute(const std::string& file, const std::string& sql) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << "raw open of " << file << ": " << sqlite3_errmsg(db);
+  } else if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << "raw exec of " << sql << ": " << sqlite3_errmsg(db);
+  }
+  sqlite3_close(db);
+}
+
+/// The bit patterns of `values`, for comparisons that tell -0.0 from 0.0.
+inline std::vector<std::uint64_t> Bits(const std::vector<double>& values) {
+  std::vector<std::uint64_t> bits;
+  for (double value : values) bits.push_back(std::bit_cast<std::uint64_t>(value));
+  return bits;
+}
+
+}  // namespace drc::store::testing
