@@ -1,0 +1,91 @@
+# Spectral ruleset for api/openapi.yaml (run by scripts/lint-openapi.sh with
+# --fail-severity=warn, so every warning fails the lint).
+extends:
+  - spectral:oas
+rules:
+  # Clients (drcctl, generated SDKs, contract tests) and Prism's logs name
+  # operations by operationId; a missing or duplicated one is a real defect.
+  operation-operationId: error
+  operation-operationId-unique: error
+  operation-tags: error
+  operation-description: error
+  # Examples are the documentation users copy; an invalid one is a bug.
+  oas3-valid-media-example: error
+  oas3-valid-schema-example: error
+
+  drc-operation-summary:
+    description: Every operation has a one-line summary (shown by docs and in test reports).
+    severity: error
+    given: "$.paths[*][get,put,post,delete,patch]"
+    then:
+      field: summary
+      function: truthy
+
+  drc-problem-json-errors:
+    description: 4xx and 5xx responses are application/problem+json (RFC 9457) and nothing else.
+    message: "{{path}}: error responses must be application/problem+json only"
+    severity: error
+    given: "$.components.responses[*].content"
+    then:
+      function: schema
+      functionOptions:
+        schema:
+          type: object
+          required: [application/problem+json]
+          additionalProperties: false
+          properties:
+            application/problem+json:
+              type: object
+
+  drc-error-responses-are-shared:
+    description: >-
+      4xx/5xx responses of operations are $refs to components/responses, so
+      that every error has one shape (and the problem+json rule above sees it).
+    severity: error
+    given: "$.paths[*][get,put,post,delete,patch].responses[?(@property >= '400' && @property <= '599')]"
+    resolved: false
+    then:
+      field: $ref
+      function: truthy
+
+  drc-v1-is-authenticated:
+    description: Every /v1 operation requires the bearer token (only /healthz, /readyz, /metrics are open).
+    severity: error
+    given: "$.paths[?(@property.startsWith('/v1/'))][get,put,post,delete,patch]"
+    then:
+      - field: security
+        function: falsy
+      - field: responses.401
+        function: truthy
+
+  drc-request-body-examples:
+    description: Every request body has at least one example.
+    severity: error
+    given: "$.paths[*][post,put,patch].requestBody.content[*]"
+    then:
+      field: examples
+      function: truthy
+
+  drc-success-response-examples:
+    description: Every 2xx response with a body has at least one example.
+    severity: error
+    given: "$.paths[*][get,put,post,delete,patch].responses[?(@property.startsWith('2'))].content[*]"
+    then:
+      field: examples
+      function: truthy
+
+  drc-strict-objects:
+    description: >-
+      Object schemas with properties are strict (additionalProperties: false),
+      as the JSON codec rejects unknown fields.
+    severity: error
+    given: "$.components.schemas..[?(@ && @.type === 'object' && @.properties)]"
+    then:
+      function: schema
+      functionOptions:
+        schema:
+          type: object
+          required: [additionalProperties]
+          properties:
+            additionalProperties:
+              const: false

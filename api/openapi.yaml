@@ -1,0 +1,2311 @@
+openapi: 3.1.0
+info:
+  title: drcd
+  version: 0.1.0
+  summary: Distributionally robust scenario optimization and tube MPC over HTTP/JSON.
+  description: |
+    `drcd` serves the operations of the `drc` command (tighten, solve,
+    scenario-count, mmd, radius) with exactly the same request and response
+    JSON, plus persistent tube-MPC controllers and closed-loop experiments.
+
+    This file is the single source of truth for the HTTP contract (SPEC
+    section 4). CI runs the daemon behind a validating proxy and fails on any
+    request or response that breaks it.
+
+    Conventions:
+
+    - Request objects are strict: an unknown field is an error
+      (`additionalProperties: false` everywhere). Numbers must be finite;
+      integers may be written as `3` or `3.0`.
+    - Matrices are arrays of rows; rows are never empty and all rows of one
+      matrix have the same length (not expressible in JSON Schema, checked by
+      the daemon with a 422 naming the row).
+    - A response number that a diverged solve can make non-finite is written
+      as `null` (schemas say `[number, "null"]` where that can happen).
+    - Errors are `application/problem+json` (RFC 9457) with the extension
+      `field`: the JSON pointer (RFC 6901) of the offending field relative to
+      the request body (`""` is the whole body).
+    - Status codes: 400 malformed JSON (syntax, duplicate key, nesting deeper
+      than 128, a number out of double range); 401 missing or invalid bearer
+      token; 404 unknown route or an object that does not exist or belongs to
+      another token; 405 a known path with another method (with `Allow`);
+      413 a body over the size limit (default 8 MiB, `kDefaultMaxJsonBytes`);
+      415 a body that is not `application/json`; 422 valid JSON with invalid
+      content (wrong type, missing or unknown field, out-of-range value,
+      dimension mismatch, a size limit of the request's content); 503 queue
+      full or shutting down (with `Retry-After`); 504 the request's deadline
+      passed (default 10 s). A user's mistake is never a 500.
+  contact:
+    name: drc maintainers
+    url: https://github.com/drc/drc
+  license:
+    name: Proprietary
+    identifier: LicenseRef-drc-Proprietary
+servers:
+  - url: http://127.0.0.1:8080
+    description: The default `--listen` address (loopback, no tokens needed to start).
+security:
+  - bearer: []
+tags:
+  - name: robust
+    description: Stateless robust counterparts and DR scenario programs (same JSON as `drc`).
+  - name: statistics
+    description: Scenario bounds, MMD and ambiguity radii (same JSON as `drc`).
+  - name: controllers
+    description: Persistent tube-based stochastic MPC controllers.
+  - name: experiments
+    description: Closed-loop experiments run as background jobs.
+  - name: operations
+    description: Health, readiness, metrics and this contract.
+
+paths:
+  /v1/tighten:
+    post:
+      operationId: tighten
+      summary: Robust counterpart of one uncertain constraint
+      description: |
+        Evaluates the robust counterpart g(x) of `C(x, xi) <= 0` over the
+        scenarios at each point, and for a linear constraint returns the closed
+        form `a.x <= b_tightened`. Same JSON as `drc tighten`.
+      tags: [robust]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TightenRequest'
+            examples:
+              kernel:
+                summary: Kernel DRC on the paper's C_exp (examples/tighten-kernel.json)
+                value: {"constraint": {"type": "expression", "expr": "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"}, "scenarios": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078], [-0.181041, -0.074428], [-0.279691, -0.097178], [0.133596, -0.036039], [0.323023, -0.043615], [-0.179021, -0.004427]], "method": {"name": "kernel", "epsilon": 0.1, "grid": {"points_per_dim": 5, "margin": 0.5}}, "points": [[10, 2]]}
+              linear:
+                summary: Gradient regularization of a linear constraint (examples/tighten-linear.json)
+                value: {"constraint": {"type": "linear", "a": [0, 1], "b": 3}, "scenarios": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078], [-0.181041, -0.074428], [-0.279691, -0.097178], [0.133596, -0.036039], [0.323023, -0.043615], [-0.179021, -0.004427]], "method": {"name": "gradient", "epsilon": 0.1}, "points": [[10, 2]]}
+      responses:
+        '200':
+          description: The robust values at the points (and the linear closed form).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TightenResponse'
+              examples:
+                kernel:
+                  summary: Output of `drc tighten examples/tighten-kernel.json`
+                  value: {"epsilon": 0.1, "method": {"epsilon": 0.1, "grid": {"margin": 0.5, "points_per_dim": 5}, "name": "kernel"}, "points": [{"argmax_scenario": 1, "certificate": {"alpha": [1.010619024657431, -0.05242965457291044, -0.2486091325946659, -9.08399081420482, -0.41248064928893646, 9.383030813804197, -0.7286270742787749, -0.6522384065369036, 0.001745865727163204, -0.592173055754283], "bandwidth": 0.30804513282309787, "f0": -3.306165136083385, "rkhs_norm": 0.9996013141515245, "support_points": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078], [-0.181041, -0.074428], [-0.279691, -0.097178], [0.133596, -0.036039], [0.323023, -0.043615], [-0.179021, -0.004427], [-0.779691, -0.73717], [-0.779691, -0.368608], [-0.779691, -4.599999999999049e-05], [-0.779691, 0.36851599999999995], [-0.779691, 0.737078], [-0.3790125, -0.73717], [-0.3790125, -0.368608], [-0.3790125, -4.599999999999049e-05], [-0.3790125, 0.36851599999999995], [-0.3790125, 0.737078], [0.021666000000000074, -0.73717], [0.021666000000000074, -0.368608], [0.021666000000000074, -4.599999999999049e-05], [0.021666000000000074, 0.36851599999999995], [0.021666000000000074, 0.737078], [0.4223445, -0.73717], [0.4223445, -0.368608], [0.4223445, -4.599999999999049e-05], [0.4223445, 0.36851599999999995], [0.4223445, 0.737078], [0.8230230000000001, -0.73717], [0.8230230000000001, -0.368608], [0.8230230000000001, -4.599999999999049e-05], [0.8230230000000001, 0.36851599999999995], [0.8230230000000001, 0.737078]]}, "gradient": [0.2779999788855101, -0.9999999999999999], "regularizer": 0.09996013143541971, "robust_value": -3.911433200535592, "satisfied": true, "scenario_value": -4.0113933319710116, "x": [10.0, 2.0]}], "scenario_count": 10}
+                linear:
+                  summary: Output of `drc tighten examples/tighten-linear.json`
+                  value: {"epsilon": 0.1, "linear": {"a": [0.0, 1.0], "b_tightened": 2.662922}, "method": {"epsilon": 0.1, "name": "gradient"}, "points": [{"argmax_scenario": 4, "gradient": [0.0, 1.0], "regularizer": 0.1, "robust_value": -0.662922, "satisfied": true, "scenario_value": -0.762922, "x": [10.0, 2.0]}], "scenario_count": 10}
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/solve:
+    post:
+      operationId: solve
+      summary: Solve a distributionally robust scenario program
+      description: |
+        Minimizes the objective over box-bounded variables subject to plain and
+        robust constraints with Ipopt. An unsuccessful solve is a 200 with
+        `status` other than `optimal`, not an error. Same JSON as `drc solve`.
+      tags: [robust]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SolveRequest'
+            examples:
+              gradient:
+                summary: A robust program with a gradient-regularized constraint (examples/solve.json)
+                value: {"variables": {"dimension": 2, "lower": [-5, -5], "upper": [5, 5]}, "objective": {"expr": "(x1 - 2)^2 + (x2 - 1)^2"}, "constraints": [{"constraint": {"type": "expression", "expr": "exp(0.5*(x1 + xi1)) + x2 + xi2 - 3"}, "scenarios": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078], [-0.181041, -0.074428], [-0.279691, -0.097178], [0.133596, -0.036039], [0.323023, -0.043615], [-0.179021, -0.004427]], "method": {"name": "gradient", "epsilon": 0.1}}]}
+      responses:
+        '200':
+          description: The solver's verdict and the solution.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SolveResponse'
+              examples:
+                gradient:
+                  summary: Output of `drc solve examples/solve.json`
+                  value: {"constraints": [{"robust_value": -4.28817728548303e-09, "satisfied": true, "slack": 4.28817728548303e-09}], "iterations": 11, "objective": 0.7858873032032541, "solve_time_ms": 13.111611, "status": "optimal", "x": [1.333372364271133, 0.41562435156331584]}
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/scenario-count:
+    post:
+      operationId: scenarioCount
+      summary: Number of scenarios for a level and confidence
+      description: |
+        The simplified bound `2/(1-p) ((d-1) ln 2 - ln beta)` (as a real and
+        rounded up) and the exact Campi-Garatti count. Same JSON as
+        `drc scenario-count`.
+      tags: [statistics]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ScenarioCountRequest'
+            examples:
+              paper:
+                summary: p = 0.85, beta = 0.15, d = 2 (examples/scenario-count.json)
+                value: {"level": 0.85, "beta": 0.15, "dimension": 2}
+      responses:
+        '200':
+          description: The bounds.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ScenarioCountResponse'
+              examples:
+                paper:
+                  summary: Output of `drc scenario-count examples/scenario-count.json`
+                  value: {"exact": 22, "simplified": 35, "simplified_bound": 34.53689553927769}
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/mmd:
+    post:
+      operationId: mmd
+      summary: Unbiased MMD between two samples
+      description: |
+        The unbiased U-statistic estimate of MMD^2 with a Gaussian kernel
+        (bandwidth by the median heuristic when absent). Same JSON as `drc mmd`.
+      tags: [statistics]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/MmdRequest'
+            examples:
+              shifted:
+                summary: Two small samples (examples/mmd.json)
+                value: {"x": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078]], "y": [[0.318959, -0.074428], [0.22030899999999998, -0.097178], [0.633596, -0.036039], [0.8230230000000001, -0.043615], [0.320979, -0.004427]]}
+      responses:
+        '200':
+          description: The estimate.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/MmdResponse'
+              examples:
+                shifted:
+                  summary: Output of `drc mmd examples/mmd.json`
+                  value: {"bandwidth": 0.39278581162002274, "mmd": 0.6825911327052602, "mmd2_unbiased": 0.46593065444785003}
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/radius:
+    post:
+      operationId: radius
+      summary: MMD ambiguity radius (Lemma 1), optionally under shift
+      description: |
+        `eps = sqrt(C/N) + sqrt(2 C ln(1/alpha) / N)`, plus the unbiased MMD
+        between train and shifted samples when `shift` is given. Same JSON as
+        `drc radius`.
+      tags: [statistics]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/RadiusRequest'
+            examples:
+              shifted:
+                summary: N = 34 with a shift estimate (examples/radius.json)
+                value: {"n": 34, "alpha": 0.05, "kernel_bound": 1, "shift": {"train": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078]], "test": [[0.318959, -0.074428], [0.22030899999999998, -0.097178], [0.633596, -0.036039], [0.8230230000000001, -0.043615], [0.320979, -0.004427]]}}
+      responses:
+        '200':
+          description: The radius and its terms.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RadiusResponse'
+              examples:
+                shifted:
+                  summary: Output of `drc radius examples/radius.json`
+                  value: {"concentration": 0.591283703391329, "epsilon": 1.2938942941839735, "shift_mmd": 0.7026105907926445}
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/controllers:
+    post:
+      operationId: createController
+      summary: Create a persistent tube MPC controller
+      description: |
+        Solves the DARE (gain K, terminal weight P), samples or takes the error
+        scenarios, precomputes the tightenings and stores the controller. The
+        offline work runs on the worker pool. The controller belongs to the
+        calling token.
+      tags: [controllers]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ControllerCreateRequest'
+            examples:
+              pExp:
+                $ref: '#/components/examples/ControllerCreatePExp'
+      responses:
+        '201':
+          description: The controller was created.
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Controller'
+              examples:
+                pExp:
+                  $ref: '#/components/examples/ControllerPExp'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+    get:
+      operationId: listControllers
+      summary: List the caller's controllers
+      description: Every controller that belongs to the calling token, oldest first.
+      tags: [controllers]
+      responses:
+        '200':
+          description: The caller's controllers.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ControllerList'
+              examples:
+                one:
+                  summary: One controller
+                  value:
+                    controllers:
+                      - id: c-7f3a9e
+                        gain_K: [[-0.43448324327595583, -1.0284659329503845]]
+                        terminal_P: [[2.3671014909478774, 1.1180339887498945], [1.1180339887498945, 2.5874829273253335]]
+                        scenario_count: 34
+                        state_dimension: 2
+                        input_dimension: 1
+                        horizon: 10
+                        step: 0
+                        nominal_state: [10, 0]
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+
+  /v1/controllers/{id}:
+    parameters:
+      - $ref: '#/components/parameters/ControllerId'
+    get:
+      operationId: getController
+      summary: Show one controller
+      description: The controller's gains, sizes and current step k and nominal state z(k).
+      tags: [controllers]
+      responses:
+        '200':
+          description: The controller.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Controller'
+              examples:
+                pExp:
+                  $ref: '#/components/examples/ControllerPExpAfterStep'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+    delete:
+      operationId: deleteController
+      summary: Delete one controller
+      description: Removes the controller and its stored state for good.
+      tags: [controllers]
+      responses:
+        '204':
+          description: Deleted.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+
+  /v1/controllers/{id}/step:
+    parameters:
+      - $ref: '#/components/parameters/ControllerId'
+    post:
+      operationId: stepController
+      summary: One control step at a measured state
+      description: |
+        Solves the tube MPC problem at measurement x(k) and nominal z(k),
+        applies `u = K (x - z) + v_0`, stores z(k+1) = z_1 and k + 1 durably,
+        then answers. A failed solve is a 200 with `status` other than
+        `optimal` and `fallback: true` (the shifted previous plan), never an
+        error. Steps of one controller run in order.
+      tags: [controllers]
+      parameters:
+        - $ref: '#/components/parameters/Deadline'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/StepRequest'
+            examples:
+              first:
+                summary: The first measurement x(0) = (10, 0)
+                value:
+                  x: [10, 0]
+      responses:
+        '200':
+          description: The control action and the plan.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StepResponse'
+              examples:
+                first:
+                  $ref: '#/components/examples/StepPExp'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+        '504':
+          $ref: '#/components/responses/DeadlineExceeded'
+
+  /v1/controllers/{id}/reset:
+    parameters:
+      - $ref: '#/components/parameters/ControllerId'
+    post:
+      operationId: resetController
+      summary: Start a controller again from a state
+      description: Sets z(0) = x(0) = `initial_state` and k = 0; the scenarios and gains stay.
+      tags: [controllers]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ResetRequest'
+            examples:
+              again:
+                summary: Back to (10, 0)
+                value:
+                  initial_state: [10, 0]
+      responses:
+        '200':
+          description: The controller after the reset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Controller'
+              examples:
+                pExp:
+                  $ref: '#/components/examples/ControllerPExp'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+
+  /v1/experiments:
+    post:
+      operationId: createExperiment
+      summary: Start a closed-loop experiment
+      description: |
+        Queues R independent runs of T steps of the controller against the
+        plant `x+ = (A + lambda D) x + B_p u + w_p`. Runs are computed in
+        chunks on the worker pool behind interactive work; poll the
+        experiment for progress and (partial) results.
+      tags: [experiments]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ExperimentCreateRequest'
+            examples:
+              kernel:
+                $ref: '#/components/examples/ExperimentCreateKernel'
+      responses:
+        '202':
+          description: Accepted and queued.
+          headers:
+            Location:
+              $ref: '#/components/headers/Location'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Experiment'
+              examples:
+                queued:
+                  $ref: '#/components/examples/ExperimentQueued'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidContent'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+    get:
+      operationId: listExperiments
+      summary: List the caller's experiments
+      description: Every experiment that belongs to the calling token, oldest first.
+      tags: [experiments]
+      responses:
+        '200':
+          description: The caller's experiments.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ExperimentList'
+              examples:
+                two:
+                  summary: A finished and a queued experiment
+                  value:
+                    experiments:
+                      - id: e-0a9b11
+                        status: done
+                        progress: 1
+                        runs: 2
+                        runs_done: 2
+                        steps: 5
+                        result:
+                          runs: 2
+                          steps: 5
+                          satisfaction: 0.5
+                          standard_error: 0.09999999999999998
+                          satisfaction_by_constraint: [0.9, 0.6]
+                          satisfaction_by_step: [1, 0.5, 0.5, 0, 0.5]
+                          mean_cost: 393.56367677393746
+                          cost_standard_error: 2.4917586410377908
+                          failed_steps: 0
+                          solve_time_p50_ms: 436.609696
+                          solve_time_p99_ms: 1434.125691
+                      - id: e-51c2d0
+                        status: queued
+                        progress: 0
+                        runs: 5
+                        runs_done: 0
+                        steps: 20
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+
+  /v1/experiments/{id}:
+    parameters:
+      - $ref: '#/components/parameters/ExperimentId'
+    get:
+      operationId: getExperiment
+      summary: Progress and results of one experiment
+      description: |
+        `result` aggregates the runs finished so far: partial while
+        `running`, final when `done`; absent while `queued` or when no run
+        has finished.
+      tags: [experiments]
+      responses:
+        '200':
+          description: The experiment.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Experiment'
+              examples:
+                running:
+                  $ref: '#/components/examples/ExperimentRunning'
+                done:
+                  $ref: '#/components/examples/ExperimentDone'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+    delete:
+      operationId: cancelExperiment
+      summary: Cancel one experiment
+      description: |
+        Cancels a queued or running experiment (its status becomes
+        `cancelled`, the runs finished so far stay in `result`); a finished
+        experiment is returned unchanged.
+      tags: [experiments]
+      responses:
+        '200':
+          description: The experiment after the cancellation.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Experiment'
+              examples:
+                cancelled:
+                  $ref: '#/components/examples/ExperimentCancelled'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Overloaded'
+
+  /healthz:
+    get:
+      operationId: health
+      summary: Liveness
+      description: 200 while the process serves HTTP. Needs no token.
+      tags: [operations]
+      security: []
+      responses:
+        '200':
+          description: Alive.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+              examples:
+                ok:
+                  summary: Alive
+                  value:
+                    status: ok
+                    version: 0.1.0
+
+  /readyz:
+    get:
+      operationId: ready
+      summary: Readiness
+      description: |
+        200 when the store is open and at least one worker is alive; 503 (for
+        example while starting or shutting down) otherwise. Needs no token.
+      tags: [operations]
+      security: []
+      responses:
+        '200':
+          description: Ready to serve.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Readiness'
+              examples:
+                ready:
+                  summary: Two workers, an empty queue
+                  value:
+                    status: ready
+                    workers: 2
+                    workers_alive: 2
+                    queue_depth: 0
+                    queue_capacity: 64
+        '503':
+          $ref: '#/components/responses/NotReady'
+
+  /metrics:
+    get:
+      operationId: metrics
+      summary: Prometheus metrics
+      description: |
+        Prometheus text exposition format 0.0.4: requests by route and code,
+        latency histograms, solve time, queue depth, workers alive and
+        restarted, controllers. Needs no token.
+      tags: [operations]
+      security: []
+      responses:
+        '200':
+          description: The metrics.
+          content:
+            text/plain; version=0.0.4:
+              schema:
+                type: string
+              examples:
+                sample:
+                  summary: An excerpt
+                  value: |
+                    # HELP drcd_requests_total HTTP requests by route and status code.
+                    # TYPE drcd_requests_total counter
+                    drcd_requests_total{route="/v1/tighten",code="200"} 3
+                    # HELP drcd_queue_depth Requests waiting for a worker.
+                    # TYPE drcd_queue_depth gauge
+                    drcd_queue_depth 0
+
+  /v1/openapi.yaml:
+    get:
+      operationId: getOpenApi
+      summary: This contract
+      description: The `api/openapi.yaml` the daemon was built with, byte for byte.
+      tags: [operations]
+      responses:
+        '200':
+          description: The OpenAPI document.
+          content:
+            application/yaml:
+              schema:
+                type: string
+              examples:
+                head:
+                  summary: Its first line
+                  value: "openapi: 3.1.0\n"
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: |
+        A token from the daemon's `--tokens` file (one per line). Objects
+        (controllers, experiments) belong to the token that created them;
+        other tokens get 404 for them.
+
+  parameters:
+    Deadline:
+      name: Drc-Deadline-Ms
+      in: header
+      required: false
+      description: |
+        This request's deadline in milliseconds from its arrival, overriding
+        the daemon's default (10 s). When it passes the request gets 504 and
+        its running solve is stopped.
+      schema:
+        type: integer
+        minimum: 1
+        maximum: 3600000
+      example: 2000
+    ControllerId:
+      name: id
+      in: path
+      required: true
+      description: The controller's id, as returned by createController.
+      schema:
+        $ref: '#/components/schemas/Id'
+    ExperimentId:
+      name: id
+      in: path
+      required: true
+      description: The experiment's id, as returned by createExperiment.
+      schema:
+        $ref: '#/components/schemas/Id'
+
+  headers:
+    Location:
+      required: true
+      description: The URL path of the created object.
+      schema:
+        type: string
+        format: uri-reference
+    RetryAfter:
+      required: true
+      description: Seconds after which a retry may succeed.
+      schema:
+        type: integer
+        minimum: 0
+    WwwAuthenticate:
+      required: true
+      description: 'The challenge: `Bearer` (RFC 6750), with `error="invalid_token"` for a wrong token.'
+      schema:
+        type: string
+        pattern: '^Bearer( |$)'
+
+  responses:
+    MalformedJson:
+      description: The body is not one strict JSON document.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            syntax:
+              summary: A syntax error
+              value:
+                type: urn:drc:problem:malformed-json
+                title: Malformed JSON
+                status: 400
+                detail: "malformed JSON at byte 12: syntax error while parsing object - unexpected '}'; expected string literal"
+                field: ''
+            duplicate:
+              summary: A repeated key
+              value:
+                type: urn:drc:problem:malformed-json
+                title: Malformed JSON
+                status: 400
+                detail: duplicate field
+                field: /method/epsilon
+    Unauthorized:
+      description: No bearer token, or one the daemon does not know.
+      headers:
+        WWW-Authenticate:
+          $ref: '#/components/headers/WwwAuthenticate'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            missing:
+              summary: No Authorization header
+              value:
+                type: urn:drc:problem:unauthorized
+                title: Unauthorized
+                status: 401
+                detail: a valid bearer token is required
+    NotFound:
+      description: No such route or object, or the object belongs to another token.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            controller:
+              summary: An unknown controller
+              value:
+                type: urn:drc:problem:not-found
+                title: Not found
+                status: 404
+                detail: no controller c-unknown
+    PayloadTooLarge:
+      description: The body exceeds the daemon's size limit (default 8 MiB).
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            big:
+              summary: A 9 MiB body
+              value:
+                type: urn:drc:problem:payload-too-large
+                title: Payload too large
+                status: 413
+                detail: JSON text of 9437184 bytes exceeds the limit of 8388608 bytes
+    UnsupportedMediaType:
+      description: The body is not sent as `application/json`.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            text:
+              summary: text/plain sent
+              value:
+                type: urn:drc:problem:unsupported-media-type
+                title: Unsupported media type
+                status: 415
+                detail: the body must be application/json
+    InvalidContent:
+      description: |
+        Valid JSON whose content is wrong: a wrong type, a missing or unknown
+        field, an out-of-range value, a dimension mismatch, a non-finite
+        number, or a content size limit. `field` points at the culprit.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            enum:
+              summary: An unknown constraint type
+              value:
+                type: urn:drc:problem:invalid-argument
+                title: Invalid request
+                status: 422
+                detail: must be one of linear, expression, svm, mlp
+                field: /constraint/type
+            unknown:
+              summary: A misspelt field
+              value:
+                type: urn:drc:problem:invalid-argument
+                title: Invalid request
+                status: 422
+                detail: unknown field
+                field: /method/epsilonn
+            limit:
+              summary: Too many scenarios
+              value:
+                type: urn:drc:problem:resource-limit
+                title: Request too large
+                status: 422
+                detail: the number of rows exceeds the limit of 10000
+                field: /scenarios
+    Internal:
+      description: A failure that is not the caller's (a bug, a worker that died twice).
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            kernel:
+              summary: The kernel majorant could not be solved
+              value:
+                type: urn:drc:problem:internal
+                title: Internal error
+                status: 500
+                detail: the kernel majorant solve ended numerical_error
+                field: /points/0
+    Overloaded:
+      description: The queue is full or the daemon is shutting down; retry after `Retry-After` seconds.
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            full:
+              summary: Queue full
+              value:
+                type: urn:drc:problem:overloaded
+                title: Service overloaded
+                status: 503
+                detail: the queue of 64 requests is full
+    NotReady:
+      description: Not ready (starting, shutting down, no worker alive, store not open).
+      headers:
+        Retry-After:
+          $ref: '#/components/headers/RetryAfter'
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            starting:
+              summary: No worker alive yet
+              value:
+                type: urn:drc:problem:unavailable
+                title: Not ready
+                status: 503
+                detail: no worker is alive
+    DeadlineExceeded:
+      description: The request's deadline passed before an answer; its solve was stopped.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            late:
+              summary: Over the default 10 s
+              value:
+                type: urn:drc:problem:deadline-exceeded
+                title: Deadline exceeded
+                status: 504
+                detail: the deadline of 10000 ms passed
+
+  examples:
+    ControllerCreatePExp:
+      summary: P-exp of SPEC section 5 with Kernel DRC (34 sampled error scenarios)
+      value:
+        system:
+          A: [[1, 1], [0, 1]]
+          B: [[0.5], [1]]
+        cost:
+          Q: [[1, 0], [0, 1]]
+          R: [[1]]
+        horizon: 10
+        constraints:
+          - constraint:
+              type: expression
+              expr: -5 + exp(0.1*(x1 + xi1)) - x2 - xi2
+            method:
+              name: kernel
+              epsilon: 0.1
+        input_bounds:
+          lower: [-10]
+          upper: [10]
+        noise:
+          covariance: [[0.1, 0], [0, 0.1]]
+        scenarios:
+          count: 34
+        initial_state: [10, 0]
+        seed: 1
+    ControllerPExp:
+      summary: A new controller (the DARE of SPEC section 5)
+      value:
+        id: c-7f3a9e
+        gain_K: [[-0.43448324327595583, -1.0284659329503845]]
+        terminal_P: [[2.3671014909478774, 1.1180339887498945], [1.1180339887498945, 2.5874829273253335]]
+        scenario_count: 34
+        state_dimension: 2
+        input_dimension: 1
+        horizon: 10
+        step: 0
+        nominal_state: [10, 0]
+    ControllerPExpAfterStep:
+      summary: The same controller after one step
+      value:
+        id: c-7f3a9e
+        gain_K: [[-0.43448324327595583, -1.0284659329503845]]
+        terminal_P: [[2.3671014909478774, 1.1180339887498945], [1.1180339887498945, 2.5874829273253335]]
+        scenario_count: 34
+        state_dimension: 2
+        input_dimension: 1
+        horizon: 10
+        step: 1
+        nominal_state: [8.3, -3.4]
+    StepPExp:
+      summary: The first step (illustrative numbers)
+      value:
+        step: 0
+        u: [-3.4]
+        v: [-3.4]
+        nominal_state: [10, 0]
+        predicted_nominal:
+          - [10, 0]
+          - [8.3, -3.4]
+          - [5.4, -2.4]
+          - [3.1, -2.2]
+          - [1.4, -1.2]
+          - [0.5, -0.6]
+          - [0.1, -0.2]
+          - [0, -0.05]
+          - [-0.02, 0]
+          - [-0.01, 0.01]
+          - [0, 0]
+        status: optimal
+        fallback: false
+        solve_time_ms: 15.2
+        iterations: 14
+        objective: 276.558784802708
+    ExperimentCreateKernel:
+      summary: Table 1, Kernel DRC, lambda = 0.1, 5 runs of 20 steps
+      value:
+        system:
+          A: [[1, 1], [0, 1]]
+          B: [[0.5], [1]]
+        cost:
+          Q: [[1, 0], [0, 1]]
+          R: [[1]]
+        horizon: 10
+        constraints:
+          - constraint:
+              type: expression
+              expr: abs(x2 + xi2) - 3
+            method:
+              name: kernel
+              epsilon: 0.1
+          - constraint:
+              type: expression
+              expr: -5 + exp(0.1*(x1 + xi1)) - x2 - xi2
+            method:
+              name: kernel
+              epsilon: 0.1
+        input_bounds:
+          lower: [-10]
+          upper: [10]
+        noise:
+          covariance: [[0.1, 0], [0, 0.1]]
+        scenarios:
+          level: 0.85
+          beta: 0.15
+        initial_state: [10, 0]
+        seed: 1
+        plant:
+          mismatch_lambda: 0.1
+        runs: 5
+        steps: 20
+    ExperimentQueued:
+      summary: Just accepted
+      value:
+        id: e-51c2d0
+        status: queued
+        progress: 0
+        runs: 5
+        runs_done: 0
+        steps: 20
+    ExperimentRunning:
+      summary: Two of five runs done (partial result)
+      value:
+        id: e-51c2d0
+        status: running
+        progress: 0.4
+        runs: 5
+        runs_done: 2
+        steps: 20
+        result:
+          runs: 2
+          steps: 20
+          satisfaction: 0.975
+          standard_error: 0.025
+          satisfaction_by_constraint: [1, 0.975]
+          satisfaction_by_step: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0.5, 1]
+          mean_cost: 393.56367677393746
+          cost_standard_error: 2.4917586410377908
+          failed_steps: 0
+          solve_time_p50_ms: 436.609696
+          solve_time_p99_ms: 1434.125691
+    ExperimentDone:
+      summary: Finished
+      value:
+        id: e-0a9b11
+        status: done
+        progress: 1
+        runs: 2
+        runs_done: 2
+        steps: 5
+        result:
+          runs: 2
+          steps: 5
+          satisfaction: 0.5
+          standard_error: 0.09999999999999998
+          satisfaction_by_constraint: [0.9, 0.6]
+          satisfaction_by_step: [1, 0.5, 0.5, 0, 0.5]
+          mean_cost: 393.56367677393746
+          cost_standard_error: 2.4917586410377908
+          failed_steps: 0
+          solve_time_p50_ms: 436.609696
+          solve_time_p99_ms: 1434.125691
+    ExperimentCancelled:
+      summary: Cancelled after one run
+      value:
+        id: e-51c2d0
+        status: cancelled
+        progress: 0.2
+        runs: 5
+        runs_done: 1
+        steps: 20
+        result:
+          runs: 1
+          steps: 20
+          satisfaction: 1
+          standard_error: 0
+          satisfaction_by_constraint: [1, 1]
+          satisfaction_by_step: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
+          mean_cost: 391.07
+          cost_standard_error: 0
+          failed_steps: 0
+          solve_time_p50_ms: 431.2
+          solve_time_p99_ms: 1320.4
+
+  schemas:
+    # ---- building blocks -----------------------------------------------------
+    Id:
+      type: string
+      description: An opaque object id chosen by the daemon.
+      pattern: '^[A-Za-z0-9._~-]{1,128}$'
+      examples: [c-7f3a9e]
+    Count:
+      type: integer
+      description: A non-negative `int`.
+      minimum: 0
+      maximum: 2147483647
+    PositiveInt:
+      type: integer
+      minimum: 1
+      maximum: 2147483647
+    NonNegative:
+      type: number
+      minimum: 0
+    Positive:
+      type: number
+      exclusiveMinimum: 0
+    Probability:
+      type: number
+      description: A probability strictly between 0 and 1.
+      exclusiveMinimum: 0
+      exclusiveMaximum: 1
+    UnitInterval:
+      type: number
+      minimum: 0
+      maximum: 1
+    NullableNumber:
+      type: [number, 'null']
+      description: A number; `null` when the solver produced a non-finite value.
+    Vector:
+      type: array
+      items:
+        type: number
+    NullableVector:
+      type: array
+      items:
+        $ref: '#/components/schemas/NullableNumber'
+    Matrix:
+      type: array
+      description: Rows of equal, non-zero length (row-major).
+      items:
+        type: array
+        minItems: 1
+        items:
+          type: number
+    Expression:
+      type: string
+      description: |
+        A formula over x1..xn (and xi1..xim in a constraint): `+ - * / ^`,
+        unary signs, parentheses, numbers, `pi`, and exp log sqrt abs sin cos
+        tan tanh sinh cosh atan pow min max. At most 4096 bytes, nesting 64,
+        2048 syntax nodes (ExpressionLimits).
+      minLength: 1
+      maxLength: 4096
+      examples: ['-5 + exp(0.1*(x1 + xi1)) - x2 - xi2']
+    ScenarioMatrix:
+      type: array
+      description: Scenarios xi_1..xi_N, one per row (N <= 10000, m <= 64; ServiceLimits).
+      minItems: 1
+      maxItems: 10000
+      items:
+        type: array
+        minItems: 1
+        maxItems: 64
+        items:
+          type: number
+    SampleMatrix:
+      type: array
+      description: A sample for an unbiased MMD, one point per row (2 to 10000 rows, at most 64 columns).
+      minItems: 2
+      maxItems: 10000
+      items:
+        type: array
+        minItems: 1
+        maxItems: 64
+        items:
+          type: number
+    StateVector:
+      type: array
+      description: A vector of the state (or input) dimension, 1 to 64 entries.
+      minItems: 1
+      maxItems: 64
+      items:
+        type: number
+    SmallMatrix:
+      type: array
+      description: A matrix of at most 64 x 64 (system, cost and noise matrices).
+      minItems: 1
+      maxItems: 64
+      items:
+        type: array
+        minItems: 1
+        maxItems: 64
+        items:
+          type: number
+
+    # ---- constraints and methods ----------------------------------------------
+    Constraint:
+      description: An uncertain constraint C(x, xi) <= 0.
+      oneOf:
+        - $ref: '#/components/schemas/LinearConstraint'
+        - $ref: '#/components/schemas/ExpressionConstraint'
+        - $ref: '#/components/schemas/SvmConstraint'
+        - $ref: '#/components/schemas/MlpConstraint'
+      discriminator:
+        propertyName: type
+        mapping:
+          linear: '#/components/schemas/LinearConstraint'
+          expression: '#/components/schemas/ExpressionConstraint'
+          svm: '#/components/schemas/SvmConstraint'
+          mlp: '#/components/schemas/MlpConstraint'
+    LinearConstraint:
+      type: object
+      description: '`a.x + g.xi - b`; an absent or empty `g` means `g = a`.'
+      additionalProperties: false
+      required: [type, a, b]
+      properties:
+        type:
+          const: linear
+        a:
+          type: array
+          minItems: 1
+          items:
+            type: number
+        g:
+          $ref: '#/components/schemas/Vector'
+        b:
+          type: number
+    ExpressionConstraint:
+      type: object
+      description: A formula over x1..xn and xi1..xim.
+      additionalProperties: false
+      required: [type, expr]
+      properties:
+        type:
+          const: expression
+        expr:
+          $ref: '#/components/schemas/Expression'
+    SvmConstraint:
+      type: object
+      description: '`sum_l c_l exp(-gamma ||s_l - s||^2) + intercept` with `s = x + xi`.'
+      additionalProperties: false
+      required: [type, support_vectors, coefficients, gamma]
+      properties:
+        type:
+          const: svm
+        support_vectors:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          minItems: 1
+        coefficients:
+          description: One per support vector.
+          type: array
+          minItems: 1
+          items:
+            type: number
+        intercept:
+          type: number
+          default: 0
+        gamma:
+          $ref: '#/components/schemas/Positive'
+    MlpConstraint:
+      type: object
+      description: A network of `s = x + xi` with a scalar output; layers chain and the last has one output.
+      additionalProperties: false
+      required: [type, layers]
+      properties:
+        type:
+          const: mlp
+        layers:
+          type: array
+          minItems: 1
+          items:
+            $ref: '#/components/schemas/Layer'
+    Layer:
+      type: object
+      description: '`out = activation(weights in + bias)`; weights has one row per output.'
+      additionalProperties: false
+      required: [weights, bias]
+      properties:
+        weights:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          minItems: 1
+        bias:
+          description: One per row of weights.
+          type: array
+          minItems: 1
+          items:
+            type: number
+        activation:
+          type: string
+          enum: [tanh, relu, softplus, sigmoid, identity]
+          default: identity
+    Method:
+      description: The robust counterpart to use.
+      oneOf:
+        - $ref: '#/components/schemas/ScenarioMethod'
+        - $ref: '#/components/schemas/RegularizedMethod'
+        - $ref: '#/components/schemas/KernelMethod'
+      discriminator:
+        propertyName: name
+        mapping:
+          scenario: '#/components/schemas/ScenarioMethod'
+          gradient: '#/components/schemas/RegularizedMethod'
+          rkhs_norm: '#/components/schemas/RegularizedMethod'
+          kernel: '#/components/schemas/KernelMethod'
+    ScenarioMethod:
+      type: object
+      description: '`max_j C(x, xi_j)`; `epsilon` is accepted and ignored.'
+      additionalProperties: false
+      required: [name]
+      properties:
+        name:
+          const: scenario
+        epsilon:
+          $ref: '#/components/schemas/NonNegative'
+    RegularizedMethod:
+      type: object
+      description: '`gradient` (Wasserstein-1 motivated) or `rkhs_norm` (SVM constraints only) with radius `epsilon`.'
+      additionalProperties: false
+      required: [name, epsilon]
+      properties:
+        name:
+          type: string
+          enum: [gradient, rkhs_norm]
+        epsilon:
+          $ref: '#/components/schemas/NonNegative'
+    KernelMethod:
+      type: object
+      description: Kernel DRC (Corollary 4) with a Gaussian kernel; bandwidth by the median heuristic when absent.
+      additionalProperties: false
+      required: [name, epsilon]
+      properties:
+        name:
+          const: kernel
+        epsilon:
+          $ref: '#/components/schemas/NonNegative'
+        bandwidth:
+          $ref: '#/components/schemas/Positive'
+        grid:
+          $ref: '#/components/schemas/Grid'
+    Grid:
+      type: object
+      description: The support-point grid (per dimension; random points in the box for m > 3; at most 50000 points).
+      additionalProperties: false
+      properties:
+        points_per_dim:
+          type: integer
+          minimum: 2
+          maximum: 64
+          default: 7
+        margin:
+          type: number
+          minimum: 0
+          default: 1
+
+    # ---- tighten ----------------------------------------------------------------
+    TightenRequest:
+      type: object
+      additionalProperties: false
+      required: [constraint, scenarios, method]
+      properties:
+        constraint:
+          $ref: '#/components/schemas/Constraint'
+        scenarios:
+          $ref: '#/components/schemas/ScenarioMatrix'
+        method:
+          $ref: '#/components/schemas/Method'
+        points:
+          type: array
+          description: Decisions x to evaluate at (at most 10000, each of the same length n <= 64); may be empty or absent.
+          maxItems: 10000
+          items:
+            type: array
+            minItems: 1
+            maxItems: 64
+            items:
+              type: number
+    TightenResponse:
+      type: object
+      additionalProperties: false
+      required: [method, epsilon, scenario_count, points]
+      properties:
+        method:
+          $ref: '#/components/schemas/Method'
+        epsilon:
+          type: number
+          description: The radius used (0 for `scenario`).
+        scenario_count:
+          $ref: '#/components/schemas/Count'
+        linear:
+          $ref: '#/components/schemas/LinearTightening'
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/TightenPoint'
+    LinearTightening:
+      type: object
+      description: For a linear constraint, `a.x <= b_tightened`.
+      additionalProperties: false
+      required: [a, b_tightened]
+      properties:
+        a:
+          $ref: '#/components/schemas/Vector'
+        b_tightened:
+          type: number
+    TightenPoint:
+      type: object
+      additionalProperties: false
+      required: [x, scenario_value, regularizer, robust_value, satisfied, argmax_scenario, gradient]
+      properties:
+        x:
+          $ref: '#/components/schemas/Vector'
+        scenario_value:
+          type: number
+          description: '`max_j C(x, xi_j)`.'
+        regularizer:
+          type: number
+          description: '`robust_value - scenario_value`.'
+        robust_value:
+          type: number
+          description: g(x).
+        satisfied:
+          type: boolean
+          description: '`robust_value <= 0`.'
+        argmax_scenario:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: The 0-based scenario attaining `scenario_value`.
+        gradient:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: d g / d x.
+        certificate:
+          $ref: '#/components/schemas/KernelCertificate'
+    KernelCertificate:
+      type: object
+      description: |
+        `h = f0 + sum_l alpha_l k(xi_l, .)`; check `h(z) >= C(x, z)` at every
+        support point and `max_j h(xi_j) + epsilon * rkhs_norm <= 0`.
+      additionalProperties: false
+      required: [f0, alpha, bandwidth, support_points, rkhs_norm]
+      properties:
+        f0:
+          type: number
+        alpha:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: Over the scenarios, in their order.
+        bandwidth:
+          type: number
+        support_points:
+          $ref: '#/components/schemas/Matrix'
+        rkhs_norm:
+          type: number
+
+    # ---- solve ------------------------------------------------------------------
+    SolveRequest:
+      type: object
+      additionalProperties: false
+      required: [variables, objective]
+      properties:
+        variables:
+          $ref: '#/components/schemas/Variables'
+        objective:
+          $ref: '#/components/schemas/Objective'
+        constraints:
+          type: array
+          maxItems: 2000
+          items:
+            $ref: '#/components/schemas/ProgramConstraint'
+        options:
+          $ref: '#/components/schemas/SolveOptions'
+    Variables:
+      type: object
+      description: '`lower`, `upper`, `initial`: empty or absent, or `dimension` entries; lower <= upper.'
+      additionalProperties: false
+      required: [dimension]
+      properties:
+        dimension:
+          type: integer
+          minimum: 1
+          maximum: 5000
+        lower:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          maxItems: 5000
+        upper:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          maxItems: 5000
+        initial:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          maxItems: 5000
+    Objective:
+      type: object
+      description: Exactly one of `expr` and `quadratic`.
+      additionalProperties: false
+      oneOf:
+        - required: [expr]
+        - required: [quadratic]
+      properties:
+        expr:
+          $ref: '#/components/schemas/Expression'
+        quadratic:
+          $ref: '#/components/schemas/QuadraticObjective'
+    QuadraticObjective:
+      type: object
+      description: '`0.5 x''Hx + c''x + constant`; H square, c of the same size (zeros when absent).'
+      additionalProperties: false
+      required: [H]
+      properties:
+        H:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          minItems: 1
+          maxItems: 5000
+        c:
+          type: array
+          minItems: 1
+          maxItems: 5000
+          items:
+            type: number
+        constant:
+          type: number
+          default: 0
+    ProgramConstraint:
+      type: object
+      description: |
+        With `scenarios` the constraint is robust (and `method` applies, default
+        `scenario`); without, it is plain: C(x) <= 0, or == 0 with `equality`.
+      additionalProperties: false
+      required: [constraint]
+      dependentRequired:
+        method: [scenarios]
+      if:
+        required: [scenarios]
+      then:
+        properties:
+          equality:
+            const: false
+      properties:
+        constraint:
+          $ref: '#/components/schemas/Constraint'
+        scenarios:
+          $ref: '#/components/schemas/ScenarioMatrix'
+        method:
+          $ref: '#/components/schemas/Method'
+        variables:
+          type: array
+          description: The 0-based decision variables the constraint's x1..xk refer to; empty or absent means all, in order.
+          items:
+            $ref: '#/components/schemas/Count'
+        equality:
+          type: boolean
+          default: false
+    SolveOptions:
+      type: object
+      description: Ipopt options.
+      additionalProperties: false
+      properties:
+        tolerance:
+          type: number
+          exclusiveMinimum: 0
+          default: 1.0e-8
+        max_iterations:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          default: 3000
+        time_limit_s:
+          type: number
+          exclusiveMinimum: 0
+          default: 10
+        print_level:
+          type: integer
+          minimum: 0
+          maximum: 12
+          default: 0
+    SolveStatus:
+      type: string
+      description: The solver's verdict (not an error of the call).
+      enum: [optimal, infeasible, iteration_limit, time_limit, numerical_error, cancelled]
+    SolveResponse:
+      type: object
+      additionalProperties: false
+      required: [status, x, objective, constraints, iterations, solve_time_ms]
+      properties:
+        status:
+          $ref: '#/components/schemas/SolveStatus'
+        x:
+          $ref: '#/components/schemas/NullableVector'
+        objective:
+          $ref: '#/components/schemas/NullableNumber'
+        constraints:
+          type: array
+          description: One report per request constraint, in order.
+          items:
+            $ref: '#/components/schemas/ConstraintReport'
+        iterations:
+          $ref: '#/components/schemas/Count'
+        solve_time_ms:
+          type: number
+    ConstraintReport:
+      type: object
+      additionalProperties: false
+      required: [robust_value, slack, satisfied]
+      properties:
+        robust_value:
+          $ref: '#/components/schemas/NullableNumber'
+        slack:
+          $ref: '#/components/schemas/NullableNumber'
+        satisfied:
+          type: boolean
+
+    # ---- statistics -------------------------------------------------------------
+    ScenarioCountRequest:
+      type: object
+      additionalProperties: false
+      required: [level, beta, dimension]
+      properties:
+        level:
+          allOf:
+            - $ref: '#/components/schemas/Probability'
+          description: The level p.
+        beta:
+          allOf:
+            - $ref: '#/components/schemas/Probability'
+          description: The confidence parameter beta.
+        dimension:
+          allOf:
+            - $ref: '#/components/schemas/PositiveInt'
+          description: The number of decision variables d.
+    ScenarioCountResponse:
+      type: object
+      additionalProperties: false
+      required: [simplified_bound, simplified, exact]
+      properties:
+        simplified_bound:
+          type: number
+        simplified:
+          $ref: '#/components/schemas/Count'
+        exact:
+          $ref: '#/components/schemas/Count'
+    MmdRequest:
+      type: object
+      description: '`x` and `y` have rows of the same length.'
+      additionalProperties: false
+      required: [x, y]
+      properties:
+        x:
+          $ref: '#/components/schemas/SampleMatrix'
+        y:
+          $ref: '#/components/schemas/SampleMatrix'
+        bandwidth:
+          $ref: '#/components/schemas/Positive'
+    MmdResponse:
+      type: object
+      additionalProperties: false
+      required: [mmd2_unbiased, mmd, bandwidth]
+      properties:
+        mmd2_unbiased:
+          type: number
+          description: May be negative.
+        mmd:
+          type: number
+        bandwidth:
+          type: number
+    RadiusRequest:
+      type: object
+      additionalProperties: false
+      required: [n, alpha]
+      properties:
+        n:
+          allOf:
+            - $ref: '#/components/schemas/PositiveInt'
+          description: The number of scenarios N.
+        alpha:
+          $ref: '#/components/schemas/Probability'
+        kernel_bound:
+          allOf:
+            - $ref: '#/components/schemas/Positive'
+          description: C = sup k(x, x) (1 for the Gaussian kernel).
+          default: 1
+        shift:
+          $ref: '#/components/schemas/Shift'
+    Shift:
+      type: object
+      description: '`train` and `test` have rows of the same length.'
+      additionalProperties: false
+      required: [train, test]
+      properties:
+        train:
+          $ref: '#/components/schemas/SampleMatrix'
+        test:
+          $ref: '#/components/schemas/SampleMatrix'
+        bandwidth:
+          $ref: '#/components/schemas/Positive'
+    RadiusResponse:
+      type: object
+      additionalProperties: false
+      required: [epsilon, concentration, shift_mmd]
+      properties:
+        epsilon:
+          type: number
+        concentration:
+          type: number
+          description: The Lemma 1 term.
+        shift_mmd:
+          type: number
+          description: 0 without `shift`.
+
+    # ---- controllers ------------------------------------------------------------
+    System:
+      type: object
+      description: '`x+ = A x + B u + w`: A is n x n, B is n x m, 1 <= n, m <= 64.'
+      additionalProperties: false
+      required: [A, B]
+      properties:
+        A:
+          $ref: '#/components/schemas/SmallMatrix'
+        B:
+          $ref: '#/components/schemas/SmallMatrix'
+    Cost:
+      type: object
+      description: Stage cost x'Qx + u'Ru; Q n x n symmetric PSD, R m x m symmetric PD.
+      additionalProperties: false
+      required: [Q, R]
+      properties:
+        Q:
+          $ref: '#/components/schemas/SmallMatrix'
+        R:
+          $ref: '#/components/schemas/SmallMatrix'
+    Horizon:
+      type: integer
+      description: The MPC horizon N.
+      minimum: 1
+      maximum: 200
+    StateConstraint:
+      type: object
+      description: C(z_i, e) <= 0 robustified over the error scenarios e (x and xi both of dimension n).
+      additionalProperties: false
+      required: [constraint, method]
+      properties:
+        constraint:
+          $ref: '#/components/schemas/Constraint'
+        method:
+          $ref: '#/components/schemas/Method'
+    InputBounds:
+      type: object
+      description: Bounds on u (length m each; an absent side is unbounded), tightened with the scenarios of K e.
+      additionalProperties: false
+      properties:
+        lower:
+          $ref: '#/components/schemas/StateVector'
+        upper:
+          $ref: '#/components/schemas/StateVector'
+    Noise:
+      description: The disturbance w the error scenarios sample.
+      oneOf:
+        - $ref: '#/components/schemas/GaussianNoise'
+        - $ref: '#/components/schemas/BootstrapNoise'
+    GaussianNoise:
+      type: object
+      description: w ~ N(0, covariance), n x n symmetric PSD.
+      additionalProperties: false
+      required: [covariance]
+      properties:
+        covariance:
+          $ref: '#/components/schemas/SmallMatrix'
+    BootstrapNoise:
+      type: object
+      description: w drawn with replacement from the rows (n columns).
+      additionalProperties: false
+      required: [samples]
+      properties:
+        samples:
+          type: array
+          minItems: 1
+          maxItems: 100000
+          items:
+            type: array
+            minItems: 1
+            maxItems: 64
+            items:
+              type: number
+    ScenarioCountSpec:
+      type: object
+      description: Sample `count` error trajectories.
+      additionalProperties: false
+      required: [count]
+      properties:
+        count:
+          type: integer
+          minimum: 1
+          maximum: 100000
+    ScenarioLevelSpec:
+      type: object
+      description: Sample as many error trajectories as the scenario bound for (level, beta) asks (at most 100000).
+      additionalProperties: false
+      required: [level, beta]
+      properties:
+        level:
+          allOf:
+            - $ref: '#/components/schemas/Probability'
+          description: The chance level p.
+        beta:
+          allOf:
+            - $ref: '#/components/schemas/Probability'
+          description: The confidence parameter beta.
+        bound:
+          type: string
+          description: |
+            `simplified`: ceil(2/(1-p) ((d-1) ln 2 - ln beta)) (35 for p = 0.85,
+            beta = 0.15, d = 2; the paper truncates to 34); `exact`: the
+            smallest N of Campi and Garatti's binomial tail (22).
+          enum: [simplified, exact]
+          default: simplified
+        dimension:
+          type: integer
+          description: d of the bound; 0 or absent means the state dimension n.
+          minimum: 0
+          maximum: 2147483647
+    ScenarioSamplesSpec:
+      type: object
+      description: These error scenarios (one per row, n columns), used as given for every step.
+      additionalProperties: false
+      required: [error_samples]
+      properties:
+        error_samples:
+          type: array
+          minItems: 1
+          maxItems: 100000
+          items:
+            type: array
+            minItems: 1
+            maxItems: 64
+            items:
+              type: number
+    ControllerScenarios:
+      description: The offline error scenarios.
+      oneOf:
+        - $ref: '#/components/schemas/ScenarioCountSpec'
+        - $ref: '#/components/schemas/ScenarioLevelSpec'
+        - $ref: '#/components/schemas/ScenarioSamplesSpec'
+    ExperimentScenarios:
+      description: The offline error scenarios of each run (sampled per run, for the run's length plus the horizon).
+      oneOf:
+        - $ref: '#/components/schemas/ScenarioCountSpec'
+        - $ref: '#/components/schemas/ScenarioLevelSpec'
+    Seed:
+      type: integer
+      description: Seed of the scenario (and plant noise) draws; equal seeds give identical numbers.
+      minimum: 0
+      default: 1
+    ControllerCreateRequest:
+      type: object
+      additionalProperties: false
+      required: [system, cost, horizon, noise, scenarios, initial_state]
+      properties:
+        system:
+          $ref: '#/components/schemas/System'
+        cost:
+          $ref: '#/components/schemas/Cost'
+        horizon:
+          $ref: '#/components/schemas/Horizon'
+        constraints:
+          type: array
+          items:
+            $ref: '#/components/schemas/StateConstraint'
+        input_bounds:
+          $ref: '#/components/schemas/InputBounds'
+        noise:
+          $ref: '#/components/schemas/Noise'
+        scenarios:
+          $ref: '#/components/schemas/ControllerScenarios'
+        initial_state:
+          allOf:
+            - $ref: '#/components/schemas/StateVector'
+          description: x(0) = z(0).
+        seed:
+          $ref: '#/components/schemas/Seed'
+        stationary:
+          type: boolean
+          description: Tighten every stage with the last stored step's scenarios instead of those of time k + i.
+          default: false
+        deadline_ms:
+          type: integer
+          description: The default deadline of this controller's steps, in milliseconds.
+          minimum: 1
+          maximum: 3600000
+        options:
+          $ref: '#/components/schemas/SolveOptions'
+    Controller:
+      type: object
+      additionalProperties: false
+      required: [id, gain_K, scenario_count, state_dimension, input_dimension, horizon, step]
+      properties:
+        id:
+          $ref: '#/components/schemas/Id'
+        gain_K:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          description: The LQR gain K, m x n (u = K x).
+        terminal_P:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          description: The DARE solution P, n x n.
+        scenario_count:
+          type: integer
+          minimum: 1
+          maximum: 100000
+        state_dimension:
+          type: integer
+          minimum: 1
+          maximum: 64
+        input_dimension:
+          type: integer
+          minimum: 1
+          maximum: 64
+        horizon:
+          $ref: '#/components/schemas/Horizon'
+        step:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: The next step's k.
+        nominal_state:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: z(k).
+    ControllerList:
+      type: object
+      additionalProperties: false
+      required: [controllers]
+      properties:
+        controllers:
+          type: array
+          items:
+            $ref: '#/components/schemas/Controller'
+    StepRequest:
+      type: object
+      additionalProperties: false
+      required: [x]
+      properties:
+        x:
+          allOf:
+            - $ref: '#/components/schemas/StateVector'
+          description: The measured state x(k).
+    ResetRequest:
+      type: object
+      additionalProperties: false
+      required: [initial_state]
+      properties:
+        initial_state:
+          $ref: '#/components/schemas/StateVector'
+    StepResponse:
+      type: object
+      additionalProperties: false
+      required: [step, u, v, nominal_state, predicted_nominal, status, fallback, solve_time_ms, iterations, objective]
+      properties:
+        step:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: k of this step.
+        u:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: The input to apply, K (x - z) + v_0.
+        v:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: v_0.
+        nominal_state:
+          allOf:
+            - $ref: '#/components/schemas/Vector'
+          description: z(k).
+        predicted_nominal:
+          allOf:
+            - $ref: '#/components/schemas/Matrix'
+          description: (N + 1) x n, z_0 = z(k) .. z_N.
+        status:
+          $ref: '#/components/schemas/SolveStatus'
+        fallback:
+          type: boolean
+          description: True when the solve failed and u comes from the shifted previous plan.
+        solve_time_ms:
+          type: number
+        iterations:
+          $ref: '#/components/schemas/Count'
+        objective:
+          allOf:
+            - $ref: '#/components/schemas/NullableNumber'
+          description: The plan's cost on the expected states (including x(k)'Q x(k)).
+
+    # ---- experiments ------------------------------------------------------------
+    Plant:
+      type: object
+      description: 'The simulated plant `x+ = (A + mismatch_lambda D) x + B_p u + w_p`.'
+      additionalProperties: false
+      required: [mismatch_lambda]
+      properties:
+        mismatch_lambda:
+          type: number
+        mismatch_pattern:
+          allOf:
+            - $ref: '#/components/schemas/SmallMatrix'
+          description: D, n x n; absent means the identity. All ones is the "lambda on every entry of A" reading.
+        B:
+          allOf:
+            - $ref: '#/components/schemas/SmallMatrix'
+          description: B_p, n x m; absent means the model's B.
+        noise:
+          allOf:
+            - $ref: '#/components/schemas/Noise'
+          description: The plant's disturbance w_p; absent means the model's `noise`.
+    ExperimentCreateRequest:
+      type: object
+      description: A controller body (without per-step fields) plus the plant and the run sizes.
+      additionalProperties: false
+      required: [system, cost, horizon, noise, scenarios, initial_state, plant, runs, steps]
+      properties:
+        system:
+          $ref: '#/components/schemas/System'
+        cost:
+          $ref: '#/components/schemas/Cost'
+        horizon:
+          $ref: '#/components/schemas/Horizon'
+        constraints:
+          type: array
+          items:
+            $ref: '#/components/schemas/StateConstraint'
+        input_bounds:
+          $ref: '#/components/schemas/InputBounds'
+        noise:
+          $ref: '#/components/schemas/Noise'
+        scenarios:
+          $ref: '#/components/schemas/ExperimentScenarios'
+        initial_state:
+          allOf:
+            - $ref: '#/components/schemas/StateVector'
+          description: x(0) of every run.
+        seed:
+          $ref: '#/components/schemas/Seed'
+        stationary:
+          type: boolean
+          default: false
+        options:
+          $ref: '#/components/schemas/SolveOptions'
+        plant:
+          $ref: '#/components/schemas/Plant'
+        runs:
+          allOf:
+            - $ref: '#/components/schemas/PositiveInt'
+          description: R independent runs.
+        steps:
+          type: integer
+          description: T steps per run (T + horizon <= 100000).
+          minimum: 1
+          maximum: 99999
+    ExperimentStatus:
+      type: string
+      enum: [queued, running, done, failed, cancelled]
+    Experiment:
+      type: object
+      additionalProperties: false
+      required: [id, status, progress, runs, runs_done, steps]
+      properties:
+        id:
+          $ref: '#/components/schemas/Id'
+        status:
+          $ref: '#/components/schemas/ExperimentStatus'
+        progress:
+          allOf:
+            - $ref: '#/components/schemas/UnitInterval'
+          description: runs_done / runs.
+        runs:
+          allOf:
+            - $ref: '#/components/schemas/PositiveInt'
+          description: Runs requested.
+        runs_done:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: Runs finished.
+        steps:
+          type: integer
+          minimum: 1
+          maximum: 99999
+        result:
+          $ref: '#/components/schemas/ClosedLoopResult'
+        error:
+          $ref: '#/components/schemas/Problem'
+    ExperimentList:
+      type: object
+      additionalProperties: false
+      required: [experiments]
+      properties:
+        experiments:
+          type: array
+          items:
+            $ref: '#/components/schemas/Experiment'
+    ClosedLoopResult:
+      type: object
+      description: The aggregate over the finished runs (ClosedLoopResult).
+      additionalProperties: false
+      required: [runs, steps, satisfaction, standard_error, satisfaction_by_constraint, satisfaction_by_step,
+                 mean_cost, cost_standard_error, failed_steps, solve_time_p50_ms, solve_time_p99_ms]
+      properties:
+        runs:
+          $ref: '#/components/schemas/Count'
+        steps:
+          $ref: '#/components/schemas/Count'
+        satisfaction:
+          allOf:
+            - $ref: '#/components/schemas/UnitInterval'
+          description: Fraction of (run, step) pairs, k = 1..T, with every constraint satisfied.
+        standard_error:
+          type: number
+          minimum: 0
+          description: Of `satisfaction` across runs (0 for one run).
+        satisfaction_by_constraint:
+          type: array
+          items:
+            $ref: '#/components/schemas/UnitInterval'
+        satisfaction_by_step:
+          type: array
+          description: Length T.
+          items:
+            $ref: '#/components/schemas/UnitInterval'
+        mean_cost:
+          $ref: '#/components/schemas/NullableNumber'
+        cost_standard_error:
+          $ref: '#/components/schemas/NullableNumber'
+        failed_steps:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: Steps whose solve was not optimal.
+        solve_time_p50_ms:
+          type: number
+        solve_time_p99_ms:
+          type: number
+
+    # ---- operations -------------------------------------------------------------
+    Health:
+      type: object
+      additionalProperties: false
+      required: [status]
+      properties:
+        status:
+          const: ok
+        version:
+          type: string
+    Readiness:
+      type: object
+      additionalProperties: false
+      required: [status, workers, workers_alive, queue_depth, queue_capacity]
+      properties:
+        status:
+          const: ready
+        workers:
+          type: integer
+          minimum: 1
+          maximum: 2
+        workers_alive:
+          type: integer
+          minimum: 0
+          maximum: 2
+        queue_depth:
+          $ref: '#/components/schemas/Count'
+        queue_capacity:
+          $ref: '#/components/schemas/PositiveInt'
+
+    # ---- errors -----------------------------------------------------------------
+    Problem:
+      type: object
+      description: An RFC 9457 problem detail.
+      additionalProperties: false
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+          description: The kind of problem.
+          enum:
+            - urn:drc:problem:malformed-json
+            - urn:drc:problem:unauthorized
+            - urn:drc:problem:not-found
+            - urn:drc:problem:method-not-allowed
+            - urn:drc:problem:payload-too-large
+            - urn:drc:problem:unsupported-media-type
+            - urn:drc:problem:invalid-argument
+            - urn:drc:problem:resource-limit
+            - urn:drc:problem:overloaded
+            - urn:drc:problem:deadline-exceeded
+            - urn:drc:problem:unavailable
+            - urn:drc:problem:internal
+        title:
+          type: string
+          description: A short summary of the kind, the same for every occurrence.
+        status:
+          type: integer
+          minimum: 400
+          maximum: 599
+        detail:
+          type: string
+          description: What went wrong in this request (the Status message).
+        field:
+          $ref: '#/components/schemas/JsonPointer'
+        instance:
+          type: string
+          format: uri-reference
+          description: The request id, as in the log line.
+    JsonPointer:
+      type: string
+      description: RFC 6901 pointer into the request body ("" is the whole body), e.g. `/constraint/expr`.
+      pattern: '^(/([^~/]|~[01])*)*$'
+      examples: [/scenarios/3/1]
