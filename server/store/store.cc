@@ -581,7 +581,7 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
       StatusOr<bool> row = select.Step();
       if (!row.ok()) return row.status();
       if (!*row) return ControllerNotFound(id);
-      return Status(StatusCode::kInternal, "revision conflict on controller " + id + ": expected revision " +
+      return Status(StatusCode::kAborted, "revision conflict on controller " + id + ": expected revision " +
                                                std::to_string(expected_revision) + ", stored " +
                                                std::to_string(select.ColumnInt64(0)) +
                                                " (two steps of one controller interleaved)");

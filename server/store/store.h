@@ -209,9 +209,8 @@ class Store {
   /// Durable when it returns ok. The daemon promises to run one controller's
   /// steps one at a time, reading the revision before each; a stored revision
   /// other than the expected one means that promise was broken (two steps
-  /// interleaved, or a stale cache), so this fails with kInternal and a
-  /// message starting "revision conflict" and writes nothing. (StatusCode
-  /// has no kAborted/kFailedPrecondition; kInternal matches "a bug".)
+  /// interleaved, or a stale cache), so this fails with kAborted and a
+  /// message starting "revision conflict" and writes nothing.
   /// Validation as in CreateController, with fields "/nominal/i", "/plan/i",
   /// "/plan" and "/step".
   StatusOr<std::int64_t> UpdateControllerState(const std::string& id, const std::string& owner,

@@ -343,7 +343,7 @@ TEST(StoreTest, StateWritesAreCompareAndSwapOnTheRevision) {
   // A step computed from revision 1 arriving after revision 2 was written.
   StatusOr<std::int64_t> stale = store->UpdateControllerState(id, kAlice, 1, StateAfter(7));
   ASSERT_FALSE(stale.ok());
-  EXPECT_EQ(stale.status().code(), StatusCode::kInternal);
+  EXPECT_EQ(stale.status().code(), StatusCode::kAborted);
   EXPECT_THAT(stale.status().message(), HasSubstr("revision conflict"));
 
   StatusOr<ControllerRecord> read = store->GetController(id, kAlice);

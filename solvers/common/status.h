@@ -16,6 +16,8 @@ enum class StatusCode {
   kNotFound,           ///< A named object does not exist.
   kInternal,           ///< A bug or an unexpected failure of a dependency.
   kUnavailable,        ///< Temporarily cannot serve (shutting down, worker died).
+  kCancelled,          ///< The caller (or a shutdown) withdrew the request.
+  kAborted,            ///< A concurrent change won (e.g. a stale revision); retry.
 };
 
 /// Returns the stable lower-case name of `code` ("invalid_argument", ...).
