@@ -141,7 +141,11 @@ std::string Percent(double fraction) {
 // The legend entry of a series: its method, radius and satisfaction rate.
 std::string SeriesTitle(const Series& series) {
   std::string name = series.method == "kernel" ? "Kernel DRC" : series.method;
-  if (series.method != "scenario") name += ", eps = " + Number(series.epsilon);
+  if (series.method != "scenario") {
+    char epsilon[32];
+    std::snprintf(epsilon, sizeof epsilon, "%.3g", series.epsilon);
+    name += std::string(", eps = ") + epsilon;
+  }
   return name + " (satisfied " + Percent(series.result.satisfaction) + ")";
 }
 
@@ -223,10 +227,10 @@ std::string TrajectoryPlots(const std::string& csv, size_t index, int plotted, c
   const std::string select = "($1 == " + std::to_string(index) + " && $5 == r) ? ";
   std::string plots;
   plots += ", \\\n  for [r=0:" + std::to_string(plotted - 1) + "] " + csv + " skip 1 using (" + select + x_realized +
-           " : NaN):" + y_realized + " with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '" + color +
+           " : NaN):(" + y_realized + ") with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '" + color +
            "' title (r == 0 ? " + GnuplotQuote(title + ", realized") + " : '')";
   plots += ", \\\n  for [r=0:" + std::to_string(plotted - 1) + "] " + csv + " skip 1 using (" + select + x_nominal +
-           " : NaN):" + y_nominal + " with lines dt 2 lw 1.5 lc rgb '" + color + "' title (r == 0 ? " +
+           " : NaN):(" + y_nominal + ") with lines dt 2 lw 1.5 lc rgb '" + color + "' title (r == 0 ? " +
            GnuplotQuote(title + ", nominal") + " : '')";
   return plots;
 }
@@ -566,7 +570,7 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
     std::ofstream gp(script);
     const std::string brown = "fc rgb '#a0522d' fs transparent solid 0.35 noborder";
     const std::string blue = "fc rgb '#3b6fd6' fs transparent solid 0.35 noborder";
-    const std::string terminal = "set terminal pngcairo size 900,600 font 'sans,10' noenhanced\n";
+    const std::string terminal = "set terminal pngcairo size 900,760 font 'sans,10' noenhanced\n";
     gp << "set datafile separator ','\n";
 
     // (a) x2 over time with the bands of C_lin.
@@ -575,7 +579,7 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
        << "set title " << GnuplotQuote("Figure 2(a): linear constraint |x2| <= 3, lambda = " +
                                        Number(options.trajectory_lambda) + ", " + std::to_string(options.runs) +
                                        " runs (" + std::to_string(plotted) + " drawn)") << "\n"
-       << "set xlabel 'time step k'\nset ylabel 'x2'\nset grid\nset key outside right top\n"
+       << "set xlabel 'time step k'\nset ylabel 'x2'\nset grid\nset key below\n"
        << "set xrange [0:" << options.steps << "]\nset yrange [-5:4]\n"
        << "plot " << a_bands << " skip 1 using 1:5:6 with filledcurves " << brown
        << " title 'scenario tightening', \\\n  " << a_bands << " skip 1 using 1:6:7 with filledcurves " << blue
@@ -591,15 +595,15 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
     const std::string b_csv = quoted(svm_csv), b_grid = quoted(svm_grid);
     gp << "reset\nset datafile separator ','\n"
        << "set view map\nunset surface\nset contour base\n"
-       << "set cntrparam levels discrete 0\nset table $boundary\nsplot " << b_grid << " skip 1 using 1:2:3 with lines\n"
-       << "unset table\nset cntrparam levels discrete " << Number(-rkhs_margin) << "\nset table $margin\nsplot "
+       << "set cntrparam levels discrete 0\nset table $boundary separator comma\nsplot " << b_grid << " skip 1 using 1:2:3 with lines\n"
+       << "unset table\nset cntrparam levels discrete " << Number(-rkhs_margin) << "\nset table $margin separator comma\nsplot "
        << b_grid << " skip 1 using 1:2:3 with lines\nunset table\nreset\nset datafile separator ','\n"
        << terminal << "set output " << quoted(svm_png) << "\n"
        << "set title " << GnuplotQuote("Figure 2(b): learned SVM constraint (libsvm, " +
                                        std::to_string(svm->support_vectors().rows()) + " SVs, ||C||_H = " +
                                        Number(std::round(svm->RkhsNorm() * 100) / 100) + "), lambda = " +
                                        Number(options.trajectory_lambda)) << "\n"
-       << "set xlabel 'x1'\nset ylabel 'x2'\nset grid\nset key outside right top\n"
+       << "set xlabel 'x1'\nset ylabel 'x2'\nset grid\nset key below\n"
        << "set xrange [" << kPlaneX1[0] << ":" << kPlaneX1[1] << "]\nset yrange [" << kPlaneX2[0] << ":"
        << kPlaneX2[1] << "]\n"
        << "plot " << quoted(svm_dataset_csv) << " skip 1 using 1:($3 > 0 ? $2 : NaN) with points pt 7 ps 0.25 "
@@ -623,7 +627,7 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
                                        " scenarios, noise " + Number(options.small_sample_noise_variance) +
                                        " I, Kernel DRC eps = " + Number(std::round(*small_radius * 1000) / 1000) +
                                        " (Lemma 1, alpha = " + Number(options.small_sample_alpha) + ")") << "\n"
-       << "set xlabel 'x1'\nset ylabel 'x2'\nset grid\nset key outside right top\n"
+       << "set xlabel 'x1'\nset ylabel 'x2'\nset grid\nset key below\n"
        << "set xrange [" << kPlaneX1[0] << ":" << kPlaneX1[1] << "]\nset yrange [" << kPlaneX2[0] << ":"
        << kPlaneX2[1] << "]\n"
        << "plot " << c_bands << " skip 1 using 1:2:3 with filledcurves " << brown

@@ -243,7 +243,7 @@ TEST(FiguresCommand, WritesCsvsMatchingTheLibraryAndPngs) {
   }
   EXPECT_EQ(values, 25);
   const auto dataset_rows = ReadCsv(dir / "figure2b_svm_dataset.csv");
-  ASSERT_EQ(dataset_rows.size(), 1u + 400);
+  ASSERT_EQ(dataset_rows.size(), 1u + 600);
   for (size_t i = 1; i < dataset_rows.size(); ++i) {
     EXPECT_EQ(std::stoi(dataset_rows[i][2]), ArtificialSvmLabel(std::stod(dataset_rows[i][0]), std::stod(dataset_rows[i][1])));
   }
