@@ -13,3 +13,9 @@ set_tests_properties(readme_example_tighten-kernel PROPERTIES PASS_REGULAR_EXPRE
 set_tests_properties(readme_example_solve PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
 set_tests_properties(readme_example_mmd PROPERTIES PASS_REGULAR_EXPRESSION "\"mmd2_unbiased\": 0.46593")
 set_tests_properties(readme_example_radius PROPERTIES PASS_REGULAR_EXPRESSION "\"concentration\": 0.59128")
+
+# drcd end to end on 127.0.0.1 (curl + jq): endpoints, errors, kill -9 and
+# restart with a bit-identical next step, an experiment, SIGTERM.
+add_test(NAME drcd_end_to_end
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_end_to_end.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_end_to_end PROPERTIES TIMEOUT 600)

@@ -1,0 +1,472 @@
+#include "server/core/controller_operations.h"
+
+#include <chrono>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "api/controller_codec.h"
+#include "api/json_codec.h"
+#include "server/core/request_builder.h"
+#include "server/core/worker_operations.h"
+#include "solvers/constraints/expression_constraint.h"
+#include "solvers/mpc/dare.h"
+
+namespace drc::core {
+namespace {
+
+constexpr const char* kExpConstraint = "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2";
+constexpr const char* kLinConstraint = "abs(x2 + xi2) - 3";
+
+api::Matrix SharedScenarios() {
+  std::ifstream file(std::string(DRC_SHARED_DIR) + "/bench/p-exp-scenarios.json");
+  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  StatusOr<nlohmann::json> parsed = api::ParseJson(text);
+  EXPECT_TRUE(parsed.ok()) << parsed.status().ToString();
+  return parsed.ok() ? (*parsed)["scenarios"].get<api::Matrix>() : api::Matrix{};
+}
+
+api::MethodSpec Method(const char* name, double epsilon) {
+  api::MethodSpec method;
+  method.name = name;
+  method.epsilon = epsilon;
+  return method;
+}
+
+// The paper's double integrator (SPEC section 2) as a create request.
+api::ControllerCreateRequest DoubleIntegrator(api::MethodSpec method) {
+  api::ControllerCreateRequest request;
+  api::ControllerBodySpec& body = request.controller;
+  body.system = {{{1, 1}, {0, 1}}, {{0.5}, {1}}};
+  body.cost = {{{1, 0}, {0, 1}}, {{1}}};
+  body.horizon = 10;
+  body.constraints.push_back({api::ExpressionSpec{kExpConstraint}, method});
+  body.input_bounds = api::InputBoundsSpec{{-10}, {10}};
+  body.noise = api::GaussianNoiseSpec{{{0.1, 0}, {0, 0.1}}};
+  body.scenarios = api::ScenarioCountSpec{34};
+  body.initial_state = {10, 0};
+  body.seed = 7;
+  body.options.tolerance = 1e-10;
+  return request;
+}
+
+// The same controller built by hand, as solvers/mpc/tube_controller_test.cc does.
+TubeControllerSpec DirectSpec(RobustMethod method) {
+  TubeControllerSpec spec;
+  spec.system.A = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
+  spec.system.B = Eigen::Vector2d(0.5, 1);
+  spec.cost.Q = Eigen::Matrix2d::Identity();
+  spec.cost.R = Eigen::MatrixXd::Identity(1, 1);
+  spec.horizon = 10;
+  auto constraint = ExpressionConstraint::Create(kExpConstraint, 2, 2);
+  EXPECT_TRUE(constraint.ok());
+  spec.constraints.push_back({std::move(*constraint), method});
+  spec.input_lower = Eigen::VectorXd::Constant(1, -10);
+  spec.input_upper = Eigen::VectorXd::Constant(1, 10);
+  spec.initial_state = Eigen::Vector2d(10, 0);
+  spec.options.tolerance = 1e-10;
+  return spec;
+}
+
+void ExpectSameStep(const api::StepResponse& left, const api::StepResponse& right) {
+  EXPECT_EQ(left.step, right.step);
+  EXPECT_EQ(left.u, right.u);
+  EXPECT_EQ(left.v, right.v);
+  EXPECT_EQ(left.nominal_state, right.nominal_state);
+  EXPECT_EQ(left.predicted_nominal, right.predicted_nominal);
+  EXPECT_EQ(left.status, right.status);
+  EXPECT_EQ(left.fallback, right.fallback);
+  EXPECT_EQ(left.iterations, right.iterations);
+  EXPECT_EQ(left.objective, right.objective);
+}
+
+void ExpectSameState(const ControllerStateSnapshot& left, const ControllerStateSnapshot& right) {
+  EXPECT_EQ(left.step, right.step);
+  EXPECT_EQ(left.nominal, right.nominal);
+  EXPECT_EQ(left.has_plan, right.has_plan);
+  EXPECT_EQ(left.plan, right.plan);
+}
+
+TEST(BuildController, StepEqualsTubeControllerUsedDirectly) {
+  RobustMethod gradient;
+  gradient.kind = RobustMethodKind::kGradient;
+  gradient.epsilon = 0.1;
+  StatusOr<BuiltController> built = BuildController(DoubleIntegrator(Method("gradient", 0.1)));
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+
+  // Direct: the DARE's closed loop, 34 trajectories for 2N steps, seed 7.
+  const TubeControllerSpec spec = DirectSpec(gradient);
+  StatusOr<DareSolution> gains = SolveDare(spec.system, spec.cost);
+  ASSERT_TRUE(gains.ok());
+  StatusOr<ErrorScenarios> scenarios = ErrorScenarios::Sample(
+      gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()), ErrorScenarioOptions{34, 20, 7});
+  ASSERT_TRUE(scenarios.ok());
+  EXPECT_EQ(built->scenarios.values, scenarios->Flatten());
+  EXPECT_EQ(built->scenarios.rows, 21);
+  EXPECT_EQ(built->scenarios.cols, 68);
+  StatusOr<std::unique_ptr<TubeController>> direct = TubeController::Create(spec, std::move(*scenarios));
+  ASSERT_TRUE(direct.ok()) << direct.status().ToString();
+
+  EXPECT_EQ(built->view.scenario_count, 34);
+  EXPECT_EQ(built->view.gain_K, FromEigen(gains->K));
+  EXPECT_EQ(built->view.terminal_P, FromEigen(gains->P));
+  EXPECT_NEAR(built->view.terminal_P[0][1], 1.1180339887, 1e-9);
+  EXPECT_EQ(built->view.step, 0);
+  EXPECT_EQ(built->view.nominal_state, (api::Vector{10, 0}));
+  EXPECT_FALSE(built->state.has_plan);
+
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(10, 0), Eigen::Vector2d(9.1, -1.2)}) {
+    StatusOr<ControlStep> ours = built->controller->Step(x);
+    StatusOr<ControlStep> theirs = (*direct)->Step(x);
+    ASSERT_TRUE(ours.ok() && theirs.ok());
+    EXPECT_EQ(ours->status, SolveStatus::kOptimal);
+    EXPECT_EQ(ours->u, theirs->u);
+    EXPECT_EQ(ours->predicted_nominal, theirs->predicted_nominal);
+  }
+}
+
+TEST(BuildController, ErrorSamplesAreUsedAsGiven) {
+  api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+  const api::Matrix samples = SharedScenarios();
+  ASSERT_EQ(samples.size(), 34u);
+  request.controller.scenarios = api::ScenarioSamplesSpec{samples};
+  request.controller.input_bounds.reset();
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  EXPECT_EQ(built->view.scenario_count, 34);
+  EXPECT_EQ(built->scenarios.rows, 1);
+  EXPECT_EQ(built->scenarios.cols, 68);
+  std::vector<double> flat;
+  for (const api::Vector& row : samples) flat.insert(flat.end(), row.begin(), row.end());
+  EXPECT_EQ(built->scenarios.values, flat);
+  // Stationary by construction: step 0 is P-exp (SPEC section 5).
+  StatusOr<ControlStep> step = built->controller->Step(Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(step.ok());
+  ASSERT_EQ(step->status, SolveStatus::kOptimal);
+  EXPECT_NEAR(step->objective, 276.558784802708, 1e-6);
+}
+
+TEST(BuildController, ScenarioCountFromLevelAndBeta) {
+  api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+  request.controller.scenarios = api::ScenarioLevelSpec{0.85, 0.15, "simplified", 0};
+  StatusOr<BuiltController> simplified = BuildController(request);
+  ASSERT_TRUE(simplified.ok()) << simplified.status().ToString();
+  EXPECT_EQ(simplified->view.scenario_count, 35);
+  request.controller.scenarios = api::ScenarioLevelSpec{0.85, 0.15, "exact", 0};
+  StatusOr<BuiltController> exact = BuildController(request);
+  ASSERT_TRUE(exact.ok());
+  EXPECT_EQ(exact->view.scenario_count, 22);
+}
+
+TEST(BuildController, BadInputsNameTheirFields) {
+  struct Case {
+    const char* name;
+    void (*edit)(api::ControllerBodySpec*);
+    const char* field;
+  };
+  const Case cases[] = {
+      {"samples of the wrong width",
+       [](api::ControllerBodySpec* body) { body->scenarios = api::ScenarioSamplesSpec{{{0.1, 0.2, 0.3}}}; },
+       "/scenarios/error_samples/0"},
+      {"Q of the wrong size", [](api::ControllerBodySpec* body) { body->cost.Q = {{1}}; }, "/cost/Q"},
+      {"R not positive definite", [](api::ControllerBodySpec* body) { body->cost.R = {{-1}}; }, "/cost/R"},
+      {"constraint over a third state",
+       [](api::ControllerBodySpec* body) { body->constraints[0].constraint = api::ExpressionSpec{"x3 - 1"}; },
+       "/constraints/0/constraint/expr"},
+      {"rkhs_norm on an expression",
+       [](api::ControllerBodySpec* body) { body->constraints[0].method = Method("rkhs_norm", 0.1); },
+       "/constraints/0/method/name"},
+      {"initial state of the wrong length", [](api::ControllerBodySpec* body) { body->initial_state = {1}; },
+       "/initial_state"},
+      {"covariance not PSD",
+       [](api::ControllerBodySpec* body) { body->noise = api::GaussianNoiseSpec{{{0.1, 0}, {0, -0.1}}}; },
+       "/noise/covariance"},
+      {"bootstrap samples of the wrong width",
+       [](api::ControllerBodySpec* body) { body->noise = api::BootstrapNoiseSpec{{{0.1}}}; }, "/noise/samples"},
+      {"bounds of the wrong length",
+       [](api::ControllerBodySpec* body) { body->input_bounds = api::InputBoundsSpec{{-1, -1}, {1, 1}}; },
+       "/input_bounds/lower"},
+      {"level too demanding",
+       [](api::ControllerBodySpec* body) { body->scenarios = api::ScenarioLevelSpec{0.99999, 0.15, "simplified", 0}; },
+       "/scenarios/level"},
+      {"unstabilizable", [](api::ControllerBodySpec* body) { body->system.B = {{0}, {0}}; }, "/system"},
+  };
+  for (const Case& bad : cases) {
+    SCOPED_TRACE(bad.name);
+    api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+    bad.edit(&request.controller);
+    StatusOr<BuiltController> built = BuildController(request);
+    ASSERT_FALSE(built.ok());
+    EXPECT_EQ(built.status().code(), StatusCode::kInvalidArgument) << built.status().ToString();
+    EXPECT_EQ(built.status().field(), bad.field) << built.status().ToString();
+  }
+}
+
+// ---- persistence -------------------------------------------------------------
+
+// What the daemon keeps of a controller, passed through JSON text as the
+// worker protocol and the store would carry it.
+struct Persisted {
+  StoredController stored;
+  ControllerStateSnapshot state;
+  std::int64_t revision = 1;
+};
+
+Persisted Persist(const api::ControllerCreateRequest& request, const BuiltController& built) {
+  Persisted persisted;
+  persisted.stored.spec_json = api::Encode(request).dump();
+  persisted.stored.scenarios = built.scenarios;
+  persisted.state = built.state;
+  return persisted;
+}
+
+ControllerStateSnapshot ThroughJson(const ControllerStateSnapshot& state) {
+  StatusOr<nlohmann::json> parsed = api::ParseJson(EncodeState(state).dump());
+  EXPECT_TRUE(parsed.ok());
+  StatusOr<ControllerStateSnapshot> decoded = DecodeState(*parsed);
+  EXPECT_TRUE(decoded.ok()) << decoded.status().ToString();
+  return *decoded;
+}
+
+TEST(Snapshot, RoundTripsBitExactly) {
+  TubeControllerState state;
+  state.step = 3;
+  state.nominal = Eigen::Vector2d(0.1, -1.0 / 3);
+  state.has_plan = true;
+  state.plan.w = Eigen::Vector3d(1e-300, -0.0, 2.0 / 3);
+  state.plan.bound_lower_multipliers = Eigen::Vector3d(1, 2, 3);
+  state.plan.bound_upper_multipliers = Eigen::Vector3d(4, 5, 6);
+  state.plan.constraint_multipliers = Eigen::Vector2d(7, 8);
+  const ControllerStateSnapshot snapshot = ThroughJson(SnapshotState(state));
+  EXPECT_EQ(snapshot.plan.size(), 2u + 9 + 2);
+  EXPECT_EQ(snapshot.plan[0], 3);
+  EXPECT_EQ(snapshot.plan[1], 2);
+  StatusOr<TubeControllerState> parsed = ParseSnapshot(snapshot);
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(parsed->nominal, state.nominal);
+  EXPECT_EQ(parsed->plan.w, state.plan.w);
+  EXPECT_TRUE(std::signbit(parsed->plan.w[1]));
+  EXPECT_EQ(parsed->plan.constraint_multipliers, state.plan.constraint_multipliers);
+
+  ControllerStateSnapshot short_plan = snapshot;
+  short_plan.plan.pop_back();
+  EXPECT_EQ(ParseSnapshot(short_plan).status().field(), "/state/plan");
+}
+
+TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
+  // Time-varying gradient tightening with input bounds: every part of the
+  // state (step, nominal, plan with multipliers) matters.
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  Persisted persisted = Persist(request, *built);
+
+  ControllerCache cached;  // keeps the controller between steps
+  const std::vector<Eigen::Vector2d> measurements = {{10, 0}, {9.3, -1.4}, {7.2, -2.1}};
+  for (const Eigen::Vector2d& x : measurements) {
+    SCOPED_TRACE(persisted.state.step);
+    ControllerCache fresh;  // a restarted worker: nothing cached
+    StatusOr<StepOutcome> rebuilt =
+        fresh.Step("c-1", persisted.revision, &persisted.stored, persisted.state, x);
+    StatusOr<StepOutcome> kept = cached.Step("c-1", persisted.revision, &persisted.stored, persisted.state, x);
+    ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
+    ASSERT_TRUE(kept.ok()) << kept.status().ToString();
+    EXPECT_TRUE(rebuilt->rebuilt);
+    EXPECT_EQ(kept->rebuilt, persisted.state.step == 0);  // only the first step builds
+    EXPECT_EQ(kept->response.status, "optimal");
+    ExpectSameStep(kept->response, rebuilt->response);
+    ExpectSameState(kept->state, rebuilt->state);
+    // The daemon stores the new state (through JSON) as revision + 1.
+    persisted.state = ThroughJson(kept->state);
+    ++persisted.revision;
+    EXPECT_TRUE(cached.CanServe("c-1", persisted.revision, persisted.state));
+  }
+  EXPECT_EQ(persisted.state.step, 3);
+  EXPECT_TRUE(persisted.state.has_plan);
+}
+
+TEST(ControllerCache, ServesOnlyTheRevisionAndStateItProduced) {
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok());
+  Persisted persisted = Persist(request, *built);
+  ControllerCache cache;
+  EXPECT_FALSE(cache.CanServe("c-1", 1, persisted.state));
+  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, persisted.state, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(first.ok());
+  EXPECT_TRUE(cache.CanServe("c-1", 2, first->state));
+  EXPECT_FALSE(cache.CanServe("c-1", 1, first->state));  // the write was not stored as 2
+  EXPECT_FALSE(cache.CanServe("c-1", 2, persisted.state));  // another state at that revision
+  // A stale revision without the stored parts is the daemon's bug.
+  StatusOr<StepOutcome> stale = cache.Step("c-1", 1, nullptr, persisted.state, Eigen::Vector2d(10, 0));
+  EXPECT_EQ(stale.status().code(), StatusCode::kInternal);
+  // A bad measurement is the user's, names /x, and leaves the entry usable.
+  StatusOr<StepOutcome> bad = cache.Step("c-1", 2, nullptr, first->state, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(bad.status().field(), "/x");
+  EXPECT_TRUE(cache.CanServe("c-1", 2, first->state));
+}
+
+TEST(ControllerCache, ResetStartsAgainWithTheSameScenarios) {
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok());
+  Persisted persisted = Persist(request, *built);
+  ControllerCache cache;
+  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, persisted.state, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(first.ok());
+  StatusOr<StepOutcome> second = cache.Step("c-1", 2, nullptr, first->state, Eigen::Vector2d(9, -1));
+  ASSERT_TRUE(second.ok());
+
+  StatusOr<ResetOutcome> reset = cache.Reset("c-1", 3, nullptr, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(reset.ok()) << reset.status().ToString();
+  EXPECT_EQ(reset->controller.id, "c-1");
+  EXPECT_EQ(reset->controller.step, 0);
+  EXPECT_EQ(reset->controller.scenario_count, 34);
+  ExpectSameState(reset->state, built->state);
+  // After the reset the first step comes again, bit for bit.
+  StatusOr<StepOutcome> again = cache.Step("c-1", 4, nullptr, reset->state, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_FALSE(again->rebuilt);
+  ExpectSameStep(again->response, first->response);
+  ExpectSameState(again->state, first->state);
+
+  EXPECT_EQ(cache.Reset("c-1", 5, nullptr, Eigen::Vector3d(1, 2, 3)).status().field(), "/initial_state");
+}
+
+TEST(ControllerCache, KeepsAtMostItsCapacityLeastRecentlyUsedOut) {
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok());
+  const Persisted persisted = Persist(request, *built);
+  ControllerCache cache(2);
+  for (const char* id : {"a", "b"}) {
+    ASSERT_TRUE(cache.Reset(id, 1, &persisted.stored, Eigen::Vector2d(10, 0)).ok());
+  }
+  ASSERT_TRUE(cache.Reset("a", 2, nullptr, Eigen::Vector2d(10, 0)).ok());  // a is now the most recent
+  ASSERT_TRUE(cache.Reset("c", 1, &persisted.stored, Eigen::Vector2d(10, 0)).ok());
+  EXPECT_EQ(cache.size(), 2u);
+  EXPECT_TRUE(cache.Contains("a"));
+  EXPECT_FALSE(cache.Contains("b"));
+  EXPECT_TRUE(cache.Contains("c"));
+  cache.Forget("a");
+  EXPECT_FALSE(cache.Contains("a"));
+  EXPECT_EQ(cache.size(), 1u);
+}
+
+TEST(ControllerCache, DeadlineStopsTheSolve) {
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok());
+  const Persisted persisted = Persist(request, *built);
+  ControllerCache cache;
+  ASSERT_TRUE(cache.Reset("c-1", 1, &persisted.stored, Eigen::Vector2d(10, 0)).ok());  // build outside the deadline
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(300);
+  StatusOr<StepOutcome> step = cache.Step("c-1", 2, nullptr, persisted.state, Eigen::Vector2d(10, 0), deadline);
+  ASSERT_TRUE(step.ok()) << step.status().ToString();
+  EXPECT_EQ(step->response.status, "time_limit");
+  EXPECT_TRUE(step->response.fallback);
+  EXPECT_EQ(step->state.step, 1);
+
+  const auto passed = std::chrono::steady_clock::now() - std::chrono::milliseconds(1);
+  EXPECT_EQ(cache.Step("c-1", 3, nullptr, step->state, Eigen::Vector2d(10, 0), passed).status().code(),
+            StatusCode::kDeadlineExceeded);
+  // Without a deadline the controller's own limit applies again.
+  StatusOr<StepOutcome> unlimited = cache.Step("c-1", 3, nullptr, step->state, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(unlimited.ok());
+  EXPECT_EQ(unlimited->response.status, "optimal");
+}
+
+// ---- experiments -------------------------------------------------------------
+
+api::ExperimentCreateRequest PaperExperiment(int runs, int steps) {
+  api::ExperimentCreateRequest request;
+  request.controller = DoubleIntegrator(Method("scenario", 0)).controller;
+  request.controller.constraints.insert(request.controller.constraints.begin(),
+                                        {api::ExpressionSpec{kLinConstraint}, Method("scenario", 0)});
+  request.controller.seed = 3;
+  request.plant.mismatch_lambda = 0.1;
+  request.runs = runs;
+  request.steps = steps;
+  return request;
+}
+
+TEST(RunExperimentChunk, EqualsSimulateClosedLoopRunDirectly) {
+  const api::ExperimentCreateRequest request = PaperExperiment(3, 4);
+  StatusOr<ExperimentChunk> chunk = RunExperimentChunk(request, 1, 2, ExperimentChunkOptions{true, {}});
+  ASSERT_TRUE(chunk.ok()) << chunk.status().ToString();
+  ASSERT_EQ(chunk->runs.size(), 2u);
+  EXPECT_TRUE(chunk->complete);
+
+  ClosedLoopSpec spec;
+  spec.controller = DirectSpec(RobustMethod{});
+  auto lin = ExpressionConstraint::Create(kLinConstraint, 2, 2);
+  ASSERT_TRUE(lin.ok());
+  spec.controller.constraints.insert(spec.controller.constraints.begin(), {std::move(*lin), RobustMethod{}});
+  spec.noise = NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity());
+  spec.scenario_count = 34;
+  spec.mismatch_lambda = 0.1;
+  spec.runs = 3;
+  spec.steps = 4;
+  spec.seed = 3;
+  std::vector<ClosedLoopRun> direct;
+  for (int run = 1; run <= 2; ++run) {
+    StatusOr<ClosedLoopRun> result = SimulateClosedLoopRun(spec, run);
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    const api::ClosedLoopRunModel& ours = chunk->runs[static_cast<size_t>(run - 1)];
+    EXPECT_EQ(ours.run, run);
+    const api::ClosedLoopRunModel theirs = ToRunModel(*result, run, true);
+    EXPECT_EQ(ours.satisfied, theirs.satisfied);
+    EXPECT_EQ(ours.cost, theirs.cost);
+    EXPECT_EQ(ours.failed_steps, theirs.failed_steps);
+    EXPECT_EQ(ours.states, theirs.states);
+    EXPECT_EQ(ours.inputs, theirs.inputs);
+    EXPECT_EQ(ours.solve_time_ms.size(), 4u);
+    direct.push_back(std::move(*result));
+  }
+
+  // Through the run JSON and back, the aggregate is AggregateClosedLoop's.
+  std::vector<api::ClosedLoopRunModel> decoded;
+  for (const api::ClosedLoopRunModel& run : chunk->runs) {
+    StatusOr<nlohmann::json> parsed = api::ParseJson(api::Encode(run).dump());
+    ASSERT_TRUE(parsed.ok());
+    StatusOr<api::ClosedLoopRunModel> back = api::DecodeClosedLoopRun(*parsed);
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    decoded.push_back(*back);
+  }
+  StatusOr<api::ClosedLoopResultModel> result = AggregateClosedLoopRuns(decoded);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  const ClosedLoopResult expected = AggregateClosedLoop(direct);
+  EXPECT_EQ(result->runs, 2);
+  EXPECT_EQ(result->steps, 4);
+  EXPECT_EQ(result->satisfaction, expected.satisfaction);
+  EXPECT_EQ(result->satisfaction_by_constraint, expected.satisfaction_by_constraint);
+  EXPECT_EQ(result->satisfaction_by_step, expected.satisfaction_by_step);
+  EXPECT_EQ(result->mean_cost, expected.mean_cost);
+  EXPECT_EQ(result->failed_steps, expected.failed_steps);
+}
+
+TEST(RunExperimentChunk, RangeAndRunShapesAreChecked) {
+  const api::ExperimentCreateRequest request = PaperExperiment(2, 2);
+  EXPECT_EQ(RunExperimentChunk(request, 2, 1).status().field(), "/first_run");
+  EXPECT_EQ(RunExperimentChunk(request, 1, 2).status().field(), "/run_count");
+  api::ExperimentCreateRequest bad_plant = request;
+  bad_plant.plant.B = {{1, 2}, {3, 4}};
+  EXPECT_EQ(RunExperimentChunk(bad_plant, 0, 1).status().field(), "/plant/B");
+
+  api::ClosedLoopRunModel one{0, {{true}, {false}}, 1, 0, {1, 1}, {}, {}, {}};
+  api::ClosedLoopRunModel other{1, {{true}}, 1, 0, {1}, {}, {}, {}};
+  EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied");
+  other.satisfied = {{true, true}, {true, true}};
+  EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied/0");
+}
+
+TEST(RunExperimentChunk, DeadlineKeepsOnlyWholeRuns) {
+  const api::ExperimentCreateRequest request = PaperExperiment(2, 2);
+  ExperimentChunkOptions passed;
+  passed.deadline = std::chrono::steady_clock::now();
+  EXPECT_EQ(RunExperimentChunk(request, 0, 2, passed).status().code(), StatusCode::kDeadlineExceeded);
+}
+
+}  // namespace
+}  // namespace drc::core

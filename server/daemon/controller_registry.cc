@@ -1,0 +1,186 @@
+#include "server/daemon/controller_registry.h"
+
+#include "api/json_codec.h"
+
+namespace drc::daemon {
+namespace {
+
+// The stored spec_json holds the create request and the Controller view the
+// worker computed, so that GET needs no worker.
+constexpr const char* kRequestKey = "request";
+constexpr const char* kViewKey = "controller";
+
+nlohmann::json StateJson(const store::ControllerStateRecord& state) {
+  return {{"step", state.step}, {"nominal", state.nominal}, {"has_plan", state.has_plan}, {"plan", state.plan}};
+}
+
+StatusOr<store::ControllerStateRecord> StateRecord(const nlohmann::json& state) {
+  store::ControllerStateRecord record;
+  try {
+    record.step = state.at("step").get<std::int64_t>();
+    record.nominal = state.at("nominal").get<std::vector<double>>();
+    record.has_plan = state.at("has_plan").get<bool>();
+    record.plan = state.at("plan").get<std::vector<double>>();
+  } catch (const nlohmann::json::exception& error) {
+    return Status(StatusCode::kInternal, std::string("malformed worker state: ") + error.what());
+  }
+  return record;
+}
+
+StatusOr<nlohmann::json> StoredSpec(const store::ControllerRecord& record) {
+  StatusOr<nlohmann::json> spec = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  if (!spec.ok() || !spec->is_object() || !spec->contains(kRequestKey) || !spec->contains(kViewKey)) {
+    return Status(StatusCode::kInternal, "corrupt stored spec of controller " + record.id);
+  }
+  return spec;
+}
+
+nlohmann::json View(nlohmann::json view, const std::string& id, std::int64_t step,
+                    const std::vector<double>* nominal) {
+  view["id"] = id;
+  view["step"] = step;
+  if (nominal != nullptr) {
+    view["nominal_state"] = *nominal;
+  } else {
+    view.erase("nominal_state");
+  }
+  return view;
+}
+
+}  // namespace
+
+ControllerRegistry::ControllerRegistry(store::Store& store, JobRunner& runner) : store_(store), runner_(runner) {}
+
+Status ControllerRegistry::Load() {
+  StatusOr<std::vector<store::ControllerRecord>> all = store_.AllControllers();
+  if (!all.ok()) return all.status();
+  count_ = static_cast<long long>(all->size());
+  return Status();
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::Create(const std::string& owner, const nlohmann::json& request,
+                                                    std::chrono::steady_clock::time_point deadline) {
+  StatusOr<nlohmann::json> reply =
+      runner_.Run({{"op", "controller.create"}, {"request", request}}, {pool::JobPriority::kInteractive, deadline, ""});
+  if (!reply.ok()) return reply.status();
+  store::ControllerRecord draft;
+  draft.owner = owner;
+  try {
+    const nlohmann::json& scenarios = reply->at("scenarios");
+    draft.scenario_rows = scenarios.at("rows").get<std::int64_t>();
+    draft.scenario_cols = scenarios.at("cols").get<std::int64_t>();
+    draft.scenarios = scenarios.at("values").get<std::vector<double>>();
+    draft.spec_json = nlohmann::json{{kRequestKey, request}, {kViewKey, reply->at("controller")}}.dump();
+  } catch (const nlohmann::json::exception& error) {
+    return Status(StatusCode::kInternal, std::string("malformed controller.create reply: ") + error.what());
+  }
+  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
+  if (!state.ok()) return state.status();
+  draft.state = *state;
+  StatusOr<store::ControllerRecord> stored = store_.CreateController(draft);
+  if (!stored.ok()) return stored.status();
+  ++count_;
+  return View(reply->at("controller"), stored->id, stored->state.step, &stored->state.nominal);
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::List(const std::string& owner) {
+  StatusOr<std::vector<store::ControllerSummary>> summaries = store_.ListControllers(owner);
+  if (!summaries.ok()) return summaries.status();
+  nlohmann::json controllers = nlohmann::json::array();
+  for (const store::ControllerSummary& summary : *summaries) {
+    store::ControllerRecord record;
+    record.id = summary.id;
+    record.spec_json = summary.spec_json;
+    StatusOr<nlohmann::json> spec = StoredSpec(record);
+    if (!spec.ok()) return spec.status();
+    controllers.push_back(View((*spec)[kViewKey], summary.id, summary.step, nullptr));
+  }
+  return nlohmann::json{{"controllers", controllers}};
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::Get(const std::string& owner, const std::string& id) {
+  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
+  if (!record.ok()) return record.status();
+  StatusOr<nlohmann::json> spec = StoredSpec(*record);
+  if (!spec.ok()) return spec.status();
+  return View((*spec)[kViewKey], id, record->state.step, &record->state.nominal);
+}
+
+Status ControllerRegistry::Delete(const std::string& owner, const std::string& id) {
+  std::shared_ptr<std::mutex> lock = LockFor(id);
+  std::lock_guard<std::mutex> guard(*lock);
+  DRC_RETURN_IF_ERROR(store_.DeleteController(id, owner));
+  --count_;
+  return Status();
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::Step(const std::string& owner, const std::string& id,
+                                                  const nlohmann::json& request,
+                                                  std::chrono::steady_clock::time_point deadline) {
+  std::shared_ptr<std::mutex> lock = LockFor(id);
+  std::lock_guard<std::mutex> guard(*lock);
+  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
+  if (!record.ok()) return record.status();
+  StatusOr<nlohmann::json> reply = RunOnController("controller.step", *record, request, deadline);
+  if (!reply.ok()) return reply.status();
+  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state")));
+  return reply->at("response");
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::Reset(const std::string& owner, const std::string& id,
+                                                   const nlohmann::json& request,
+                                                   std::chrono::steady_clock::time_point deadline) {
+  std::shared_ptr<std::mutex> lock = LockFor(id);
+  std::lock_guard<std::mutex> guard(*lock);
+  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
+  if (!record.ok()) return record.status();
+  StatusOr<nlohmann::json> reply = RunOnController("controller.reset", *record, request, deadline);
+  if (!reply.ok()) return reply.status();
+  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state")));
+  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
+  if (!state.ok()) return state.status();
+  return View(reply->at("controller"), id, state->step, &state->nominal);
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::RunOnController(const std::string& operation,
+                                                             const store::ControllerRecord& record,
+                                                             const nlohmann::json& request,
+                                                             std::chrono::steady_clock::time_point deadline) {
+  nlohmann::json job = {{"op", operation},
+                        {"request", request},
+                        {"controller_id", record.id},
+                        {"revision", record.state.revision},
+                        {"state", StateJson(record.state)}};
+  const JobPlacement placement{pool::JobPriority::kInteractive, deadline, record.id};
+  StatusOr<nlohmann::json> reply = runner_.Run(job, placement);
+  if (!reply.ok() || !reply->value("cache_miss", false)) return reply;
+  StatusOr<nlohmann::json> spec = StoredSpec(record);
+  if (!spec.ok()) return spec.status();
+  job["spec_json"] = (*spec)[kRequestKey].dump();
+  job["scenarios"] = {{"rows", record.scenario_rows}, {"cols", record.scenario_cols}, {"values", record.scenarios}};
+  return runner_.Run(job, placement);
+}
+
+Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const nlohmann::json& state) {
+  StatusOr<store::ControllerStateRecord> next = StateRecord(state);
+  if (!next.ok()) return next.status();
+  StatusOr<std::int64_t> revision =
+      store_.UpdateControllerState(record.id, record.owner, record.state.revision, *next);
+  return revision.status();
+}
+
+std::shared_ptr<std::mutex> ControllerRegistry::LockFor(const std::string& id) {
+  std::lock_guard<std::mutex> guard(locks_mutex_);
+  std::shared_ptr<std::mutex> lock = locks_[id].lock();
+  if (!lock) {
+    lock = std::make_shared<std::mutex>();
+    locks_[id] = lock;
+  }
+  // Drop entries of controllers nobody is stepping, so the map stays small.
+  for (auto it = locks_.begin(); it != locks_.end();) {
+    it = it->second.expired() ? locks_.erase(it) : std::next(it);
+  }
+  return lock;
+}
+
+}  // namespace drc::daemon

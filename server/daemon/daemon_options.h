@@ -1,0 +1,59 @@
+#pragma once
+
+// drcd's settings: every one has a flag and an environment variable (the
+// flag wins), and an embedded default that is safe on a fresh machine:
+// loopback only, the store under ./drcd-data, two workers.
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "solvers/common/status.h"
+
+namespace drc::daemon {
+
+/// What drcd runs with. Plain value; Ceres-style inline defaults.
+struct DaemonOptions {
+  std::string listen_host = "127.0.0.1";  ///< --listen HOST:PORT, DRCD_LISTEN
+  int listen_port = 8080;                 ///< 0 picks a free port (printed at start)
+  std::string data_dir = "./drcd-data";   ///< --data-dir, DRCD_DATA_DIR: the SQLite store
+  int workers = 2;                        ///< --workers 1|2, DRCD_WORKERS: solver processes
+  int queue_capacity = 64;                ///< --queue, DRCD_QUEUE: jobs waiting, beyond running ones
+  std::string tokens_file;                ///< --tokens FILE, DRCD_TOKENS; empty: no auth, loopback only
+  /// --deadline-ms, DRCD_DEADLINE_MS: a request's deadline unless it sends
+  /// its own Drc-Deadline-Ms header.
+  std::chrono::milliseconds default_deadline{10000};
+  /// --max-body-bytes, DRCD_MAX_BODY_BYTES: larger bodies get 413.
+  long long max_body_bytes = 8ll << 20;
+  /// --shutdown-grace-ms, DRCD_SHUTDOWN_GRACE_MS: how long SIGTERM waits for
+  /// running work before cancelling it.
+  std::chrono::milliseconds shutdown_grace{10000};
+  int http_threads = 8;                   ///< --http-threads, DRCD_HTTP_THREADS
+  bool worker_mode = false;               ///< --worker: internal, run as a solver worker on fd 3
+  bool show_version = false;              ///< --version
+  bool show_help = false;                 ///< --help
+
+  /// True when every value is in range; otherwise false with the reason in
+  /// `why` (naming the flag), if given.
+  bool IsValid(std::string* why) const;
+};
+
+/// Looks up an environment variable; nullopt when unset. Injected so that
+/// tests need not touch the real environment.
+using EnvironmentLookup = std::function<std::optional<std::string>(const std::string& name)>;
+
+/// The process environment (getenv).
+EnvironmentLookup ProcessEnvironment();
+
+/// Parses `arguments` (without the program name) over the environment over
+/// the defaults, then validates. Fails with kInvalidArgument whose field is
+/// the flag ("--workers") and whose message says what was wrong.
+StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& arguments,
+                                           const EnvironmentLookup& environment);
+
+/// The --help text: every flag with its variable and default.
+std::string DaemonUsage();
+
+}  // namespace drc::daemon

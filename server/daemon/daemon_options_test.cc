@@ -1,0 +1,82 @@
+#include "server/daemon/daemon_options.h"
+
+#include <map>
+
+#include <gtest/gtest.h>
+
+namespace drc::daemon {
+namespace {
+
+EnvironmentLookup Environment(std::map<std::string, std::string> values) {
+  return [values](const std::string& name) -> std::optional<std::string> {
+    auto found = values.find(name);
+    if (found == values.end()) return std::nullopt;
+    return found->second;
+  };
+}
+
+TEST(DaemonOptions, DefaultsAreLoopbackAndTwoWorkers) {
+  StatusOr<DaemonOptions> options = ParseDaemonOptions({}, Environment({}));
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  EXPECT_EQ(options->listen_host, "127.0.0.1");
+  EXPECT_EQ(options->listen_port, 8080);
+  EXPECT_EQ(options->data_dir, "./drcd-data");
+  EXPECT_EQ(options->workers, 2);
+  EXPECT_EQ(options->queue_capacity, 64);
+  EXPECT_EQ(options->tokens_file, "");
+  EXPECT_EQ(options->default_deadline.count(), 10000);
+}
+
+TEST(DaemonOptions, FlagsOverrideTheEnvironment) {
+  StatusOr<DaemonOptions> options =
+      ParseDaemonOptions({"--workers", "1", "--listen=[::1]:0", "--deadline-ms", "250"},
+                         Environment({{"DRCD_WORKERS", "2"}, {"DRCD_QUEUE", "7"}, {"DRCD_DATA_DIR", "/tmp/x"}}));
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  EXPECT_EQ(options->workers, 1);
+  EXPECT_EQ(options->queue_capacity, 7);
+  EXPECT_EQ(options->data_dir, "/tmp/x");
+  EXPECT_EQ(options->listen_host, "::1");
+  EXPECT_EQ(options->listen_port, 0);
+  EXPECT_EQ(options->default_deadline.count(), 250);
+}
+
+TEST(DaemonOptions, ModesAreFlags) {
+  StatusOr<DaemonOptions> options = ParseDaemonOptions({"--version", "--worker", "--help"}, Environment({}));
+  ASSERT_TRUE(options.ok());
+  EXPECT_TRUE(options->show_version);
+  EXPECT_TRUE(options->worker_mode);
+  EXPECT_TRUE(options->show_help);
+}
+
+TEST(DaemonOptions, BadValuesNameTheFlag) {
+  struct Case {
+    std::vector<std::string> arguments;
+    std::map<std::string, std::string> environment;
+    std::string field;
+  };
+  for (const Case& c : std::vector<Case>{{{"--workers", "3"}, {}, "--workers"},
+                                         {{"--workers"}, {}, "--workers"},
+                                         {{"--listen", "8080"}, {}, "--listen"},
+                                         {{"--listen", "host:99999"}, {}, "--listen"},
+                                         {{"--queue", "x"}, {}, "--queue"},
+                                         {{"--frobnicate"}, {}, "--frobnicate"},
+                                         {{}, {{"DRCD_WORKERS", "0"}}, "--workers"},
+                                         {{"--data-dir", ""}, {}, "--data-dir"},
+                                         {{"--deadline-ms", "0"}, {}, "--deadline-ms"}}) {
+    StatusOr<DaemonOptions> options = ParseDaemonOptions(c.arguments, Environment(c.environment));
+    ASSERT_FALSE(options.ok()) << c.field;
+    EXPECT_EQ(options.status().field(), c.field);
+    EXPECT_EQ(options.status().code(), StatusCode::kInvalidArgument);
+  }
+}
+
+TEST(DaemonOptions, UsageNamesEveryVariable) {
+  const std::string usage = DaemonUsage();
+  for (const char* name : {"DRCD_LISTEN", "DRCD_DATA_DIR", "DRCD_WORKERS", "DRCD_QUEUE", "DRCD_TOKENS",
+                           "DRCD_DEADLINE_MS", "DRCD_MAX_BODY_BYTES", "DRCD_SHUTDOWN_GRACE_MS", "DRCD_HTTP_THREADS"}) {
+    EXPECT_NE(usage.find(name), std::string::npos) << name;
+  }
+}
+
+}  // namespace
+}  // namespace drc::daemon

@@ -1,0 +1,219 @@
+#include "server/daemon/experiment_runner.h"
+
+#include "api/controller_codec.h"
+#include "api/json_codec.h"
+#include "server/core/controller_operations.h"
+#include "server/http/problem.h"
+
+namespace drc::daemon {
+namespace {
+
+// A chunk is one run: a Kernel DRC run of 20 steps takes seconds, so a
+// worker is never held for long, and this is how long one may take.
+constexpr auto kChunkDeadline = std::chrono::minutes(10);
+
+std::string ProblemText(const Status& status) { return http::ProblemFromStatus(status).body; }
+
+}  // namespace
+
+StatusOr<nlohmann::json> ExperimentJson(const store::ExperimentRecord& record) {
+  nlohmann::json view = {{"id", record.id},
+                         {"status", store::ExperimentStatusName(record.status)},
+                         {"progress", record.runs_total == 0 ? 1.0
+                                                             : static_cast<double>(record.runs_done) /
+                                                                   static_cast<double>(record.runs_total)},
+                         {"runs", record.runs_total},
+                         {"runs_done", record.runs_done}};
+  StatusOr<nlohmann::json> spec = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  if (!spec.ok()) return Status(StatusCode::kInternal, "corrupt stored experiment " + record.id);
+  view["steps"] = spec->value("steps", 1);
+  if (!record.result_json.empty()) {
+    StatusOr<nlohmann::json> result = api::ParseJson(record.result_json, record.result_json.size() + 1);
+    if (!result.ok()) return Status(StatusCode::kInternal, "corrupt stored result of experiment " + record.id);
+    view["result"] = *result;
+  }
+  if (!record.error.empty()) {
+    StatusOr<nlohmann::json> error = api::ParseJson(record.error, record.error.size() + 1);
+    if (!error.ok()) return Status(StatusCode::kInternal, "corrupt stored error of experiment " + record.id);
+    view["error"] = *error;
+  }
+  return view;
+}
+
+ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner) : store_(store), runner_(runner) {}
+
+ExperimentRunner::~ExperimentRunner() { Stop(); }
+
+Status ExperimentRunner::Start() {
+  StatusOr<std::vector<store::ExperimentRecord>> interrupted = store_.InterruptedExperiments();
+  if (!interrupted.ok()) return interrupted.status();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (store::ExperimentRecord& record : *interrupted) queue_.push_back(std::move(record));
+    stopping_ = false;
+  }
+  thread_ = std::thread([this] { RunLoop(); });
+  return Status();
+}
+
+void ExperimentRunner::Stop() {
+  std::uint64_t job = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_ && !thread_.joinable()) return;
+    stopping_ = true;
+    job = current_job_.load();
+  }
+  wake_.notify_all();
+  if (job != 0) runner_.Cancel(job);
+  if (thread_.joinable()) thread_.join();
+}
+
+StatusOr<nlohmann::json> ExperimentRunner::Create(const std::string& owner, const nlohmann::json& request,
+                                                  std::chrono::steady_clock::time_point deadline) {
+  StatusOr<api::ExperimentCreateRequest> decoded = api::DecodeExperimentCreateRequest(request);
+  if (!decoded.ok()) return decoded.status();
+  // Build its controller once on a worker so that a bad system or
+  // constraint is a 422 now rather than a failed experiment later; the
+  // experiment's own fields are the controller body plus these three.
+  nlohmann::json controller = request;
+  for (const char* field : {"plant", "runs", "steps"}) controller.erase(field);
+  StatusOr<nlohmann::json> checked = runner_.Run({{"op", "controller.create"}, {"request", controller}},
+                                                 {pool::JobPriority::kInteractive, deadline, ""});
+  if (!checked.ok()) return checked.status();
+  StatusOr<store::ExperimentRecord> record = store_.CreateExperiment(owner, request.dump(), decoded->runs);
+  if (!record.ok()) return record.status();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(*record);
+  }
+  wake_.notify_all();
+  return ExperimentJson(*record);
+}
+
+StatusOr<nlohmann::json> ExperimentRunner::Get(const std::string& owner, const std::string& id) {
+  StatusOr<store::ExperimentRecord> record = store_.GetExperiment(id, owner);
+  if (!record.ok()) return record.status();
+  return ExperimentJson(*record);
+}
+
+StatusOr<nlohmann::json> ExperimentRunner::List(const std::string& owner) {
+  StatusOr<std::vector<store::ExperimentRecord>> records = store_.ListExperiments(owner);
+  if (!records.ok()) return records.status();
+  nlohmann::json experiments = nlohmann::json::array();
+  for (const store::ExperimentRecord& record : *records) {
+    StatusOr<nlohmann::json> view = ExperimentJson(record);
+    if (!view.ok()) return view.status();
+    experiments.push_back(*view);
+  }
+  return nlohmann::json{{"experiments", experiments}};
+}
+
+StatusOr<nlohmann::json> ExperimentRunner::Cancel(const std::string& owner, const std::string& id) {
+  StatusOr<store::ExperimentRecord> record = store_.CancelExperiment(id, owner);
+  if (!record.ok()) return record.status();
+  std::uint64_t job = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    cancelled_.insert(id);
+    if (current_id_ == id) job = current_job_.load();
+  }
+  if (job != 0) runner_.Cancel(job);
+  return ExperimentJson(*record);
+}
+
+void ExperimentRunner::RunLoop() {
+  for (;;) {
+    store::ExperimentRecord record;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      record = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    RunExperiment(record);
+  }
+}
+
+void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
+  StatusOr<nlohmann::json> request = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  if (!request.ok()) {
+    (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
+                                  ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));
+    return;
+  }
+  StatusOr<std::vector<store::ExperimentRunRecord>> done = store_.ExperimentRuns(record.id);
+  if (!done.ok()) return;
+  std::set<std::int64_t> recorded;
+  for (const store::ExperimentRunRecord& run : *done) recorded.insert(run.run_index);
+  std::string result_json = record.result_json;
+  for (std::int64_t run = 0; run < record.runs_total; ++run) {
+    if (recorded.count(run) != 0) continue;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopping_) return;  // stays live in the store: resumed at the next start
+      if (cancelled_.count(record.id) != 0) return;
+      current_id_ = record.id;
+      current_job_ = 0;
+    }
+    const nlohmann::json job = {{"op", "experiment.chunk"}, {"request", *request}, {"first_run", run}, {"run_count", 1}};
+    // Run publishes the pool's job id in current_job_ right after Submit,
+    // so that Cancel and Stop can withdraw the running chunk.
+    StatusOr<nlohmann::json> reply =
+        runner_.Run(job, {pool::JobPriority::kBatch, std::chrono::steady_clock::now() + kChunkDeadline, ""},
+                    &current_job_);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      current_job_ = 0;
+      current_id_.clear();
+      if (stopping_) return;
+      if (cancelled_.count(record.id) != 0) return;
+    }
+    if (!reply.ok()) {
+      // A request that cannot run fails the experiment; an unavailable pool
+      // (shutdown, a crashed worker) is retried at the next start.
+      if (reply.status().code() == StatusCode::kUnavailable) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        queue_.push_back(record);
+        return;
+      }
+      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
+                                    ProblemText(reply.status()));
+      return;
+    }
+    const nlohmann::json& runs = (*reply)["runs"];
+    if (!runs.is_array() || runs.size() != 1) {
+      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
+                                    ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
+      return;
+    }
+    StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, runs[0].dump());
+    if (!after.ok() || store::IsTerminal(after->status)) return;
+    StatusOr<std::string> partial = AggregateRuns(record.id);
+    if (partial.ok()) {
+      result_json = *partial;
+      (void)store_.UpdateExperimentProgress(record.id, result_json);
+    }
+  }
+  (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kDone, result_json, "");
+}
+
+StatusOr<std::string> ExperimentRunner::AggregateRuns(const std::string& id) {
+  StatusOr<std::vector<store::ExperimentRunRecord>> stored = store_.ExperimentRuns(id);
+  if (!stored.ok()) return stored.status();
+  std::vector<api::ClosedLoopRunModel> runs;
+  for (const store::ExperimentRunRecord& record : *stored) {
+    StatusOr<nlohmann::json> value = api::ParseJson(record.run_json, record.run_json.size() + 1);
+    if (!value.ok()) return value.status();
+    StatusOr<api::ClosedLoopRunModel> run = api::DecodeClosedLoopRun(*value);
+    if (!run.ok()) return run.status();
+    runs.push_back(std::move(*run));
+  }
+  if (runs.empty()) return std::string();
+  StatusOr<api::ClosedLoopResultModel> result = core::AggregateClosedLoopRuns(runs);
+  if (!result.ok()) return result.status();
+  return api::Encode(*result).dump();
+}
+
+}  // namespace drc::daemon

@@ -1,0 +1,50 @@
+#include "server/daemon/job_runner.h"
+
+#include "api/json_codec.h"
+
+namespace drc::daemon {
+
+StatusOr<nlohmann::json> JobRunner::Run(const nlohmann::json& job, const JobPlacement& placement,
+                                        std::atomic<std::uint64_t>* job_id) {
+  pool::JobSpec spec;
+  spec.payload = job.dump();
+  spec.priority = placement.priority;
+  spec.deadline = placement.deadline;
+  spec.affinity_key = placement.affinity_key;
+  pool::JobTicket ticket = pool_.Submit(std::move(spec));
+  if (job_id != nullptr) job_id->store(ticket.id);
+  // The pool answers every job by its deadline (it kills a worker that
+  // overruns); the margin only guards against a pool bug hanging a thread.
+  constexpr auto kMargin = std::chrono::seconds(30);
+  if (placement.deadline != std::chrono::steady_clock::time_point::max() &&
+      ticket.outcome.wait_until(placement.deadline + kMargin) != std::future_status::ready) {
+    pool_.Cancel(ticket.id);
+    return Status(StatusCode::kDeadlineExceeded, "the worker pool did not answer by the deadline");
+  }
+  pool::JobOutcome outcome = ticket.outcome.get();
+  Stats();
+  const std::string operation = job.value("op", "unknown");
+  if (outcome.worker >= 0) metrics_.solve_duration_seconds.Observe({operation}, outcome.run_ms / 1000.0);
+  if (!outcome.status.ok()) {
+    const bool refused_by_pool = outcome.worker < 0 && outcome.payload.empty();
+    if (refused_by_pool && outcome.status.code() == StatusCode::kResourceExhausted) {
+      return Status(StatusCode::kUnavailable, "the solver queue is full; retry later");
+    }
+    return outcome.status;
+  }
+  StatusOr<nlohmann::json> reply = api::ParseJson(outcome.payload, outcome.payload.size() + 1);
+  if (!reply.ok()) return Status(StatusCode::kInternal, "malformed worker reply: " + reply.status().message());
+  return reply;
+}
+
+pool::PoolStats JobRunner::Stats() {
+  pool::PoolStats stats = pool_.Stats();
+  std::lock_guard<std::mutex> lock(restarts_mutex_);
+  if (stats.restarts_total > restarts_reported_) {
+    metrics_.worker_restarts_total.Increment({}, static_cast<double>(stats.restarts_total - restarts_reported_));
+    restarts_reported_ = stats.restarts_total;
+  }
+  return stats;
+}
+
+}  // namespace drc::daemon

@@ -1,0 +1,60 @@
+#pragma once
+
+// Runs one worker job and waits for it: the only way the daemon's request
+// threads reach a solver (they never solve themselves).
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server/http/metrics.h"
+#include "server/pool/worker_pool.h"
+#include "solvers/common/status.h"
+
+namespace drc::daemon {
+
+/// Where a job runs and how long it may take.
+struct JobPlacement {
+  pool::JobPriority priority = pool::JobPriority::kInteractive;
+  /// When the caller stops waiting; the worker's solves end by themselves
+  /// before it (time limit), else the pool kills the worker.
+  std::chrono::steady_clock::time_point deadline;
+  /// Jobs of one controller share a key: in order, on the same worker.
+  std::string affinity_key;
+};
+
+/// Submits worker jobs (core/worker_operations.h shapes) and waits for their
+/// replies. Thread-safe; `pool` and `metrics` must outlive it.
+class JobRunner {
+ public:
+  JobRunner(pool::WorkerPool& pool, http::DrcdMetrics& metrics) : pool_(pool), metrics_(metrics) {}
+
+  /// Runs `job` and returns the worker's reply. Failures: the job's own
+  /// Status (kInvalidArgument with a pointer into "request", ...);
+  /// kDeadlineExceeded when the deadline passed; kUnavailable for a full
+  /// queue, a shutdown or a crashed worker (the HTTP layer answers 503 +
+  /// Retry-After; the queue's kResourceExhausted is turned into it, so that
+  /// kResourceExhausted keeps meaning "a content limit"); kCancelled.
+  /// `job_id`, if given, receives the pool's id as soon as it is known, for
+  /// Cancel from another thread (0 when the job was refused).
+  StatusOr<nlohmann::json> Run(const nlohmann::json& job, const JobPlacement& placement,
+                               std::atomic<std::uint64_t>* job_id = nullptr);
+
+  /// Withdraws a job started by Run (see WorkerPool::Cancel).
+  bool Cancel(std::uint64_t job_id) { return pool_.Cancel(job_id); }
+
+  /// The pool's counters, and it brings the restart counter up to date.
+  pool::PoolStats Stats();
+
+ private:
+  pool::WorkerPool& pool_;
+  http::DrcdMetrics& metrics_;
+  std::mutex restarts_mutex_;
+  std::uint64_t restarts_reported_ = 0;
+};
+
+}  // namespace drc::daemon

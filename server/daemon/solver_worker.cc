@@ -1,0 +1,29 @@
+#include "server/daemon/solver_worker.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "api/json_codec.h"
+#include "server/core/worker_operations.h"
+#include "server/pool/worker_loop.h"
+
+namespace drc::daemon {
+
+int RunSolverWorker() {
+  core::WorkerState state;
+  return pool::RunWorkerLoop(pool::kWorkerFd, [&state](const pool::WorkerJob& job) -> pool::WorkerReply {
+    // The payload is the daemon's own JSON; a parse failure is its bug.
+    StatusOr<nlohmann::json> parsed = api::ParseJson(job.payload, job.payload.size() + 1);
+    if (!parsed.ok()) return {Status(StatusCode::kInternal, "malformed job: " + parsed.status().message()), ""};
+    nlohmann::json request = std::move(*parsed);
+    if (job.deadline != std::chrono::steady_clock::time_point::max()) {
+      const auto left = std::chrono::duration<double, std::milli>(job.deadline - std::chrono::steady_clock::now());
+      request["deadline_ms"] = std::max(0.0, left.count());
+    }
+    StatusOr<nlohmann::json> result = core::RunWorkerOperation(state, request);
+    if (!result.ok()) return {result.status(), ""};
+    return {Status(), result->dump()};
+  });
+}
+
+}  // namespace drc::daemon

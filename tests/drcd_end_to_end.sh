@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# End-to-end test of drcd on 127.0.0.1: every kind of endpoint, errors,
+# persistence across kill -9 (the next step is bit-identical to the one a
+# twin controller computed before the kill), a running experiment, SIGTERM.
+# Usage: tests/drcd_end_to_end.sh BUILD_DIR SOURCE_DIR
+set -euo pipefail
+build=$1
+source=$2
+work=$(mktemp -d)
+drcd_pid=""
+cleanup() {
+  [ -n "$drcd_pid" ] && kill -9 "$drcd_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; [ -f "$work/drcd.log" ] && tail -20 "$work/drcd.log" >&2; exit 1; }
+
+start_drcd() {
+  : > "$work/drcd.log"
+  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --workers 2 2>>"$work/drcd.log" &
+  drcd_pid=$!
+  for _ in $(seq 1 300); do
+    port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
+    [ -n "$port" ] && return 0
+    kill -0 "$drcd_pid" 2>/dev/null || fail "drcd exited at start"
+    sleep 0.1
+  done
+  fail "drcd did not start in 30 s"
+}
+# request METHOD PATH [BODY_FILE] -> sets $code and $body
+request() {
+  local args=(-sS -m 60 -o "$work/body" -w '%{http_code}' -X "$1" "http://127.0.0.1:$port$2")
+  if [ $# -ge 3 ]; then args+=(-H 'Content-Type: application/json' --data-binary "@$3"); fi
+  code=$(curl "${args[@]}")
+  body=$(cat "$work/body")
+}
+expect_code() { [ "$code" = "$1" ] || fail "$2: expected HTTP $1, got $code: $body"; }
+
+start_drcd
+request GET /healthz; expect_code 200 healthz
+[ "$(jq -r .status <<<"$body")" = ok ] || fail "healthz body $body"
+request GET /readyz; expect_code 200 readyz
+[ "$(jq -r .workers_alive <<<"$body")" = 2 ] || fail "readyz body $body"
+
+# The stateless operations answer exactly what the drc command computes.
+for operation in tighten scenario-count radius; do
+  file=$source/examples/$operation.json
+  [ "$operation" = tighten ] && file=$source/examples/tighten-kernel.json
+  request POST "/v1/$operation" "$file"; expect_code 200 "$operation"
+  [ "$(jq -S . <<<"$body")" = "$("$build/drc" "$operation" "$file" | jq -S .)" ] || fail "$operation differs from drc"
+done
+
+# Bad input: problem+json naming the field, and the daemon keeps serving.
+printf '{"n": 34,' > "$work/malformed.json"
+request POST /v1/radius "$work/malformed.json"; expect_code 400 malformed
+printf '{"n": -3, "alpha": 0.05}' > "$work/negative.json"
+request POST /v1/radius "$work/negative.json"; expect_code 422 invalid
+[ "$(jq -r .field <<<"$body")" = /n ] || fail "422 field: $body"
+request GET /v1/controllers/0123456789abcdef0123456789abcdef; expect_code 404 unknown-controller
+request DELETE /v1/radius; expect_code 405 method
+
+# Two twin controllers (same body and seed, so the same scenarios).
+request POST /v1/controllers "$source/examples/controller-pexp.json"; expect_code 201 create
+first=$(jq -r .id <<<"$body")
+[ "$(jq -r .scenario_count <<<"$body")" = 35 ] || fail "level 0.85 / beta 0.15 should give 35 scenarios: $body"
+awk 'BEGIN{exit !(('"$(jq '.gain_K[0][0]' <<<"$body")"' + 0.434483243) ^ 2 < 1e-16)}' || fail "K: $body"
+request POST /v1/controllers "$source/examples/controller-pexp.json"; expect_code 201 create-twin
+twin=$(jq -r .id <<<"$body")
+request GET /v1/controllers; expect_code 200 list
+[ "$(jq '.controllers | length' <<<"$body")" = 2 ] || fail "list: $body"
+
+x='[10, 0]'
+for k in 0 1 2; do
+  printf '{"x": %s}' "$x" > "$work/x.json"
+  request POST "/v1/controllers/$first/step" "$work/x.json"; expect_code 200 "step $k"
+  a=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+  request POST "/v1/controllers/$twin/step" "$work/x.json"; expect_code 200 "twin step $k"
+  b=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+  [ "$a" = "$b" ] || fail "twins differ at step $k: $a vs $b"
+  # The next measurement: the nominal plan's next state, perturbed.
+  x=$(jq -c '[.predicted_nominal[1][0] + 0.05, .predicted_nominal[1][1] - 0.02]' <<<"$body")
+done
+printf '{"x": %s}' "$x" > "$work/x.json"
+request POST "/v1/controllers/$first/step" "$work/x.json"; expect_code 200 "step 3"
+before=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+
+kill -9 "$drcd_pid"; wait "$drcd_pid" 2>/dev/null || true; drcd_pid=""
+start_drcd
+request POST "/v1/controllers/$twin/step" "$work/x.json"; expect_code 200 "twin step 3 after kill -9"
+after=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+[ "$before" = "$after" ] || fail "the step after kill -9 differs: $before vs $after"
+request GET "/v1/controllers/$first"; expect_code 200 get
+[ "$(jq -r .step <<<"$body")" = 4 ] || fail "step count after restart: $body"
+printf '{"initial_state": [10, 0]}' > "$work/reset.json"
+request POST "/v1/controllers/$first/reset" "$work/reset.json"; expect_code 200 reset
+[ "$(jq -r .step <<<"$body")" = 0 ] || fail "reset: $body"
+request DELETE "/v1/controllers/$twin"; expect_code 204 delete
+request GET "/v1/controllers/$twin"; expect_code 404 deleted
+
+# An experiment runs in the background and finishes.
+request POST /v1/experiments "$source/examples/experiment-small.json"; expect_code 202 experiment
+experiment=$(jq -r .id <<<"$body")
+for _ in $(seq 1 600); do
+  request GET "/v1/experiments/$experiment"; expect_code 200 experiment-status
+  [ "$(jq -r .status <<<"$body")" = done ] && break
+  sleep 0.2
+done
+[ "$(jq -r .status <<<"$body")" = done ] || fail "experiment did not finish: $body"
+[ "$(jq -r .runs_done <<<"$body")" = 4 ] || fail "experiment runs: $body"
+jq -e '.result.satisfaction >= 0 and .result.satisfaction <= 1' <<<"$body" >/dev/null || fail "result: $body"
+
+request GET /metrics; expect_code 200 metrics
+grep -q '^drcd_http_requests_total{' <<<"$body" || fail "metrics lack drcd_http_requests_total"
+grep -q '^drcd_workers_alive 2' <<<"$body" || fail "metrics lack drcd_workers_alive 2"
+
+kill -TERM "$drcd_pid"
+for _ in $(seq 1 300); do kill -0 "$drcd_pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$drcd_pid" 2>/dev/null && fail "drcd did not stop within 30 s of SIGTERM"
+wait "$drcd_pid" || fail "drcd exited with $? after SIGTERM"
+drcd_pid=""
+grep -q "stopped" "$work/drcd.log" || fail "no shutdown line"
+echo "drcd end-to-end: ok"
