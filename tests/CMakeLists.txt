@@ -19,3 +19,9 @@ set_tests_properties(readme_example_radius PROPERTIES PASS_REGULAR_EXPRESSION "\
 add_test(NAME drcd_end_to_end
          COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_end_to_end.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(drcd_end_to_end PROPERTIES TIMEOUT 600)
+
+# The contract enforced: Spectral lints api/openapi.yaml, then drcd runs
+# behind Prism's validating proxy and every endpoint is driven through it.
+add_test(NAME drcd_contract
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_contract_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_contract PROPERTIES TIMEOUT 600)

@@ -9,7 +9,7 @@ source=$2
 work=$(mktemp -d)
 drcd_pid=""
 cleanup() {
-  [ -n "$drcd_pid" ] && kill -9 "$drcd_pid" 2>/dev/null || true
+  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
   rm -rf "$work"
 }
 trap cleanup EXIT

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Enforces api/openapi.yaml on the running daemon: drcd behind Prism in
+# validating proxy mode; every endpoint is driven, errors included, and any
+# request or response that breaks the schema fails the test (Prism answers
+# a broken response with 500 and reports every violation, warnings too, in
+# the sl-violations header).
+# Usage: tests/drcd_contract_test.sh BUILD_DIR SOURCE_DIR
+set -euo pipefail
+build=$1
+source=$2
+work=$(mktemp -d)
+drcd_pid=""
+prism_pid=""
+cleanup() {
+  [ -n "$prism_pid" ] && kill "$prism_pid" 2>/dev/null || true
+  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*" >&2; tail -5 "$work/prism.log" >&2 2>/dev/null || true; exit 1; }
+
+"$source/scripts/lint-openapi.sh" >/dev/null  # installs the pinned Prism too
+printf '# the contract test token\ncontract-test-token\n' > "$work/tokens"
+"$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --workers 1 --tokens "$work/tokens" 2>"$work/drcd.log" &
+drcd_pid=$!
+for _ in $(seq 1 300); do
+  drcd_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
+  [ -n "$drcd_port" ] && break
+  sleep 0.1
+done
+[ -n "$drcd_port" ] || fail "drcd did not start"
+# start_prism CONTRACT: Prism validating against CONTRACT, in front of drcd.
+start_prism() {
+  [ -n "$prism_pid" ] && { kill "$prism_pid" 2>/dev/null || true; wait "$prism_pid" 2>/dev/null || true; }
+  proxy_port=$((20000 + RANDOM % 20000))
+  "$source/node_modules/.bin/prism" proxy "$1" "http://127.0.0.1:$drcd_port" \
+    --errors --host 127.0.0.1 --port "$proxy_port" >"$work/prism.log" 2>&1 &
+  prism_pid=$!
+  for _ in $(seq 1 600); do
+    curl -s -o /dev/null "http://127.0.0.1:$proxy_port/healthz" && return 0
+    kill -0 "$prism_pid" 2>/dev/null || fail "prism exited"
+    sleep 0.1
+  done
+  fail "prism did not start"
+}
+
+# The detector itself: against a copy of the contract whose Health schema
+# demands a field drcd never sends, /healthz must be reported; otherwise the
+# checks below could not fail either.
+sed 's/^      required: \[status\]$/      required: [status, never_sent]/' "$source/api/openapi.yaml" > "$work/broken.yaml"
+cmp -s "$work/broken.yaml" "$source/api/openapi.yaml" && fail "could not break the Health schema for the control"
+start_prism "$work/broken.yaml"
+curl -sS -o /dev/null -D "$work/headers" "http://127.0.0.1:$proxy_port/healthz" || true
+grep -qi '^sl-violations:' "$work/headers" || fail "Prism does not report a response that breaks the contract"
+start_prism "$source/api/openapi.yaml"
+
+# check EXPECTED_CODE METHOD PATH [BODY_FILE]: through the proxy, no violation.
+check() {
+  local expected=$1 method=$2 path=$3
+  local args=(-sS -m 120 -D "$work/headers" -o "$work/body" -w '%{http_code}' -X "$method"
+              -H 'Authorization: Bearer contract-test-token' "http://127.0.0.1:$proxy_port$path")
+  [ $# -ge 4 ] && args+=(-H 'Content-Type: application/json' --data-binary "@$4")
+  code=$(curl "${args[@]}")
+  body=$(cat "$work/body")
+  if grep -qi '^sl-violations:' "$work/headers"; then
+    fail "$method $path: contract violation: $(grep -i '^sl-violations:' "$work/headers")"
+  fi
+  [ "$code" = "$expected" ] || fail "$method $path: expected $expected, got $code: $body"
+}
+
+check 200 GET /healthz
+check 200 GET /readyz
+check 200 GET /metrics
+check 200 GET /v1/openapi.yaml
+check 200 POST /v1/tighten "$source/examples/tighten-kernel.json"
+check 200 POST /v1/tighten "$source/examples/tighten-linear.json"
+check 200 POST /v1/solve "$source/examples/solve.json"
+check 200 POST /v1/scenario-count "$source/examples/scenario-count.json"
+check 200 POST /v1/mmd "$source/examples/mmd.json"
+check 200 POST /v1/radius "$source/examples/radius.json"
+printf '{"n": 34,' > "$work/malformed.json"
+check 400 POST /v1/radius "$work/malformed.json"
+check 201 POST /v1/controllers "$source/examples/controller-pexp.json"
+id=$(jq -r .id <<<"$body")
+check 200 GET /v1/controllers
+check 200 GET "/v1/controllers/$id"
+printf '{"x": [10, 0]}' > "$work/x.json"
+check 200 POST "/v1/controllers/$id/step" "$work/x.json"
+printf '{"x": [10]}' > "$work/short.json"
+check 422 POST "/v1/controllers/$id/step" "$work/short.json"
+printf '{"initial_state": [10, 0]}' > "$work/reset.json"
+check 200 POST "/v1/controllers/$id/reset" "$work/reset.json"
+check 404 GET /v1/controllers/0123456789abcdef0123456789abcdef
+check 202 POST /v1/experiments "$source/examples/experiment-small.json"
+experiment=$(jq -r .id <<<"$body")
+check 200 GET "/v1/experiments/$experiment"
+check 200 GET /v1/experiments
+check 200 DELETE "/v1/experiments/$experiment"
+check 204 DELETE "/v1/controllers/$id"
+check 404 GET "/v1/controllers/$id"
+# A wrong token reaches drcd (Prism only checks that one is sent): 401.
+code=$(curl -sS -o /dev/null -D "$work/headers" -w '%{http_code}' -H 'Authorization: Bearer wrong' \
+  "http://127.0.0.1:$proxy_port/v1/controllers")
+[ "$code" = 401 ] || fail "a wrong token gave $code"
+grep -qi '^sl-violations:' "$work/headers" && fail "401 violates the contract"
+echo "drcd contract (Prism proxy): ok"
