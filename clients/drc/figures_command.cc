@@ -595,10 +595,20 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
     const std::string b_csv = quoted(svm_csv), b_grid = quoted(svm_grid);
     gp << "reset\nset datafile separator ','\n"
        << "set view map\nunset surface\nset contour base\n"
-       << "set cntrparam levels discrete 0\nset table $boundary separator comma\nsplot " << b_grid << " skip 1 using 1:2:3 with lines\n"
-       << "unset table\nset cntrparam levels discrete " << Number(-rkhs_margin) << "\nset table $margin separator comma\nsplot "
-       << b_grid << " skip 1 using 1:2:3 with lines\nunset table\nreset\nset datafile separator ','\n"
-       << terminal << "set output " << quoted(svm_png) << "\n"
+       // Contour tables come out whitespace-separated whatever `set table
+       // ... separator` says; re-tabulating them `with table` applies it, so
+       // the comma-separated plot below can read them.
+       << "set cntrparam levels discrete 0\nset table $boundary_raw\nsplot " << b_grid << " skip 1 using 1:2:3 with lines\n"
+       << "unset table\nset cntrparam levels discrete " << Number(-rkhs_margin) << "\nset table $margin_raw\nsplot "
+       << b_grid << " skip 1 using 1:2:3 with lines\nunset table\n"
+       << "set datafile separator whitespace\n"
+       // Column 3 keeps each point's contour segment (column(-1), the data
+       // block), which `with table` would otherwise lose: the plot breaks
+       // the line where it changes instead of joining separate branches.
+       << "set table $boundary separator comma\nplot $boundary_raw using 1:2:(column(-1)) with table\nunset table\n"
+       << "set table $margin separator comma\nplot $margin_raw using 1:2:(column(-1)) with table\nunset table\n"
+       << "reset\nset datafile separator ','\n"
+       << terminal << "set output " << quoted(svm_png) << "\nlast = -1\n"
        << "set title " << GnuplotQuote("Figure 2(b): learned SVM constraint (libsvm, " +
                                        std::to_string(svm->support_vectors().rows()) + " SVs, ||C||_H = " +
                                        Number(std::round(svm->RkhsNorm() * 100) / 100) + "), lambda = " +
@@ -611,8 +621,10 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
        << quoted(svm_dataset_csv) << " skip 1 using 1:($3 < 0 ? $2 : NaN) with points pt 7 ps 0.25 "
           "lc rgb '#fcbba1' title 'training data, unsafe', \\\n  "
        << "-2.5 + 0.75 * sin(0.5 * x) with lines dt 3 lw 1 lc rgb 'gray40' title 'true boundary of the data', \\\n  "
-       << "$boundary using 1:2 with lines lw 2 lc rgb 'red' title 'SVM boundary C = 0', \\\n  "
-       << "$margin using 1:2 with lines lw 1.5 dt 4 lc rgb 'blue' title "
+       << "$boundary using 1:(segment = $3, y = (segment == last ? $2 : NaN), last = segment, y) with lines lw 2 "
+          "lc rgb 'red' title 'SVM boundary C = 0', \\\n  "
+       << "$margin using 1:(segment = $3, y = (segment == last ? $2 : NaN), last = segment, y) with lines lw 1.5 dt 4 "
+          "lc rgb 'blue' title "
        << GnuplotQuote("C = -eps ||C||_H (rkhs_norm margin, eps = " + Number(options.svm_epsilon) + ")");
     const char* svm_colors[] = {kScenarioColor, kRobustColor, kThirdColor};
     for (size_t s = 0; s < svm_series.size(); ++s) {

@@ -50,15 +50,6 @@ double SecondsLeft(Clock::time_point deadline) {
   return std::chrono::duration<double>(deadline - Clock::now()).count();
 }
 
-// TubeController reads spec().options at every Step but has no setter, so a
-// per-job time limit is written through the spec it owns (a non-const
-// member: the write is well-defined). Only time_limit_s changes, which
-// cannot alter a solve that finishes within it. To be replaced by a
-// TubeController::SetTimeLimit when solvers/mpc gets one.
-void SetStepTimeLimit(TubeController* controller, double seconds) {
-  const_cast<TubeControllerSpec&>(controller->spec()).options.time_limit_s = seconds;
-}
-
 // The stored parts decode into a request and scenarios, or fail as the
 // daemon's (not the user's) problem.
 StatusOr<std::unique_ptr<TubeController>> RebuildFromStore(const StoredController& stored) {
@@ -340,7 +331,7 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
     if (left <= 0) return Status(StatusCode::kDeadlineExceeded, "the deadline passed before the step was solved");
     time_limit = std::min(time_limit, left);
   }
-  SetStepTimeLimit(&controller, time_limit);
+  controller.SetTimeLimit(time_limit);
   StatusOr<ControlStep> step = controller.Step(x);
   if (!step.ok()) {
     // A rejected measurement leaves the controller as it was; its state is

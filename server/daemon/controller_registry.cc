@@ -117,29 +117,32 @@ Status ControllerRegistry::Delete(const std::string& owner, const std::string& i
 StatusOr<nlohmann::json> ControllerRegistry::Step(const std::string& owner, const std::string& id,
                                                   const nlohmann::json& request,
                                                   std::chrono::steady_clock::time_point deadline) {
-  std::shared_ptr<std::mutex> lock = LockFor(id);
-  std::lock_guard<std::mutex> guard(*lock);
-  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
-  if (!record.ok()) return record.status();
-  StatusOr<nlohmann::json> reply = RunOnController("controller.step", *record, request, deadline);
+  StatusOr<nlohmann::json> reply = Advance("controller.step", owner, id, request, deadline);
   if (!reply.ok()) return reply.status();
-  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state")));
   return reply->at("response");
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::Reset(const std::string& owner, const std::string& id,
                                                    const nlohmann::json& request,
                                                    std::chrono::steady_clock::time_point deadline) {
+  StatusOr<nlohmann::json> reply = Advance("controller.reset", owner, id, request, deadline);
+  if (!reply.ok()) return reply.status();
+  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
+  if (!state.ok()) return state.status();
+  return View(reply->at("controller"), id, state->step, &state->nominal);
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::Advance(const std::string& operation, const std::string& owner,
+                                                     const std::string& id, const nlohmann::json& request,
+                                                     std::chrono::steady_clock::time_point deadline) {
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
   StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
   if (!record.ok()) return record.status();
-  StatusOr<nlohmann::json> reply = RunOnController("controller.reset", *record, request, deadline);
+  StatusOr<nlohmann::json> reply = RunOnController(operation, *record, request, deadline);
   if (!reply.ok()) return reply.status();
   DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state")));
-  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
-  if (!state.ok()) return state.status();
-  return View(reply->at("controller"), id, state->step, &state->nominal);
+  return reply;
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::RunOnController(const std::string& operation,

@@ -52,6 +52,10 @@ class ControllerRegistry {
   long long count() const { return count_.load(); }
 
  private:
+  /// Runs `operation` on controller `id` of `owner` under its lock and
+  /// stores the reply's state before returning the reply.
+  StatusOr<nlohmann::json> Advance(const std::string& operation, const std::string& owner, const std::string& id,
+                                   const nlohmann::json& request, std::chrono::steady_clock::time_point deadline);
   /// Runs a controller.step or controller.reset job for `record`, first
   /// without the stored parts (the worker may hold the controller), then
   /// with them on a cache miss; returns the reply.

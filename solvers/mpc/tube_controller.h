@@ -99,6 +99,10 @@ class TubeController {
   const TubeControllerState& state() const { return state_; }
   /// Restores a state saved from a controller of the same spec and scenarios.
   Status RestoreState(TubeControllerState state);
+  /// The wall-clock limit of the following steps' solves, in seconds (> 0),
+  /// e.g. a request's remaining deadline. Only ends solves that would run
+  /// longer; the step then reports time_limit and falls back.
+  void SetTimeLimit(double seconds) { spec_.options.time_limit_s = seconds; }
 
  private:
   TubeController() = default;
