@@ -76,7 +76,7 @@ target_sources(drc_daemon PRIVATE ${PROJECT_BINARY_DIR}/generated/openapi_docume
 add_executable(drcd server/daemon/main.cc)
 target_link_libraries(drcd PRIVATE drc_daemon)
 
-drc_add_layer(drc_cli clients/drc drc_core)
+drc_add_layer(drc_cli clients/drc drc_core PkgConfig::HTTPLIB)
 add_executable(drc clients/drc/main.cc)
 target_link_libraries(drc PRIVATE drc_cli)
 

@@ -50,6 +50,19 @@ for operation in tighten scenario-count radius; do
   [ "$(jq -S . <<<"$body")" = "$("$build/drc" "$operation" "$file" | jq -S .)" ] || fail "$operation differs from drc"
 done
 
+# drc --server sends the same requests and prints the same answers and
+# errors as the local command.
+for file in tighten-linear radius; do
+  operation=${file%-linear}
+  [ "$("$build/drc" --server "http://127.0.0.1:$port" "$operation" "$source/examples/$file.json")" = \
+    "$("$build/drc" "$operation" "$source/examples/$file.json")" ] || fail "drc --server $operation differs"
+done
+printf '{"n": -3, "alpha": 0.05}' > "$work/negative-local.json"
+remote_error=$("$build/drc" --server "http://127.0.0.1:$port" radius "$work/negative-local.json" 2>&1 >/dev/null) \
+  && fail "drc --server accepted a bad request"
+[ "$remote_error" = "$("$build/drc" radius "$work/negative-local.json" 2>&1 >/dev/null)" ] \
+  || fail "drc --server error differs: $remote_error"
+
 # Bad input: problem+json naming the field, and the daemon keeps serving.
 printf '{"n": 34,' > "$work/malformed.json"
 request POST /v1/radius "$work/malformed.json"; expect_code 400 malformed

@@ -21,7 +21,7 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 using nlohmann::json;
 
-constexpr const char* kUsageLine = "usage: drc tighten|solve|scenario-count|mmd|radius [FILE]";
+constexpr const char* kUsageLine = "usage: drc [--server http://HOST:PORT] tighten|solve|scenario-count|mmd|radius [FILE]";
 
 struct CommandRun {
   int code = -1;
@@ -332,7 +332,8 @@ TEST(DrcCommand, UnknownCommandPrintsUsage) {
   CommandRun run = RunCommand({"frobnicate"}, "{}");
   EXPECT_EQ(run.code, kExitBadInput);
   EXPECT_EQ(run.err, std::string("drc: unknown command 'frobnicate'\n") + kUsageLine +
-                         "\n  Reads a request as JSON from FILE (or standard input) and prints the response JSON.\n"
+                         "\n  Reads a request as JSON from FILE (or standard input) and prints the response JSON;\n"
+                         "  with --server a drcd computes it (bearer token from DRC_TOKEN).\n"
                          "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
                          "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n"
                          "       drc experiment small-samples [--json] [--count N]... ...\n"

@@ -1,0 +1,33 @@
+#pragma once
+
+// `drc --server URL`: the same requests as the local commands, sent to a
+// drcd instead of solved in-process, with the daemon's problem answers read
+// back into the Status the local run would have printed.
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "solvers/common/status.h"
+
+namespace drc::cli {
+
+/// The Status a drcd problem+json answer stands for: its `type` gives the
+/// code (invalid-argument and malformed-json: kInvalidArgument,
+/// resource-limit and payload-too-large: kResourceExhausted, not-found:
+/// kNotFound, overloaded and unavailable: kUnavailable, deadline-exceeded:
+/// kDeadlineExceeded, anything else kInternal), `detail` the message and
+/// `field` the field. A body that is not a problem gives kInternal naming
+/// the HTTP status.
+Status StatusFromProblem(int http_status, const std::string& body);
+
+/// POSTs `request` to `base_url` + "/v1/" + `operation` (`base_url` like
+/// "http://127.0.0.1:8080", no path) with the bearer token in the
+/// DRC_TOKEN environment variable, if set, and returns the response JSON of
+/// a 200, or the answer's Status. Fails with kInvalidArgument at "--server"
+/// for a URL that is not http://HOST[:PORT], kUnavailable when the daemon
+/// cannot be reached. Waits at most `timeout_s` seconds.
+StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::string& operation,
+                                      const nlohmann::json& request, int timeout_s = 600);
+
+}  // namespace drc::cli
