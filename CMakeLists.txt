@@ -66,7 +66,7 @@ add_executable(pool_test_worker server/pool/testdata/main.cc)
 target_link_libraries(pool_test_worker PRIVATE drc_pool)
 target_compile_definitions(drc_pool_test PRIVATE DRC_POOL_TEST_WORKER="$<TARGET_FILE:pool_test_worker>")
 add_dependencies(drc_pool_test pool_test_worker)
-drc_add_layer(drc_http server/http drc_solvers nlohmann_json::nlohmann_json PkgConfig::HTTPLIB OpenSSL::Crypto)
+drc_add_layer(drc_http server/http drc_api PkgConfig::HTTPLIB OpenSSL::Crypto)
 drc_add_layer(drc_daemon server/daemon drc_core drc_store drc_pool drc_http)
 # drcd serves its contract from memory: api/openapi.yaml compiled in.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/openapi.yaml)

@@ -55,7 +55,6 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   application_options.max_body_bytes = static_cast<size_t>(options.max_body_bytes);
   application_options.version = kVersion;
   application_options.openapi_yaml = EmbeddedOpenApiDocument();
-  application_options.parse_json = [](std::string_view body) { return api::ParseJson(body, body.size() + 1); };
   pool::WorkerPool& workers = **pool;
   application_options.readiness = [&workers, &options]() -> StatusOr<nlohmann::json> {
     if (!workers.Healthy()) return Status(StatusCode::kUnavailable, "no solver worker is alive");

@@ -8,131 +8,13 @@
 #include <utility>
 #include <vector>
 
+#include "api/json_codec.h"
 #include "server/http/problem.h"
 
 namespace drc::http {
 namespace {
 
 using json = nlohmann::json;
-
-// RFC 6901 escaping of one reference token.
-std::string PointerToken(std::string_view key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-// Builds the document from SAX events so that duplicate keys and depth can
-// be checked where they occur (the DOM parser silently keeps the last
-// duplicate).
-class StrictDocumentBuilder {
- public:
-  using string_t = json::string_t;
-
-  bool null() { return Add(nullptr); }
-  bool boolean(bool value) { return Add(value); }
-  bool number_integer(json::number_integer_t value) { return Add(value); }
-  bool number_unsigned(json::number_unsigned_t value) { return Add(value); }
-  bool number_float(json::number_float_t value, const string_t&) { return Add(value); }
-  bool string(string_t& value) { return Add(std::move(value)); }
-  bool binary(json::binary_t& value) { return Add(std::move(value)); }
-  bool start_object(size_t) { return Open(json::value_t::object); }
-  bool start_array(size_t) { return Open(json::value_t::array); }
-  bool end_object() { return Close(); }
-  bool end_array() { return Close(); }
-  bool key(string_t& name) {
-    Frame& top = frames_.back();
-    top.key = std::move(name);
-    if (top.container->contains(top.key)) {
-      failure_ = Status::Invalid(CurrentPointer(), "duplicate field");
-      return false;
-    }
-    return true;
-  }
-  bool parse_error(size_t position, const std::string&, const json::exception& error) {
-    constexpr int kNumberOverflow = 406;  // nlohmann's out_of_range.406
-    if (error.id == kNumberOverflow) {
-      failure_ = Status::Invalid(CurrentPointer(), "must be a finite number");
-      return false;
-    }
-    std::string reason = error.what();
-    size_t colon = reason.find(": ");  // drop "[json.exception...] parse error at line L, column C"
-    if (colon != std::string::npos) reason.erase(0, colon + 2);
-    constexpr size_t kMaxReasonLength = 200;
-    if (reason.size() > kMaxReasonLength) reason = reason.substr(0, kMaxReasonLength) + "...";
-    failure_ = Status::Invalid("", "malformed JSON at byte " + std::to_string(position) + ": " + reason);
-    return false;
-  }
-
-  json& root() { return root_; }
-  const Status& failure() const { return failure_; }
-
- private:
-  struct Frame {
-    json* container;
-    std::string key;
-  };
-
-  template <typename Value>
-  bool Add(Value&& value) {
-    Insert(json(std::forward<Value>(value)));
-    return true;
-  }
-  json* Insert(json value) {
-    if (frames_.empty()) {
-      root_ = std::move(value);
-      return &root_;
-    }
-    Frame& top = frames_.back();
-    if (top.container->is_array()) {
-      top.container->push_back(std::move(value));
-      return &top.container->back();
-    }
-    json& slot = (*top.container)[top.key];
-    slot = std::move(value);
-    return &slot;
-  }
-  bool Open(json::value_t type) {
-    if (frames_.size() >= static_cast<size_t>(kMaxJsonNestingDepth)) {
-      failure_ = Status::Invalid(CurrentPointer(), "nesting is deeper than " +
-                                                       std::to_string(kMaxJsonNestingDepth) + " levels");
-      return false;
-    }
-    frames_.push_back(Frame{Insert(json(type)), ""});
-    return true;
-  }
-  bool Close() {
-    frames_.pop_back();
-    return true;
-  }
-  // Pointer of the value about to be added (an open array child has already
-  // been appended, so its index is size - 1).
-  std::string CurrentPointer() const {
-    std::string pointer;
-    for (size_t i = 0; i < frames_.size(); ++i) {
-      const Frame& frame = frames_[i];
-      pointer += '/';
-      if (frame.container->is_array()) {
-        pointer += std::to_string(frame.container->size() - (i + 1 < frames_.size() ? 1 : 0));
-      } else {
-        pointer += PointerToken(frame.key);
-      }
-    }
-    return pointer;
-  }
-
-  json root_;
-  std::vector<Frame> frames_;
-  Status failure_;
-};
 
 std::string_view TrimSpaces(std::string_view text) {
   while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
@@ -152,16 +34,8 @@ void AddProblemInstance(HttpResponse& response, const std::string& request_id) {
 }  // namespace
 
 StatusOr<json> ParseStrictJson(std::string_view body) {
-  try {
-    StrictDocumentBuilder builder;
-    bool parsed = json::sax_parse(body.begin(), body.end(), &builder, json::input_format_t::json,
-                                  /*strict=*/true, /*ignore_comments=*/false);
-    if (!builder.failure().ok()) return builder.failure();
-    if (!parsed) return Status::Invalid("", "malformed JSON");
-    return std::move(builder.root());
-  } catch (const std::exception& error) {
-    return Status::Invalid("", std::string("malformed JSON: ") + error.what());
-  }
+  // The request model's parser: one set of rules for drc and drcd.
+  return api::ParseJson(body, body.size() + 1);
 }
 
 std::optional<std::string> SaneRequestId(std::string_view candidate) {

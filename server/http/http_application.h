@@ -36,6 +36,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/json_codec.h"
 #include "server/http/bearer_auth.h"
 #include "server/http/http_types.h"
 #include "server/http/metrics.h"
@@ -50,7 +51,7 @@ inline constexpr size_t kDefaultMaxBodyBytes = size_t{8} << 20;
 
 /// Deepest array/object nesting the default parser accepts (the contract:
 /// "nesting deeper than 128" is malformed).
-inline constexpr int kMaxJsonNestingDepth = 128;
+inline constexpr int kMaxJsonNestingDepth = api::kMaxJsonDepth;
 
 /// Parses a request body. Any failure is answered 400 malformed-json with
 /// the Status message as detail and its field as `field`.
@@ -60,8 +61,8 @@ using JsonBodyParser = std::function<StatusOr<nlohmann::json>(std::string_view b
 /// trailing data), no duplicate keys ("duplicate field" at the key's
 /// pointer), nesting at most kMaxJsonNestingDepth, every number within
 /// double range ("must be a finite number" at its pointer); syntax errors
-/// say "malformed JSON at byte K: ...". The daemon may pass drc::ParseJson
-/// (api/json_codec.h) instead, which has the same rules.
+/// say "malformed JSON at byte K: ...". It is api::ParseJson, the request
+/// model's parser, without its size limit (the body limit applies first).
 StatusOr<nlohmann::json> ParseStrictJson(std::string_view body);
 
 /// What /readyz reports: ok with the `Readiness` JSON object of the
