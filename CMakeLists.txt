@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(drc VERSION 0.1.0 LANGUAGES CXX)
+project(drc VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,6 +25,7 @@ find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(OpenSSL REQUIRED)
+find_package(CycloneDDS REQUIRED)
 # libsvm (Debian libsvm-dev) ships neither a CMake config nor a .pc file.
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h REQUIRED)
 find_library(LIBSVM_LIBRARY svm REQUIRED)
@@ -36,17 +37,23 @@ enable_testing()
 include(GoogleTest)
 
 # Each layer folder is one library; its *_test.cc files form one test binary.
-# drc_add_layer(NAME DIR DEPS...) globs DIR's sources (tests excluded).
+# drc_add_layer(NAME DIR DEPS... [EXCLUDE SUBDIR...]) globs DIR's sources
+# (tests excluded), minus SUBDIRs that are layers of their own.
 function(drc_add_layer name dir)
+  cmake_parse_arguments(PARSE_ARGV 2 LAYER "" "" "EXCLUDE")
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${dir}/*.cc)
   file(GLOB_RECURSE tests CONFIGURE_DEPENDS ${dir}/*_test.cc)
   list(FILTER sources EXCLUDE REGEX "_test\\.cc$|/main\\.cc$")
+  foreach(excluded ${LAYER_EXCLUDE})
+    list(FILTER sources EXCLUDE REGEX "/${excluded}/")
+    list(FILTER tests EXCLUDE REGEX "/${excluded}/")
+  endforeach()
   if(NOT sources)
     message(FATAL_ERROR "layer ${name}: no sources in ${dir}")
   endif()
   add_library(${name} STATIC ${sources})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PUBLIC ${ARGN})
+  target_link_libraries(${name} PUBLIC ${LAYER_UNPARSED_ARGUMENTS})
   if(tests)
     add_executable(${name}_test ${tests})
     target_link_libraries(${name}_test PRIVATE ${name} GTest::gmock_main)
@@ -58,7 +65,15 @@ function(drc_add_layer name dir)
 endfunction()
 
 drc_add_layer(drc_solvers solvers Eigen3::Eigen PkgConfig::IPOPT drc_libsvm)
-drc_add_layer(drc_api api drc_solvers nlohmann_json::nlohmann_json)
+drc_add_layer(drc_api api drc_solvers nlohmann_json::nlohmann_json EXCLUDE api/dds)
+# The DDS contract: api/drc.idl compiled by Cyclone's idlc into C types,
+# and their codec to the request model.
+# The generated sources are compiled once, into drc_idl_types.
+idlc_generate(TARGET drc_idl_generated FILES api/drc.idl)
+add_library(drc_idl_types STATIC)
+target_link_libraries(drc_idl_types PRIVATE drc_idl_generated PUBLIC CycloneDDS::ddsc)
+target_include_directories(drc_idl_types PUBLIC ${PROJECT_BINARY_DIR})
+drc_add_layer(drc_api_dds api/dds drc_api drc_idl_types CycloneDDS::ddsc)
 drc_add_layer(drc_core server/core drc_api)
 drc_add_layer(drc_store server/store drc_solvers SQLite::SQLite3)
 drc_add_layer(drc_pool server/pool drc_solvers Threads::Threads)
@@ -67,7 +82,8 @@ target_link_libraries(pool_test_worker PRIVATE drc_pool)
 target_compile_definitions(drc_pool_test PRIVATE DRC_POOL_TEST_WORKER="$<TARGET_FILE:pool_test_worker>")
 add_dependencies(drc_pool_test pool_test_worker)
 drc_add_layer(drc_http server/http drc_api PkgConfig::HTTPLIB OpenSSL::Crypto)
-drc_add_layer(drc_daemon server/daemon drc_core drc_store drc_pool drc_http)
+drc_add_layer(drc_dds server/dds drc_api_dds Threads::Threads)
+drc_add_layer(drc_daemon server/daemon drc_core drc_store drc_pool drc_http drc_dds)
 # drcd serves its contract from memory: api/openapi.yaml compiled in.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/openapi.yaml)
 file(READ ${PROJECT_SOURCE_DIR}/api/openapi.yaml DRC_OPENAPI_YAML)
@@ -78,6 +94,9 @@ target_link_libraries(drcd PRIVATE drc_daemon)
 
 drc_add_layer(drc_cli clients/drc drc_core PkgConfig::HTTPLIB)
 add_executable(drc clients/drc/main.cc)
+drc_add_layer(drc_dds_client clients/dds drc_cli drc_api_dds)
+add_executable(drc-dds clients/dds/main.cc)
+target_link_libraries(drc-dds PRIVATE drc_dds_client)
 target_link_libraries(drc PRIVATE drc_cli)
 
 add_subdirectory(bench)

@@ -692,8 +692,10 @@ paths:
       operationId: ready
       summary: Readiness
       description: |
-        200 when the store is open and at least one worker is alive; 503 (for
-        example while starting or shutting down) otherwise. Needs no token.
+        200 when the store is open, at least one worker is alive and, with
+        DDS on, the DDS participant is alive; 503 (for example while
+        starting or shutting down) otherwise. `dds` tells the DDS endpoint's
+        domain and its matched plants. Needs no token.
       tags: [operations]
       security: []
       responses:
@@ -705,13 +707,21 @@ paths:
                 $ref: '#/components/schemas/Readiness'
               examples:
                 ready:
-                  summary: Two workers, an empty queue
+                  summary: Two workers, an empty queue, DDS on loopback with one plant
                   value:
                     status: ready
                     workers: 2
                     workers_alive: 2
                     queue_depth: 0
                     queue_capacity: 64
+                    dds:
+                      enabled: true
+                      domain: 0
+                      participant: alive
+                      config: loopback
+                      control_subscribers: 1
+                      state_publishers: 1
+                      waiting_measurements: 0
         '503':
           $ref: '#/components/responses/NotReady'
 
@@ -2248,7 +2258,7 @@ components:
     Readiness:
       type: object
       additionalProperties: false
-      required: [status, workers, workers_alive, queue_depth, queue_capacity]
+      required: [status, workers, workers_alive, queue_depth, queue_capacity, dds]
       properties:
         status:
           const: ready
@@ -2264,6 +2274,34 @@ components:
           $ref: '#/components/schemas/Count'
         queue_capacity:
           $ref: '#/components/schemas/PositiveInt'
+        dds:
+          $ref: '#/components/schemas/DdsReadiness'
+
+    DdsReadiness:
+      type: object
+      description: The DDS endpoint (api/drc.idl). Absent details when it is off (`--dds off`).
+      additionalProperties: false
+      required: [enabled]
+      properties:
+        enabled:
+          type: boolean
+        domain:
+          type: integer
+          minimum: 0
+          maximum: 230
+        participant:
+          type: string
+          enum: [alive, down]
+        config:
+          type: string
+          enum: [loopback, custom]
+          description: "loopback: the embedded configuration (lo only, no multicast, peer 127.0.0.1)."
+        control_subscribers:
+          $ref: '#/components/schemas/Count'
+        state_publishers:
+          $ref: '#/components/schemas/Count'
+        waiting_measurements:
+          $ref: '#/components/schemas/Count'
 
     # ---- errors -----------------------------------------------------------------
     Problem:

@@ -49,7 +49,7 @@ StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::st
     return Status(StatusCode::kUnavailable,
                   "cannot reach drcd at " + base_url + ": " + httplib::to_string(result.error()));
   }
-  if (result->status != 200) return StatusFromProblem(result->status, result->body);
+  if (result->status / 100 != 2) return StatusFromProblem(result->status, result->body);
   StatusOr<nlohmann::json> response = api::ParseJson(result->body, result->body.size() + 1);
   if (!response.ok()) return Status(StatusCode::kInternal, "drcd answered malformed JSON: " + response.status().message());
   return response;

@@ -24,7 +24,7 @@ Status StatusFromProblem(int http_status, const std::string& body);
 /// POSTs `request` to `base_url` + "/v1/" + `operation` (`base_url` like
 /// "http://127.0.0.1:8080", no path) with the bearer token in the
 /// DRC_TOKEN environment variable, if set, and returns the response JSON of
-/// a 200, or the answer's Status. Fails with kInvalidArgument at "--server"
+/// a 2xx, or the answer's Status. Fails with kInvalidArgument at "--server"
 /// for a URL that is not http://HOST[:PORT], kUnavailable when the daemon
 /// cannot be reached. Waits at most `timeout_s` seconds.
 StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::string& operation,

@@ -122,6 +122,13 @@ StatusOr<nlohmann::json> ControllerRegistry::Step(const std::string& owner, cons
   return reply->at("response");
 }
 
+StatusOr<nlohmann::json> ControllerRegistry::StepAnyOwner(const std::string& id, const nlohmann::json& request,
+                                                         std::chrono::steady_clock::time_point deadline) {
+  StatusOr<std::string> owner = store_.ControllerOwner(id);
+  if (!owner.ok()) return owner.status();
+  return Step(*owner, id, request, deadline);
+}
+
 StatusOr<nlohmann::json> ControllerRegistry::Reset(const std::string& owner, const std::string& id,
                                                    const nlohmann::json& request,
                                                    std::chrono::steady_clock::time_point deadline) {

@@ -44,6 +44,10 @@ class ControllerRegistry {
   /// state is durable. A deadline that passes leaves the state unchanged.
   StatusOr<nlohmann::json> Step(const std::string& owner, const std::string& id, const nlohmann::json& request,
                                 std::chrono::steady_clock::time_point deadline);
+  /// A step on behalf of whoever owns controller `id`: for DDS, whose access
+  /// control is the domain's (DDS Security), not a bearer token.
+  StatusOr<nlohmann::json> StepAnyOwner(const std::string& id, const nlohmann::json& request,
+                                        std::chrono::steady_clock::time_point deadline);
   /// POST /v1/controllers/{id}/reset: z(0) = x(0), k = 0; scenarios stay.
   StatusOr<nlohmann::json> Reset(const std::string& owner, const std::string& id, const nlohmann::json& request,
                                  std::chrono::steady_clock::time_point deadline);

@@ -5,6 +5,8 @@
 
 #include "api/json_codec.h"
 #include "server/daemon/controller_registry.h"
+#include "server/daemon/dds_binding.h"
+#include "server/dds/dds_adapter.h"
 #include "server/daemon/drcd_routes.h"
 #include "server/daemon/experiment_runner.h"
 #include "server/daemon/job_runner.h"
@@ -19,6 +21,35 @@ namespace drc::daemon {
 namespace {
 
 constexpr const char* kVersion = "0.1.0";
+
+// The DDS endpoint's counters on /metrics.
+server_dds::DdsObserver DdsMetrics(http::MetricsRegistry& registry) {
+  http::CounterFamily& received =
+      registry.AddCounter("drcd_dds_messages_received_total", "DDS samples received, by topic.", {"topic"});
+  http::CounterFamily& dropped = registry.AddCounter(
+      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid).",
+      {"reason"});
+  http::HistogramFamily& answered = registry.AddHistogram(
+      "drcd_dds_answer_duration_seconds", "From a DDS sample's arrival to its answer's publication, by answer topic.",
+      {"topic"}, {0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10});
+  server_dds::DdsObserver observer;
+  observer.received = [&received](const std::string& topic) { received.Increment({topic}); };
+  observer.dropped = [&dropped](const std::string& reason) { dropped.Increment({reason}); };
+  observer.answered = [&answered](const std::string& topic, double seconds) { answered.Observe({topic}, seconds); };
+  return observer;
+}
+
+nlohmann::json DescribeDds(const DaemonOptions& options, server_dds::DdsAdapter* adapter) {
+  if (adapter == nullptr) return {{"enabled", false}};
+  const server_dds::DdsStatus status = adapter->Describe();
+  return {{"enabled", true},
+          {"domain", status.domain_id},
+          {"participant", status.participant_alive ? "alive" : "down"},
+          {"config", options.dds_config.empty() ? "loopback" : "custom"},
+          {"control_subscribers", status.control_subscribers},
+          {"state_publishers", status.state_publishers},
+          {"waiting_measurements", status.waiting_measurements}};
+}
 
 }  // namespace
 
@@ -56,14 +87,18 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   application_options.version = kVersion;
   application_options.openapi_yaml = EmbeddedOpenApiDocument();
   pool::WorkerPool& workers = **pool;
-  application_options.readiness = [&workers, &options]() -> StatusOr<nlohmann::json> {
+  std::unique_ptr<server_dds::DdsAdapter> dds;
+  application_options.readiness = [&workers, &options, &dds]() -> StatusOr<nlohmann::json> {
     if (!workers.Healthy()) return Status(StatusCode::kUnavailable, "no solver worker is alive");
+    nlohmann::json dds_state = DescribeDds(options, dds.get());
+    if (dds && dds_state["participant"] != "alive") return Status(StatusCode::kUnavailable, "the DDS participant is down");
     const pool::PoolStats stats = workers.Stats();
     return nlohmann::json{{"status", "ready"},
                           {"workers", options.workers},
                           {"workers_alive", stats.workers_alive},
                           {"queue_depth", stats.queued_interactive + stats.queued_batch},
-                          {"queue_capacity", options.queue_capacity}};
+                          {"queue_capacity", options.queue_capacity},
+                          {"dds", std::move(dds_state)}};
   };
   http::HttpApplication application(application_options, std::move(authenticator), registry);
 
@@ -84,11 +119,29 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   }
   if (Status started = experiments.Start(); !started.ok()) return fail("cannot resume the experiments", started);
 
+  DaemonDdsService dds_service(controllers, runner);
+  if (options.dds_enabled) {
+    server_dds::DdsAdapterOptions dds_options;
+    dds_options.domain_id = static_cast<std::uint32_t>(options.dds_domain);
+    dds_options.config = options.dds_config;
+    dds_options.deadline = options.default_deadline;
+    StatusOr<std::unique_ptr<server_dds::DdsAdapter>> started =
+        server_dds::DdsAdapter::Start(dds_options, dds_service, DdsMetrics(registry));
+    if (!started.ok()) return fail("cannot start the DDS endpoint (--dds off to run without it)", started.status());
+    dds = std::move(*started);
+    log("drcd: DDS domain " + std::to_string(options.dds_domain) + " (" +
+        (options.dds_config.empty() ? std::string("loopback only") : std::string("--dds-config")) +
+        "): topics drc_state, drc_control, drc_tighten_request, drc_tighten_reply");
+  }
+
   http::HttpServerOptions server_options;
   server_options.threads = static_cast<size_t>(options.http_threads);
   http::HttpServer server(application, server_options);
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
-  if (!port.ok()) return fail("cannot listen on " + options.listen_host, port.status());
+  if (!port.ok()) {
+    if (dds) dds->Stop();  // before dds_service, which its threads call, goes
+    return fail("cannot listen on " + options.listen_host, port.status());
+  }
   log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
       ", data dir " + options.data_dir + ", " + std::to_string(options.workers) + " workers");
 
@@ -100,6 +153,7 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   sigwait(&signals, &received);
   log(std::string("drcd: ") + (received == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
   server.Stop();
+  if (dds) dds->Stop();
   experiments.Stop();
   (*pool)->Shutdown(options.shutdown_grace);
   log("drcd: stopped");

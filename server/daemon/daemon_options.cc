@@ -75,6 +75,19 @@ const std::vector<Setting>& Settings() {
                      [](long long v, DaemonOptions* o) { o->shutdown_grace = std::chrono::milliseconds(v); }),
       IntegerSetting("--http-threads", "DRCD_HTTP_THREADS", 1, 256,
                      [](long long v, DaemonOptions* o) { o->http_threads = int(v); }),
+      {"--dds", "DRCD_DDS",
+       [](const std::string& text, DaemonOptions* options) -> std::string {
+         if (text != "on" && text != "off") return "must be on or off, got '" + text + "'";
+         options->dds_enabled = text == "on";
+         return "";
+       }},
+      IntegerSetting("--dds-domain", "DRCD_DDS_DOMAIN", 0, 230,
+                     [](long long v, DaemonOptions* o) { o->dds_domain = int(v); }),
+      {"--dds-config", "DRCD_DDS_CONFIG",
+       [](const std::string& text, DaemonOptions* options) -> std::string {
+         options->dds_config = text;
+         return "";
+       }},
   };
   return settings;
 }
@@ -95,6 +108,7 @@ bool DaemonOptions::IsValid(std::string* why) const {
   if (max_body_bytes < 1024) return fail("--max-body-bytes must be at least 1024");
   if (shutdown_grace.count() < 0) return fail("--shutdown-grace-ms must not be negative");
   if (http_threads < 1) return fail("--http-threads must be at least 1");
+  if (dds_domain < 0 || dds_domain > 230) return fail("--dds-domain must be 0..230");
   return true;
 }
 
@@ -156,7 +170,7 @@ StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& argum
 std::string DaemonUsage() {
   return "usage: drcd [--listen HOST:PORT] [--data-dir DIR] [--workers 1|2] [--queue N] [--tokens FILE]\n"
          "            [--deadline-ms MS] [--max-body-bytes B] [--shutdown-grace-ms MS] [--http-threads N]\n"
-         "            [--version] [--help]\n"
+         "            [--dds on|off] [--dds-domain N] [--dds-config XML|file://PATH] [--version] [--help]\n"
          "  --listen HOST:PORT      DRCD_LISTEN            default 127.0.0.1:8080 (port 0: any free port)\n"
          "  --data-dir DIR          DRCD_DATA_DIR          default ./drcd-data (SQLite store, WAL)\n"
          "  --workers 1|2           DRCD_WORKERS           default 2 solver worker processes\n"
@@ -167,6 +181,11 @@ std::string DaemonUsage() {
          "  --max-body-bytes B      DRCD_MAX_BODY_BYTES    default 8388608; larger bodies get 413\n"
          "  --shutdown-grace-ms MS  DRCD_SHUTDOWN_GRACE_MS default 10000: SIGTERM waits this long for work\n"
          "  --http-threads N        DRCD_HTTP_THREADS      default 8 (they never solve)\n"
+         "  --dds on|off            DRCD_DDS               default on: drc_state/drc_control and the\n"
+         "                                                 tightening topics (api/drc.idl)\n"
+         "  --dds-domain N          DRCD_DDS_DOMAIN        default 0 (0..230)\n"
+         "  --dds-config CONFIG     DRCD_DDS_CONFIG        Cyclone XML or file:// URIs; default: loopback\n"
+         "                                                 only, no multicast, peer 127.0.0.1\n"
          "Flags override the environment.\n";
 }
 

@@ -31,6 +31,11 @@ struct DaemonOptions {
   /// running work before cancelling it.
   std::chrono::milliseconds shutdown_grace{10000};
   int http_threads = 8;                   ///< --http-threads, DRCD_HTTP_THREADS
+  bool dds_enabled = true;                ///< --dds on|off, DRCD_DDS: the DDS endpoint
+  int dds_domain = 0;                     ///< --dds-domain, DRCD_DDS_DOMAIN: 0..230
+  /// --dds-config, DRCD_DDS_CONFIG: Cyclone XML or file:// URIs; empty pins
+  /// DDS to loopback (no multicast, peer 127.0.0.1).
+  std::string dds_config;
   bool worker_mode = false;               ///< --worker: internal, run as a solver worker on fd 3
   bool show_version = false;              ///< --version
   bool show_help = false;                 ///< --help

@@ -25,6 +25,18 @@ TEST(DaemonOptions, DefaultsAreLoopbackAndTwoWorkers) {
   EXPECT_EQ(options->queue_capacity, 64);
   EXPECT_EQ(options->tokens_file, "");
   EXPECT_EQ(options->default_deadline.count(), 10000);
+  EXPECT_TRUE(options->dds_enabled);
+  EXPECT_EQ(options->dds_domain, 0);
+  EXPECT_EQ(options->dds_config, "") << "empty: the embedded loopback configuration";
+}
+
+TEST(DaemonOptions, DdsSettingsComeFromFlagsAndEnvironment) {
+  StatusOr<DaemonOptions> options = ParseDaemonOptions(
+      {"--dds-domain", "17"}, Environment({{"DRCD_DDS", "off"}, {"DRCD_DDS_CONFIG", "file:///etc/dds.xml"}}));
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  EXPECT_FALSE(options->dds_enabled);
+  EXPECT_EQ(options->dds_domain, 17);
+  EXPECT_EQ(options->dds_config, "file:///etc/dds.xml");
 }
 
 TEST(DaemonOptions, FlagsOverrideTheEnvironment) {
@@ -62,7 +74,9 @@ TEST(DaemonOptions, BadValuesNameTheFlag) {
                                          {{"--frobnicate"}, {}, "--frobnicate"},
                                          {{}, {{"DRCD_WORKERS", "0"}}, "--workers"},
                                          {{"--data-dir", ""}, {}, "--data-dir"},
-                                         {{"--deadline-ms", "0"}, {}, "--deadline-ms"}}) {
+                                         {{"--deadline-ms", "0"}, {}, "--deadline-ms"},
+                                         {{"--dds", "maybe"}, {}, "--dds"},
+                                         {{"--dds-domain", "231"}, {}, "--dds-domain"}}) {
     StatusOr<DaemonOptions> options = ParseDaemonOptions(c.arguments, Environment(c.environment));
     ASSERT_FALSE(options.ok()) << c.field;
     EXPECT_EQ(options.status().field(), c.field);
@@ -73,7 +87,8 @@ TEST(DaemonOptions, BadValuesNameTheFlag) {
 TEST(DaemonOptions, UsageNamesEveryVariable) {
   const std::string usage = DaemonUsage();
   for (const char* name : {"DRCD_LISTEN", "DRCD_DATA_DIR", "DRCD_WORKERS", "DRCD_QUEUE", "DRCD_TOKENS",
-                           "DRCD_DEADLINE_MS", "DRCD_MAX_BODY_BYTES", "DRCD_SHUTDOWN_GRACE_MS", "DRCD_HTTP_THREADS"}) {
+                           "DRCD_DEADLINE_MS", "DRCD_MAX_BODY_BYTES", "DRCD_SHUTDOWN_GRACE_MS", "DRCD_HTTP_THREADS",
+                           "DRCD_DDS", "DRCD_DDS_DOMAIN", "DRCD_DDS_CONFIG"}) {
     EXPECT_NE(usage.find(name), std::string::npos) << name;
   }
 }

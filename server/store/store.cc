@@ -31,6 +31,7 @@ struct PreparedStatements {
   SqliteStatement insert_controller;
   SqliteStatement insert_state;
   SqliteStatement select_controller;
+  SqliteStatement select_controller_owner;
   SqliteStatement select_all_controllers;
   SqliteStatement list_controllers;
   SqliteStatement update_state;
@@ -299,6 +300,7 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
        "VALUES (?1, ?2, ?3, ?4, 1, ?5)"},
       {&s.select_controller, controller_select + "WHERE c.id = ?1 AND c.owner = ?2"},
+      {&s.select_controller_owner, "SELECT owner FROM controllers WHERE id = ?1"},
       {&s.select_all_controllers, controller_select + "ORDER BY c.created_unix_ms, c.id"},
       {&s.list_controllers,
        "SELECT c.id, c.spec_json, c.scenario_rows, c.scenario_cols, s.step, s.revision, c.created_unix_ms "
@@ -508,6 +510,21 @@ StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std
     if (!record.ok()) return record.status();
     if (!record->has_value()) return ControllerNotFound(id);
     return std::move(**record);
+  });
+}
+
+StatusOr<std::string> Store::ControllerOwner(const std::string& id) {
+  return Locked([&]() -> StatusOr<std::string> {
+    SqliteStatement& select = statements_->select_controller_owner;
+    ScopedReset reset(select);
+    DRC_RETURN_IF_ERROR(select.BindText(1, id));
+    StatusOr<std::optional<std::string>> owner =
+        ReadOne<std::string>(select, [](const SqliteStatement& statement) -> StatusOr<std::string> {
+          return RowReader(statement).Text(0);
+        });
+    if (!owner.ok()) return owner.status();
+    if (!owner->has_value()) return ControllerNotFound(id);
+    return std::move(**owner);
   });
 }
 

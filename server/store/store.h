@@ -197,6 +197,10 @@ class Store {
   /// The controller `id` of `owner`, bit-exact as last written.
   StatusOr<ControllerRecord> GetController(const std::string& id, const std::string& owner);
 
+  /// The owner key of controller `id`, for a transport whose access control
+  /// is not a bearer token (DDS: the domain's, e.g. DDS Security); kNotFound.
+  StatusOr<std::string> ControllerOwner(const std::string& id);
+
   /// The controllers of `owner`, oldest first.
   StatusOr<std::vector<ControllerSummary>> ListControllers(const std::string& owner);
 

@@ -289,7 +289,13 @@ TEST(StoreTest, AnotherOwnersControllerLooksExactlyLikeAMissingOne) {
   ASSERT_TRUE(as_alice.ok());
   EXPECT_EQ(as_alice->state.revision, 1);
 
+  // The DDS transport looks the owner up by id alone.
+  StatusOr<std::string> owner = store->ControllerOwner(id);
+  ASSERT_TRUE(owner.ok());
+  EXPECT_EQ(*owner, kAlice);
+
   ASSERT_TRUE(store->DeleteController(id, kAlice).ok());
+  EXPECT_EQ(store->ControllerOwner(id).status().code(), StatusCode::kNotFound);
   StatusOr<ControllerRecord> missing = store->GetController(id, kAlice);
   EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
   EXPECT_EQ(missing.status().message(), as_bob.status().message());

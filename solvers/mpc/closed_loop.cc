@@ -3,18 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solvers/mpc/simulated_plant.h"
+
 namespace drc {
 namespace {
-
-// Independent streams for (seed, run, purpose) by SplitMix64 mixing, so
-// neighbouring seeds or runs do not share engine states.
-std::uint64_t StreamSeed(std::uint64_t seed, int run, int purpose) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(run) * 0xBF58476D1CE4E5B9ull +
-                    static_cast<std::uint64_t>(purpose) * 0x94D049BB133111EBull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 double Percentile(std::vector<double> values, double fraction) {
   if (values.empty()) return 0;
@@ -30,57 +22,23 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
   const TubeControllerSpec& model = spec.controller;
   StatusOr<DareSolution> gains = SolveDare(model.system, model.cost);
   if (!gains.ok()) return gains.status();
-  const int n = static_cast<int>(model.system.A.rows()), m = static_cast<int>(model.system.B.cols());
   // Offline: the run's own error scenarios, long enough for T + N.
   StatusOr<ErrorScenarios> scenarios =
       ErrorScenarios::Sample(gains->closed_loop, spec.noise,
                              ErrorScenarioOptions{spec.scenario_count, spec.steps + model.horizon,
-                                                  StreamSeed(spec.seed, run, 0)});
+                                                  ClosedLoopStreamSeed(spec.seed, run, 0)});
   if (!scenarios.ok()) return scenarios.status();
-  // The plant's noise w(0..T-1): a single "trajectory" through a zero
-  // closed loop is exactly a sequence of independent draws.
-  const NoiseModel& plant_noise = spec.plant_noise.has_value() ? *spec.plant_noise : spec.noise;
-  StatusOr<ErrorScenarios> noise = ErrorScenarios::Sample(Eigen::MatrixXd::Zero(n, n), plant_noise,
-                                                          ErrorScenarioOptions{1, spec.steps, StreamSeed(spec.seed, run, 1)});
-  if (!noise.ok()) return spec.plant_noise.has_value() ? noise.status().WithFieldPrefix("/plant") : noise.status();
   StatusOr<std::unique_ptr<TubeController>> controller = TubeController::Create(model, std::move(*scenarios));
   if (!controller.ok()) return controller.status();
-
-  const Eigen::MatrixXd pattern =
-      spec.mismatch_pattern.size() == 0 ? Eigen::MatrixXd::Identity(n, n) : spec.mismatch_pattern;
-  if (pattern.rows() != n || pattern.cols() != n || !pattern.allFinite()) {
-    return Status::Invalid("/plant/mismatch_pattern", "must be a finite " + std::to_string(n) + " x " +
-                                                          std::to_string(n) + " matrix");
-  }
-  const Eigen::MatrixXd plant_a = model.system.A + spec.mismatch_lambda * pattern;
-  const Eigen::MatrixXd plant_b = spec.plant_input.size() == 0 ? model.system.B : spec.plant_input;
-  if (plant_b.rows() != n || plant_b.cols() != m || !plant_b.allFinite()) {
-    return Status::Invalid("/plant/B", "must be a finite " + std::to_string(n) + " x " + std::to_string(m) + " matrix");
-  }
-  ClosedLoopRun out;
-  out.states.resize(spec.steps + 1, n);
-  out.nominal.resize(spec.steps + 1, n);
-  out.inputs.resize(spec.steps, m);
-  out.satisfied.resize(spec.steps, static_cast<Eigen::Index>(model.constraints.size()));
-  Eigen::VectorXd x = model.initial_state;
-  out.states.row(0) = x.transpose();
-  out.nominal.row(0) = (*controller)->state().nominal.transpose();
-  const Eigen::VectorXd no_error = Eigen::VectorXd::Zero(n);
-  for (int k = 0; k < spec.steps; ++k) {
-    StatusOr<ControlStep> step = (*controller)->Step(x);
-    if (!step.ok()) return step.status();
-    if (step->status != SolveStatus::kOptimal) ++out.failed_steps;
-    out.solve_time_ms.push_back(step->solve_time_ms);
-    out.cost += x.dot(model.cost.Q * x) + step->u.dot(model.cost.R * step->u);
-    out.inputs.row(k) = step->u.transpose();
-    x = plant_a * x + plant_b * step->u + noise->At(k + 1).row(0).transpose();
-    out.states.row(k + 1) = x.transpose();
-    out.nominal.row(k + 1) = (*controller)->state().nominal.transpose();
-    for (size_t c = 0; c < model.constraints.size(); ++c) {
-      out.satisfied(k, static_cast<Eigen::Index>(c)) = model.constraints[c].constraint->Eval(x, no_error) <= 0;
-    }
-  }
-  return out;
+  TubeController& tube = **controller;
+  return SimulatePlantRun(
+      spec, run,
+      [&tube](const Eigen::VectorXd& x, int) -> StatusOr<LoopControl> {
+        StatusOr<ControlStep> step = tube.Step(x);
+        if (!step.ok()) return step.status();
+        return LoopControl{step->u, step->status == SolveStatus::kOptimal, step->solve_time_ms, tube.state().nominal};
+      },
+      tube.state().nominal);
 }
 
 ClosedLoopResult AggregateClosedLoop(const std::vector<ClosedLoopRun>& runs) {

@@ -1,0 +1,34 @@
+#pragma once
+
+// What drcd and every DDS client agree on besides the types: the QoS of the
+// four topics and how a participant is pinned to a configuration. In
+// api/dds so that both sides use one definition.
+
+#include <cstdint>
+#include <string>
+
+#include <dds/dds.h>
+
+#include "solvers/common/status.h"
+
+namespace drc::api::dds {
+
+/// The QoS of drc_state, drc_control and the tightening pair, for topics,
+/// readers and writers alike, chosen for control: reliable (a lost sample
+/// is repeated, max blocking 1 s), keep-last 1 per instance (a newer
+/// measurement of a controller replaces an older one not yet taken: only the
+/// latest state matters), volatile (a late joiner gets no stale states).
+/// The caller owns the result (dds_delete_qos).
+dds_qos_t* CreateControlQos();
+
+/// A Status for a failed Cyclone call: "what: dds_strretcode(rc)".
+Status DdsError(const std::string& what, dds_return_t rc);
+
+/// Creates domain `domain_id` with `config` (XML or file:// URIs as in
+/// CYCLONEDDS_URI; empty means LoopbackConfigXml()) and a participant in it.
+/// Returns the participant; dds_delete on it, then on the domain
+/// (`*domain`), releases both. kUnavailable with Cyclone's reason on failure.
+StatusOr<dds_entity_t> CreateConfiguredParticipant(std::uint32_t domain_id, const std::string& config,
+                                                   dds_entity_t* domain);
+
+}  // namespace drc::api::dds

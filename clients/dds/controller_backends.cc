@@ -1,0 +1,48 @@
+#include "clients/dds/controller_backends.h"
+
+#include "clients/drc/server_client.h"
+#include "server/core/controller_operations.h"
+#include "solvers/nlp/solve_status.h"
+
+namespace drc::dds_client {
+namespace {
+
+Eigen::VectorXd ToEigen(const api::Vector& values) {
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+}  // namespace
+
+StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
+  StatusOr<ControlExchange> exchange =
+      client_.Exchange(controller_id_, next_seq_++, api::Vector(x.data(), x.data() + x.size()), retry_after_, deadline_);
+  if (!exchange.ok()) return exchange.status();
+  const api::dds::ControlActionValues& action = exchange->action;
+  if (action.u.empty()) {
+    return Status(action.status == "unknown_controller" ? StatusCode::kNotFound : StatusCode::kInternal,
+                  "drcd answered " + action.status + ": " + action.error_message, action.error_field);
+  }
+  return ControllerAnswer{ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
+                          exchange->attempts};
+}
+
+Status DdsController::Reset(const Eigen::VectorXd& initial_state) {
+  const nlohmann::json body = {{"initial_state", std::vector<double>(initial_state.data(), initial_state.data() + initial_state.size())}};
+  return cli::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status();
+}
+
+StatusOr<std::unique_ptr<InProcessController>> InProcessController::Build(const api::ControllerCreateRequest& request) {
+  StatusOr<core::BuiltController> built = core::BuildController(request);
+  if (!built.ok()) return built.status();
+  return std::unique_ptr<InProcessController>(new InProcessController(std::move(built->controller)));
+}
+
+StatusOr<ControllerAnswer> InProcessController::Step(const Eigen::VectorXd& x) {
+  StatusOr<ControlStep> step = controller_->Step(x);
+  if (!step.ok()) return step.status();
+  return ControllerAnswer{step->u, SolveStatusName(step->status), step->solve_time_ms, 0, 1};
+}
+
+Status InProcessController::Reset(const Eigen::VectorXd& initial_state) { return controller_->Reset(initial_state); }
+
+}  // namespace drc::dds_client

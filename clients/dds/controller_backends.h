@@ -1,0 +1,58 @@
+#pragma once
+
+// The two controllers the plant loop can drive: drcd's over DDS, and the
+// same controller request built in this process (server/core's
+// BuildController, the code drcd's workers run), for comparison.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "api/controller_model.h"
+#include "clients/dds/dds_control_client.h"
+#include "clients/dds/plant_loop.h"
+#include "solvers/mpc/tube_controller.h"
+
+namespace drc::dds_client {
+
+/// drcd's controller `controller_id`, stepped over DDS; Reset goes over
+/// HTTP to `server_url` (bearer token from DRC_TOKEN). `client` must
+/// outlive it.
+class DdsController final : public ControllerUnderTest {
+ public:
+  DdsController(DdsControlClient& client, std::string controller_id, std::string server_url,
+                std::chrono::milliseconds retry_after, std::chrono::milliseconds deadline)
+      : client_(client), controller_id_(std::move(controller_id)), server_url_(std::move(server_url)),
+        retry_after_(retry_after), deadline_(deadline) {}
+
+  /// One DDS round trip; a ControlAction without u (unknown_controller,
+  /// invalid_argument, ...) fails with its status and message.
+  StatusOr<ControllerAnswer> Step(const Eigen::VectorXd& x) override;
+  /// POST /v1/controllers/{id}/reset.
+  Status Reset(const Eigen::VectorXd& initial_state) override;
+
+ private:
+  DdsControlClient& client_;
+  std::string controller_id_;
+  std::string server_url_;
+  std::chrono::milliseconds retry_after_;
+  std::chrono::milliseconds deadline_;
+  std::uint64_t next_seq_ = 1;
+};
+
+/// The controller of `request` built and stepped in this process.
+class InProcessController final : public ControllerUnderTest {
+ public:
+  /// Builds it as a drcd worker would (DARE, scenarios from the request's seed).
+  static StatusOr<std::unique_ptr<InProcessController>> Build(const api::ControllerCreateRequest& request);
+  /// TubeController::Step.
+  StatusOr<ControllerAnswer> Step(const Eigen::VectorXd& x) override;
+  /// TubeController::Reset.
+  Status Reset(const Eigen::VectorXd& initial_state) override;
+
+ private:
+  explicit InProcessController(std::unique_ptr<TubeController> controller) : controller_(std::move(controller)) {}
+  std::unique_ptr<TubeController> controller_;
+};
+
+}  // namespace drc::dds_client

@@ -1,0 +1,276 @@
+#include "server/dds/dds_adapter.h"
+
+#include "api/dds/dds_entities.h"
+#include "api/dds/idl_codec.h"
+
+namespace drc::server_dds {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using api::dds::DdsError;
+
+constexpr std::uint32_t kMaxDomainId = 230;  // DDSI's port mapping allows 0..232
+constexpr int kTakeBatch = 16;
+
+}  // namespace
+
+bool DdsAdapterOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& reason) {
+    if (why != nullptr) *why = reason;
+    return false;
+  };
+  if (domain_id > kMaxDomainId) return fail("the DDS domain id must be 0.." + std::to_string(kMaxDomainId));
+  if (deadline.count() < 1) return fail("the DDS deadline must be at least 1 ms");
+  if (dispatchers < 1 || dispatchers > 64) return fail("dispatchers must be 1..64");
+  if (max_waiting_tightenings < 1) return fail("max_waiting_tightenings must be at least 1");
+  return true;
+}
+
+StatusOr<std::unique_ptr<DdsAdapter>> DdsAdapter::Start(const DdsAdapterOptions& options, DdsService& service,
+                                                        DdsObserver observer) {
+  std::string why;
+  if (!options.IsValid(&why)) return Status::Invalid("/dds", why);
+  std::unique_ptr<DdsAdapter> adapter(new DdsAdapter(options, service, std::move(observer)));
+  if (Status created = adapter->CreateEntities(); !created.ok()) {
+    adapter->stopped_ = true;
+    if (adapter->participant_ > 0) dds_delete(adapter->participant_);
+    if (adapter->domain_ > 0) dds_delete(adapter->domain_);
+    return created;
+  }
+  adapter->receiver_ = std::thread([raw = adapter.get()] { raw->ReceiveLoop(); });
+  for (int i = 0; i < options.dispatchers; ++i) {
+    adapter->dispatchers_.emplace_back([raw = adapter.get()] { raw->DispatchLoop(); });
+  }
+  return adapter;
+}
+
+DdsAdapter::DdsAdapter(const DdsAdapterOptions& options, DdsService& service, DdsObserver observer)
+    : options_(options), service_(service), observer_(std::move(observer)) {}
+
+DdsAdapter::~DdsAdapter() { Stop(); }
+
+Status DdsAdapter::CreateEntities() {
+  StatusOr<dds_entity_t> participant =
+      api::dds::CreateConfiguredParticipant(options_.domain_id, options_.config, &domain_);
+  if (!participant.ok()) return participant.status();
+  participant_ = *participant;
+  dds_qos_t* qos = api::dds::CreateControlQos();
+  struct TopicSpec {
+    const dds_topic_descriptor_t* descriptor;
+    const char* name;
+    dds_entity_t topic = 0;
+  };
+  TopicSpec topics[] = {{&drc_StateMeasurement_desc, api::dds::kStateTopic},
+                        {&drc_ControlAction_desc, api::dds::kControlTopic},
+                        {&drc_TightenRequest_desc, api::dds::kTightenRequestTopic},
+                        {&drc_TightenReply_desc, api::dds::kTightenReplyTopic}};
+  Status status;
+  for (TopicSpec& spec : topics) {
+    spec.topic = dds_create_topic(participant_, spec.descriptor, spec.name, qos, nullptr);
+    if (spec.topic < 0 && status.ok()) status = DdsError(std::string("dds_create_topic ") + spec.name, spec.topic);
+  }
+  if (status.ok()) {
+    state_reader_ = dds_create_reader(participant_, topics[0].topic, qos, nullptr);
+    control_writer_ = dds_create_writer(participant_, topics[1].topic, qos, nullptr);
+    tighten_reader_ = dds_create_reader(participant_, topics[2].topic, qos, nullptr);
+    tighten_writer_ = dds_create_writer(participant_, topics[3].topic, qos, nullptr);
+    for (dds_entity_t entity : {state_reader_, control_writer_, tighten_reader_, tighten_writer_}) {
+      if (entity < 0 && status.ok()) status = DdsError("dds_create_reader/writer", entity);
+    }
+  }
+  dds_delete_qos(qos);
+  DRC_RETURN_IF_ERROR(status);
+
+  waitset_ = dds_create_waitset(participant_);
+  if (waitset_ < 0) return DdsError("dds_create_waitset", waitset_);
+  stop_condition_ = dds_create_guardcondition(participant_);
+  if (stop_condition_ < 0) return DdsError("dds_create_guardcondition", stop_condition_);
+  const dds_entity_t state_ready = dds_create_readcondition(state_reader_, DDS_ANY_STATE);
+  const dds_entity_t tighten_ready = dds_create_readcondition(tighten_reader_, DDS_ANY_STATE);
+  if (state_ready < 0) return DdsError("dds_create_readcondition drc_state", state_ready);
+  if (tighten_ready < 0) return DdsError("dds_create_readcondition drc_tighten_request", tighten_ready);
+  for (dds_entity_t condition : {state_ready, tighten_ready, stop_condition_}) {
+    const dds_return_t rc = dds_waitset_attach(waitset_, condition, condition);
+    if (rc < 0) return DdsError("dds_waitset_attach", rc);
+  }
+  return Status();
+}
+
+void DdsAdapter::ReceiveLoop() {
+  dds_attach_t triggered[3];
+  for (;;) {
+    const dds_return_t rc = dds_waitset_wait(waitset_, triggered, 3, DDS_SECS(1));
+    if (rc < 0) break;  // the waitset is gone: only at Stop
+    bool stop = false;
+    dds_read_guardcondition(stop_condition_, &stop);
+    if (stop) break;
+    TakeMeasurements();
+    TakeTightenRequests();
+  }
+}
+
+void DdsAdapter::TakeMeasurements() {
+  void* samples[kTakeBatch] = {};
+  dds_sample_info_t infos[kTakeBatch];
+  for (;;) {
+    const dds_return_t taken = dds_take(state_reader_, samples, infos, kTakeBatch, kTakeBatch);
+    if (taken <= 0) return;
+    const Clock::time_point now = Clock::now();
+    std::vector<api::dds::ControlActionValues> immediate;
+    for (int i = 0; i < taken; ++i) {
+      if (!infos[i].valid_data) continue;  // an instance state change, not a measurement
+      if (observer_.received) observer_.received(api::dds::kStateTopic);
+      const auto& sample = *static_cast<const drc_StateMeasurement*>(samples[i]);
+      StatusOr<api::dds::StateMeasurementValues> measurement = api::dds::DecodeStateMeasurement(sample);
+      if (!measurement.ok()) {
+        const std::string id = sample.controller_id == nullptr ? "" : sample.controller_id;
+        immediate.push_back(api::dds::EncodeControlAction(id, sample.seq, measurement.status()));
+        Drop("invalid");
+        continue;
+      }
+      api::dds::ControlActionValues repeat;
+      Admission admission;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        admission = stopping_ ? Admission::kOverload : inbox_.Offer({std::move(*measurement), now}, &repeat);
+      }
+      switch (admission) {
+        case Admission::kQueued: break;
+        case Admission::kReplaced: Drop("replaced"); break;
+        case Admission::kStale: Drop("stale"); break;
+        case Admission::kOverload: Drop("overload"); break;
+        case Admission::kRepeat: immediate.push_back(std::move(repeat)); break;
+      }
+    }
+    dds_return_loan(state_reader_, samples, taken);
+    work_ready_.notify_all();
+    for (const api::dds::ControlActionValues& action : immediate) Publish(action, now);
+  }
+}
+
+void DdsAdapter::TakeTightenRequests() {
+  void* samples[kTakeBatch] = {};
+  dds_sample_info_t infos[kTakeBatch];
+  for (;;) {
+    const dds_return_t taken = dds_take(tighten_reader_, samples, infos, kTakeBatch, kTakeBatch);
+    if (taken <= 0) return;
+    const Clock::time_point now = Clock::now();
+    std::vector<api::dds::TightenReplyValues> immediate;
+    for (int i = 0; i < taken; ++i) {
+      if (!infos[i].valid_data) continue;
+      if (observer_.received) observer_.received(api::dds::kTightenRequestTopic);
+      api::dds::TightenRequestValues request =
+          api::dds::CopyTightenRequest(*static_cast<const drc_TightenRequest*>(samples[i]));
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (stopping_ || tightenings_.size() >= options_.max_waiting_tightenings) {
+        immediate.push_back(api::dds::EncodeTightenReply(
+            request.client_id, request.request_id,
+            Status(StatusCode::kUnavailable, "drcd's DDS tightening queue is full; retry later")));
+        Drop("overload");
+        continue;
+      }
+      tightenings_.push_back({std::move(request), now});
+    }
+    dds_return_loan(tighten_reader_, samples, taken);
+    work_ready_.notify_all();
+    for (api::dds::TightenReplyValues& reply : immediate) Publish(reply, now);
+  }
+}
+
+void DdsAdapter::DispatchLoop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    if (stopping_) return;
+    if (std::optional<PendingMeasurement> pending = inbox_.TakeNext()) {
+      lock.unlock();
+      const api::dds::StateMeasurementValues& measurement = pending->measurement;
+      const StatusOr<api::StepResponse> step = service_.Step(
+          measurement.controller_id, api::dds::ToStepRequest(measurement), pending->received_at + options_.deadline);
+      const api::dds::ControlActionValues action =
+          api::dds::EncodeControlAction(measurement.controller_id, measurement.seq, step);
+      Publish(action, pending->received_at);
+      lock.lock();
+      // Only answers of a real controller are remembered: ids that name
+      // nothing must not fill the inbox.
+      inbox_.Finish(action, step.ok() || step.status().code() != StatusCode::kNotFound);
+      work_ready_.notify_all();
+      continue;
+    }
+    if (!tightenings_.empty()) {
+      PendingTighten pending = std::move(tightenings_.front());
+      tightenings_.pop_front();
+      lock.unlock();
+      StatusOr<api::TightenRequest> request = api::dds::DecodeTightenRequest(pending.request);
+      StatusOr<api::TightenResponse> response =
+          request.ok() ? service_.Tighten(*request, pending.received_at + options_.deadline)
+                       : StatusOr<api::TightenResponse>(request.status());
+      api::dds::TightenReplyValues reply =
+          api::dds::EncodeTightenReply(pending.request.client_id, pending.request.request_id, response);
+      Publish(reply, pending.received_at);
+      lock.lock();
+      continue;
+    }
+    work_ready_.wait(lock);
+  }
+}
+
+void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::time_point received_at) {
+  const drc_ControlAction sample = action.View();
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  if (control_writer_ == 0) return;  // deleted by Stop
+  if (dds_write(control_writer_, &sample) >= 0 && observer_.answered) {
+    observer_.answered(api::dds::kControlTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
+  }
+}
+
+void DdsAdapter::Publish(api::dds::TightenReplyValues& reply, Clock::time_point received_at) {
+  const drc_TightenReply sample = reply.View();
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  if (tighten_writer_ == 0) return;
+  if (dds_write(tighten_writer_, &sample) >= 0) {
+    // Each request is its own instance: unregister it, or the writer would
+    // keep every reply's instance for ever.
+    dds_unregister_instance(tighten_writer_, &sample);
+    if (observer_.answered) {
+      observer_.answered(api::dds::kTightenReplyTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
+    }
+  }
+}
+
+void DdsAdapter::Drop(const std::string& reason) {
+  if (observer_.dropped) observer_.dropped(reason);
+}
+
+void DdsAdapter::Stop() {
+  if (stopped_.exchange(true)) return;
+  dds_set_guardcondition(stop_condition_, true);
+  if (receiver_.joinable()) receiver_.join();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  work_ready_.notify_all();
+  for (std::thread& dispatcher : dispatchers_) dispatcher.join();
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  dds_delete(participant_);
+  dds_delete(domain_);
+  control_writer_ = tighten_writer_ = 0;
+}
+
+DdsStatus DdsAdapter::Describe() {
+  DdsStatus status;
+  status.domain_id = options_.domain_id;
+  std::lock_guard<std::mutex> write_lock(write_mutex_);
+  if (stopped_) return status;
+  dds_publication_matched_status_t publication{};
+  dds_subscription_matched_status_t subscription{};
+  status.participant_alive = dds_get_publication_matched_status(control_writer_, &publication) == DDS_RETCODE_OK &&
+                             dds_get_subscription_matched_status(state_reader_, &subscription) == DDS_RETCODE_OK;
+  status.control_subscribers = static_cast<int>(publication.current_count);
+  status.state_publishers = static_cast<int>(subscription.current_count);
+  std::lock_guard<std::mutex> lock(mutex_);
+  status.waiting_measurements = inbox_.waiting();
+  return status;
+}
+
+}  // namespace drc::server_dds

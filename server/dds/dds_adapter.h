@@ -1,0 +1,127 @@
+#pragma once
+
+// drcd's DDS endpoint (issue 5): subscribes to drc_state and
+// drc_tighten_request, submits each sample to the DdsService (so to the
+// same worker pool as HTTP) and publishes the answer on drc_control or
+// drc_tighten_reply. QoS: api/dds/dds_entities.h. Admission of
+// measurements: measurement_inbox.h.
+//
+// Threads: one DDS thread waits on a waitset (both readers and a guard
+// condition for shutdown), takes samples and files them; `dispatchers`
+// threads take filed work and block on the service. Neither kind solves:
+// solving happens in the worker processes. No exception leaves a thread.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <dds/dds.h>
+
+#include "server/dds/dds_service.h"
+#include "server/dds/measurement_inbox.h"
+
+namespace drc::server_dds {
+
+/// Settings of the endpoint. Ceres-style inline defaults.
+struct DdsAdapterOptions {
+  std::uint32_t domain_id = 0;  ///< DDS domain, 0..230
+  /// Cyclone configuration (XML, or file:// URIs); empty pins DDS to
+  /// loopback (api::dds::LoopbackConfigXml()).
+  std::string config;
+  /// How long a measurement or tightening may take from its arrival.
+  std::chrono::milliseconds deadline{10000};
+  int dispatchers = 4;                ///< threads waiting on the service
+  size_t max_waiting_tightenings = 64;  ///< beyond it, replies "unavailable"
+
+  /// True when the values are usable; otherwise false with why in `why`.
+  bool IsValid(std::string* why) const;
+};
+
+/// Callbacks for metrics; any may be empty. Called from the adapter's
+/// threads; they must be thread-safe and must not throw.
+struct DdsObserver {
+  /// A sample arrived on `topic`.
+  std::function<void(const std::string& topic)> received;
+  /// An answer to a sample of `topic` was published `seconds` after arrival.
+  std::function<void(const std::string& topic, double seconds)> answered;
+  /// A sample was dropped unsolved, with why ("stale", "replaced", "overload", "invalid").
+  std::function<void(const std::string& reason)> dropped;
+};
+
+/// What /readyz says about the endpoint.
+struct DdsStatus {
+  std::uint32_t domain_id = 0;
+  bool participant_alive = false;
+  int control_subscribers = 0;  ///< readers matched by the drc_control writer
+  int state_publishers = 0;     ///< writers matched by the drc_state reader
+  size_t waiting_measurements = 0;
+};
+
+/// The running endpoint. Start, then Stop (or destroy) once.
+class DdsAdapter {
+ public:
+  /// Creates the domain, participant, topics, readers and writers and
+  /// starts the threads. kUnavailable with Cyclone's reason if any DDS call
+  /// fails, kInvalidArgument for bad options. `service` must outlive it.
+  static StatusOr<std::unique_ptr<DdsAdapter>> Start(const DdsAdapterOptions& options, DdsService& service,
+                                                     DdsObserver observer = {});
+  ~DdsAdapter();
+  DdsAdapter(const DdsAdapter&) = delete;
+  DdsAdapter& operator=(const DdsAdapter&) = delete;
+
+  /// Stops taking samples, lets the dispatchers finish and publish what is
+  /// being solved, and deletes the DDS entities. Idempotent.
+  void Stop();
+
+  /// The endpoint's state for /readyz.
+  DdsStatus Describe();
+
+ private:
+  DdsAdapter(const DdsAdapterOptions& options, DdsService& service, DdsObserver observer);
+  Status CreateEntities();
+  void ReceiveLoop();
+  void TakeMeasurements();
+  void TakeTightenRequests();
+  void DispatchLoop();
+  void Publish(const api::dds::ControlActionValues& action, std::chrono::steady_clock::time_point received_at);
+  void Publish(api::dds::TightenReplyValues& reply, std::chrono::steady_clock::time_point received_at);
+  void Drop(const std::string& reason);
+
+  struct PendingTighten {
+    api::dds::TightenRequestValues request;
+    std::chrono::steady_clock::time_point received_at;
+  };
+
+  DdsAdapterOptions options_;
+  DdsService& service_;
+  DdsObserver observer_;
+
+  dds_entity_t domain_ = 0;
+  dds_entity_t participant_ = 0;
+  dds_entity_t state_reader_ = 0;
+  dds_entity_t control_writer_ = 0;
+  dds_entity_t tighten_reader_ = 0;
+  dds_entity_t tighten_writer_ = 0;
+  dds_entity_t waitset_ = 0;
+  dds_entity_t stop_condition_ = 0;
+  std::mutex write_mutex_;  ///< dds_write from several dispatchers, and Stop
+
+  std::mutex mutex_;
+  std::condition_variable work_ready_;
+  MeasurementInbox inbox_;
+  std::deque<PendingTighten> tightenings_;
+  bool stopping_ = false;
+  std::atomic<bool> stopped_{false};
+
+  std::thread receiver_;
+  std::vector<std::thread> dispatchers_;
+};
+
+}  // namespace drc::server_dds

@@ -1,0 +1,228 @@
+#include "server/dds/dds_adapter.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "api/dds/dds_entities.h"
+#include "api/dds/idl_codec.h"
+
+namespace drc::server_dds {
+namespace {
+
+using namespace std::chrono_literals;
+
+// A service with known answers: u = -0.5 x_0 for controller "ctl", no
+// other controller; a tightening answers robust_value = 2 * epsilon.
+class ScriptedService : public DdsService {
+ public:
+  StatusOr<api::StepResponse> Step(const std::string& controller_id, const api::StepRequest& request,
+                                   std::chrono::steady_clock::time_point) override {
+    ++steps;
+    if (controller_id != "ctl") return Status(StatusCode::kNotFound, "no controller " + controller_id);
+    api::StepResponse response;
+    response.step = steps - 1;
+    response.u = {-0.5 * request.x[0]};
+    response.v = {0.25};
+    response.status = "optimal";
+    response.solve_time_ms = 1.5;
+    response.iterations = 7;
+    return response;
+  }
+  StatusOr<api::TightenResponse> Tighten(const api::TightenRequest& request,
+                                         std::chrono::steady_clock::time_point) override {
+    ++tightenings;
+    api::TightenResponse response;
+    response.epsilon = request.method.epsilon;
+    response.scenario_count = static_cast<int>(request.scenarios.size());
+    for (const api::Vector& x : request.points) {
+      api::TightenPoint point;
+      point.x = x;
+      point.robust_value = 2 * request.method.epsilon;
+      point.satisfied = false;
+      response.points.push_back(point);
+    }
+    return response;
+  }
+  std::atomic<int> steps{0};
+  std::atomic<int> tightenings{0};
+};
+
+// The plant's side of the topics, in this process and domain.
+class TestClient {
+ public:
+  explicit TestClient(std::uint32_t domain) {
+    participant_ = dds_create_participant(domain, nullptr, nullptr);
+    dds_qos_t* qos = api::dds::CreateControlQos();
+    auto topic = [&](const dds_topic_descriptor_t* descriptor, const char* name) {
+      return dds_create_topic(participant_, descriptor, name, qos, nullptr);
+    };
+    state_writer_ = dds_create_writer(participant_, topic(&drc_StateMeasurement_desc, api::dds::kStateTopic), qos, nullptr);
+    control_reader_ = dds_create_reader(participant_, topic(&drc_ControlAction_desc, api::dds::kControlTopic), qos, nullptr);
+    tighten_writer_ =
+        dds_create_writer(participant_, topic(&drc_TightenRequest_desc, api::dds::kTightenRequestTopic), qos, nullptr);
+    reply_reader_ = dds_create_reader(participant_, topic(&drc_TightenReply_desc, api::dds::kTightenReplyTopic), qos, nullptr);
+    dds_delete_qos(qos);
+  }
+  ~TestClient() { dds_delete(participant_); }
+
+  bool Matched() {
+    dds_publication_matched_status_t state{}, tighten{};
+    dds_get_publication_matched_status(state_writer_, &state);
+    dds_get_publication_matched_status(tighten_writer_, &tighten);
+    return state.current_count > 0 && tighten.current_count > 0;
+  }
+  void SendState(const api::dds::StateMeasurementValues& measurement) {
+    const drc_StateMeasurement sample = measurement.View();
+    ASSERT_GE(dds_write(state_writer_, &sample), 0);
+  }
+  void Send(const api::dds::TightenRequestValues& request) {
+    const drc_TightenRequest sample = request.View();
+    ASSERT_GE(dds_write(tighten_writer_, &sample), 0);
+  }
+  std::optional<api::dds::ControlActionValues> NextAction(std::chrono::milliseconds within) {
+    return Next<drc_ControlAction, api::dds::ControlActionValues>(control_reader_, within, api::dds::DecodeControlAction);
+  }
+  std::optional<api::dds::TightenReplyValues> NextReply(std::chrono::milliseconds within) {
+    return Next<drc_TightenReply, api::dds::TightenReplyValues>(reply_reader_, within, api::dds::DecodeTightenReply);
+  }
+
+ private:
+  template <typename Sample, typename Values, typename Decode>
+  std::optional<Values> Next(dds_entity_t reader, std::chrono::milliseconds within, Decode decode) {
+    const auto until = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < until) {
+      void* samples[1] = {nullptr};
+      dds_sample_info_t info;
+      if (dds_take(reader, samples, &info, 1, 1) > 0) {
+        std::optional<Values> values;
+        if (info.valid_data) values = decode(*static_cast<const Sample*>(samples[0]));
+        dds_return_loan(reader, samples, 1);
+        if (values) return values;
+        continue;
+      }
+      std::this_thread::sleep_for(2ms);
+    }
+    return std::nullopt;
+  }
+  dds_entity_t participant_, state_writer_, control_reader_, tighten_writer_, reply_reader_;
+};
+
+class DdsAdapterTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    DdsAdapterOptions options;
+    // A domain of its own per process: tests of other binaries may run at once.
+    options.domain_id = 100 + static_cast<std::uint32_t>(getpid() % 100);
+    options.dispatchers = 2;
+    DdsObserver observer;
+    observer.dropped = [this](const std::string& reason) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++dropped_[reason];
+    };
+    StatusOr<std::unique_ptr<DdsAdapter>> adapter = DdsAdapter::Start(options, service_, observer);
+    ASSERT_TRUE(adapter.ok()) << adapter.status().ToString();
+    adapter_ = std::move(*adapter);
+    client_ = std::make_unique<TestClient>(options.domain_id);
+    for (int i = 0; i < 500 && !client_->Matched(); ++i) std::this_thread::sleep_for(10ms);
+    ASSERT_TRUE(client_->Matched());
+  }
+  void TearDown() override {
+    client_.reset();
+    if (adapter_) adapter_->Stop();
+  }
+  int Dropped(const std::string& reason) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_[reason];
+  }
+
+  ScriptedService service_;
+  std::unique_ptr<DdsAdapter> adapter_;
+  std::unique_ptr<TestClient> client_;
+  std::mutex mutex_;
+  std::map<std::string, int> dropped_;
+};
+
+TEST_F(DdsAdapterTest, AMeasurementIsAnsweredWithItsSeqAndTheServicesStep) {
+  client_->SendState({"ctl", 1, {10.0, 0.0}});
+  std::optional<api::dds::ControlActionValues> action = client_->NextAction(5s);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->controller_id, "ctl");
+  EXPECT_EQ(action->seq, 1u);
+  EXPECT_THAT(action->u, ::testing::ElementsAre(-5.0));
+  EXPECT_EQ(action->status, "optimal");
+  EXPECT_EQ(action->solve_time_ms, 1.5);
+  EXPECT_EQ(action->iterations, 7u);
+  EXPECT_TRUE(adapter_->Describe().participant_alive);
+  EXPECT_EQ(adapter_->Describe().control_subscribers, 1);
+}
+
+TEST_F(DdsAdapterTest, UnknownControllerAndBadDataGetAnErrorStatusNotACrash) {
+  client_->SendState({"nope", 1, {1.0}});
+  std::optional<api::dds::ControlActionValues> unknown = client_->NextAction(5s);
+  ASSERT_TRUE(unknown.has_value());
+  EXPECT_EQ(unknown->status, "unknown_controller");
+  EXPECT_TRUE(unknown->u.empty());
+
+  client_->SendState({"ctl", 2, {1.0, std::numeric_limits<double>::quiet_NaN()}});
+  std::optional<api::dds::ControlActionValues> invalid = client_->NextAction(5s);
+  ASSERT_TRUE(invalid.has_value());
+  EXPECT_EQ(invalid->status, "invalid_argument");
+  EXPECT_EQ(invalid->error_field, "/x/1");
+  EXPECT_EQ(service_.steps.load(), 1) << "only the unknown controller reached the service";
+  EXPECT_EQ(Dropped("invalid"), 1);
+}
+
+TEST_F(DdsAdapterTest, TheSameSeqIsAnsweredAgainWithoutASolveAndAnOlderOneIsDropped) {
+  client_->SendState({"ctl", 5, {4.0}});
+  ASSERT_TRUE(client_->NextAction(5s).has_value());
+  client_->SendState({"ctl", 5, {4.0}});
+  std::optional<api::dds::ControlActionValues> again = client_->NextAction(5s);
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->seq, 5u);
+  EXPECT_THAT(again->u, ::testing::ElementsAre(-2.0));
+  EXPECT_EQ(service_.steps.load(), 1);
+
+  client_->SendState({"ctl", 3, {8.0}});
+  EXPECT_FALSE(client_->NextAction(300ms).has_value());
+  EXPECT_EQ(Dropped("stale"), 1);
+  EXPECT_EQ(service_.steps.load(), 1);
+}
+
+TEST_F(DdsAdapterTest, ATighteningIsAnsweredAndABadOneNamesItsField) {
+  api::TightenRequest request;
+  request.constraint = api::ExpressionSpec{"x1 + xi1 - 3"};
+  request.scenarios = {{0.1}, {0.2}};
+  request.method.name = "gradient";
+  request.method.epsilon = 0.25;
+  request.points = {{1.0}, {2.0}};
+  StatusOr<api::dds::TightenRequestValues> values = api::dds::EncodeTightenRequest(request, "tester", 11);
+  ASSERT_TRUE(values.ok());
+  client_->Send(*values);
+  std::optional<api::dds::TightenReplyValues> reply = client_->NextReply(5s);
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->status, "ok");
+  EXPECT_EQ(reply->request_id, 11u);
+  EXPECT_EQ(reply->scenario_count, 2u);
+  EXPECT_THAT(reply->robust_values, ::testing::ElementsAre(0.5, 0.5));
+
+  values->request_id = 12;
+  values->scenarios.push_back(0.3);
+  values->uncertainty_dimension = 2;  // 3 numbers in rows of 2
+  client_->Send(*values);
+  std::optional<api::dds::TightenReplyValues> bad = client_->NextReply(5s);
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_EQ(bad->request_id, 12u);
+  EXPECT_EQ(bad->status, "invalid_argument");
+  EXPECT_EQ(bad->error_field, "/scenarios");
+  EXPECT_EQ(service_.tightenings.load(), 1);
+}
+
+}  // namespace
+}  // namespace drc::server_dds

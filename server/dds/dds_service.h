@@ -1,0 +1,29 @@
+#pragma once
+
+// What the DDS adapter submits to: the daemon's service core (the same
+// controller registry and worker pool as HTTP). An interface so that the
+// adapter is tested with a scripted service and the daemon wires the real one.
+
+#include <chrono>
+#include <string>
+
+#include "api/controller_model.h"
+#include "api/model.h"
+#include "solvers/common/status.h"
+
+namespace drc::server_dds {
+
+/// The operations reachable over DDS. Implementations are thread-safe and
+/// return by `deadline` (kDeadlineExceeded after it); they never throw.
+class DdsService {
+ public:
+  virtual ~DdsService() = default;
+  /// One step of controller `controller_id`; kNotFound when there is none.
+  virtual StatusOr<api::StepResponse> Step(const std::string& controller_id, const api::StepRequest& request,
+                                           std::chrono::steady_clock::time_point deadline) = 0;
+  /// One tightening (as POST /v1/tighten).
+  virtual StatusOr<api::TightenResponse> Tighten(const api::TightenRequest& request,
+                                                 std::chrono::steady_clock::time_point deadline) = 0;
+};
+
+}  // namespace drc::server_dds
