@@ -34,6 +34,7 @@
 #include "clients/dds/plant_loop.h"
 #include "clients/drc/server_client.h"
 #include "server/core/controller_operations.h"
+#include "solvers/common/percentile.h"
 
 namespace {
 
@@ -93,12 +94,6 @@ StatusOr<nlohmann::json> ReadJson(const std::string& path, const std::string& fl
   return api::ParseJson(text.str(), 64 << 20);
 }
 
-double Percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const size_t index = static_cast<size_t>(std::ceil(fraction * static_cast<double>(values.size()))) - 1;
-  return values[std::min(index, values.size() - 1)];
-}
 
 nlohmann::json Report(const dds_client::PlantLoopReport& report, const std::string& transport, const std::string& id) {
   nlohmann::json inputs = nlohmann::json::array();

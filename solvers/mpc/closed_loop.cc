@@ -3,19 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solvers/common/percentile.h"
 #include "solvers/mpc/simulated_plant.h"
 
 namespace drc {
-namespace {
-
-double Percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const size_t index = static_cast<size_t>(std::ceil(fraction * static_cast<double>(values.size()))) - 1;
-  return values[std::min(index, values.size() - 1)];
-}
-
-}  // namespace
 
 StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int run) {
   if (spec.runs < 1 || spec.steps < 1) return Status::Invalid("/runs", "runs and steps must be at least 1");
