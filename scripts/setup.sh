@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev
-  gnuplot-nox curl jq
+  gnuplot-nox curl jq sqlite3
 )
 missing=()
 for package in "${packages[@]}"; do

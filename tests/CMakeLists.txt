@@ -25,3 +25,23 @@ set_tests_properties(drcd_end_to_end PROPERTIES TIMEOUT 600)
 add_test(NAME drcd_contract
          COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_contract_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(drcd_contract PROPERTIES TIMEOUT 600)
+
+# issue 4's robustness cases on 127.0.0.1: a request deadline (504), a full
+# queue (503 + Retry-After), a worker SIGKILLed mid-step, two tokens that
+# cannot see each other's resources, an experiment resumed after kill -9.
+add_test(NAME drcd_robustness
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_robustness_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_robustness PROPERTIES TIMEOUT 600)
+
+# The DDS endpoint: drcd and the drc-dds plant client as two processes on
+# loopback; closed loop over DDS = in process, tightening over DDS = HTTP,
+# bad data, an unknown controller, drcd restarted under a running client.
+add_test(NAME drcd_dds
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_dds_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_dds PROPERTIES TIMEOUT 600)
+
+# Every curl command of the README's "The daemon" section, read from the
+# README itself, runs against a drcd and must answer as the README says.
+add_test(NAME readme_curl
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/readme_curl_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(readme_curl PROPERTIES TIMEOUT 600)

@@ -196,6 +196,10 @@ void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
       (void)store_.UpdateExperimentProgress(record.id, result_json);
     }
   }
+  // The result is the aggregate over every recorded run. The stored partial
+  // result may be one run short: a drcd killed between recording the last
+  // run and storing its partial result resumes with no run left to compute.
+  if (StatusOr<std::string> all = AggregateRuns(record.id); all.ok()) result_json = *all;
   (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kDone, result_json, "");
 }
 
