@@ -119,7 +119,8 @@ class DdsAdapterTest : public ::testing::Test {
   void SetUp() override {
     DdsAdapterOptions options;
     // A domain of its own per process: tests of other binaries may run at once.
-    options.domain_id = 100 + static_cast<std::uint32_t>(getpid() % 100);
+    // 100..149; the shell tests use 60..99 and 150..229.
+    options.domain_id = 100 + static_cast<std::uint32_t>(getpid() % 50);
     options.dispatchers = 2;
     DdsObserver observer;
     observer.dropped = [this](const std::string& reason) {
