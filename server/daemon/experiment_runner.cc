@@ -8,6 +8,21 @@
 namespace drc::daemon {
 namespace {
 
+// A run as the store holds it (its JSON), decoded.
+StatusOr<api::ClosedLoopRunModel> DecodeStoredRun(const std::string& run_json) {
+  StatusOr<nlohmann::json> value = api::ParseJson(run_json, run_json.size() + 1);
+  if (!value.ok()) return value.status();
+  return api::DecodeClosedLoopRun(*value);
+}
+
+// The result JSON over `runs`; empty when there are none.
+StatusOr<std::string> Aggregate(const std::vector<api::ClosedLoopRunModel>& runs) {
+  if (runs.empty()) return std::string();
+  StatusOr<api::ClosedLoopResultModel> result = core::AggregateClosedLoopRuns(runs);
+  if (!result.ok()) return result.status();
+  return api::Encode(*result).dump();
+}
+
 // A chunk is one run: a Kernel DRC run of 20 steps takes seconds, so a
 // worker is never held for long, and this is how long one may take.
 constexpr auto kChunkDeadline = std::chrono::minutes(10);
@@ -143,10 +158,23 @@ void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
                                   ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));
     return;
   }
+  // The recorded runs, decoded once: each chunk then appends one, and the
+  // partial result is aggregated in memory instead of re-read and
+  // re-decoded from the store after every run.
   StatusOr<std::vector<store::ExperimentRunRecord>> done = store_.ExperimentRuns(record.id);
   if (!done.ok()) return;
   std::set<std::int64_t> recorded;
-  for (const store::ExperimentRunRecord& run : *done) recorded.insert(run.run_index);
+  std::vector<api::ClosedLoopRunModel> runs;
+  for (const store::ExperimentRunRecord& stored : *done) {
+    StatusOr<api::ClosedLoopRunModel> decoded = DecodeStoredRun(stored.run_json);
+    if (!decoded.ok()) {
+      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
+                                    ProblemText(Status(StatusCode::kInternal, "corrupt stored run")));
+      return;
+    }
+    recorded.insert(stored.run_index);
+    runs.push_back(std::move(*decoded));
+  }
   std::string result_json = record.result_json;
   for (std::int64_t run = 0; run < record.runs_total; ++run) {
     if (recorded.count(run) != 0) continue;
@@ -182,16 +210,19 @@ void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
                                     ProblemText(reply.status()));
       return;
     }
-    const nlohmann::json& runs = (*reply)["runs"];
-    if (!runs.is_array() || runs.size() != 1) {
+    const nlohmann::json& chunk = (*reply)["runs"];
+    const bool one_run = chunk.is_array() && chunk.size() == 1;
+    StatusOr<api::ClosedLoopRunModel> decoded =
+        one_run ? api::DecodeClosedLoopRun(chunk[0]) : StatusOr<api::ClosedLoopRunModel>(Status::Invalid("/runs", "not one run"));
+    if (!decoded.ok()) {
       (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
                                     ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
       return;
     }
-    StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, runs[0].dump());
+    StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, chunk[0].dump());
     if (!after.ok() || store::IsTerminal(after->status)) return;
-    StatusOr<std::string> partial = AggregateRuns(record.id);
-    if (partial.ok()) {
+    runs.push_back(std::move(*decoded));
+    if (StatusOr<std::string> partial = Aggregate(runs); partial.ok()) {
       result_json = *partial;
       (void)store_.UpdateExperimentProgress(record.id, result_json);
     }
@@ -199,25 +230,8 @@ void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
   // The result is the aggregate over every recorded run. The stored partial
   // result may be one run short: a drcd killed between recording the last
   // run and storing its partial result resumes with no run left to compute.
-  if (StatusOr<std::string> all = AggregateRuns(record.id); all.ok()) result_json = *all;
+  if (StatusOr<std::string> all = Aggregate(runs); all.ok()) result_json = *all;
   (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kDone, result_json, "");
-}
-
-StatusOr<std::string> ExperimentRunner::AggregateRuns(const std::string& id) {
-  StatusOr<std::vector<store::ExperimentRunRecord>> stored = store_.ExperimentRuns(id);
-  if (!stored.ok()) return stored.status();
-  std::vector<api::ClosedLoopRunModel> runs;
-  for (const store::ExperimentRunRecord& record : *stored) {
-    StatusOr<nlohmann::json> value = api::ParseJson(record.run_json, record.run_json.size() + 1);
-    if (!value.ok()) return value.status();
-    StatusOr<api::ClosedLoopRunModel> run = api::DecodeClosedLoopRun(*value);
-    if (!run.ok()) return run.status();
-    runs.push_back(std::move(*run));
-  }
-  if (runs.empty()) return std::string();
-  StatusOr<api::ClosedLoopResultModel> result = core::AggregateClosedLoopRuns(runs);
-  if (!result.ok()) return result.status();
-  return api::Encode(*result).dump();
 }
 
 }  // namespace drc::daemon

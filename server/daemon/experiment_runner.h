@@ -3,7 +3,9 @@
 // Closed-loop experiments of drcd: accepted at once (202), run in chunks of
 // one run each as batch jobs behind interactive work, every finished run
 // recorded in the store with the partial result, so that a restarted drcd
-// resumes an interrupted experiment where it stopped.
+// resumes an interrupted experiment where it stopped. One chunk is in
+// flight at a time: with two workers, a controller's step always finds a
+// worker that no experiment holds.
 
 #include <atomic>
 #include <condition_variable>
@@ -55,8 +57,6 @@ class ExperimentRunner {
   void RunLoop();
   /// Runs the missing runs of `record` one chunk at a time.
   void RunExperiment(const store::ExperimentRecord& record);
-  /// The partial result over every recorded run; empty when none.
-  StatusOr<std::string> AggregateRuns(const std::string& id);
 
   store::Store& store_;
   JobRunner& runner_;
