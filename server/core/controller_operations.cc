@@ -268,11 +268,8 @@ api::StepResponse ToStepResponse(const ControlStep& step) {
 
 ControllerCache::ControllerCache(std::size_t capacity) : capacity_(std::max<std::size_t>(capacity, 1)) {}
 
-bool ControllerCache::CanServe(const std::string& controller_id, std::int64_t revision,
-                               const ControllerStateSnapshot& state) const {
-  auto found = index_.find(controller_id);
-  if (found == index_.end() || found->second->next_revision != revision) return false;
-  return SameBits(SnapshotState(found->second->controller->state()), state);
+bool ControllerCache::CanServe(const std::string& controller_id, std::int64_t, const ControllerStateSnapshot&) const {
+  return Contains(controller_id);
 }
 
 ControllerCache::Entry* ControllerCache::Find(const std::string& controller_id, std::int64_t revision) {
@@ -296,11 +293,31 @@ ControllerCache::Entry* ControllerCache::Insert(std::string controller_id, std::
 
 StatusOr<ControllerCache::Entry*> ControllerCache::Acquire(const std::string& controller_id, std::int64_t revision,
                                                            const StoredController* stored,
-                                                           const ControllerStateSnapshot* state, bool* rebuilt) {
+                                                           const ControllerStateSnapshot* state, bool* rebuilt,
+                                                           bool* restored) {
   *rebuilt = false;
-  const bool servable = state == nullptr ? Find(controller_id, revision) != nullptr
-                                         : CanServe(controller_id, revision, *state);
-  if (servable) return Find(controller_id, revision);
+  *restored = false;
+  if (state == nullptr) {
+    // A reset replaces the whole state, so a cached controller serves it
+    // at any revision.
+    if (auto found = index_.find(controller_id); found != index_.end()) {
+      found->second->next_revision = revision;
+      return Find(controller_id, revision);
+    }
+  } else if (auto found = index_.find(controller_id); found != index_.end()) {
+    Entry& entry = *found->second;
+    if (entry.next_revision == revision && SameBits(SnapshotState(entry.controller->state()), *state)) {
+      return Find(controller_id, revision);
+    }
+    // Stale: another worker stepped it since. The stored state is all that
+    // differs between this controller and a rebuilt one.
+    StatusOr<TubeControllerState> parsed = ParseSnapshot(*state);
+    if (parsed.ok() && entry.controller->RestoreState(std::move(*parsed)).ok()) {
+      entry.next_revision = revision;
+      *restored = true;
+      return Find(controller_id, revision);
+    }
+  }
   if (stored == nullptr) {
     return Status(StatusCode::kInternal, "controller " + controller_id + " at revision " + std::to_string(revision) +
                                              " is not cached and no stored spec was sent");
@@ -322,7 +339,7 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
                                             const StoredController* stored, const ControllerStateSnapshot& state,
                                             const Eigen::VectorXd& x, Deadline deadline) {
   StepOutcome outcome;
-  StatusOr<Entry*> entry = Acquire(controller_id, revision, stored, &state, &outcome.rebuilt);
+  StatusOr<Entry*> entry = Acquire(controller_id, revision, stored, &state, &outcome.rebuilt, &outcome.restored);
   if (!entry.ok()) return entry.status();
   TubeController& controller = *(*entry)->controller;
   double time_limit = (*entry)->own_time_limit_s;
@@ -348,13 +365,15 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
 StatusOr<ResetOutcome> ControllerCache::Reset(const std::string& controller_id, std::int64_t revision,
                                               const StoredController* stored, const Eigen::VectorXd& initial_state) {
   bool rebuilt = false;
-  StatusOr<Entry*> entry = Acquire(controller_id, revision, stored, nullptr, &rebuilt);
+  bool restored = false;
+  StatusOr<Entry*> entry = Acquire(controller_id, revision, stored, nullptr, &rebuilt, &restored);
   if (!entry.ok()) return entry.status();
   TubeController& controller = *(*entry)->controller;
   Status status = controller.Reset(initial_state);
   if (!status.ok()) {
-    // A freshly rebuilt controller is at step 0, not at the stored state.
-    if (rebuilt) Forget(controller_id);
+    // A freshly rebuilt controller is at step 0, not at the stored state;
+    // a cached one may be stale. Either way the next step brings the state.
+    Forget(controller_id);
     return status;
   }
   (*entry)->next_revision = revision + 1;

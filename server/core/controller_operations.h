@@ -146,6 +146,7 @@ struct StepOutcome {
   api::StepResponse response;     ///< the answer to send
   ControllerStateSnapshot state;  ///< the new state to persist (revision + 1)
   bool rebuilt = false;           ///< the controller was rebuilt rather than taken from the cache
+  bool restored = false;          ///< a stale cached controller took the job's state
 };
 
 /// The answer of ControllerCache::Reset.
@@ -171,8 +172,12 @@ class ControllerCache {
   /// A cache of at most `capacity` controllers (at least 1).
   explicit ControllerCache(std::size_t capacity = kDefaultControllerCacheCapacity);
 
-  /// Whether a step or reset of (id, revision) from `state` can be served
-  /// without the stored spec and scenarios.
+  /// Whether a step of (id, revision) from `state` can be served without
+  /// the stored spec and scenarios: whenever the controller is cached, at
+  /// any revision. A controller another worker stepped since (its entry is
+  /// stale) takes the job's `state`, which fully determines its next step,
+  /// instead of being rebuilt: steps of one controller may then alternate
+  /// between workers at the cost of a state copy, not a rebuild.
   bool CanServe(const std::string& controller_id, std::int64_t revision, const ControllerStateSnapshot& state) const;
 
   /// One control step of controller `controller_id` whose stored state is
@@ -214,9 +219,10 @@ class ControllerCache {
 
   /// The cached entry of (id, revision), moved to the front, or null.
   Entry* Find(const std::string& controller_id, std::int64_t revision);
-  /// The controller to serve a job: cached, or rebuilt from `stored`.
+  /// The controller to serve a job: cached (given `state` if stale), or
+  /// rebuilt from `stored`.
   StatusOr<Entry*> Acquire(const std::string& controller_id, std::int64_t revision, const StoredController* stored,
-                           const ControllerStateSnapshot* state, bool* rebuilt);
+                           const ControllerStateSnapshot* state, bool* rebuilt, bool* restored);
   /// Stores a built controller at the front, evicting the least recently used.
   Entry* Insert(std::string controller_id, std::unique_ptr<TubeController> controller);
 

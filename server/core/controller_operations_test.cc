@@ -286,25 +286,44 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
   EXPECT_TRUE(persisted.state.has_plan);
 }
 
-TEST(ControllerCache, ServesOnlyTheRevisionAndStateItProduced) {
-  const api::ControllerCreateRequest request = DoubleIntegrator(Method("scenario", 0));
+TEST(ControllerCache, AStaleControllerTakesTheStoredStateAndStepsAsTheOtherWorkerWould) {
+  // Two workers' caches: steps alternate between them (the pool sends a
+  // step to the other worker when the usual one is busy). Each step from a
+  // stale entry must equal, bit for bit, the step of a cache that has just
+  // served the previous one.
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
   StatusOr<BuiltController> built = BuildController(request);
   ASSERT_TRUE(built.ok());
   Persisted persisted = Persist(request, *built);
-  ControllerCache cache;
-  EXPECT_FALSE(cache.CanServe("c-1", 1, persisted.state));
-  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, persisted.state, Eigen::Vector2d(10, 0));
-  ASSERT_TRUE(first.ok());
-  EXPECT_TRUE(cache.CanServe("c-1", 2, first->state));
-  EXPECT_FALSE(cache.CanServe("c-1", 1, first->state));  // the write was not stored as 2
-  EXPECT_FALSE(cache.CanServe("c-1", 2, persisted.state));  // another state at that revision
-  // A stale revision without the stored parts is the daemon's bug.
-  StatusOr<StepOutcome> stale = cache.Step("c-1", 1, nullptr, persisted.state, Eigen::Vector2d(10, 0));
-  EXPECT_EQ(stale.status().code(), StatusCode::kInternal);
+  ControllerCache first_worker, second_worker, reference;
+  EXPECT_FALSE(first_worker.CanServe("c-1", 1, persisted.state));
+  const std::vector<Eigen::Vector2d> measurements = {{10, 0}, {9.3, -1.4}, {7.2, -2.1}, {5.5, -2.4}};
+  for (size_t k = 0; k < measurements.size(); ++k) {
+    SCOPED_TRACE(k);
+    ControllerCache& worker = k % 2 == 0 ? first_worker : second_worker;
+    const bool cached = worker.CanServe("c-1", persisted.revision, persisted.state);
+    EXPECT_EQ(cached, k >= 2) << "each worker builds once, then only takes states";
+    StatusOr<StepOutcome> step = worker.Step("c-1", persisted.revision, cached ? nullptr : &persisted.stored,
+                                             persisted.state, measurements[k]);
+    StatusOr<StepOutcome> expected =
+        reference.Step("c-1", persisted.revision, &persisted.stored, persisted.state, measurements[k]);
+    ASSERT_TRUE(step.ok()) << step.status().ToString();
+    ASSERT_TRUE(expected.ok());
+    EXPECT_EQ(step->rebuilt, k < 2);
+    EXPECT_EQ(step->restored, k >= 2);
+    ExpectSameStep(step->response, expected->response);
+    ExpectSameState(step->state, expected->state);
+    persisted.state = ThroughJson(step->state);
+    ++persisted.revision;
+  }
   // A bad measurement is the user's, names /x, and leaves the entry usable.
-  StatusOr<StepOutcome> bad = cache.Step("c-1", 2, nullptr, first->state, Eigen::Vector3d(1, 2, 3));
+  StatusOr<StepOutcome> bad = first_worker.Step("c-1", persisted.revision, nullptr, persisted.state, Eigen::Vector3d(1, 2, 3));
   EXPECT_EQ(bad.status().field(), "/x");
-  EXPECT_TRUE(cache.CanServe("c-1", 2, first->state));
+  EXPECT_TRUE(first_worker.CanServe("c-1", persisted.revision, persisted.state));
+  // Not cached and nothing to rebuild from is the daemon's bug.
+  ControllerCache empty;
+  EXPECT_EQ(empty.Step("c-1", 1, nullptr, persisted.state, Eigen::Vector2d(10, 0)).status().code(),
+            StatusCode::kInternal);
 }
 
 TEST(ControllerCache, ResetStartsAgainWithTheSameScenarios) {

@@ -151,7 +151,8 @@ StatusOr<json> RunStep(WorkerState& worker, const json& job, const Job& envelope
   if (!outcome.ok()) return outcome.status();
   return json::object({{"response", api::Encode(outcome->response)},
                        {"state", EncodeState(outcome->state)},
-                       {"rebuilt", outcome->rebuilt}});
+                       {"rebuilt", outcome->rebuilt},
+                       {"restored", outcome->restored}});
 }
 
 StatusOr<json> RunReset(WorkerState& worker, const json& job, const Job& envelope) {
@@ -163,11 +164,7 @@ StatusOr<json> RunReset(WorkerState& worker, const json& job, const Job& envelop
   StatusOr<ResetOutcome> outcome =
       worker.controllers.Reset(controller->id, controller->revision,
                                controller->stored ? &*controller->stored : nullptr, ToEigen(request->initial_state));
-  if (!outcome.ok()) {
-    // Cached at another revision and nothing to rebuild from: ask again.
-    if (!controller->stored && outcome.status().code() == StatusCode::kInternal) return kCacheMiss;
-    return outcome.status();
-  }
+  if (!outcome.ok()) return outcome.status();
   return json::object({{"controller", api::Encode(outcome->controller)}, {"state", EncodeState(outcome->state)}});
 }
 
