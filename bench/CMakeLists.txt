@@ -14,3 +14,15 @@ target_link_libraries(step_benchmark PRIVATE drc_solvers benchmark::benchmark)
 
 add_executable(closed_loop_benchmark closed_loop_benchmark.cc)
 target_link_libraries(closed_loop_benchmark PRIVATE drc_solvers benchmark::benchmark)
+
+# A drcd child process for benchmarks that talk to the real daemon.
+add_library(drc_bench_process STATIC drcd_process.cc)
+target_link_libraries(drc_bench_process PUBLIC drc_solvers PRIVATE PkgConfig::HTTPLIB)
+
+# drcd over HTTP and DDS (steps, throughput) against the in-process solve.
+add_executable(http_benchmark http_benchmark.cc)
+target_link_libraries(http_benchmark PRIVATE drc_bench_process drc_core drc_dds_client benchmark::benchmark PkgConfig::HTTPLIB
+                                             nlohmann_json::nlohmann_json)
+target_compile_definitions(http_benchmark PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:drcd>"
+                                                  DRC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+add_dependencies(http_benchmark drcd)

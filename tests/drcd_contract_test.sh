@@ -9,30 +9,21 @@ set -euo pipefail
 build=$1
 source=$2
 work=$(mktemp -d)
-drcd_pid=""
+source "$(dirname "$0")/lib/drcd_harness.sh"
 prism_pid=""
-cleanup() {
-  [ -n "$prism_pid" ] && kill "$prism_pid" 2>/dev/null || true
-  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; tail -5 "$work/prism.log" >&2 2>/dev/null || true; exit 1; }
+on_cleanup() { [ -z "$prism_pid" ] || kill "$prism_pid" 2>/dev/null || true; }
+on_fail() { tail -5 "$work/prism.log" 2>/dev/null || true; }
+request_max_time=120
 
 "$source/scripts/lint-openapi.sh" >/dev/null  # installs the pinned Prism too
 printf '# the contract test token\ncontract-test-token\n' > "$work/tokens"
-"$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --workers 1 --tokens "$work/tokens" 2>"$work/drcd.log" &
-drcd_pid=$!
-for _ in $(seq 1 300); do
-  drcd_port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
-  [ -n "$drcd_port" ] && break
-  sleep 0.1
-done
-[ -n "$drcd_port" ] || fail "drcd did not start"
+start_drcd data --workers 1 --tokens "$work/tokens"
+drcd_port=$port
 # start_prism CONTRACT: Prism validating against CONTRACT, in front of drcd.
 start_prism() {
   [ -n "$prism_pid" ] && { kill "$prism_pid" 2>/dev/null || true; wait "$prism_pid" 2>/dev/null || true; }
   proxy_port=$((20000 + RANDOM % 20000))
+  request_base=http://127.0.0.1:$proxy_port  # request goes through the proxy
   "$source/node_modules/.bin/prism" proxy "$1" "http://127.0.0.1:$drcd_port" \
     --errors --host 127.0.0.1 --port "$proxy_port" >"$work/prism.log" 2>&1 &
   prism_pid=$!
@@ -57,15 +48,12 @@ start_prism "$source/api/openapi.yaml"
 # check EXPECTED_CODE METHOD PATH [BODY_FILE]: through the proxy, no violation.
 check() {
   local expected=$1 method=$2 path=$3
-  local args=(-sS -m 120 -D "$work/headers" -o "$work/body" -w '%{http_code}' -X "$method"
-              -H 'Authorization: Bearer contract-test-token' "http://127.0.0.1:$proxy_port$path")
-  [ $# -ge 4 ] && args+=(-H 'Content-Type: application/json' --data-binary "@$4")
-  code=$(curl "${args[@]}")
-  body=$(cat "$work/body")
+  shift
+  request -H 'Authorization: Bearer contract-test-token' "$@"
   if grep -qi '^sl-violations:' "$work/headers"; then
     fail "$method $path: contract violation: $(grep -i '^sl-violations:' "$work/headers")"
   fi
-  [ "$code" = "$expected" ] || fail "$method $path: expected $expected, got $code: $body"
+  expect_code "$expected" "$method $path"
 }
 
 check 200 GET /healthz
@@ -99,8 +87,7 @@ check 200 DELETE "/v1/experiments/$experiment"
 check 204 DELETE "/v1/controllers/$id"
 check 404 GET "/v1/controllers/$id"
 # A wrong token reaches drcd (Prism only checks that one is sent): 401.
-code=$(curl -sS -o /dev/null -D "$work/headers" -w '%{http_code}' -H 'Authorization: Bearer wrong' \
-  "http://127.0.0.1:$proxy_port/v1/controllers")
+request -H 'Authorization: Bearer wrong' GET /v1/controllers
 [ "$code" = 401 ] || fail "a wrong token gave $code"
 grep -qi '^sl-violations:' "$work/headers" && fail "401 violates the contract"
 echo "drcd contract (Prism proxy): ok"

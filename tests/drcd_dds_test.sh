@@ -14,38 +14,15 @@ build=$1
 source=$2
 work=$(mktemp -d)
 domain=$((60 + $$ % 40))
-drcd_pid=""
-cleanup() {
-  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; [ -f "$work/drcd.log" ] && tail -20 "$work/drcd.log" >&2; exit 1; }
-
-start_drcd() {
-  : > "$work/drcd.log"
-  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --dds-domain "$domain" 2>>"$work/drcd.log" &
-  drcd_pid=$!
-  for _ in $(seq 1 300); do
-    port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
-    [ -n "$port" ] && return 0
-    kill -0 "$drcd_pid" 2>/dev/null || fail "drcd exited at start"
-    sleep 0.1
-  done
-  fail "drcd did not start in 30 s"
-}
-stop_drcd() {
-  kill -TERM "$drcd_pid"
-  wait "$drcd_pid" || fail "drcd did not exit cleanly on SIGTERM"
-  drcd_pid=""
-}
+dds_flags=(--dds-domain "$domain")
+source "$(dirname "$0")/lib/drcd_harness.sh"
 dds() { timeout 300 "$build/drc-dds" "$@" --domain "$domain"; }
 
-start_drcd
-grep -q "DDS domain $domain (loopback only)" "$work/drcd.log" || fail "drcd does not say it pins DDS to loopback"
-ready=$(curl -sS "http://127.0.0.1:$port/readyz")
-[ "$(jq -r .dds.participant <<<"$ready")" = alive ] || fail "readyz: $ready"
-[ "$(jq -r .dds.domain <<<"$ready")" = "$domain" ] || fail "readyz domain: $ready"
+start_drcd data
+grep -q "DDS domain $domain (loopback only)" "$log" || fail "drcd does not say it pins DDS to loopback"
+request GET /readyz; expect_code 200 readyz
+[ "$(jq -r .dds.participant <<<"$body")" = alive ] || fail "readyz: $body"
+[ "$(jq -r .dds.domain <<<"$body")" = "$domain" ] || fail "readyz domain: $body"
 
 # 1. The DDS closed loop against the in-process one (P-exp, 2 runs of 20).
 controller=$source/examples/controller-pexp.json
@@ -58,16 +35,16 @@ for field in satisfaction mean_cost failed_steps inputs; do
     fail "DDS and in-process differ in $field: $(jq -c ".$field" "$work/dds.json") vs $(jq -c ".$field" "$work/local.json")"
 done
 echo "closed loop over DDS = in process: satisfaction $(jq .satisfaction "$work/dds.json"), round trip p50 $(jq .round_trip_ms.p50 "$work/dds.json") ms"
-curl -sS "http://127.0.0.1:$port/metrics" > "$work/metrics"
-grep -q 'drcd_dds_messages_received_total{topic="drc_state"} 40' "$work/metrics" ||
-  fail "metrics: $(grep dds "$work/metrics")"
-grep -q 'drcd_dds_answer_duration_seconds_count{topic="drc_control"} 40' "$work/metrics" || fail "no DDS latencies"
+request GET /metrics; expect_code 200 metrics
+grep -q 'drcd_dds_messages_received_total{topic="drc_state"} 40' <<<"$body" ||
+  fail "metrics: $(grep dds <<<"$body")"
+grep -q 'drcd_dds_answer_duration_seconds_count{topic="drc_control"} 40' <<<"$body" || fail "no DDS latencies"
 
 # 2. A tightening over DDS equals the same over HTTP.
 for example in tighten-kernel tighten-linear; do
   dds tighten "$source/examples/$example.json" > "$work/dds-tighten.json" || fail "drc-dds tighten $example"
-  curl -sS -X POST -H 'Content-Type: application/json' --data-binary "@$source/examples/$example.json" \
-    "http://127.0.0.1:$port/v1/tighten" > "$work/http-tighten.json"
+  request POST /v1/tighten "$source/examples/$example.json"; expect_code 200 "HTTP tighten $example"
+  cp "$work/body" "$work/http-tighten.json"
   for pair in "robust_values:robust_value" "regularizers:regularizer" "scenario_values:scenario_value" \
               "satisfied:satisfied"; do
     [ "$(jq -c ".${pair%%:*}" "$work/dds-tighten.json")" = "$(jq -c "[.points[].${pair##*:}]" "$work/http-tighten.json")" ] ||
@@ -105,7 +82,7 @@ for _ in $(seq 1 600); do
 done
 stop_drcd
 sleep 1
-start_drcd
+start_drcd data
 wait "$client_pid" || fail "client did not resume: $(tail -c 300 "$work/restart.err")"
 "$build/drc-dds" plant "${long[@]}" --in-process > "$work/restart-local.json"
 [ "$(jq -c .inputs "$work/restart.json")" = "$(jq -c .inputs "$work/restart-local.json")" ] ||

@@ -7,36 +7,9 @@ set -euo pipefail
 build=$1
 source=$2
 work=$(mktemp -d)
-drcd_pid=""
-cleanup() {
-  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; [ -f "$work/drcd.log" ] && tail -20 "$work/drcd.log" >&2; exit 1; }
+source "$(dirname "$0")/lib/drcd_harness.sh"
 
-start_drcd() {
-  : > "$work/drcd.log"
-  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --workers 2 2>>"$work/drcd.log" &
-  drcd_pid=$!
-  for _ in $(seq 1 300); do
-    port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
-    [ -n "$port" ] && return 0
-    kill -0 "$drcd_pid" 2>/dev/null || fail "drcd exited at start"
-    sleep 0.1
-  done
-  fail "drcd did not start in 30 s"
-}
-# request METHOD PATH [BODY_FILE] -> sets $code and $body
-request() {
-  local args=(-sS -m 60 -o "$work/body" -w '%{http_code}' -X "$1" "http://127.0.0.1:$port$2")
-  if [ $# -ge 3 ]; then args+=(-H 'Content-Type: application/json' --data-binary "@$3"); fi
-  code=$(curl "${args[@]}")
-  body=$(cat "$work/body")
-}
-expect_code() { [ "$code" = "$1" ] || fail "$2: expected HTTP $1, got $code: $body"; }
-
-start_drcd
+start_drcd data --workers 2
 request GET /healthz; expect_code 200 healthz
 [ "$(jq -r .status <<<"$body")" = ok ] || fail "healthz body $body"
 request GET /readyz; expect_code 200 readyz
@@ -97,8 +70,8 @@ printf '{"x": %s}' "$x" > "$work/x.json"
 request POST "/v1/controllers/$first/step" "$work/x.json"; expect_code 200 "step 3"
 before=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
 
-kill -9 "$drcd_pid"; wait "$drcd_pid" 2>/dev/null || true; drcd_pid=""
-start_drcd
+kill_drcd
+start_drcd data --workers 2
 request POST "/v1/controllers/$twin/step" "$work/x.json"; expect_code 200 "twin step 3 after kill -9"
 after=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
 [ "$before" = "$after" ] || fail "the step after kill -9 differs: $before vs $after"
@@ -126,10 +99,6 @@ request GET /metrics; expect_code 200 metrics
 grep -q '^drcd_http_requests_total{' <<<"$body" || fail "metrics lack drcd_http_requests_total"
 grep -q '^drcd_workers_alive 2' <<<"$body" || fail "metrics lack drcd_workers_alive 2"
 
-kill -TERM "$drcd_pid"
-for _ in $(seq 1 300); do kill -0 "$drcd_pid" 2>/dev/null || break; sleep 0.1; done
-kill -0 "$drcd_pid" 2>/dev/null && fail "drcd did not stop within 30 s of SIGTERM"
-wait "$drcd_pid" || fail "drcd exited with $? after SIGTERM"
-drcd_pid=""
-grep -q "stopped" "$work/drcd.log" || fail "no shutdown line"
+stop_drcd
+grep -q "stopped" "$log" || fail "no shutdown line"
 echo "drcd end-to-end: ok"

@@ -10,72 +10,13 @@ set -euo pipefail
 build=$1
 source=$2
 work=$(mktemp -d)
-drcd_pid=""
-log=""
-started_count=0
-cleanup() {
-  if [ -n "$drcd_pid" ]; then
-    local children
-    children=$(pgrep -P "$drcd_pid" || true)
-    kill -9 "$drcd_pid" 2>/dev/null || true
-    wait "$drcd_pid" 2>/dev/null || true
-    for child in $children; do kill -9 "$child" 2>/dev/null || true; done
-  fi
-  rm -rf "$work"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM HUP PIPE  # so that the EXIT trap stops drcd
-fail() { echo "FAIL: $*" >&2; [ -n "$log" ] && [ -f "$log" ] && tail -20 "$log" >&2; exit 1; }
-note() { echo "drcd robustness [${SECONDS}s]: $*"; }
+test_name="drcd robustness"
+# DDS is off: none of this is about DDS.
+dds_flags=(--dds off)
+source "$(dirname "$0")/lib/drcd_harness.sh"
 # Float comparison: check 'EXPRESSION' with awk's syntax, e.g. check "$t < 5".
 check() { awk "BEGIN{exit !($1)}"; }
 
-# start_drcd NAME [FLAG...]: a drcd on a free port, its store in $work/NAME.
-# DDS is off: a drcd on a shared domain answers other tests' plants.
-start_drcd() {
-  local name=$1
-  shift
-  started_count=$((started_count + 1))
-  log=$work/$name-$started_count.log
-  : > "$log"
-  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/$name" --dds off "$@" 2>>"$log" &
-  drcd_pid=$!
-  for _ in $(seq 1 300); do
-    port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$log")
-    [ -n "$port" ] && return 0
-    kill -0 "$drcd_pid" 2>/dev/null || fail "drcd $name exited at start"
-    sleep 0.1
-  done
-  fail "drcd $name did not start in 30 s"
-}
-stop_drcd() {
-  kill -TERM "$drcd_pid"
-  for _ in $(seq 1 300); do kill -0 "$drcd_pid" 2>/dev/null || break; sleep 0.1; done
-  kill -0 "$drcd_pid" 2>/dev/null && fail "drcd did not stop within 30 s of SIGTERM"
-  wait "$drcd_pid" || fail "drcd exited with $? after SIGTERM"
-  drcd_pid=""
-}
-worker_pids() { pgrep -P "$drcd_pid" || true; }
-
-# request [-H HEADER]... METHOD PATH [BODY_FILE] -> $code, $body, $elapsed
-# (seconds); the response headers are in $work/headers.
-request() {
-  local extra=()
-  while [ "$1" = -H ]; do extra+=(-H "$2"); shift 2; done
-  local args=(-sS -m 60 -o "$work/body" -D "$work/headers" -w '%{http_code} %{time_total}'
-              ${extra[@]+"${extra[@]}"} -X "$1" "http://127.0.0.1:$port$2")
-  if [ $# -ge 3 ]; then args+=(-H 'Content-Type: application/json' --data-binary "@$3"); fi
-  local out
-  out=$(curl "${args[@]}") || fail "curl $1 $2 failed"
-  code=${out% *}
-  elapsed=${out#* }
-  body=$(cat "$work/body")
-}
-# header NAME [HEADERS_FILE]: the value of a response header ("" if absent).
-header() {
-  { grep -i "^$1:" "${2:-$work/headers}" || true; } | head -1 | sed 's/^[^:]*:[[:space:]]*//' | tr -d '\r'
-}
-expect_code() { [ "$code" = "$1" ] || fail "$2: expected HTTP $1, got $code: $body"; }
 # expect_problem CODE TYPE WHAT: an application/problem+json answer of that
 # status and problem type.
 expect_problem() {
@@ -341,12 +282,11 @@ for _ in $(seq 1 600); do
 done
 [ -n "$interrupted" ] || fail "the experiment never ran: $body"
 runs_done_before=$(jq .runs_done <<<"$body")
-orphans=$(worker_pids)
-kill -9 "$drcd_pid"; wait "$drcd_pid" 2>/dev/null || true; drcd_pid=""
+kill_drcd
 note "kill -9 of drcd at experiment progress $(jq .progress <<<"$body") ($runs_done_before of 30 runs)"
 for _ in $(seq 1 100); do
   alive=""
-  for pid in $orphans; do kill -0 "$pid" 2>/dev/null && alive="$alive $pid"; done
+  for pid in $killed_workers; do kill -0 "$pid" 2>/dev/null && alive="$alive $pid"; done
   [ -z "$alive" ] && break
   sleep 0.1
 done
@@ -407,7 +347,7 @@ if command -v sqlite3 >/dev/null; then
   done
   request GET "/v1/experiments/$four"
   four_result=$(jq -S '.result | del(.solve_time_p50_ms, .solve_time_p99_ms)' <<<"$body")
-  kill -9 "$drcd_pid"; wait "$drcd_pid" 2>/dev/null || true; drcd_pid=""
+  kill_drcd
   sqlite3 "$work/experiments/drcd.sqlite3" \
     "UPDATE experiments SET status = 'running',
        result_json = (SELECT result_json FROM experiments WHERE id = '$three') WHERE id = '$four';" \

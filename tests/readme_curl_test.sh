@@ -15,14 +15,7 @@ build=$1
 source=$2
 readme=$source/README.md
 work=$(mktemp -d)
-drcd_pid=""
-cleanup() {
-  [ -n "$drcd_pid" ] && { kill -9 "$drcd_pid" 2>/dev/null; wait "$drcd_pid" 2>/dev/null; } || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM HUP PIPE  # so that the EXIT trap stops drcd
-fail() { echo "FAIL: $*" >&2; [ -f "$work/drcd.log" ] && tail -20 "$work/drcd.log" >&2; exit 1; }
+source "$(dirname "$0")/lib/drcd_harness.sh"
 
 # ---- the commands, from the README ----------------------------------------
 # One record per logical line of a ```sh block: "D<TAB>line" inside "The
@@ -61,21 +54,11 @@ raw=$(awk '/^```/{fence=!fence; next} !fence && /^## /{daemon=($0 ~ /^## The dae
 [ "$raw" = ${#commands[@]} ] || fail "read ${#commands[@]} curl commands but the section has $raw curl lines"
 echo "readme curl: ${#commands[@]} curl commands in README.md's \"The daemon\" section"
 
-# ---- drcd (DDS off: on a shared domain it would answer other tests' plants) --
-"$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/data" --dds off 2>>"$work/drcd.log" &
-drcd_pid=$!
-port=""
-for _ in $(seq 1 300); do
-  port=$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9]*\).*/\1/p' "$work/drcd.log")
-  [ -n "$port" ] && break
-  kill -0 "$drcd_pid" 2>/dev/null || fail "drcd exited at start"
-  sleep 0.1
-done
-[ -n "$port" ] || fail "drcd did not start in 30 s"
+# ---- drcd -----------------------------------------------------------------
+start_drcd data
 
 # The README's own command, with its output and status captured.
 curl() { command curl "$@" -sS -m 120 -o "$work/body" -D "$work/headers" -w '%{http_code}' > "$work/code"; }
-header() { { grep -i "^$1:" "$work/headers" || true; } | head -1 | sed 's/^[^:]*:[[:space:]]*//' | tr -d '\r'; }
 
 # expected JSON (null = elided) against the answer: numbers to the digits
 # written, integers exactly, arrays of the same length, objects by key.
@@ -184,9 +167,5 @@ for i in "${!commands[@]}"; do
   fi
 done
 
-kill -TERM "$drcd_pid"
-for _ in $(seq 1 300); do kill -0 "$drcd_pid" 2>/dev/null || break; sleep 0.1; done
-kill -0 "$drcd_pid" 2>/dev/null && fail "drcd did not stop within 30 s of SIGTERM"
-wait "$drcd_pid" || fail "drcd exited with $? after SIGTERM"
-drcd_pid=""
+stop_drcd
 echo "readme curl: ok"
