@@ -12,17 +12,11 @@
 
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
+#include "solvers/common/percentile.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::bench {
 namespace {
-
-double Percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const size_t index = static_cast<size_t>(fraction * static_cast<double>(values.size() - 1) + 0.5);
-  return values[std::min(index, values.size() - 1)];
-}
 
 void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box) {
   PaperExperiment experiment;
