@@ -16,6 +16,15 @@ dds_flags=(--dds off)
 source "$(dirname "$0")/lib/drcd_harness.sh"
 # Float comparison: check 'EXPRESSION' with awk's syntax, e.g. check "$t < 5".
 check() { awk "BEGIN{exit !($1)}"; }
+# wait_experiment ID TRIES WHAT: GET the experiment every 0.1 s until it is
+# done (at most TRIES times); leaves its last answer in $body.
+wait_experiment() {
+  for _ in $(seq 1 "$2"); do
+    request GET "/v1/experiments/$1"; expect_code 200 "$3"
+    [ "$(jq -r .status <<<"$body")" = done ] && return 0
+    sleep 0.1
+  done
+}
 
 # expect_problem CODE TYPE WHAT: an application/problem+json answer of that
 # status and problem type.
@@ -313,11 +322,7 @@ note "the experiment resumed ($seen) and finished 30 of 30 runs"
 # every aggregate but the solve times is identical.
 request POST /v1/experiments "$work/experiment-30.json"; expect_code 202 "uninterrupted twin"
 uninterrupted_id=$(jq -r .id <<<"$body")
-for _ in $(seq 1 600); do
-  request GET "/v1/experiments/$uninterrupted_id"; expect_code 200 "twin experiment"
-  [ "$(jq -r .status <<<"$body")" = done ] && break
-  sleep 0.1
-done
+wait_experiment "$uninterrupted_id" 600 "twin experiment"
 jq -e '.status == "done" and .runs_done == 30' <<<"$body" >/dev/null || fail "twin experiment: $body"
 uninterrupted=$(jq -S '.result | del(.solve_time_p50_ms, .solve_time_p99_ms)' <<<"$body")
 [ "$resumed" = "$uninterrupted" ] || fail "the resumed experiment's result differs from the uninterrupted one:
@@ -338,11 +343,7 @@ if command -v sqlite3 >/dev/null; then
   request POST /v1/experiments "$work/experiment-3.json"; expect_code 202 "experiment of 3 runs"
   three=$(jq -r .id <<<"$body")
   for id in "$four" "$three"; do
-    for _ in $(seq 1 300); do
-      request GET "/v1/experiments/$id"; expect_code 200 "small experiment"
-      [ "$(jq -r .status <<<"$body")" = done ] && break
-      sleep 0.1
-    done
+    wait_experiment "$id" 300 "small experiment"
     [ "$(jq -r .status <<<"$body")" = done ] || fail "small experiment did not finish: $body"
   done
   request GET "/v1/experiments/$four"
@@ -353,11 +354,7 @@ if command -v sqlite3 >/dev/null; then
        result_json = (SELECT result_json FROM experiments WHERE id = '$three') WHERE id = '$four';" \
     || fail "sqlite3 could not stage the crash state"
   start_drcd experiments --workers 2
-  for _ in $(seq 1 300); do
-    request GET "/v1/experiments/$four"; expect_code 200 "staged experiment"
-    [ "$(jq -r .status <<<"$body")" = done ] && break
-    sleep 0.1
-  done
+  wait_experiment "$four" 300 "staged experiment"
   jq -e '.status == "done" and .runs_done == 4' <<<"$body" >/dev/null || fail "staged experiment: $body"
   [ "$(jq .result.runs <<<"$body")" = 4 ] \
     || fail "a resumed experiment with every run recorded finished with the result of $(jq .result.runs <<<"$body") of its 4 runs"
