@@ -7,7 +7,8 @@
 #  - bad data over DDS gets an error status naming the field;
 #  - an unknown controller gets status unknown_controller;
 #  - drcd restarted (SIGTERM, then started again) while a client runs: the
-#    client republishes, resumes, and its loop still equals the in-process one.
+#    client republishes, resumes, and its loop still equals the in-process one;
+#  - drcd killed with -9 under a running client: the client still finishes.
 # Usage: tests/drcd_dds_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$1
@@ -89,5 +90,24 @@ wait "$client_pid" || fail "client did not resume: $(tail -c 300 "$work/restart.
   fail "the loop across the restart differs from the in-process loop"
 [ "$(jq .republished "$work/restart.json")" -ge 1 ] || fail "the client never had to republish"
 echo "restart: resumed after $(jq .republished "$work/restart.json") republished measurement(s), round trip max $(jq .round_trip_ms.max "$work/restart.json") ms"
+
+# 6. drcd killed with -9 under a running client, then started again: the
+# client still finishes its loop. (A measurement solved and stored but not
+# yet answered when drcd died is solved again after the restart: over a
+# crash DDS steps are at least once, so the inputs are not compared here.)
+dds plant "${long[@]}" --server "http://127.0.0.1:$port" --retry-ms 200 --deadline-ms 60000 \
+  > "$work/crash.json" 2>"$work/crash.err" &
+client_pid=$!
+for _ in $(seq 1 600); do
+  grep -q "step 10" "$work/crash.err" 2>/dev/null && break
+  kill -0 "$client_pid" 2>/dev/null || fail "client ended early: $(cat "$work/crash.err")"
+  sleep 0.05
+done
+kill_drcd
+start_drcd data
+wait "$client_pid" || fail "client did not resume after kill -9: $(tail -c 300 "$work/crash.err")"
+[ "$(jq .steps "$work/crash.json")" = 40 ] || fail "crash run: $(jq -c 'del(.inputs)' "$work/crash.json")"
+[ "$(jq .republished "$work/crash.json")" -ge 1 ] || fail "the client never had to republish after kill -9"
+echo "kill -9: resumed after $(jq .republished "$work/crash.json") republished measurement(s)"
 stop_drcd
 echo "PASS"
