@@ -11,6 +11,17 @@ Eigen::VectorXd ToEigen(const api::Vector& values) {
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
+// The StatusCode of an answer's error status (api/drc.idl), so that the
+// loop's failure keeps its kind (exit code 2 for the caller's mistakes).
+StatusCode WireStatusCode(const std::string& status) {
+  if (status == "unknown_controller") return StatusCode::kNotFound;
+  for (StatusCode code : {StatusCode::kInvalidArgument, StatusCode::kResourceExhausted, StatusCode::kDeadlineExceeded,
+                          StatusCode::kUnavailable, StatusCode::kCancelled, StatusCode::kAborted}) {
+    if (status == StatusCodeName(code)) return code;
+  }
+  return StatusCode::kInternal;
+}
+
 }  // namespace
 
 StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
@@ -19,8 +30,8 @@ StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
   if (!exchange.ok()) return exchange.status();
   const api::dds::ControlActionValues& action = exchange->action;
   if (action.u.empty()) {
-    return Status(action.status == "unknown_controller" ? StatusCode::kNotFound : StatusCode::kInternal,
-                  "drcd answered " + action.status + ": " + action.error_message, action.error_field);
+    return Status(WireStatusCode(action.status), "drcd answered " + action.status + ": " + action.error_message,
+                  action.error_field);
   }
   return ControllerAnswer{ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
                           exchange->attempts};

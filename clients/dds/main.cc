@@ -86,6 +86,17 @@ StatusOr<double> Number(const Arguments& arguments, const std::string& name, dou
   return value;
 }
 
+// The DDS settings shared by both commands; a republish every 0 ms would
+// flood the domain.
+Status CheckRanges(double domain, double deadline_ms, double retry_ms) {
+  if (domain < 0 || domain > 230 || domain != std::floor(domain)) {
+    return Status::Invalid("--domain", "--domain must be an integer from 0 to 230");
+  }
+  if (deadline_ms < 1) return Status::Invalid("--deadline-ms", "--deadline-ms must be at least 1");
+  if (retry_ms < 10) return Status::Invalid("--retry-ms", "--retry-ms must be at least 10");
+  return Status();
+}
+
 StatusOr<nlohmann::json> ReadJson(const std::string& path, const std::string& flag) {
   std::ifstream in(path);
   if (!in) return Status::Invalid(flag, "cannot read " + path);
@@ -135,6 +146,8 @@ int RunPlant(const Arguments& arguments) {
   for (const StatusOr<double>* value : {&lambda, &steps, &runs, &seed, &domain, &deadline_ms, &retry_ms}) {
     if (!value->ok()) return Fail(value->status());
   }
+  if (Status ranges = CheckRanges(*domain, *deadline_ms, *retry_ms); !ranges.ok()) return Fail(ranges);
+  if (*steps < 1 || *runs < 1 || *seed < 0) return Fail(Status::Invalid("--steps", "--steps and --runs must be at least 1, --seed not negative"));
   api::ExperimentCreateRequest experiment;
   experiment.controller = request->controller;
   experiment.plant.mismatch_lambda = *lambda;
@@ -161,7 +174,10 @@ int RunPlant(const Arguments& arguments) {
   if (id.empty()) {
     StatusOr<nlohmann::json> created = cli::PostToServer(server, "controllers", *body, 120);
     if (!created.ok()) return Fail(created.status());
-    id = created->at("id").get<std::string>();
+    if (!created->contains("id") || !(*created)["id"].is_string()) {
+      return Fail(Status(StatusCode::kInternal, "drcd's answer to POST /v1/controllers has no id"));
+    }
+    id = (*created)["id"].get<std::string>();
   }
   StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client =
       dds_client::DdsControlClient::Connect(static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""));
@@ -188,6 +204,7 @@ int RunTighten(const Arguments& arguments) {
   StatusOr<double> deadline_ms = Number(arguments, "--deadline-ms", 10000);
   if (!domain.ok()) return Fail(domain.status());
   if (!deadline_ms.ok()) return Fail(deadline_ms.status());
+  if (Status ranges = CheckRanges(*domain, *deadline_ms, 1000); !ranges.ok()) return Fail(ranges);
   StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client =
       dds_client::DdsControlClient::Connect(static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""));
   if (!client.ok()) return Fail(client.status());

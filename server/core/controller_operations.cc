@@ -371,9 +371,10 @@ StatusOr<ResetOutcome> ControllerCache::Reset(const std::string& controller_id, 
   TubeController& controller = *(*entry)->controller;
   Status status = controller.Reset(initial_state);
   if (!status.ok()) {
-    // A freshly rebuilt controller is at step 0, not at the stored state;
-    // a cached one may be stale. Either way the next step brings the state.
-    Forget(controller_id);
+    // A freshly rebuilt controller is at step 0, not at the stored state. A
+    // cached one keeps its state (the next step's state check restores the
+    // stored one if it differs).
+    if (rebuilt) Forget(controller_id);
     return status;
   }
   (*entry)->next_revision = revision + 1;

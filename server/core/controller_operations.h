@@ -193,7 +193,8 @@ class ControllerCache {
 
   /// Starts controller `controller_id` again from `initial_state` (k = 0,
   /// z(0) = x0, no plan; the scenarios stay). `stored` may be null only
-  /// when the controller is cached at `revision`. Fails at "/initial_state"
+  /// when the controller is cached (at any revision: a reset replaces the
+  /// whole state). Fails at "/initial_state"
   /// for a bad state.
   StatusOr<ResetOutcome> Reset(const std::string& controller_id, std::int64_t revision, const StoredController* stored,
                                const Eigen::VectorXd& initial_state);

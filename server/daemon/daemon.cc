@@ -1,5 +1,6 @@
 #include "server/daemon/daemon.h"
 
+#include <atomic>
 #include <csignal>
 #include <memory>
 
@@ -87,11 +88,15 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   application_options.version = kVersion;
   application_options.openapi_yaml = EmbeddedOpenApiDocument();
   pool::WorkerPool& workers = **pool;
-  std::unique_ptr<server_dds::DdsAdapter> dds;
-  application_options.readiness = [&workers, &options, &dds]() -> StatusOr<nlohmann::json> {
+  // Set once the DDS endpoint runs (it is made after the services it calls).
+  std::atomic<server_dds::DdsAdapter*> dds_endpoint{nullptr};
+  application_options.readiness = [&workers, &options, &dds_endpoint]() -> StatusOr<nlohmann::json> {
     if (!workers.Healthy()) return Status(StatusCode::kUnavailable, "no solver worker is alive");
-    nlohmann::json dds_state = DescribeDds(options, dds.get());
-    if (dds && dds_state["participant"] != "alive") return Status(StatusCode::kUnavailable, "the DDS participant is down");
+    server_dds::DdsAdapter* dds = dds_endpoint.load();
+    nlohmann::json dds_state = DescribeDds(options, dds);
+    if (options.dds_enabled && (dds == nullptr || dds_state["participant"] != "alive")) {
+      return Status(StatusCode::kUnavailable, "the DDS participant is down");
+    }
     const pool::PoolStats stats = workers.Stats();
     return nlohmann::json{{"status", "ready"},
                           {"workers", options.workers},
@@ -119,7 +124,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   }
   if (Status started = experiments.Start(); !started.ok()) return fail("cannot resume the experiments", started);
 
+  // Declared after everything its threads call, so that it stops first.
   DaemonDdsService dds_service(controllers, runner);
+  std::unique_ptr<server_dds::DdsAdapter> dds;
   if (options.dds_enabled) {
     server_dds::DdsAdapterOptions dds_options;
     dds_options.domain_id = static_cast<std::uint32_t>(options.dds_domain);
@@ -129,6 +136,11 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
         server_dds::DdsAdapter::Start(dds_options, dds_service, DdsMetrics(registry));
     if (!started.ok()) return fail("cannot start the DDS endpoint (--dds off to run without it)", started.status());
     dds = std::move(*started);
+    dds_endpoint = dds.get();
+    if (!options.dds_config.empty()) {
+      log("drcd: DDS with --dds-config: any participant of the domain may step any controller whose id it "
+          "knows; govern the domain with DDS Security when it is not loopback");
+    }
     log("drcd: DDS domain " + std::to_string(options.dds_domain) + " (" +
         (options.dds_config.empty() ? std::string("loopback only") : std::string("--dds-config")) +
         "): topics drc_state, drc_control, drc_tighten_request, drc_tighten_reply");
@@ -138,10 +150,7 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   server_options.threads = static_cast<size_t>(options.http_threads);
   http::HttpServer server(application, server_options);
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
-  if (!port.ok()) {
-    if (dds) dds->Stop();  // before dds_service, which its threads call, goes
-    return fail("cannot listen on " + options.listen_host, port.status());
-  }
+  if (!port.ok()) return fail("cannot listen on " + options.listen_host, port.status());
   log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
       ", data dir " + options.data_dir + ", " + std::to_string(options.workers) + " workers");
 

@@ -12,6 +12,7 @@ namespace drc::daemon {
 /// DdsService over the registry and the job runner; both must outlive it.
 class DaemonDdsService final : public server_dds::DdsService {
  public:
+  /// Serves over `controllers` and `runner`, which must outlive it.
   DaemonDdsService(ControllerRegistry& controllers, JobRunner& runner) : controllers_(controllers), runner_(runner) {}
 
   /// ControllerRegistry::StepAnyOwner, decoded into the model.

@@ -1,5 +1,7 @@
 #include "server/dds/dds_adapter.h"
 
+#include <exception>
+
 #include "api/dds/dds_entities.h"
 #include "api/dds/idl_codec.h"
 
@@ -11,6 +13,33 @@ using api::dds::DdsError;
 
 constexpr std::uint32_t kMaxDomainId = 230;  // DDSI's port mapping allows 0..232
 constexpr int kTakeBatch = 16;
+
+// What the inbox keeps of a step's outcome: a solve's answer or a verdict
+// on the data is the answer to that seq; a temporary failure is not (a
+// repeat is solved again; a passed deadline left the controller as it
+// was); an unknown id is forgotten, so ids that name nothing do not fill it.
+Remember RememberOf(const StatusOr<api::StepResponse>& step) {
+  if (step.ok()) return Remember::kAnswer;
+  switch (step.status().code()) {
+    case StatusCode::kNotFound: return Remember::kForget;
+    case StatusCode::kInvalidArgument:
+    case StatusCode::kResourceExhausted: return Remember::kAnswer;
+    default: return Remember::kNothing;
+  }
+}
+
+// The service promises not to throw; a bug that does must not take drcd
+// down with a dispatcher thread.
+template <typename T, typename Call>
+StatusOr<T> Guarded(Call call) {
+  try {
+    return call();
+  } catch (const std::exception& error) {
+    return Status(StatusCode::kInternal, std::string("the service failed: ") + error.what());
+  } catch (...) {
+    return Status(StatusCode::kInternal, "the service failed");
+  }
+}
 
 }  // namespace
 
@@ -100,7 +129,12 @@ void DdsAdapter::ReceiveLoop() {
   dds_attach_t triggered[3];
   for (;;) {
     const dds_return_t rc = dds_waitset_wait(waitset_, triggered, 3, DDS_SECS(1));
-    if (rc < 0) break;  // the waitset is gone: only at Stop
+    if (rc < 0) {
+      // Stop deletes the waitset only after this thread is joined: this is
+      // a real failure, and /readyz says so.
+      receiving_ = false;
+      return;
+    }
     bool stop = false;
     dds_read_guardcondition(stop_condition_, &stop);
     if (stop) break;
@@ -132,13 +166,19 @@ void DdsAdapter::TakeMeasurements() {
       Admission admission;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        admission = stopping_ ? Admission::kOverload : inbox_.Offer({std::move(*measurement), now}, &repeat);
+        if (stopping_) continue;  // unanswered: the client republishes to the next drcd
+        admission = inbox_.Offer({std::move(*measurement), now}, &repeat);
       }
       switch (admission) {
         case Admission::kQueued: break;
         case Admission::kReplaced: Drop("replaced"); break;
         case Admission::kStale: Drop("stale"); break;
-        case Admission::kOverload: Drop("overload"); break;
+        case Admission::kOverload:
+          immediate.push_back(api::dds::EncodeControlAction(
+              sample.controller_id, sample.seq,
+              Status(StatusCode::kUnavailable, "drcd is solving for too many controllers at once; retry later")));
+          Drop("overload");
+          break;
         case Admission::kRepeat: immediate.push_back(std::move(repeat)); break;
       }
     }
@@ -184,15 +224,15 @@ void DdsAdapter::DispatchLoop() {
     if (std::optional<PendingMeasurement> pending = inbox_.TakeNext()) {
       lock.unlock();
       const api::dds::StateMeasurementValues& measurement = pending->measurement;
-      const StatusOr<api::StepResponse> step = service_.Step(
-          measurement.controller_id, api::dds::ToStepRequest(measurement), pending->received_at + options_.deadline);
+      const StatusOr<api::StepResponse> step = Guarded<api::StepResponse>([&] {
+        return service_.Step(measurement.controller_id, api::dds::ToStepRequest(measurement),
+                             pending->received_at + options_.deadline);
+      });
       const api::dds::ControlActionValues action =
           api::dds::EncodeControlAction(measurement.controller_id, measurement.seq, step);
       Publish(action, pending->received_at);
       lock.lock();
-      // Only answers of a real controller are remembered: ids that name
-      // nothing must not fill the inbox.
-      inbox_.Finish(action, step.ok() || step.status().code() != StatusCode::kNotFound);
+      inbox_.Finish(action, RememberOf(step));
       work_ready_.notify_all();
       continue;
     }
@@ -202,7 +242,8 @@ void DdsAdapter::DispatchLoop() {
       lock.unlock();
       StatusOr<api::TightenRequest> request = api::dds::DecodeTightenRequest(pending.request);
       StatusOr<api::TightenResponse> response =
-          request.ok() ? service_.Tighten(*request, pending.received_at + options_.deadline)
+          request.ok() ? Guarded<api::TightenResponse>(
+                             [&] { return service_.Tighten(*request, pending.received_at + options_.deadline); })
                        : StatusOr<api::TightenResponse>(request.status());
       api::dds::TightenReplyValues reply =
           api::dds::EncodeTightenReply(pending.request.client_id, pending.request.request_id, response);
@@ -214,10 +255,10 @@ void DdsAdapter::DispatchLoop() {
   }
 }
 
+// Every thread that publishes is joined before Stop deletes the writers,
+// and dds_write is thread-safe: publications need no lock of ours.
 void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::time_point received_at) {
   const drc_ControlAction sample = action.View();
-  std::lock_guard<std::mutex> lock(write_mutex_);
-  if (control_writer_ == 0) return;  // deleted by Stop
   if (dds_write(control_writer_, &sample) >= 0 && observer_.answered) {
     observer_.answered(api::dds::kControlTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
   }
@@ -225,8 +266,6 @@ void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::tim
 
 void DdsAdapter::Publish(api::dds::TightenReplyValues& reply, Clock::time_point received_at) {
   const drc_TightenReply sample = reply.View();
-  std::lock_guard<std::mutex> lock(write_mutex_);
-  if (tighten_writer_ == 0) return;
   if (dds_write(tighten_writer_, &sample) >= 0) {
     // Each request is its own instance: unregister it, or the writer would
     // keep every reply's instance for ever.
@@ -251,20 +290,20 @@ void DdsAdapter::Stop() {
   }
   work_ready_.notify_all();
   for (std::thread& dispatcher : dispatchers_) dispatcher.join();
-  std::lock_guard<std::mutex> lock(write_mutex_);
+  std::lock_guard<std::mutex> lock(entities_mutex_);
   dds_delete(participant_);
   dds_delete(domain_);
-  control_writer_ = tighten_writer_ = 0;
+  deleted_ = true;
 }
 
 DdsStatus DdsAdapter::Describe() {
   DdsStatus status;
   status.domain_id = options_.domain_id;
-  std::lock_guard<std::mutex> write_lock(write_mutex_);
-  if (stopped_) return status;
+  std::lock_guard<std::mutex> entities_lock(entities_mutex_);
+  if (deleted_) return status;
   dds_publication_matched_status_t publication{};
   dds_subscription_matched_status_t subscription{};
-  status.participant_alive = dds_get_publication_matched_status(control_writer_, &publication) == DDS_RETCODE_OK &&
+  status.participant_alive = receiving_ && dds_get_publication_matched_status(control_writer_, &publication) == DDS_RETCODE_OK &&
                              dds_get_subscription_matched_status(state_reader_, &subscription) == DDS_RETCODE_OK;
   status.control_subscribers = static_cast<int>(publication.current_count);
   status.state_publishers = static_cast<int>(subscription.current_count);

@@ -51,14 +51,15 @@ struct DdsObserver {
   std::function<void(const std::string& topic)> received;
   /// An answer to a sample of `topic` was published `seconds` after arrival.
   std::function<void(const std::string& topic, double seconds)> answered;
-  /// A sample was dropped unsolved, with why ("stale", "replaced", "overload", "invalid").
+  /// A sample was dropped unsolved, with why ("stale", "replaced",
+  /// "overload": answered unavailable, "invalid": answered invalid_argument).
   std::function<void(const std::string& reason)> dropped;
 };
 
 /// What /readyz says about the endpoint.
 struct DdsStatus {
-  std::uint32_t domain_id = 0;
-  bool participant_alive = false;
+  std::uint32_t domain_id = 0;     ///< the domain joined
+  bool participant_alive = false;  ///< the entities exist and the receive thread runs
   int control_subscribers = 0;  ///< readers matched by the drc_control writer
   int state_publishers = 0;     ///< writers matched by the drc_state reader
   size_t waiting_measurements = 0;
@@ -111,7 +112,9 @@ class DdsAdapter {
   dds_entity_t tighten_writer_ = 0;
   dds_entity_t waitset_ = 0;
   dds_entity_t stop_condition_ = 0;
-  std::mutex write_mutex_;  ///< dds_write from several dispatchers, and Stop
+  std::mutex entities_mutex_;  ///< Describe against Stop's deletion
+  bool deleted_ = false;        ///< guarded by entities_mutex_
+  std::atomic<bool> receiving_{true};  ///< false once the receive thread failed
 
   std::mutex mutex_;
   std::condition_variable work_ready_;

@@ -33,14 +33,22 @@ enum class Admission {
   kReplaced,  ///< it waits, and an older waiting one was dropped
   kStale,     ///< dropped: its seq is below the last answered, or below or at the one waiting
   kRepeat,    ///< its seq was answered already: `repeat` holds that answer
-  kOverload,  ///< dropped: too many controllers have measurements in flight
+  kOverload,  ///< dropped: every tracked controller has a measurement in flight
+};
+
+/// What Finish remembers of an answer.
+enum class Remember {
+  kAnswer,    ///< the answer of this seq (a step, or bad data): a repeat gets it again
+  kNothing,   ///< a temporary failure (deadline, unavailable): a repeat is solved again
+  kForget,    ///< not a controller: forget it entirely
 };
 
 /// The admission state of every controller seen. Not thread-safe: the
 /// adapter holds one mutex around it.
 class MeasurementInbox {
  public:
-  /// `max_controllers` bounds the controllers tracked (answers cached).
+  /// `max_controllers` bounds the controllers tracked (answers cached);
+  /// beyond it the least recently answered idle one is forgotten.
   explicit MeasurementInbox(size_t max_controllers = 4096) : max_controllers_(max_controllers) {}
 
   /// Admits `pending`; on kRepeat, `*repeat` is the cached answer.
@@ -50,10 +58,9 @@ class MeasurementInbox {
   /// not being solved now, which is then marked busy until Finish.
   std::optional<PendingMeasurement> TakeNext();
 
-  /// Records `answer` as the answer to controller `answer.controller_id`'s
-  /// seq `answer.seq` and clears its busy mark. `remember` false (e.g. an
-  /// unknown controller) forgets the controller instead.
-  void Finish(const api::dds::ControlActionValues& answer, bool remember);
+  /// Clears controller `answer.controller_id`'s busy mark and keeps what
+  /// `remember` says of `answer` (the answer to its seq `answer.seq`).
+  void Finish(const api::dds::ControlActionValues& answer, Remember remember);
 
   /// Measurements waiting.
   size_t waiting() const { return waiting_; }
@@ -63,9 +70,14 @@ class MeasurementInbox {
     std::optional<PendingMeasurement> waiting;
     bool busy = false;
     std::optional<api::dds::ControlActionValues> last_answer;
+    std::uint64_t last_used = 0;  ///< the use counter at its last Offer or Finish
   };
+  /// Forgets the least recently used controller with nothing waiting or
+  /// running; false if there is none.
+  bool EvictIdle();
   size_t max_controllers_;
   size_t waiting_ = 0;
+  std::uint64_t uses_ = 0;
   std::map<std::string, ControllerSlot> slots_;
   /// Controllers with a waiting measurement, in arrival order (may hold
   /// ids whose measurement was taken since; TakeNext skips them).

@@ -28,7 +28,7 @@ TEST(MeasurementInboxTest, OneControllerIsSolvedOneAtATimeInSeqOrder) {
   EXPECT_EQ(first->measurement.seq, 1u);
   EXPECT_EQ(inbox.Offer(Measurement("a", 2), &repeat), Admission::kQueued);
   EXPECT_FALSE(inbox.TakeNext().has_value()) << "a is busy with seq 1";
-  inbox.Finish(Answer("a", 1, -1.5), true);
+  inbox.Finish(Answer("a", 1, -1.5), Remember::kAnswer);
   std::optional<PendingMeasurement> second = inbox.TakeNext();
   ASSERT_TRUE(second.has_value());
   EXPECT_EQ(second->measurement.seq, 2u);
@@ -45,7 +45,7 @@ TEST(MeasurementInboxTest, NewerReplacesWaitingAndOlderIsStale) {
   std::optional<PendingMeasurement> taken = inbox.TakeNext();
   ASSERT_TRUE(taken.has_value());
   EXPECT_EQ(taken->measurement.seq, 7u);
-  inbox.Finish(Answer("a", 7, 0.25), true);
+  inbox.Finish(Answer("a", 7, 0.25), Remember::kAnswer);
   EXPECT_EQ(inbox.Offer(Measurement("a", 3), &repeat), Admission::kStale);
   EXPECT_FALSE(inbox.TakeNext().has_value());
 }
@@ -55,7 +55,7 @@ TEST(MeasurementInboxTest, TheAnsweredSeqAgainGetsTheSameAnswer) {
   api::dds::ControlActionValues repeat;
   ASSERT_EQ(inbox.Offer(Measurement("a", 4), &repeat), Admission::kQueued);
   ASSERT_TRUE(inbox.TakeNext().has_value());
-  inbox.Finish(Answer("a", 4, -0.75), true);
+  inbox.Finish(Answer("a", 4, -0.75), Remember::kAnswer);
   EXPECT_EQ(inbox.Offer(Measurement("a", 4), &repeat), Admission::kRepeat);
   EXPECT_EQ(repeat.seq, 4u);
   EXPECT_EQ(repeat.u, std::vector<double>{-0.75});
@@ -74,18 +74,42 @@ TEST(MeasurementInboxTest, ControllersAreServedInArrivalOrderAndIndependently) {
   EXPECT_EQ(second->measurement.controller_id, "a");
 }
 
-TEST(MeasurementInboxTest, AnUnknownControllerIsForgottenAndTheTrackedCountIsBounded) {
+TEST(MeasurementInboxTest, AnUnknownControllerIsForgottenAndTheLeastRecentIdleOneMakesRoom) {
   MeasurementInbox inbox(2);
   api::dds::ControlActionValues repeat;
   ASSERT_EQ(inbox.Offer(Measurement("a", 1), &repeat), Admission::kQueued);
   ASSERT_EQ(inbox.Offer(Measurement("b", 1), &repeat), Admission::kQueued);
-  EXPECT_EQ(inbox.Offer(Measurement("c", 1), &repeat), Admission::kOverload);
+  EXPECT_EQ(inbox.Offer(Measurement("c", 1), &repeat), Admission::kOverload) << "a and b both wait";
   std::optional<PendingMeasurement> a = inbox.TakeNext();
   ASSERT_TRUE(a.has_value());
-  inbox.Finish(Answer("a", 1, 0), false);  // not a controller: forgotten
+  inbox.Finish(Answer("a", 1, 0), Remember::kForget);  // not a controller
   EXPECT_EQ(inbox.Offer(Measurement("c", 1), &repeat), Admission::kQueued);
-  // Forgotten: seq 1 of a is new again, not a repeat.
-  EXPECT_EQ(inbox.Offer(Measurement("a", 1), &repeat), Admission::kOverload);
+  // b and c answered: both idle, b the less recent; d takes b's place.
+  std::optional<PendingMeasurement> b = inbox.TakeNext();
+  std::optional<PendingMeasurement> c = inbox.TakeNext();
+  ASSERT_TRUE(b && c);
+  inbox.Finish(Answer("b", 1, 0), Remember::kAnswer);
+  inbox.Finish(Answer("c", 1, 0), Remember::kAnswer);
+  EXPECT_EQ(inbox.Offer(Measurement("d", 1), &repeat), Admission::kQueued);
+  EXPECT_EQ(inbox.Offer(Measurement("c", 1), &repeat), Admission::kRepeat) << "c was kept";
+  // b was forgotten: its seq 1 is new again, and c (idle) makes room for it.
+  EXPECT_EQ(inbox.Offer(Measurement("b", 1), &repeat), Admission::kQueued);
+  // Now b and d both wait: nothing is idle.
+  EXPECT_EQ(inbox.Offer(Measurement("c", 1), &repeat), Admission::kOverload);
+}
+
+TEST(MeasurementInboxTest, ATemporaryFailureIsNotTheAnswerToItsSeq) {
+  MeasurementInbox inbox;
+  api::dds::ControlActionValues repeat;
+  ASSERT_EQ(inbox.Offer(Measurement("a", 3), &repeat), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());
+  api::dds::ControlActionValues deadline = Answer("a", 3, 0);
+  deadline.u.clear();
+  deadline.status = "deadline_exceeded";
+  inbox.Finish(deadline, Remember::kNothing);
+  // The republished seq 3 is solved again, not answered with the failure.
+  EXPECT_EQ(inbox.Offer(Measurement("a", 3), &repeat), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());
 }
 
 }  // namespace

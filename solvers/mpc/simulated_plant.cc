@@ -79,6 +79,10 @@ StatusOr<ClosedLoopRun> SimulatePlantRun(
   for (int k = 0; k < spec.steps; ++k) {
     StatusOr<LoopControl> step = control(plant->state(), k);
     if (!step.ok()) return step.status();
+    if (step->u.size() != m || !step->u.allFinite()) {
+      return Status::Invalid("/u", "the controller answered " + std::to_string(step->u.size()) + " numbers for " +
+                                       std::to_string(m) + " inputs, or not finite ones");
+    }
     if (!step->optimal) ++out.failed_steps;
     out.solve_time_ms.push_back(step->solve_time_ms);
     out.cost += plant->StageCost(step->u);
