@@ -73,14 +73,20 @@ kill -0 "$drcd_pid" || fail "drcd died"
 
 # 5. drcd restarted while the client runs (40 steps; restart after step 10).
 long=(--controller "$controller" --steps 40 --runs 1 --lambda 0.1 --seed 9)
-dds plant "${long[@]}" --server "http://127.0.0.1:$port" --retry-ms 200 --deadline-ms 60000 \
-  > "$work/restart.json" 2>"$work/restart.err" &
-client_pid=$!
-for _ in $(seq 1 600); do
-  grep -q "step 10" "$work/restart.err" 2>/dev/null && break
-  kill -0 "$client_pid" 2>/dev/null || fail "client ended early: $(cat "$work/restart.err")"
-  sleep 0.05
-done
+# start_long_client NAME: the 40-step client in the background, output in
+# $work/NAME.json and .err; returns once it has done 10 steps (client_pid).
+start_long_client() {
+  dds plant "${long[@]}" --server "http://127.0.0.1:$port" --retry-ms 200 --deadline-ms 60000 \
+    > "$work/$1.json" 2>"$work/$1.err" &
+  client_pid=$!
+  for _ in $(seq 1 600); do
+    grep -q "step 10" "$work/$1.err" 2>/dev/null && return 0
+    kill -0 "$client_pid" 2>/dev/null || fail "client ended early: $(cat "$work/$1.err")"
+    sleep 0.05
+  done
+  fail "the client did not reach step 10 in 30 s"
+}
+start_long_client restart
 stop_drcd
 sleep 1
 start_drcd data
@@ -95,14 +101,7 @@ echo "restart: resumed after $(jq .republished "$work/restart.json") republished
 # client still finishes its loop. (A measurement solved and stored but not
 # yet answered when drcd died is solved again after the restart: over a
 # crash DDS steps are at least once, so the inputs are not compared here.)
-dds plant "${long[@]}" --server "http://127.0.0.1:$port" --retry-ms 200 --deadline-ms 60000 \
-  > "$work/crash.json" 2>"$work/crash.err" &
-client_pid=$!
-for _ in $(seq 1 600); do
-  grep -q "step 10" "$work/crash.err" 2>/dev/null && break
-  kill -0 "$client_pid" 2>/dev/null || fail "client ended early: $(cat "$work/crash.err")"
-  sleep 0.05
-done
+start_long_client crash
 kill_drcd
 start_drcd data
 wait "$client_pid" || fail "client did not resume after kill -9: $(tail -c 300 "$work/crash.err")"
