@@ -16,6 +16,23 @@ Status DdsError(const std::string& what, dds_return_t rc) {
   return Status(StatusCode::kUnavailable, what + ": " + dds_strretcode(rc));
 }
 
+StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos) {
+  DrcTopics topics;
+  const struct {
+    dds_entity_t* topic;
+    const dds_topic_descriptor_t* descriptor;
+    const char* name;
+  } specs[] = {{&topics.state, &drc_StateMeasurement_desc, kStateTopic},
+               {&topics.control, &drc_ControlAction_desc, kControlTopic},
+               {&topics.tighten_request, &drc_TightenRequest_desc, kTightenRequestTopic},
+               {&topics.tighten_reply, &drc_TightenReply_desc, kTightenReplyTopic}};
+  for (const auto& spec : specs) {
+    *spec.topic = dds_create_topic(participant, spec.descriptor, spec.name, qos, nullptr);
+    if (*spec.topic < 0) return DdsError(std::string("dds_create_topic ") + spec.name, *spec.topic);
+  }
+  return topics;
+}
+
 StatusOr<dds_entity_t> CreateConfiguredParticipant(std::uint32_t domain_id, const std::string& config,
                                                    dds_entity_t* domain) {
   const std::string effective = config.empty() ? std::string(LoopbackConfigXml()) : config;

@@ -24,6 +24,19 @@ dds_qos_t* CreateControlQos();
 /// A Status for a failed Cyclone call: "what: dds_strretcode(rc)".
 Status DdsError(const std::string& what, dds_return_t rc);
 
+/// drcd's four topics, in one participant.
+struct DrcTopics {
+  dds_entity_t state = 0;            ///< drc_state, StateMeasurement
+  dds_entity_t control = 0;          ///< drc_control, ControlAction
+  dds_entity_t tighten_request = 0;  ///< drc_tighten_request, TightenRequest
+  dds_entity_t tighten_reply = 0;    ///< drc_tighten_reply, TightenReply
+};
+
+/// Creates (or finds) the four topics in `participant` with `qos`
+/// (CreateControlQos()); the participant owns them. kUnavailable naming the
+/// topic on failure.
+StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos);
+
 /// Creates domain `domain_id` with `config` (XML or file:// URIs as in
 /// CYCLONEDDS_URI; empty means LoopbackConfigXml()) and a participant in it.
 /// Returns the participant; dds_delete on it, then on the domain

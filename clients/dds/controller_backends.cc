@@ -2,14 +2,11 @@
 
 #include "clients/drc/server_client.h"
 #include "server/core/controller_operations.h"
+#include "server/core/request_builder.h"
 #include "solvers/nlp/solve_status.h"
 
 namespace drc::dds_client {
 namespace {
-
-Eigen::VectorXd ToEigen(const api::Vector& values) {
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-}
 
 // The StatusCode of an answer's error status (api/drc.idl), so that the
 // loop's failure keeps its kind (exit code 2 for the caller's mistakes).
@@ -33,7 +30,7 @@ StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
     return Status(WireStatusCode(action.status), "drcd answered " + action.status + ": " + action.error_message,
                   action.error_field);
   }
-  return ControllerAnswer{ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
+  return ControllerAnswer{core::ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
                           exchange->attempts};
 }
 

@@ -68,23 +68,13 @@ Status DdsControlClient::CreateEntities(std::uint32_t domain_id, const std::stri
   // Same QoS as drcd (reliable, keep-last 1, volatile): a mismatch would
   // leave reader and writer unmatched without an error.
   dds_qos_t* qos = api::dds::CreateControlQos();
-  const dds_entity_t state_topic =
-      dds_create_topic(participant_, &drc_StateMeasurement_desc, api::dds::kStateTopic, qos, nullptr);
-  const dds_entity_t control_topic =
-      dds_create_topic(participant_, &drc_ControlAction_desc, api::dds::kControlTopic, qos, nullptr);
-  const dds_entity_t request_topic =
-      dds_create_topic(participant_, &drc_TightenRequest_desc, api::dds::kTightenRequestTopic, qos, nullptr);
-  const dds_entity_t reply_topic =
-      dds_create_topic(participant_, &drc_TightenReply_desc, api::dds::kTightenReplyTopic, qos, nullptr);
-  Status status;
-  for (dds_entity_t topic : {state_topic, control_topic, request_topic, reply_topic}) {
-    if (topic < 0 && status.ok()) status = DdsError("dds_create_topic", topic);
-  }
-  if (status.ok()) {
-    state_writer_ = dds_create_writer(participant_, state_topic, qos, nullptr);
-    control_reader_ = dds_create_reader(participant_, control_topic, qos, nullptr);
-    tighten_writer_ = dds_create_writer(participant_, request_topic, qos, nullptr);
-    reply_reader_ = dds_create_reader(participant_, reply_topic, qos, nullptr);
+  StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
+  Status status = topics.status();
+  if (topics.ok()) {
+    state_writer_ = dds_create_writer(participant_, topics->state, qos, nullptr);
+    control_reader_ = dds_create_reader(participant_, topics->control, qos, nullptr);
+    tighten_writer_ = dds_create_writer(participant_, topics->tighten_request, qos, nullptr);
+    reply_reader_ = dds_create_reader(participant_, topics->tighten_reply, qos, nullptr);
     for (dds_entity_t entity : {state_writer_, control_reader_, tighten_writer_, reply_reader_}) {
       if (entity < 0 && status.ok()) status = DdsError("dds_create_reader/writer", entity);
     }

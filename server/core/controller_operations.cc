@@ -268,10 +268,6 @@ api::StepResponse ToStepResponse(const ControlStep& step) {
 
 ControllerCache::ControllerCache(std::size_t capacity) : capacity_(std::max<std::size_t>(capacity, 1)) {}
 
-bool ControllerCache::CanServe(const std::string& controller_id, std::int64_t, const ControllerStateSnapshot&) const {
-  return Contains(controller_id);
-}
-
 ControllerCache::Entry* ControllerCache::Find(const std::string& controller_id, std::int64_t revision) {
   auto found = index_.find(controller_id);
   if (found == index_.end() || found->second->next_revision != revision) return nullptr;

@@ -172,17 +172,10 @@ class ControllerCache {
   /// A cache of at most `capacity` controllers (at least 1).
   explicit ControllerCache(std::size_t capacity = kDefaultControllerCacheCapacity);
 
-  /// Whether a step of (id, revision) from `state` can be served without
-  /// the stored spec and scenarios: whenever the controller is cached, at
-  /// any revision. A controller another worker stepped since (its entry is
-  /// stale) takes the job's `state`, which fully determines its next step,
-  /// instead of being rebuilt: steps of one controller may then alternate
-  /// between workers at the cost of a state copy, not a rebuild.
-  bool CanServe(const std::string& controller_id, std::int64_t revision, const ControllerStateSnapshot& state) const;
 
   /// One control step of controller `controller_id` whose stored state is
   /// `state` at `revision`, at measurement `x`. `stored` may be null only
-  /// when CanServe is true. Every solve stops at `deadline` (status
+  /// when Contains is true. Every solve stops at `deadline` (status
   /// time_limit, with the documented fallback); a deadline already passed
   /// fails with kDeadlineExceeded before solving. Errors: kInvalidArgument
   /// at "/x" for a bad measurement; kInternal when the stored parts do not
@@ -206,7 +199,11 @@ class ControllerCache {
   std::size_t size() const { return entries_.size(); }
   /// The most controllers kept.
   std::size_t capacity() const { return capacity_; }
-  /// Whether `controller_id` is cached (at any revision).
+  /// Whether `controller_id` is cached, at any revision: then a step or
+  /// reset needs no stored spec and scenarios. A controller another worker
+  /// stepped since (its entry is stale) takes the job's state, which fully
+  /// determines its next step, instead of being rebuilt: steps of one
+  /// controller may alternate between workers at the cost of a state copy.
   bool Contains(const std::string& controller_id) const { return index_.count(controller_id) != 0; }
 
  private:

@@ -280,7 +280,7 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
     // The daemon stores the new state (through JSON) as revision + 1.
     persisted.state = ThroughJson(kept->state);
     ++persisted.revision;
-    EXPECT_TRUE(cached.CanServe("c-1", persisted.revision, persisted.state));
+    EXPECT_TRUE(cached.Contains("c-1"));
   }
   EXPECT_EQ(persisted.state.step, 3);
   EXPECT_TRUE(persisted.state.has_plan);
@@ -296,12 +296,12 @@ TEST(ControllerCache, AStaleControllerTakesTheStoredStateAndStepsAsTheOtherWorke
   ASSERT_TRUE(built.ok());
   Persisted persisted = Persist(request, *built);
   ControllerCache first_worker, second_worker, reference;
-  EXPECT_FALSE(first_worker.CanServe("c-1", 1, persisted.state));
+  EXPECT_FALSE(first_worker.Contains("c-1"));
   const std::vector<Eigen::Vector2d> measurements = {{10, 0}, {9.3, -1.4}, {7.2, -2.1}, {5.5, -2.4}};
   for (size_t k = 0; k < measurements.size(); ++k) {
     SCOPED_TRACE(k);
     ControllerCache& worker = k % 2 == 0 ? first_worker : second_worker;
-    const bool cached = worker.CanServe("c-1", persisted.revision, persisted.state);
+    const bool cached = worker.Contains("c-1");
     EXPECT_EQ(cached, k >= 2) << "each worker builds once, then only takes states";
     StatusOr<StepOutcome> step = worker.Step("c-1", persisted.revision, cached ? nullptr : &persisted.stored,
                                              persisted.state, measurements[k]);
@@ -319,7 +319,7 @@ TEST(ControllerCache, AStaleControllerTakesTheStoredStateAndStepsAsTheOtherWorke
   // A bad measurement is the user's, names /x, and leaves the entry usable.
   StatusOr<StepOutcome> bad = first_worker.Step("c-1", persisted.revision, nullptr, persisted.state, Eigen::Vector3d(1, 2, 3));
   EXPECT_EQ(bad.status().field(), "/x");
-  EXPECT_TRUE(first_worker.CanServe("c-1", persisted.revision, persisted.state));
+  EXPECT_TRUE(first_worker.Contains("c-1"));
   // Not cached and nothing to rebuild from is the daemon's bug.
   ControllerCache empty;
   EXPECT_EQ(empty.Step("c-1", 1, nullptr, persisted.state, Eigen::Vector2d(10, 0)).status().code(),

@@ -142,7 +142,7 @@ StatusOr<json> RunStep(WorkerState& worker, const json& job, const Job& envelope
   if (!request.ok()) return request.status();
   StatusOr<ControllerJob> controller = ReadControllerJob(job, /*state_required=*/true);
   if (!controller.ok()) return controller.status();
-  if (!controller->stored && !worker.controllers.CanServe(controller->id, controller->revision, *controller->state)) {
+  if (!controller->stored && !worker.controllers.Contains(controller->id)) {
     return kCacheMiss;
   }
   StatusOr<StepOutcome> outcome =

@@ -84,25 +84,13 @@ Status DdsAdapter::CreateEntities() {
   if (!participant.ok()) return participant.status();
   participant_ = *participant;
   dds_qos_t* qos = api::dds::CreateControlQos();
-  struct TopicSpec {
-    const dds_topic_descriptor_t* descriptor;
-    const char* name;
-    dds_entity_t topic = 0;
-  };
-  TopicSpec topics[] = {{&drc_StateMeasurement_desc, api::dds::kStateTopic},
-                        {&drc_ControlAction_desc, api::dds::kControlTopic},
-                        {&drc_TightenRequest_desc, api::dds::kTightenRequestTopic},
-                        {&drc_TightenReply_desc, api::dds::kTightenReplyTopic}};
-  Status status;
-  for (TopicSpec& spec : topics) {
-    spec.topic = dds_create_topic(participant_, spec.descriptor, spec.name, qos, nullptr);
-    if (spec.topic < 0 && status.ok()) status = DdsError(std::string("dds_create_topic ") + spec.name, spec.topic);
-  }
-  if (status.ok()) {
-    state_reader_ = dds_create_reader(participant_, topics[0].topic, qos, nullptr);
-    control_writer_ = dds_create_writer(participant_, topics[1].topic, qos, nullptr);
-    tighten_reader_ = dds_create_reader(participant_, topics[2].topic, qos, nullptr);
-    tighten_writer_ = dds_create_writer(participant_, topics[3].topic, qos, nullptr);
+  StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
+  Status status = topics.status();
+  if (topics.ok()) {
+    state_reader_ = dds_create_reader(participant_, topics->state, qos, nullptr);
+    control_writer_ = dds_create_writer(participant_, topics->control, qos, nullptr);
+    tighten_reader_ = dds_create_reader(participant_, topics->tighten_request, qos, nullptr);
+    tighten_writer_ = dds_create_writer(participant_, topics->tighten_reply, qos, nullptr);
     for (dds_entity_t entity : {state_reader_, control_writer_, tighten_reader_, tighten_writer_}) {
       if (entity < 0 && status.ok()) status = DdsError("dds_create_reader/writer", entity);
     }

@@ -60,14 +60,12 @@ class TestClient {
   explicit TestClient(std::uint32_t domain) {
     participant_ = dds_create_participant(domain, nullptr, nullptr);
     dds_qos_t* qos = api::dds::CreateControlQos();
-    auto topic = [&](const dds_topic_descriptor_t* descriptor, const char* name) {
-      return dds_create_topic(participant_, descriptor, name, qos, nullptr);
-    };
-    state_writer_ = dds_create_writer(participant_, topic(&drc_StateMeasurement_desc, api::dds::kStateTopic), qos, nullptr);
-    control_reader_ = dds_create_reader(participant_, topic(&drc_ControlAction_desc, api::dds::kControlTopic), qos, nullptr);
-    tighten_writer_ =
-        dds_create_writer(participant_, topic(&drc_TightenRequest_desc, api::dds::kTightenRequestTopic), qos, nullptr);
-    reply_reader_ = dds_create_reader(participant_, topic(&drc_TightenReply_desc, api::dds::kTightenReplyTopic), qos, nullptr);
+    StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
+    EXPECT_TRUE(topics.ok());
+    state_writer_ = dds_create_writer(participant_, topics->state, qos, nullptr);
+    control_reader_ = dds_create_reader(participant_, topics->control, qos, nullptr);
+    tighten_writer_ = dds_create_writer(participant_, topics->tighten_request, qos, nullptr);
+    reply_reader_ = dds_create_reader(participant_, topics->tighten_reply, qos, nullptr);
     dds_delete_qos(qos);
   }
   ~TestClient() { dds_delete(participant_); }
