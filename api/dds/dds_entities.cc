@@ -33,9 +33,16 @@ StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos)
   return topics;
 }
 
+std::string SampleSizeLimitXml() {
+  return "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><Internal><MaxSampleSize>" +
+         std::to_string(kMaxSampleBytes) + "B</MaxSampleSize></Internal></Domain></CycloneDDS>";
+}
+
 StatusOr<dds_entity_t> CreateConfiguredParticipant(std::uint32_t domain_id, const std::string& config,
                                                    dds_entity_t* domain) {
-  const std::string effective = config.empty() ? std::string(LoopbackConfigXml()) : config;
+  // Cyclone reads the sources in order and a later setting wins, so a
+  // configuration of the user's may raise or lower the limit.
+  const std::string effective = SampleSizeLimitXml() + "," + (config.empty() ? std::string(LoopbackConfigXml()) : config);
   const dds_entity_t created = dds_create_domain(domain_id, effective.c_str());
   if (created < 0) return DdsError("dds_create_domain " + std::to_string(domain_id), created);
   const dds_entity_t participant = dds_create_participant(domain_id, nullptr, nullptr);

@@ -37,8 +37,20 @@ struct DrcTopics {
 /// topic on failure.
 StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos);
 
-/// Creates domain `domain_id` with `config` (XML or file:// URIs as in
-/// CYCLONEDDS_URI; empty means LoopbackConfigXml()) and a participant in it.
+/// The largest sample (its CDR form) a drc participant sends or accepts:
+/// above the largest one api/drc.idl's bounds allow (a TightenRequest with
+/// 4 MiB of scenarios and 512 KiB of points), far below what would let one
+/// sample make a process hold hundreds of MB.
+inline constexpr std::uint32_t kMaxSampleBytes = std::uint32_t{8} << 20;
+
+/// The Cyclone configuration that sets Internal/MaxSampleSize to
+/// kMaxSampleBytes: Cyclone then drops a larger sample at its first
+/// fragment, before reassembling it (and fails a dds_write of one).
+std::string SampleSizeLimitXml();
+
+/// Creates domain `domain_id` with SampleSizeLimitXml() followed by `config`
+/// (XML or file:// URIs as in CYCLONEDDS_URI, which may set its own
+/// MaxSampleSize; empty means LoopbackConfigXml()) and a participant in it.
 /// Returns the participant; dds_delete on it, then on the domain
 /// (`*domain`), releases both. kUnavailable with Cyclone's reason on failure.
 StatusOr<dds_entity_t> CreateConfiguredParticipant(std::uint32_t domain_id, const std::string& config,

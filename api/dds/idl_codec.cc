@@ -1,9 +1,25 @@
 #include "api/dds/idl_codec.h"
 
 #include <cmath>
+#include <cstring>
+
+#include "solvers/mpc/lti_system.h"
 
 namespace drc::api::dds {
 namespace {
+
+static_assert(drc_MAX_STATE_DIMENSION == kMaxLtiDimension,
+              "api/drc.idl bounds x, u and v by the largest state and input dimension of the model");
+
+// A sequence longer than its api/drc.idl bound cannot be written (Cyclone's
+// dds_write fails) nor received: refuse it first, naming the field.
+Status CheckBound(size_t length, std::uint32_t bound, const std::string& field) {
+  if (length <= bound) return Status();
+  return Status(StatusCode::kInvalidArgument,
+                "has " + std::to_string(length) + " numbers; over DDS at most " + std::to_string(bound) +
+                    " (api/drc.idl; HTTP takes larger requests)",
+                field);
+}
 
 // The C binding has no const: a view lends out our storage for dds_write,
 // which only reads it.
@@ -130,12 +146,27 @@ std::string WireStatusName(const Status& status, bool about_controller) {
   return StatusCodeName(status.code());
 }
 
+Status CheckSequenceBounds(const StateMeasurementValues& measurement) {
+  if (measurement.controller_id.size() > kMaxControllerIdLength) {
+    return Status::Invalid("/controller_id", "has " + std::to_string(measurement.controller_id.size()) +
+                                                 " characters; at most " + std::to_string(kMaxControllerIdLength));
+  }
+  return CheckBound(measurement.x.size(), drc_MAX_STATE_DIMENSION, "/x");
+}
+
 StatusOr<StateMeasurementValues> DecodeStateMeasurement(const drc_StateMeasurement& sample) {
+  // Checked before copying: a hostile sample's size must cost nothing more.
+  if (sample.controller_id == nullptr || sample.controller_id[0] == '\0') {
+    return Status::Invalid("/controller_id", "must not be empty");
+  }
+  if (std::strlen(sample.controller_id) > kMaxControllerIdLength) {
+    return Status::Invalid("/controller_id", "has more than " + std::to_string(kMaxControllerIdLength) + " characters");
+  }
+  DRC_RETURN_IF_ERROR(CheckBound(sample.x._length, drc_MAX_STATE_DIMENSION, "/x"));
   StateMeasurementValues values;
   values.controller_id = Copy(sample.controller_id);
   values.seq = sample.seq;
   values.x = Copy(sample.x);
-  if (values.controller_id.empty()) return Status::Invalid("/controller_id", "must not be empty");
   if (values.x.empty()) return Status::Invalid("/x", "must not be empty");
   DRC_RETURN_IF_ERROR(CheckFinite(values.x, "/x"));
   return values;
@@ -200,12 +231,20 @@ StatusOr<TightenRequestValues> EncodeTightenRequest(const TightenRequest& reques
   values.uncertainty_dimension = request.scenarios.empty() ? 0 : static_cast<std::uint32_t>(request.scenarios[0].size());
   values.scenarios = Flatten(request.scenarios);
   values.points = Flatten(request.points);
+  DRC_RETURN_IF_ERROR(CheckTightenBounds(values));
   values.method = request.method.name;
   values.epsilon = request.method.epsilon;
   values.kernel_bandwidth = request.method.bandwidth.value_or(0);
   values.grid_points_per_dim = static_cast<std::uint32_t>(request.method.grid.points_per_dim);
   values.grid_margin = request.method.grid.margin;
   return values;
+}
+
+Status CheckTightenBounds(const TightenRequestValues& request) {
+  DRC_RETURN_IF_ERROR(CheckBound(request.linear_a.size(), drc_MAX_LINEAR_COEFFICIENTS, "/linear_a"));
+  DRC_RETURN_IF_ERROR(CheckBound(request.linear_g.size(), drc_MAX_LINEAR_COEFFICIENTS, "/linear_g"));
+  DRC_RETURN_IF_ERROR(CheckBound(request.scenarios.size(), drc_MAX_SCENARIO_VALUES, "/scenarios"));
+  return CheckBound(request.points.size(), drc_MAX_POINT_VALUES, "/points");
 }
 
 TightenRequestValues CopyTightenRequest(const drc_TightenRequest& sample) {
@@ -231,6 +270,7 @@ TightenRequestValues CopyTightenRequest(const drc_TightenRequest& sample) {
 
 StatusOr<TightenRequest> DecodeTightenRequest(const TightenRequestValues& values) {
   if (values.client_id.empty()) return Status::Invalid("/client_id", "must not be empty");
+  DRC_RETURN_IF_ERROR(CheckTightenBounds(values));
   TightenRequest request;
   if (values.constraint_kind == "linear") {
     if (values.linear_a.size() != values.state_dimension) {

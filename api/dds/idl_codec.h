@@ -30,6 +30,10 @@ inline constexpr const char* kControlTopic = "drc_control";
 inline constexpr const char* kTightenRequestTopic = "drc_tighten_request";
 inline constexpr const char* kTightenReplyTopic = "drc_tighten_reply";
 
+/// The longest controller_id a measurement may carry (drcd's ids are far
+/// shorter): a longer one is answered invalid_argument and never stored.
+inline constexpr size_t kMaxControllerIdLength = 128;
+
 /// A StateMeasurement as values.
 struct StateMeasurementValues {
   std::string controller_id;
@@ -107,8 +111,14 @@ std::string WireStatusName(const Status& status, bool about_controller);
 
 // ---- measurements and control actions ---------------------------------------
 
+/// kInvalidArgument at "/controller_id" (over kMaxControllerIdLength) or
+/// "/x" (over drc_MAX_STATE_DIMENSION): what a plant checks before it
+/// publishes, since Cyclone refuses to write or deliver such a sample.
+Status CheckSequenceBounds(const StateMeasurementValues& measurement);
 /// Copies a received measurement; fails with kInvalidArgument at
-/// "/controller_id" (empty) or "/x/i" (not finite), "/x" (empty).
+/// "/controller_id" (empty or over kMaxControllerIdLength), "/x/i" (not
+/// finite) or "/x" (empty or over its bound), checking the sizes before
+/// copying anything.
 StatusOr<StateMeasurementValues> DecodeStateMeasurement(const drc_StateMeasurement& sample);
 /// The model request of a measurement.
 StepRequest ToStepRequest(const StateMeasurementValues& measurement);
@@ -123,13 +133,18 @@ ControlActionValues DecodeControlAction(const drc_ControlAction& sample);
 
 /// The IDL form of `request` under key (client_id, request_id). Only
 /// linear and expression constraints travel over DDS: svm and mlp fail with
-/// kInvalidArgument at "/constraint".
+/// kInvalidArgument at "/constraint"; sequences over their api/drc.idl
+/// bounds fail as CheckTightenBounds says.
 StatusOr<TightenRequestValues> EncodeTightenRequest(const TightenRequest& request, const std::string& client_id,
                                                     std::uint64_t request_id);
+/// kInvalidArgument at "/linear_a", "/linear_g", "/scenarios" or "/points"
+/// when that sequence is longer than its bound in api/drc.idl.
+Status CheckTightenBounds(const TightenRequestValues& request);
 /// Copies a received request.
 TightenRequestValues CopyTightenRequest(const drc_TightenRequest& sample);
 /// The model request; kInvalidArgument naming the IDL field when a length
-/// does not match the dimensions, a number is not finite or a kind is unknown.
+/// does not match the dimensions or exceeds its bound, a number is not
+/// finite or a kind is unknown.
 StatusOr<TightenRequest> DecodeTightenRequest(const TightenRequestValues& request);
 
 /// The reply to (client_id, request_id): the tightening, or the failure.

@@ -128,6 +128,41 @@ TEST(IdlCodecTest, StateMeasurementRoundTripsAndRejectsNonFinite) {
   EXPECT_EQ(DecodeStateMeasurement(measurement.View()).status().field(), "/controller_id");
 }
 
+TEST(IdlCodecTest, MeasurementsOverTheIdlBoundsAreRefusedNamingTheField) {
+  StateMeasurementValues measurement{"ctl", 1, Vector(drc_MAX_STATE_DIMENSION, 0.5)};
+  EXPECT_TRUE(CheckSequenceBounds(measurement).ok());
+  EXPECT_TRUE(DecodeStateMeasurement(measurement.View()).ok()) << "64 states are the model's limit, and allowed";
+  measurement.x.push_back(0.5);
+  EXPECT_EQ(CheckSequenceBounds(measurement).field(), "/x");
+  EXPECT_EQ(CheckSequenceBounds(measurement).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(DecodeStateMeasurement(measurement.View()).status().field(), "/x");
+  measurement = StateMeasurementValues{std::string(kMaxControllerIdLength, 'a'), 1, {1.0}};
+  EXPECT_TRUE(DecodeStateMeasurement(measurement.View()).ok());
+  measurement.controller_id.push_back('a');
+  EXPECT_EQ(CheckSequenceBounds(measurement).field(), "/controller_id");
+  EXPECT_EQ(DecodeStateMeasurement(measurement.View()).status().field(), "/controller_id");
+}
+
+TEST(IdlCodecTest, TighteningsOverTheIdlBoundsAreRefusedNamingTheField) {
+  TightenRequest request = LinearKernelRequest();
+  request.scenarios.assign(drc_MAX_SCENARIO_VALUES / 2, Vector{0.1, 0.2});
+  StatusOr<TightenRequestValues> at_bound = EncodeTightenRequest(request, "c", 1);
+  ASSERT_TRUE(at_bound.ok()) << at_bound.status().ToString();
+  EXPECT_TRUE(DecodeTightenRequest(*at_bound).ok());
+  request.scenarios.push_back({0.3, 0.4});
+  EXPECT_EQ(EncodeTightenRequest(request, "c", 1).status().field(), "/scenarios");
+  at_bound->scenarios.push_back(0.3);
+  at_bound->scenarios.push_back(0.4);
+  EXPECT_EQ(DecodeTightenRequest(*at_bound).status().field(), "/scenarios");
+
+  request = LinearKernelRequest();
+  request.points.assign(drc_MAX_POINT_VALUES / 2 + 1, Vector{1.0, 2.0});
+  EXPECT_EQ(EncodeTightenRequest(request, "c", 1).status().field(), "/points");
+  request = LinearKernelRequest();
+  request.constraint = LinearSpec{Vector(drc_MAX_LINEAR_COEFFICIENTS + 1, 1.0), {}, 1.0};
+  EXPECT_EQ(EncodeTightenRequest(request, "c", 1).status().field(), "/linear_a");
+}
+
 TEST(IdlCodecTest, ControlActionCarriesTheStepOrItsFailure) {
   StepResponse step;
   step.step = 3;

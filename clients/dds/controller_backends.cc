@@ -26,6 +26,15 @@ StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
       client_.Exchange(controller_id_, next_seq_++, api::Vector(x.data(), x.data() + x.size()), retry_after_, deadline_);
   if (!exchange.ok()) return exchange.status();
   const api::dds::ControlActionValues& action = exchange->action;
+  if (action.status == "stale") {
+    // Another participant's measurements of this controller won (or drcd
+    // remembers an earlier run of it). Jumping past its seq would let it
+    // steer this loop, so the loop stops and says what to do.
+    return Status(StatusCode::kAborted,
+                  "drcd answered stale to seq " + std::to_string(action.seq) + " of controller " + controller_id_ +
+                      ": " + action.error_message + ". Is another plant publishing for this controller?",
+                  action.error_field);
+  }
   if (action.u.empty()) {
     return Status(WireStatusCode(action.status), "drcd answered " + action.status + ": " + action.error_message,
                   action.error_field);
@@ -36,7 +45,11 @@ StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
 
 Status DdsController::Reset(const Eigen::VectorXd& initial_state) {
   const nlohmann::json body = {{"initial_state", std::vector<double>(initial_state.data(), initial_state.data() + initial_state.size())}};
-  return cli::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status();
+  DRC_RETURN_IF_ERROR(cli::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status());
+  // The reset cleared drcd's seq history of this controller: the next run
+  // counts from 1 again, as a restarted plant would.
+  next_seq_ = 1;
+  return Status();
 }
 
 StatusOr<std::unique_ptr<InProcessController>> InProcessController::Build(const api::ControllerCreateRequest& request) {

@@ -26,9 +26,13 @@ class DdsController final : public ControllerUnderTest {
         retry_after_(retry_after), deadline_(deadline) {}
 
   /// One DDS round trip; a ControlAction without u (unknown_controller,
-  /// invalid_argument, ...) fails with its status and message.
+  /// invalid_argument, ...) fails with its status and message. A "stale"
+  /// answer (another participant published a newer seq for the controller)
+  /// fails with kAborted, naming both seqs: the loop stops rather than let
+  /// someone else's measurements steer it.
   StatusOr<ControllerAnswer> Step(const Eigen::VectorXd& x) override;
-  /// POST /v1/controllers/{id}/reset.
+  /// POST /v1/controllers/{id}/reset; the next Step publishes seq 1 again
+  /// (the reset clears drcd's seq history of the controller).
   Status Reset(const Eigen::VectorXd& initial_state) override;
 
  private:

@@ -125,6 +125,7 @@ StatusOr<ControlExchange> DdsControlClient::Exchange(const std::string& controll
                                                      const api::Vector& x, std::chrono::milliseconds retry_after,
                                                      std::chrono::milliseconds deadline) {
   const api::dds::StateMeasurementValues measurement{controller_id, seq, x};
+  DRC_RETURN_IF_ERROR(api::dds::CheckSequenceBounds(measurement));
   const drc_StateMeasurement sample = measurement.View();
   const Clock::time_point start = Clock::now();
   ControlExchange exchange;

@@ -44,8 +44,10 @@ class DdsControlClient {
   /// ControlAction with that seq. If none comes within `retry_after` the
   /// same measurement is published again (drcd answers a repeated seq
   /// without solving twice), so a restarted drcd picks the loop up; after
-  /// `deadline` kDeadlineExceeded. A ControlAction with an error status is
-  /// an answer, not a failure: the caller reads action.status.
+  /// `deadline` kDeadlineExceeded. A ControlAction with an error status
+  /// (or "stale") is an answer, not a failure: the caller reads
+  /// action.status. kInvalidArgument at "/x" or "/controller_id" for a
+  /// measurement over api/drc.idl's bounds, which Cyclone would not send.
   StatusOr<ControlExchange> Exchange(const std::string& controller_id, std::uint64_t seq, const api::Vector& x,
                                      std::chrono::milliseconds retry_after, std::chrono::milliseconds deadline);
 

@@ -134,6 +134,7 @@ StatusOr<nlohmann::json> ControllerRegistry::Reset(const std::string& owner, con
                                                    std::chrono::steady_clock::time_point deadline) {
   StatusOr<nlohmann::json> reply = Advance("controller.reset", owner, id, request, deadline);
   if (!reply.ok()) return reply.status();
+  if (reset_observer_) reset_observer_(id);
   StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
   if (!state.ok()) return state.status();
   return View(reply->at("controller"), id, state->step, &state->nominal);

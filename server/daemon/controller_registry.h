@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -55,6 +56,11 @@ class ControllerRegistry {
   /// Controllers in the store.
   long long count() const { return count_.load(); }
 
+  /// `observer(id)` runs after every successful Reset of controller `id`
+  /// (the DDS endpoint forgets the controller's seq history). Set it before
+  /// requests are served; it must be thread-safe and must not throw.
+  void SetResetObserver(std::function<void(const std::string& id)> observer) { reset_observer_ = std::move(observer); }
+
  private:
   /// Runs `operation` on controller `id` of `owner` under its lock and
   /// stores the reply's state before returning the reply.
@@ -74,6 +80,7 @@ class ControllerRegistry {
   store::Store& store_;
   JobRunner& runner_;
   std::atomic<long long> count_{0};
+  std::function<void(const std::string& id)> reset_observer_;
   std::mutex locks_mutex_;
   std::map<std::string, std::weak_ptr<std::mutex>> locks_;
 };

@@ -137,6 +137,8 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
     if (!started.ok()) return fail("cannot start the DDS endpoint (--dds off to run without it)", started.status());
     dds = std::move(*started);
     dds_endpoint = dds.get();
+    // An HTTP reset restarts a controller: its plant may start its seq again.
+    controllers.SetResetObserver([endpoint = dds.get()](const std::string& id) { endpoint->ForgetSeqHistory(id); });
     if (!options.dds_config.empty()) {
       log("drcd: DDS with --dds-config: any participant of the domain may step any controller whose id it "
           "knows; govern the domain with DDS Security when it is not loopback");

@@ -1,5 +1,6 @@
 #include "server/dds/dds_adapter.h"
 
+#include <cstring>
 #include <exception>
 
 #include "api/dds/dds_entities.h"
@@ -145,29 +146,38 @@ void DdsAdapter::TakeMeasurements() {
       const auto& sample = *static_cast<const drc_StateMeasurement*>(samples[i]);
       StatusOr<api::dds::StateMeasurementValues> measurement = api::dds::DecodeStateMeasurement(sample);
       if (!measurement.ok()) {
+        Drop("invalid");
+        // An id longer than any drcd issues names no controller, and an
+        // answer would echo the sample's size back: not answered.
+        const size_t id_length =
+            sample.controller_id == nullptr ? 0 : strnlen(sample.controller_id, api::dds::kMaxControllerIdLength + 1);
+        if (id_length > api::dds::kMaxControllerIdLength) continue;
         const std::string id = sample.controller_id == nullptr ? "" : sample.controller_id;
         immediate.push_back(api::dds::EncodeControlAction(id, sample.seq, measurement.status()));
-        Drop("invalid");
         continue;
       }
-      api::dds::ControlActionValues repeat;
+      api::dds::ControlActionValues answer;
       Admission admission;
       {
         std::lock_guard<std::mutex> lock(mutex_);
         if (stopping_) continue;  // unanswered: the client republishes to the next drcd
-        admission = inbox_.Offer({std::move(*measurement), now}, &repeat);
+        admission = inbox_.Offer({std::move(*measurement), now}, &answer);
       }
       switch (admission) {
         case Admission::kQueued: break;
+        case Admission::kInFlight: break;  // the solve under way answers it
         case Admission::kReplaced: Drop("replaced"); break;
-        case Admission::kStale: Drop("stale"); break;
+        case Admission::kStale:
+          immediate.push_back(std::move(answer));
+          Drop("stale");
+          break;
         case Admission::kOverload:
           immediate.push_back(api::dds::EncodeControlAction(
               sample.controller_id, sample.seq,
               Status(StatusCode::kUnavailable, "drcd is solving for too many controllers at once; retry later")));
           Drop("overload");
           break;
-        case Admission::kRepeat: immediate.push_back(std::move(repeat)); break;
+        case Admission::kRepeat: immediate.push_back(std::move(answer)); break;
       }
     }
     dds_return_loan(state_reader_, samples, taken);
@@ -262,6 +272,11 @@ void DdsAdapter::Publish(api::dds::TightenReplyValues& reply, Clock::time_point 
       observer_.answered(api::dds::kTightenReplyTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
     }
   }
+}
+
+void DdsAdapter::ForgetSeqHistory(const std::string& controller_id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  inbox_.ForgetSeqHistory(controller_id);
 }
 
 void DdsAdapter::Drop(const std::string& reason) {

@@ -51,8 +51,9 @@ struct DdsObserver {
   std::function<void(const std::string& topic)> received;
   /// An answer to a sample of `topic` was published `seconds` after arrival.
   std::function<void(const std::string& topic, double seconds)> answered;
-  /// A sample was dropped unsolved, with why ("stale", "replaced",
-  /// "overload": answered unavailable, "invalid": answered invalid_argument).
+  /// A sample was dropped unsolved, with why ("stale": answered stale,
+  /// "replaced", "overload": answered unavailable, "invalid": answered
+  /// invalid_argument unless its controller_id is over the length limit).
   std::function<void(const std::string& reason)> dropped;
 };
 
@@ -83,6 +84,11 @@ class DdsAdapter {
 
   /// The endpoint's state for /readyz.
   DdsStatus Describe();
+
+  /// Forgets controller `controller_id`'s seq history
+  /// (MeasurementInbox::ForgetSeqHistory): called after an HTTP reset of
+  /// it, so that its plant may start again at any seq. Thread-safe; cheap.
+  void ForgetSeqHistory(const std::string& controller_id);
 
  private:
   DdsAdapter(const DdsAdapterOptions& options, DdsService& service, DdsObserver observer);

@@ -120,6 +120,7 @@ class DdsAdapterTest : public ::testing::Test {
     // 100..149; the shell tests use 60..99 and 150..229.
     options.domain_id = 100 + static_cast<std::uint32_t>(getpid() % 50);
     options.dispatchers = 2;
+    domain_ = options.domain_id;
     DdsObserver observer;
     observer.dropped = [this](const std::string& reason) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -142,6 +143,7 @@ class DdsAdapterTest : public ::testing::Test {
   }
 
   ScriptedService service_;
+  std::uint32_t domain_ = 0;
   std::unique_ptr<DdsAdapter> adapter_;
   std::unique_ptr<TestClient> client_;
   std::mutex mutex_;
@@ -178,7 +180,7 @@ TEST_F(DdsAdapterTest, UnknownControllerAndBadDataGetAnErrorStatusNotACrash) {
   EXPECT_EQ(Dropped("invalid"), 1);
 }
 
-TEST_F(DdsAdapterTest, TheSameSeqIsAnsweredAgainWithoutASolveAndAnOlderOneIsDropped) {
+TEST_F(DdsAdapterTest, TheSameSeqIsAnsweredAgainWithoutASolveAndAnOlderOneIsAnsweredStale) {
   client_->SendState({"ctl", 5, {4.0}});
   ASSERT_TRUE(client_->NextAction(5s).has_value());
   client_->SendState({"ctl", 5, {4.0}});
@@ -189,9 +191,69 @@ TEST_F(DdsAdapterTest, TheSameSeqIsAnsweredAgainWithoutASolveAndAnOlderOneIsDrop
   EXPECT_EQ(service_.steps.load(), 1);
 
   client_->SendState({"ctl", 3, {8.0}});
-  EXPECT_FALSE(client_->NextAction(300ms).has_value());
+  std::optional<api::dds::ControlActionValues> stale = client_->NextAction(5s);
+  ASSERT_TRUE(stale.has_value());
+  EXPECT_EQ(stale->seq, 3u);
+  EXPECT_EQ(stale->status, "stale");
+  EXPECT_TRUE(stale->u.empty());
+  EXPECT_EQ(stale->error_field, "/seq");
   EXPECT_EQ(Dropped("stale"), 1);
   EXPECT_EQ(service_.steps.load(), 1);
+}
+
+TEST_F(DdsAdapterTest, AHostileHighestSeqMakesThePlantStaleUntilAResetForgetsIt) {
+  const std::uint64_t highest = std::numeric_limits<std::uint64_t>::max();
+  client_->SendState({"ctl", highest, {2.0}});  // any participant of the domain
+  std::optional<api::dds::ControlActionValues> hostile = client_->NextAction(5s);
+  ASSERT_TRUE(hostile.has_value());
+  EXPECT_EQ(hostile->seq, highest);
+  EXPECT_EQ(hostile->status, "optimal");
+
+  client_->SendState({"ctl", 7, {4.0}});
+  std::optional<api::dds::ControlActionValues> stale = client_->NextAction(5s);
+  ASSERT_TRUE(stale.has_value());
+  EXPECT_EQ(stale->seq, 7u);
+  EXPECT_EQ(stale->status, "stale");
+  EXPECT_THAT(stale->error_message, ::testing::HasSubstr("18446744073709551615"));
+
+  adapter_->ForgetSeqHistory("ctl");  // what an HTTP reset of ctl does
+  client_->SendState({"ctl", 0, {4.0}});
+  std::optional<api::dds::ControlActionValues> answered = client_->NextAction(5s);
+  ASSERT_TRUE(answered.has_value());
+  EXPECT_EQ(answered->seq, 0u);
+  EXPECT_EQ(answered->status, "optimal");
+  EXPECT_THAT(answered->u, ::testing::ElementsAre(-2.0));
+  EXPECT_EQ(service_.steps.load(), 2) << "the hostile seq and the plant's seq 0";
+}
+
+TEST_F(DdsAdapterTest, AnIdOverTheLengthLimitIsNotAnsweredNorStored) {
+  client_->SendState({std::string(api::dds::kMaxControllerIdLength + 1, 'c'), 1, {1.0}});
+  client_->SendState({"ctl", 1, {6.0}});
+  std::optional<api::dds::ControlActionValues> action = client_->NextAction(5s);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->controller_id, "ctl") << "the long id got no answer";
+  EXPECT_THAT(action->u, ::testing::ElementsAre(-3.0));
+  EXPECT_EQ(Dropped("invalid"), 1);
+  EXPECT_EQ(service_.steps.load(), 1);
+}
+
+TEST_F(DdsAdapterTest, AnXOverTheIdlBoundCannotBeWritten) {
+  // In one process Cyclone delivers without deserializing, so the bound is
+  // seen at the writer (tests/drcd_dds_test.sh sends one from a peer whose
+  // IDL has no bound).
+  const api::dds::StateMeasurementValues oversized{"ctl", 1, api::Vector(drc_MAX_STATE_DIMENSION + 1, 1.0)};
+  const drc_StateMeasurement sample = oversized.View();
+  dds_entity_t participant = dds_create_participant(domain_, nullptr, nullptr);
+  ASSERT_GT(participant, 0);
+  dds_qos_t* qos = api::dds::CreateControlQos();
+  StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant, qos);
+  ASSERT_TRUE(topics.ok());
+  const dds_entity_t writer = dds_create_writer(participant, topics->state, qos, nullptr);
+  dds_delete_qos(qos);
+  ASSERT_GT(writer, 0);
+  EXPECT_LT(dds_write(writer, &sample), 0);
+  EXPECT_EQ(dds_delete(participant), DDS_RETCODE_OK);
+  EXPECT_EQ(service_.steps.load(), 0);
 }
 
 TEST_F(DdsAdapterTest, ATighteningIsAnsweredAndABadOneNamesItsField) {

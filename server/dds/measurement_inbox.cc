@@ -1,8 +1,26 @@
 #include "server/dds/measurement_inbox.h"
 
 namespace drc::server_dds {
+namespace {
 
-Admission MeasurementInbox::Offer(PendingMeasurement pending, api::dds::ControlActionValues* repeat) {
+// The answer to a measurement that `newer_seq` (`which`) has overtaken.
+api::dds::ControlActionValues StaleAnswer(const api::dds::StateMeasurementValues& measurement,
+                                          std::uint64_t newer_seq, const char* which) {
+  api::dds::ControlActionValues answer;
+  answer.controller_id = measurement.controller_id;
+  answer.seq = measurement.seq;
+  answer.status = "stale";
+  answer.error_field = "/seq";
+  answer.error_message = "seq " + std::to_string(measurement.seq) + " is older than seq " +
+                         std::to_string(newer_seq) + ", " + which +
+                         " for this controller: not solved. Publish a newer seq, or reset the controller over "
+                         "HTTP (POST /v1/controllers/{id}/reset), which clears its seq history";
+  return answer;
+}
+
+}  // namespace
+
+Admission MeasurementInbox::Offer(PendingMeasurement pending, api::dds::ControlActionValues* answer) {
   const std::string id = pending.measurement.controller_id;
   auto found = slots_.find(id);
   if (found == slots_.end()) {
@@ -14,17 +32,36 @@ Admission MeasurementInbox::Offer(PendingMeasurement pending, api::dds::ControlA
   const std::uint64_t seq = pending.measurement.seq;
   if (slot.last_answer) {
     if (seq == slot.last_answer->seq) {
-      *repeat = *slot.last_answer;
+      *answer = *slot.last_answer;
       return Admission::kRepeat;
     }
-    if (seq < slot.last_answer->seq) return Admission::kStale;
+    if (seq < slot.last_answer->seq) {
+      *answer = StaleAnswer(pending.measurement, slot.last_answer->seq, "answered already");
+      return Admission::kStale;
+    }
+  }
+  if (slot.busy && !slot.running_predates_reset) {
+    if (seq == slot.running_seq) return Admission::kInFlight;
+    if (seq < slot.running_seq) {
+      *answer = StaleAnswer(pending.measurement, slot.running_seq, "being solved");
+      return Admission::kStale;
+    }
   }
   if (slot.waiting) {
-    if (seq <= slot.waiting->measurement.seq) return Admission::kStale;
+    if (!slot.waiting_predates_reset) {
+      const std::uint64_t waiting_seq = slot.waiting->measurement.seq;
+      if (seq == waiting_seq) return Admission::kInFlight;
+      if (seq < waiting_seq) {
+        *answer = StaleAnswer(pending.measurement, waiting_seq, "waiting to be solved");
+        return Admission::kStale;
+      }
+    }
     slot.waiting = std::move(pending);
+    slot.waiting_predates_reset = false;
     return Admission::kReplaced;
   }
   slot.waiting = std::move(pending);
+  slot.waiting_predates_reset = false;
   ++waiting_;
   arrival_order_.push_back(id);
   return Admission::kQueued;
@@ -43,7 +80,10 @@ std::optional<PendingMeasurement> MeasurementInbox::TakeNext() {
     }
     PendingMeasurement taken = std::move(*slot->second.waiting);
     slot->second.waiting.reset();
+    slot->second.waiting_predates_reset = false;
     slot->second.busy = true;
+    slot->second.running_seq = taken.measurement.seq;
+    slot->second.running_predates_reset = false;
     --waiting_;
     arrival_order_.erase(it);
     return taken;
@@ -62,13 +102,21 @@ void MeasurementInbox::Finish(const api::dds::ControlActionValues& answer, Remem
     slots_.erase(found);
     return;
   }
-  if (remember == Remember::kNothing) return;
+  const bool predates_reset = slot.running_predates_reset;
+  slot.running_predates_reset = false;
+  if (remember == Remember::kNothing || predates_reset) return;
+  // A measurement waiting now was admitted with a seq above this one
+  // (Offer compares with the running seq), so none becomes stale here.
   slot.last_answer = answer;
-  // A waiting measurement that is not newer than the answer is stale now.
-  if (slot.waiting && slot.waiting->measurement.seq <= answer.seq) {
-    slot.waiting.reset();
-    --waiting_;
-  }
+}
+
+void MeasurementInbox::ForgetSeqHistory(const std::string& controller_id) {
+  auto found = slots_.find(controller_id);
+  if (found == slots_.end()) return;
+  ControllerSlot& slot = found->second;
+  slot.last_answer.reset();
+  slot.running_predates_reset = slot.busy;
+  slot.waiting_predates_reset = slot.waiting.has_value();
 }
 
 bool MeasurementInbox::EvictIdle() {

@@ -1,5 +1,8 @@
 #include "server/dds/measurement_inbox.h"
 
+#include <limits>
+
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 namespace drc::server_dds {
@@ -110,6 +113,84 @@ TEST(MeasurementInboxTest, ATemporaryFailureIsNotTheAnswerToItsSeq) {
   // The republished seq 3 is solved again, not answered with the failure.
   EXPECT_EQ(inbox.Offer(Measurement("a", 3), &repeat), Admission::kQueued);
   ASSERT_TRUE(inbox.TakeNext().has_value());
+}
+
+TEST(MeasurementInboxTest, AStaleMeasurementGetsAStaleAnswerNamingTheNewerSeq) {
+  MeasurementInbox inbox;
+  api::dds::ControlActionValues answer;
+  // A hostile participant's seq 2^64-1 is answered...
+  const std::uint64_t highest = std::numeric_limits<std::uint64_t>::max();
+  ASSERT_EQ(inbox.Offer(Measurement("a", highest), &answer), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());
+  inbox.Finish(Answer("a", highest, 1.0), Remember::kAnswer);
+  // ...and the plant's next one is told so, not dropped in silence.
+  answer = {};
+  EXPECT_EQ(inbox.Offer(Measurement("a", 12), &answer), Admission::kStale);
+  EXPECT_EQ(answer.controller_id, "a");
+  EXPECT_EQ(answer.seq, 12u);
+  EXPECT_EQ(answer.status, "stale");
+  EXPECT_TRUE(answer.u.empty());
+  EXPECT_EQ(answer.error_field, "/seq");
+  EXPECT_THAT(answer.error_message, ::testing::HasSubstr("older than seq 18446744073709551615"));
+  EXPECT_FALSE(inbox.TakeNext().has_value()) << "a stale measurement is not solved";
+}
+
+TEST(MeasurementInboxTest, OlderThanTheRunningOrWaitingSeqIsStaleAndTheSameSeqIsInFlight) {
+  MeasurementInbox inbox;
+  api::dds::ControlActionValues answer;
+  ASSERT_EQ(inbox.Offer(Measurement("a", 10), &answer), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());  // 10 runs
+  EXPECT_EQ(inbox.Offer(Measurement("a", 10), &answer), Admission::kInFlight);
+  EXPECT_EQ(inbox.Offer(Measurement("a", 9), &answer), Admission::kStale);
+  EXPECT_THAT(answer.error_message, ::testing::HasSubstr("older than seq 10, being solved"));
+  ASSERT_EQ(inbox.Offer(Measurement("a", 20), &answer), Admission::kQueued);
+  EXPECT_EQ(inbox.Offer(Measurement("a", 20), &answer), Admission::kInFlight);
+  EXPECT_EQ(inbox.Offer(Measurement("a", 15), &answer), Admission::kStale);
+  EXPECT_THAT(answer.error_message, ::testing::HasSubstr("older than seq 20, waiting"));
+  EXPECT_EQ(inbox.waiting(), 1u);
+  inbox.Finish(Answer("a", 10, 0.5), Remember::kAnswer);
+  std::optional<PendingMeasurement> next = inbox.TakeNext();
+  ASSERT_TRUE(next.has_value());
+  EXPECT_EQ(next->measurement.seq, 20u);
+}
+
+TEST(MeasurementInboxTest, AResetClearsTheSeqHistoryAndAPlantMayStartAtZero) {
+  MeasurementInbox inbox;
+  api::dds::ControlActionValues answer;
+  const std::uint64_t highest = std::numeric_limits<std::uint64_t>::max();
+  ASSERT_EQ(inbox.Offer(Measurement("a", highest), &answer), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());
+  inbox.Finish(Answer("a", highest, 1.0), Remember::kAnswer);
+  ASSERT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kStale);
+  inbox.ForgetSeqHistory("a");
+  inbox.ForgetSeqHistory("never-seen");  // nothing to forget
+  ASSERT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kQueued);
+  std::optional<PendingMeasurement> taken = inbox.TakeNext();
+  ASSERT_TRUE(taken.has_value());
+  EXPECT_EQ(taken->measurement.seq, 0u);
+  inbox.Finish(Answer("a", 0, 2.0), Remember::kAnswer);
+  EXPECT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kRepeat);
+  EXPECT_EQ(answer.u, std::vector<double>{2.0});
+  EXPECT_EQ(inbox.Offer(Measurement("a", 1), &answer), Admission::kQueued);
+}
+
+TEST(MeasurementInboxTest, AResetDuringASolveForgetsThatSolveAndFreesTheWaitingOrder) {
+  MeasurementInbox inbox;
+  api::dds::ControlActionValues answer;
+  ASSERT_EQ(inbox.Offer(Measurement("a", 500), &answer), Admission::kQueued);
+  ASSERT_TRUE(inbox.TakeNext().has_value());  // 500 runs
+  ASSERT_EQ(inbox.Offer(Measurement("a", 900), &answer), Admission::kQueued);  // 900 waits
+  inbox.ForgetSeqHistory("a");
+  // Neither the running 500 nor the waiting 900 orders the plant's seq 0.
+  EXPECT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kReplaced);
+  inbox.Finish(Answer("a", 500, 1.0), Remember::kAnswer);  // the pre-reset solve ends
+  std::optional<PendingMeasurement> next = inbox.TakeNext();
+  ASSERT_TRUE(next.has_value());
+  EXPECT_EQ(next->measurement.seq, 0u);
+  inbox.Finish(Answer("a", 0, 3.0), Remember::kAnswer);
+  // 500 was not remembered as the answer of this controller: seq 1 follows 0.
+  EXPECT_EQ(inbox.Offer(Measurement("a", 1), &answer), Admission::kQueued);
+  EXPECT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kRepeat);
 }
 
 }  // namespace
