@@ -45,3 +45,10 @@ set_tests_properties(drcd_dds PROPERTIES TIMEOUT 600)
 add_test(NAME readme_curl
          COMMAND ${PROJECT_SOURCE_DIR}/tests/readme_curl_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(readme_curl PROPERTIES TIMEOUT 600)
+
+# A DDS peer whose StateMeasurement has SPEC section 4's unbounded x, for
+# drcd_dds's oversized samples (it links no drc library: same type names).
+idlc_generate(TARGET drc_spec_state_idl FILES dds/spec_state_measurement.idl)
+add_executable(unbounded_state_publisher dds/unbounded_state_publisher.cc)
+target_link_libraries(unbounded_state_publisher PRIVATE drc_spec_state_idl CycloneDDS::ddsc)
+target_include_directories(unbounded_state_publisher PRIVATE ${CMAKE_CURRENT_BINARY_DIR})

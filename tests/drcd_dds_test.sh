@@ -6,6 +6,12 @@
 #  - a tightening over DDS equals the same over HTTP (kernel and linear);
 #  - bad data over DDS gets an error status naming the field;
 #  - an unknown controller gets status unknown_controller;
+#  - a hostile seq 2^64-1 makes the plant's next measurement stale (drc-dds
+#    says so and stops), and after an HTTP reset the plant at seq 0 is
+#    answered again;
+#  - an x of 10^6 numbers (over api/drc.idl's bound) and one of 4*10^6
+#    (over the 8 MiB sample limit) from a peer without the bounds neither
+#    grow drcd nor stop it answering the plant;
 #  - drcd restarted (SIGTERM, then started again) while a client runs: the
 #    client republishes, resumes, and its loop still equals the in-process one;
 #  - drcd killed with -9 under a running client: the client still finishes.
@@ -37,9 +43,17 @@ for field in satisfaction mean_cost failed_steps inputs; do
 done
 echo "closed loop over DDS = in process: satisfaction $(jq .satisfaction "$work/dds.json"), round trip p50 $(jq .round_trip_ms.p50 "$work/dds.json") ms"
 request GET /metrics; expect_code 200 metrics
-grep -q 'drcd_dds_messages_received_total{topic="drc_state"} 40' <<<"$body" ||
-  fail "metrics: $(grep dds <<<"$body")"
-grep -q 'drcd_dds_answer_duration_seconds_count{topic="drc_control"} 40' <<<"$body" || fail "no DDS latencies"
+# 40 measurements, and as many again as the plant republished (an answer
+# slower than --retry-ms on a loaded machine): each repeat is received and
+# may be answered again.
+metric() { awk -v name="$1" '$1 == name {print $2}' <<<"$body"; }
+received=$(metric 'drcd_dds_messages_received_total{topic="drc_state"}')
+answered=$(metric 'drcd_dds_answer_duration_seconds_count{topic="drc_control"}')
+if [ "$(jq .republished "$work/dds.json")" = 0 ]; then
+  [ "$received" = 40 ] && [ "$answered" = 40 ] || fail "metrics: received $received, answered $answered, not 40"
+else
+  [ "${received:-0}" -ge 40 ] && [ "${answered:-0}" -ge 40 ] || fail "metrics: received $received, answered $answered"
+fi
 
 # 2. A tightening over DDS equals the same over HTTP.
 for example in tighten-kernel tighten-linear; do
@@ -71,7 +85,46 @@ fi
 grep -q "unknown_controller" "$work/unknown.err" || fail "unknown controller: $(cat "$work/unknown.err")"
 kill -0 "$drcd_pid" || fail "drcd died"
 
-# 5. drcd restarted while the client runs (40 steps; restart after step 10).
+# 5. A hostile participant publishes seq 2^64-1 for the plant's controller.
+request POST /v1/controllers "$controller"; expect_code 201 "create a controller"
+id=$(jq -r .id <<<"$body")
+one=(--controller "$controller" --controller-id "$id" --steps 1 --server "http://127.0.0.1:$port")
+dds plant "${one[@]}" --first-seq 18446744073709551615 > /dev/null 2>"$work/hostile.err" ||
+  fail "the hostile seq was not answered: $(cat "$work/hostile.err")"
+if dds plant "${one[@]}" --first-seq 5 > /dev/null 2>"$work/stale.err"; then
+  fail "a measurement older than an answered one was solved"
+fi
+grep -q "drcd answered stale to seq 5 of controller $id: seq 5 is older than seq 18446744073709551615" "$work/stale.err" ||
+  fail "the plant was not told stale: $(cat "$work/stale.err")"
+request GET /metrics; expect_code 200 metrics
+grep -q 'drcd_dds_dropped_total{reason="stale"} 1' <<<"$body" || fail "stale not counted: $(grep dropped <<<"$body")"
+jq '{initial_state}' "$controller" > "$work/reset.json"
+request POST "/v1/controllers/$id/reset" "$work/reset.json"; expect_code 200 "reset"
+dds plant "${one[@]}" --first-seq 0 > "$work/after-reset.json" 2>"$work/after-reset.err" ||
+  fail "after an HTTP reset the plant at seq 0 was not answered: $(cat "$work/after-reset.err")"
+[ "$(jq .steps "$work/after-reset.json")" = 1 ] || fail "after reset: $(cat "$work/after-reset.json")"
+echo "hostile seq 2^64-1: the plant was answered stale, and at seq 0 again after an HTTP reset"
+
+# 6. Oversized x from a peer whose IDL has no bounds (SPEC section 4's):
+# dropped by Cyclone before drcd holds it, and drcd keeps answering.
+loopback='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+rss_kb() { awk '/^VmRSS/ {print $2}' "/proc/$drcd_pid/status"; }
+rss_before=$(rss_kb)
+for count in 1000000 4000000; do
+  CYCLONEDDS_URI=$loopback timeout 120 "$build/tests/unbounded_state_publisher" "$domain" "$id" 100 "$count" ||
+    fail "the peer could not publish x of $count numbers"
+done
+# The plant's seq 1 after its seq 0: had drcd taken the oversized seq 100,
+# seq 1 would be stale now.
+dds plant "${one[@]}" --first-seq 1 > /dev/null 2>"$work/after-oversized.err" ||
+  fail "drcd stopped answering after oversized samples: $(cat "$work/after-oversized.err")"
+rss_after=$(rss_kb)
+kill -0 "$drcd_pid" || fail "drcd died"
+[ $((rss_after - rss_before)) -lt 20000 ] ||
+  fail "drcd grew by $((rss_after - rss_before)) kB on two oversized samples"
+echo "oversized x (10^6 and 4*10^6 numbers): dropped, drcd $rss_before -> $rss_after kB, still answering"
+
+# 7. drcd restarted while the client runs (40 steps; restart after step 10).
 long=(--controller "$controller" --steps 40 --runs 1 --lambda 0.1 --seed 9)
 # start_long_client NAME: the 40-step client in the background, output in
 # $work/NAME.json and .err; returns once it has done 10 steps (client_pid).
@@ -97,7 +150,7 @@ wait "$client_pid" || fail "client did not resume: $(tail -c 300 "$work/restart.
 [ "$(jq .republished "$work/restart.json")" -ge 1 ] || fail "the client never had to republish"
 echo "restart: resumed after $(jq .republished "$work/restart.json") republished measurement(s), round trip max $(jq .round_trip_ms.max "$work/restart.json") ms"
 
-# 6. drcd killed with -9 under a running client, then started again: the
+# 8. drcd killed with -9 under a running client, then started again: the
 # client still finishes its loop. (A measurement solved and stored but not
 # yet answered when drcd died is solved again after the restart: over a
 # crash DDS steps are at least once, so the inputs are not compared here.)

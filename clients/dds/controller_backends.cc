@@ -47,8 +47,8 @@ Status DdsController::Reset(const Eigen::VectorXd& initial_state) {
   const nlohmann::json body = {{"initial_state", std::vector<double>(initial_state.data(), initial_state.data() + initial_state.size())}};
   DRC_RETURN_IF_ERROR(cli::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status());
   // The reset cleared drcd's seq history of this controller: the next run
-  // counts from 1 again, as a restarted plant would.
-  next_seq_ = 1;
+  // counts from the start again, as a restarted plant would.
+  next_seq_ = first_seq_;
   return Status();
 }
 

@@ -20,10 +20,11 @@ namespace drc::dds_client {
 /// outlive it.
 class DdsController final : public ControllerUnderTest {
  public:
+  /// Each run's measurements carry seq `first_seq`, `first_seq` + 1, ...
   DdsController(DdsControlClient& client, std::string controller_id, std::string server_url,
-                std::chrono::milliseconds retry_after, std::chrono::milliseconds deadline)
+                std::chrono::milliseconds retry_after, std::chrono::milliseconds deadline, std::uint64_t first_seq = 1)
       : client_(client), controller_id_(std::move(controller_id)), server_url_(std::move(server_url)),
-        retry_after_(retry_after), deadline_(deadline) {}
+        retry_after_(retry_after), deadline_(deadline), first_seq_(first_seq), next_seq_(first_seq) {}
 
   /// One DDS round trip; a ControlAction without u (unknown_controller,
   /// invalid_argument, ...) fails with its status and message. A "stale"
@@ -31,8 +32,8 @@ class DdsController final : public ControllerUnderTest {
   /// fails with kAborted, naming both seqs: the loop stops rather than let
   /// someone else's measurements steer it.
   StatusOr<ControllerAnswer> Step(const Eigen::VectorXd& x) override;
-  /// POST /v1/controllers/{id}/reset; the next Step publishes seq 1 again
-  /// (the reset clears drcd's seq history of the controller).
+  /// POST /v1/controllers/{id}/reset; the next Step publishes `first_seq`
+  /// again (the reset clears drcd's seq history of the controller).
   Status Reset(const Eigen::VectorXd& initial_state) override;
 
  private:
@@ -41,7 +42,8 @@ class DdsController final : public ControllerUnderTest {
   std::string server_url_;
   std::chrono::milliseconds retry_after_;
   std::chrono::milliseconds deadline_;
-  std::uint64_t next_seq_ = 1;
+  std::uint64_t first_seq_;
+  std::uint64_t next_seq_;
 };
 
 /// The controller of `request` built and stepped in this process.

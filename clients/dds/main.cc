@@ -5,7 +5,8 @@
 //
 //   drc-dds plant --controller FILE --server http://127.0.0.1:8080 [--steps 30] [--runs 1]
 //                 [--lambda 0.1] [--seed 1] [--domain 0] [--dds-config XML|file://PATH]
-//                 [--deadline-ms 10000] [--retry-ms 500] [--controller-id ID] [--in-process]
+//                 [--deadline-ms 10000] [--retry-ms 500] [--controller-id ID] [--first-seq 1]
+//                 [--in-process]
 //   drc-dds tighten FILE [--domain 0] [--dds-config ..] [--deadline-ms 10000]
 //
 // `plant` creates the controller of FILE (the body of POST /v1/controllers)
@@ -14,10 +15,15 @@
 // law with --seed, and prints satisfaction, cost and the round-trip
 // latency percentiles as JSON. --in-process runs the same loop against the
 // same controller built in this process: the DDS and in-process answers
-// must agree exactly. `tighten` sends FILE (a POST /v1/tighten body) as a
-// TightenRequest and prints the reply as JSON.
+// must agree exactly. Each run's measurements carry seq --first-seq, +1,
+// ...; an answer "stale" (another participant published a newer seq for
+// the controller, or drcd remembers an earlier run: an HTTP reset clears
+// that) stops the loop with exit code 1 and both seqs on stderr. `tighten`
+// sends FILE (a POST /v1/tighten body) as a TightenRequest and prints the
+// reply as JSON.
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -86,6 +92,19 @@ StatusOr<double> Number(const Arguments& arguments, const std::string& name, dou
   return value;
 }
 
+// A seq is a 64-bit counter: a double would round the largest ones.
+StatusOr<std::uint64_t> Seq(const Arguments& arguments, const std::string& name, std::uint64_t fallback) {
+  const std::string text = Option(arguments, name, "");
+  if (text.empty()) return fallback;
+  if (text.find_first_not_of("0123456789") != std::string::npos || text.size() > 20) {
+    return Status::Invalid(name, name + " must be an integer from 0 to 18446744073709551615, got '" + text + "'");
+  }
+  errno = 0;
+  const unsigned long long value = std::strtoull(text.c_str(), nullptr, 10);
+  if (errno == ERANGE) return Status::Invalid(name, name + " is above 18446744073709551615");
+  return static_cast<std::uint64_t>(value);
+}
+
 // The DDS settings shared by both commands; a republish every 0 ms would
 // flood the domain.
 Status CheckRanges(double domain, double deadline_ms, double retry_ms) {
@@ -148,6 +167,8 @@ int RunPlant(const Arguments& arguments) {
   }
   if (Status ranges = CheckRanges(*domain, *deadline_ms, *retry_ms); !ranges.ok()) return Fail(ranges);
   if (*steps < 1 || *runs < 1 || *seed < 0) return Fail(Status::Invalid("--steps", "--steps and --runs must be at least 1, --seed not negative"));
+  StatusOr<std::uint64_t> first_seq = Seq(arguments, "--first-seq", 1);
+  if (!first_seq.ok()) return Fail(first_seq.status());
   api::ExperimentCreateRequest experiment;
   experiment.controller = request->controller;
   experiment.plant.mismatch_lambda = *lambda;
@@ -184,7 +205,7 @@ int RunPlant(const Arguments& arguments) {
   if (!client.ok()) return Fail(client.status());
   if (Status found = (*client)->WaitForServer(std::chrono::seconds(30)); !found.ok()) return Fail(found);
   dds_client::DdsController remote(**client, id, server, std::chrono::milliseconds(static_cast<long long>(*retry_ms)),
-                                   std::chrono::milliseconds(static_cast<long long>(*deadline_ms)));
+                                   std::chrono::milliseconds(static_cast<long long>(*deadline_ms)), *first_seq);
   StatusOr<dds_client::PlantLoopReport> report =
       dds_client::RunPlantLoop(*plant, remote, [](int run, int step) {
         std::cerr << "\rdrc-dds: run " << run + 1 << " step " << step + 1 << std::flush;
