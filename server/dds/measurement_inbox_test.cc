@@ -22,6 +22,18 @@ api::dds::ControlActionValues Answer(const std::string& id, std::uint64_t seq, d
   return answer;
 }
 
+// Controller `id`'s measurement `seq` offered, taken and answered.
+void Solve(MeasurementInbox& inbox, const std::string& id, std::uint64_t seq, double u) {
+  api::dds::ControlActionValues unused;
+  ASSERT_EQ(inbox.Offer(Measurement(id, seq), &unused), Admission::kQueued);
+  std::optional<PendingMeasurement> taken = inbox.TakeNext();
+  ASSERT_TRUE(taken.has_value());
+  ASSERT_EQ(taken->measurement.seq, seq);
+  inbox.Finish(Answer(id, seq, u), Remember::kAnswer);
+}
+
+constexpr std::uint64_t kHighestSeq = std::numeric_limits<std::uint64_t>::max();
+
 TEST(MeasurementInboxTest, OneControllerIsSolvedOneAtATimeInSeqOrder) {
   MeasurementInbox inbox;
   api::dds::ControlActionValues repeat;
@@ -118,13 +130,8 @@ TEST(MeasurementInboxTest, ATemporaryFailureIsNotTheAnswerToItsSeq) {
 TEST(MeasurementInboxTest, AStaleMeasurementGetsAStaleAnswerNamingTheNewerSeq) {
   MeasurementInbox inbox;
   api::dds::ControlActionValues answer;
-  // A hostile participant's seq 2^64-1 is answered...
-  const std::uint64_t highest = std::numeric_limits<std::uint64_t>::max();
-  ASSERT_EQ(inbox.Offer(Measurement("a", highest), &answer), Admission::kQueued);
-  ASSERT_TRUE(inbox.TakeNext().has_value());
-  inbox.Finish(Answer("a", highest, 1.0), Remember::kAnswer);
+  Solve(inbox, "a", kHighestSeq, 1.0);  // a hostile participant's seq 2^64-1 is answered...
   // ...and the plant's next one is told so, not dropped in silence.
-  answer = {};
   EXPECT_EQ(inbox.Offer(Measurement("a", 12), &answer), Admission::kStale);
   EXPECT_EQ(answer.controller_id, "a");
   EXPECT_EQ(answer.seq, 12u);
@@ -157,18 +164,11 @@ TEST(MeasurementInboxTest, OlderThanTheRunningOrWaitingSeqIsStaleAndTheSameSeqIs
 TEST(MeasurementInboxTest, AResetClearsTheSeqHistoryAndAPlantMayStartAtZero) {
   MeasurementInbox inbox;
   api::dds::ControlActionValues answer;
-  const std::uint64_t highest = std::numeric_limits<std::uint64_t>::max();
-  ASSERT_EQ(inbox.Offer(Measurement("a", highest), &answer), Admission::kQueued);
-  ASSERT_TRUE(inbox.TakeNext().has_value());
-  inbox.Finish(Answer("a", highest, 1.0), Remember::kAnswer);
+  Solve(inbox, "a", kHighestSeq, 1.0);
   ASSERT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kStale);
   inbox.ForgetSeqHistory("a");
   inbox.ForgetSeqHistory("never-seen");  // nothing to forget
-  ASSERT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kQueued);
-  std::optional<PendingMeasurement> taken = inbox.TakeNext();
-  ASSERT_TRUE(taken.has_value());
-  EXPECT_EQ(taken->measurement.seq, 0u);
-  inbox.Finish(Answer("a", 0, 2.0), Remember::kAnswer);
+  Solve(inbox, "a", 0, 2.0);
   EXPECT_EQ(inbox.Offer(Measurement("a", 0), &answer), Admission::kRepeat);
   EXPECT_EQ(answer.u, std::vector<double>{2.0});
   EXPECT_EQ(inbox.Offer(Measurement("a", 1), &answer), Admission::kQueued);
