@@ -47,7 +47,7 @@ StatusOr<dds_entity_t> CreateConfiguredParticipant(std::uint32_t domain_id, cons
   if (created < 0) return DdsError("dds_create_domain " + std::to_string(domain_id), created);
   const dds_entity_t participant = dds_create_participant(domain_id, nullptr, nullptr);
   if (participant < 0) {
-    dds_delete(created);
+    (void)dds_delete(created);  // the participant's failure is the one reported
     return DdsError("dds_create_participant", participant);
   }
   *domain = created;

@@ -1,5 +1,6 @@
 #include "clients/dds/dds_control_client.h"
 
+#include <iostream>
 #include <optional>
 
 #include "api/dds/dds_entities.h"
@@ -47,7 +48,7 @@ StatusOr<Answer> AwaitAnswer(dds_entity_t waitset, dds_entity_t reader, Publish 
       for (int i = 0; i < taken && !answer; ++i) {
         if (infos[i].valid_data) answer = decode_if_answer(samples[i]);
       }
-      dds_return_loan(reader, samples, taken);
+      if (const dds_return_t rc = dds_return_loan(reader, samples, taken); rc < 0) return DdsError("dds_return_loan", rc);
       if (answer) return std::move(*answer);
     }
   }
@@ -99,9 +100,10 @@ Status DdsControlClient::CreateEntities(std::uint32_t domain_id, const std::stri
 }
 
 DdsControlClient::~DdsControlClient() {
-  // Deleting the participant deletes its readers, writers and waitsets.
-  if (participant_ > 0) dds_delete(participant_);
-  if (domain_ > 0) dds_delete(domain_);
+  // Deleting the participant deletes its readers, writers and waitsets; a
+  // destructor has nothing left to do about a failure.
+  if (participant_ > 0) (void)dds_delete(participant_);
+  if (domain_ > 0) (void)dds_delete(domain_);
 }
 
 Status DdsControlClient::WaitForServer(std::chrono::milliseconds timeout) {
@@ -162,8 +164,11 @@ StatusOr<api::dds::TightenReplyValues> DdsControlClient::Tighten(const api::Tigh
       },
       retry_after, deadline, &attempts);
   // The request is answered: unregister its instance so that neither side
-  // keeps it.
-  dds_unregister_instance(tighten_writer_, &sample);
+  // keeps it. A failure is reported only when there is no reply to return.
+  const dds_return_t unregistered = dds_unregister_instance(tighten_writer_, &sample);
+  if (unregistered < 0 && reply.ok()) {
+    std::cerr << "drc-dds: dds_unregister_instance: " << dds_strretcode(unregistered) << "\n";
+  }
   return reply;
 }
 

@@ -63,8 +63,9 @@ StatusOr<std::unique_ptr<DdsAdapter>> DdsAdapter::Start(const DdsAdapterOptions&
   std::unique_ptr<DdsAdapter> adapter(new DdsAdapter(options, service, std::move(observer)));
   if (Status created = adapter->CreateEntities(); !created.ok()) {
     adapter->stopped_ = true;
-    if (adapter->participant_ > 0) dds_delete(adapter->participant_);
-    if (adapter->domain_ > 0) dds_delete(adapter->domain_);
+    // Best effort: the creation's own failure is the one reported.
+    if (adapter->participant_ > 0) (void)dds_delete(adapter->participant_);
+    if (adapter->domain_ > 0) (void)dds_delete(adapter->domain_);
     return created;
   }
   adapter->receiver_ = std::thread([raw = adapter.get()] { raw->ReceiveLoop(); });
@@ -124,9 +125,14 @@ void DdsAdapter::ReceiveLoop() {
       receiving_ = false;
       return;
     }
+    // stopped_ as well: Stop still ends this loop (within the 1 s wait) if
+    // setting the guard condition failed.
     bool stop = false;
-    dds_read_guardcondition(stop_condition_, &stop);
-    if (stop) break;
+    if (dds_read_guardcondition(stop_condition_, &stop) < 0) {
+      receiving_ = false;
+      return;
+    }
+    if (stop || stopped_) break;
     TakeMeasurements();
     TakeTightenRequests();
   }
@@ -137,6 +143,7 @@ void DdsAdapter::TakeMeasurements() {
   dds_sample_info_t infos[kTakeBatch];
   for (;;) {
     const dds_return_t taken = dds_take(state_reader_, samples, infos, kTakeBatch, kTakeBatch);
+    if (taken < 0) receiving_ = false;  // /readyz reports the participant down
     if (taken <= 0) return;
     const Clock::time_point now = Clock::now();
     std::vector<api::dds::ControlActionValues> immediate;
@@ -180,7 +187,7 @@ void DdsAdapter::TakeMeasurements() {
         case Admission::kRepeat: immediate.push_back(std::move(answer)); break;
       }
     }
-    dds_return_loan(state_reader_, samples, taken);
+    if (dds_return_loan(state_reader_, samples, taken) < 0) receiving_ = false;
     work_ready_.notify_all();
     for (const api::dds::ControlActionValues& action : immediate) Publish(action, now);
   }
@@ -191,6 +198,7 @@ void DdsAdapter::TakeTightenRequests() {
   dds_sample_info_t infos[kTakeBatch];
   for (;;) {
     const dds_return_t taken = dds_take(tighten_reader_, samples, infos, kTakeBatch, kTakeBatch);
+    if (taken < 0) receiving_ = false;
     if (taken <= 0) return;
     const Clock::time_point now = Clock::now();
     std::vector<api::dds::TightenReplyValues> immediate;
@@ -209,7 +217,7 @@ void DdsAdapter::TakeTightenRequests() {
       }
       tightenings_.push_back({std::move(request), now});
     }
-    dds_return_loan(tighten_reader_, samples, taken);
+    if (dds_return_loan(tighten_reader_, samples, taken) < 0) receiving_ = false;
     work_ready_.notify_all();
     for (api::dds::TightenReplyValues& reply : immediate) Publish(reply, now);
   }
@@ -257,20 +265,27 @@ void DdsAdapter::DispatchLoop() {
 // and dds_write is thread-safe: publications need no lock of ours.
 void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::time_point received_at) {
   const drc_ControlAction sample = action.View();
-  if (dds_write(control_writer_, &sample) >= 0 && observer_.answered) {
+  if (dds_write(control_writer_, &sample) < 0) {
+    Drop("unpublished");
+    return;
+  }
+  if (observer_.answered) {
     observer_.answered(api::dds::kControlTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
   }
 }
 
 void DdsAdapter::Publish(api::dds::TightenReplyValues& reply, Clock::time_point received_at) {
   const drc_TightenReply sample = reply.View();
-  if (dds_write(tighten_writer_, &sample) >= 0) {
-    // Each request is its own instance: unregister it, or the writer would
-    // keep every reply's instance for ever.
-    dds_unregister_instance(tighten_writer_, &sample);
-    if (observer_.answered) {
-      observer_.answered(api::dds::kTightenReplyTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
-    }
+  if (dds_write(tighten_writer_, &sample) < 0) {
+    Drop("unpublished");
+    return;
+  }
+  // Each request is its own instance: unregister it, or the writer would
+  // keep every reply's instance for ever (a failure here would leak them:
+  // /readyz reports it).
+  if (dds_unregister_instance(tighten_writer_, &sample) < 0) receiving_ = false;
+  if (observer_.answered) {
+    observer_.answered(api::dds::kTightenReplyTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
   }
 }
 
@@ -285,7 +300,8 @@ void DdsAdapter::Drop(const std::string& reason) {
 
 void DdsAdapter::Stop() {
   if (stopped_.exchange(true)) return;
-  dds_set_guardcondition(stop_condition_, true);
+  // On failure the receive thread still sees stopped_ within its 1 s wait.
+  (void)dds_set_guardcondition(stop_condition_, true);
   if (receiver_.joinable()) receiver_.join();
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -294,8 +310,9 @@ void DdsAdapter::Stop() {
   work_ready_.notify_all();
   for (std::thread& dispatcher : dispatchers_) dispatcher.join();
   std::lock_guard<std::mutex> lock(entities_mutex_);
-  dds_delete(participant_);
-  dds_delete(domain_);
+  // At shutdown nothing is left to do about a failed deletion.
+  (void)dds_delete(participant_);
+  (void)dds_delete(domain_);
   deleted_ = true;
 }
 

@@ -53,7 +53,8 @@ struct DdsObserver {
   std::function<void(const std::string& topic, double seconds)> answered;
   /// A sample was dropped unsolved, with why ("stale": answered stale,
   /// "replaced", "overload": answered unavailable, "invalid": answered
-  /// invalid_argument unless its controller_id is over the length limit).
+  /// invalid_argument unless its controller_id is over the length limit),
+  /// or its answer could not be written ("unpublished": dds_write failed).
   std::function<void(const std::string& reason)> dropped;
 };
 
@@ -120,7 +121,7 @@ class DdsAdapter {
   dds_entity_t stop_condition_ = 0;
   std::mutex entities_mutex_;  ///< Describe against Stop's deletion
   bool deleted_ = false;        ///< guarded by entities_mutex_
-  std::atomic<bool> receiving_{true};  ///< false once the receive thread failed
+  std::atomic<bool> receiving_{true};  ///< false once a Cyclone call of the endpoint failed
 
   std::mutex mutex_;
   std::condition_variable work_ready_;
