@@ -59,6 +59,7 @@ class TestClient {
  public:
   explicit TestClient(std::uint32_t domain) {
     participant_ = dds_create_participant(domain, nullptr, nullptr);
+    EXPECT_GT(participant_, 0) << dds_strretcode(participant_);
     dds_qos_t* qos = api::dds::CreateControlQos();
     StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
     EXPECT_TRUE(topics.ok());
@@ -66,14 +67,17 @@ class TestClient {
     control_reader_ = dds_create_reader(participant_, topics->control, qos, nullptr);
     tighten_writer_ = dds_create_writer(participant_, topics->tighten_request, qos, nullptr);
     reply_reader_ = dds_create_reader(participant_, topics->tighten_reply, qos, nullptr);
+    for (dds_entity_t entity : {state_writer_, control_reader_, tighten_writer_, reply_reader_}) {
+      EXPECT_GT(entity, 0) << dds_strretcode(entity);
+    }
     dds_delete_qos(qos);
   }
-  ~TestClient() { dds_delete(participant_); }
+  ~TestClient() { EXPECT_EQ(dds_delete(participant_), DDS_RETCODE_OK); }
 
   bool Matched() {
     dds_publication_matched_status_t state{}, tighten{};
-    dds_get_publication_matched_status(state_writer_, &state);
-    dds_get_publication_matched_status(tighten_writer_, &tighten);
+    EXPECT_EQ(dds_get_publication_matched_status(state_writer_, &state), DDS_RETCODE_OK);
+    EXPECT_EQ(dds_get_publication_matched_status(tighten_writer_, &tighten), DDS_RETCODE_OK);
     return state.current_count > 0 && tighten.current_count > 0;
   }
   void SendState(const api::dds::StateMeasurementValues& measurement) {
@@ -98,10 +102,12 @@ class TestClient {
     while (std::chrono::steady_clock::now() < until) {
       void* samples[1] = {nullptr};
       dds_sample_info_t info;
-      if (dds_take(reader, samples, &info, 1, 1) > 0) {
+      const dds_return_t taken = dds_take(reader, samples, &info, 1, 1);
+      EXPECT_GE(taken, 0) << dds_strretcode(taken);
+      if (taken > 0) {
         std::optional<Values> values;
         if (info.valid_data) values = decode(*static_cast<const Sample*>(samples[0]));
-        dds_return_loan(reader, samples, 1);
+        EXPECT_EQ(dds_return_loan(reader, samples, 1), DDS_RETCODE_OK);
         if (values) return values;
         continue;
       }
