@@ -35,7 +35,9 @@ set_tests_properties(drcd_robustness PROPERTIES TIMEOUT 600)
 
 # The DDS endpoint: drcd and the drc-dds plant client as two processes on
 # loopback; closed loop over DDS = in process, tightening over DDS = HTTP,
-# bad data, an unknown controller, drcd restarted under a running client.
+# bad data, an unknown controller, a hostile seq 2^64-1 then an HTTP reset,
+# oversized x from a peer without the IDL bounds, drcd restarted under a
+# running client.
 add_test(NAME drcd_dds
          COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_dds_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(drcd_dds PROPERTIES TIMEOUT 600)
