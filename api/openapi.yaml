@@ -2320,6 +2320,9 @@ components:
             - urn:drc:problem:method-not-allowed
             - urn:drc:problem:payload-too-large
             - urn:drc:problem:unsupported-media-type
+            - urn:drc:problem:malformed-request
+            - urn:drc:problem:uri-too-long
+            - urn:drc:problem:header-fields-too-large
             - urn:drc:problem:invalid-argument
             - urn:drc:problem:resource-limit
             - urn:drc:problem:overloaded

@@ -58,6 +58,10 @@ std::string NewRequestId() {
   return id;
 }
 
+bool IsOperationalPath(std::string_view path) {
+  return path == "/healthz" || path == "/readyz" || path == "/metrics";
+}
+
 bool IsJsonContentType(std::string_view content_type) {
   std::string_view media_type = TrimSpaces(content_type.substr(0, content_type.find(';')));
   return media_type.size() == kJsonContentType.size() &&
@@ -135,6 +139,12 @@ HttpApplication::Outcome HttpApplication::Dispatch(HttpRequest& request,
     return outcome;
   }
   RouteMatch match = router_.Match(request.method, request.path);
+  // TRACE would echo the request (credentials included) and CONNECT would
+  // make drcd a tunnel: neither is served on any path, whatever routes say.
+  if (request.method == "TRACE" || request.method == "CONNECT") {
+    outcome.response = MethodNotAllowedProblem(request.method, match.allowed_methods);
+    return outcome;
+  }
   if (match.route == nullptr) {
     if (match.allowed_methods.empty()) {
       constexpr size_t kMaxEchoedPath = 200;

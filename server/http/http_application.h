@@ -155,6 +155,11 @@ std::optional<std::string> SaneRequestId(std::string_view candidate);
 /// A fresh random request id ("r-" + 16 hex digits).
 std::string NewRequestId();
 
+/// True for the paths of the operational routes HttpApplication registers
+/// itself (/healthz, /readyz, /metrics): cheap, without auth, and answered
+/// by the transport even to a client over its connection limit.
+bool IsOperationalPath(std::string_view path);
+
 /// True when a Content-Type value denotes application/json (parameters such
 /// as charset are allowed; the comparison ignores case).
 bool IsJsonContentType(std::string_view content_type);

@@ -246,6 +246,30 @@ TEST_F(HttpApplicationTest, UnknownRouteGets404AndOtherMethodGets405) {
   EXPECT_EQ(ProblemBody(handler_not_found)["detail"], "no thing missing");
 }
 
+TEST_F(HttpApplicationTest, TraceAndConnectAre405OnEveryPath) {
+  for (const char* method : {"TRACE", "CONNECT"}) {
+    HttpResponse known = application_.Handle(Request(method, "/v1/things/a"));
+    EXPECT_EQ(known.status, 405) << method;
+    EXPECT_EQ(ProblemBody(known)["type"], "urn:drc:problem:method-not-allowed");
+    EXPECT_EQ(Header(known, "Allow"), "DELETE, GET");
+    // An unknown path allows no method (RFC 9110: an empty Allow).
+    HttpResponse unknown = application_.Handle(Request(method, "example.org:443"));
+    EXPECT_EQ(unknown.status, 405) << method;
+    EXPECT_EQ(Header(unknown, "Allow"), "");
+  }
+  // Other unknown methods keep the router's answers.
+  EXPECT_EQ(application_.Handle(Request("BREW", "/v1/things/a")).status, 405);
+  EXPECT_EQ(application_.Handle(Request("BREW", "/v2/nothing")).status, 404);
+}
+
+TEST(HttpApplicationOperationalPathTest, OnlyTheThreeOperationalRoutes) {
+  EXPECT_TRUE(IsOperationalPath("/healthz"));
+  EXPECT_TRUE(IsOperationalPath("/readyz"));
+  EXPECT_TRUE(IsOperationalPath("/metrics"));
+  EXPECT_FALSE(IsOperationalPath("/healthz/"));
+  EXPECT_FALSE(IsOperationalPath("/v1/openapi.yaml"));
+}
+
 TEST_F(HttpApplicationTest, ThrowingHandlerGets500WithoutLeakingTheMessage) {
   HttpResponse response = application_.Handle(Request("DELETE", "/v1/things/a"));
   EXPECT_EQ(response.status, 500);

@@ -1,12 +1,17 @@
 #include "server/http/http_server.h"
 
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include <cctype>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <exception>
 #include <utility>
 
+#include "server/http/growing_thread_pool.h"
+#include "server/http/guarded_server.h"
 #include "server/http/problem.h"
 
 namespace drc::http {
@@ -39,6 +44,26 @@ void WriteResponse(const HttpResponse& in, httplib::Response& out) {
   }
 }
 
+// httplib's TaskQueue interface over the GrowingThreadPool.
+class GrowingTaskQueue final : public httplib::TaskQueue {
+ public:
+  explicit GrowingTaskQueue(GrowingThreadPoolOptions options) : pool_(options) {}
+  void enqueue(std::function<void()> task) override { pool_.Submit(std::move(task)); }
+  void shutdown() override { pool_.Shutdown(); }
+
+ private:
+  GrowingThreadPool pool_;
+};
+
+// httplib's default options add SO_REUSEPORT, with which a second process
+// binds the same port and the kernel splits the connections between the
+// two. SO_REUSEADDR alone still allows a restart while old connections are
+// in TIME_WAIT, but no second listener.
+void ExclusiveListenSocketOptions(socket_t sock) {
+  int yes = 1;
+  setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+}
+
 size_t DeclaredContentLength(const httplib::Request& request) {
   std::string text = request.get_header_value("Content-Length");
   size_t length = 0;
@@ -58,9 +83,25 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
   if (server_) return Status(StatusCode::kAborted, "the HTTP server is already started");
   DRC_RETURN_IF_ERROR(CheckListenAddressAllowed(host, application_.authenticator().have_tokens()));
 
-  auto server = std::make_unique<httplib::Server>();
-  const size_t threads = options_.threads == 0 ? 1 : options_.threads;
-  server->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  GuardedServerOptions guard;
+  guard.head_limits.max_body_bytes = application_.options().max_body_bytes;
+  guard.connection_limits = {options_.max_connections, options_.max_connections_per_client,
+                             options_.max_over_limit_connections};
+  guard.head_timeout = options_.head_timeout;
+  guard.over_limit_head_timeout = options_.over_limit_head_timeout;
+  guard.body_timeout = options_.body_timeout;
+  guard.read_timeout = options_.read_timeout;
+  guard.write_timeout = options_.write_timeout;
+  guard.keep_alive_timeout = options_.keep_alive_timeout;
+  guard.keep_alive_max_count = options_.keep_alive_max_count;
+  auto server = std::make_unique<GuardedServer>(application_, guard);
+  // One thread per connection the limiter lets in at once, plus a few for
+  // the connections it closes at once (each takes microseconds).
+  GrowingThreadPoolOptions pool;
+  pool.resident_threads = options_.threads == 0 ? 1 : options_.threads;
+  pool.max_threads = options_.max_connections + options_.max_over_limit_connections + 8;
+  server->new_task_queue = [pool] { return new GrowingTaskQueue(pool); };
+  server->set_socket_options(ExclusiveListenSocketOptions);
   server->set_tcp_nodelay(true);
   server->set_read_timeout(options_.read_timeout);
   server->set_write_timeout(options_.write_timeout);
@@ -96,6 +137,8 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
         return true;
       });
       if (!complete) {
+        // The rest of the body is unread: it must not be parsed as a request.
+        GuardedServer::CloseConnectionAfterResponse();
         // httplib sets 413 itself when the declared Content-Length is over
         // its payload limit (it then discards the body without buffering).
         HttpResponse problem;
@@ -129,8 +172,8 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
 
   // Called for every response with status >= 400. Ours already carry a
   // problem body and pass through; an empty body means httplib itself
-  // refused the request (413 oversized Content-Length, 400 unparsable
-  // framing, ...) and gets the matching problem.
+  // refused the request (GuardedServer refuses most such heads first) and
+  // gets the matching problem.
   server->set_error_handler(httplib::Server::HandlerWithResponse(
       [&application, max_body_bytes](const httplib::Request& request, httplib::Response& response) {
     if (!response.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
@@ -139,10 +182,16 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
       problem = PayloadTooLargeProblem(DeclaredContentLength(request), max_body_bytes);
     } else if (response.status >= 500) {
       problem = InternalProblem("the HTTP layer failed to process the request");
-    } else if (response.status == 400) {
-      problem = MalformedJsonProblem("the HTTP request could not be read");
+    } else if (response.status == 414) {
+      problem = MakeProblemResponse({ProblemType::kUriTooLong, "the request target is too long", {}, {}});
+    } else if (response.status == 431) {
+      problem = MakeProblemResponse({ProblemType::kHeaderFieldsTooLarge, "the request head is too large", {}, {}});
     } else {
-      return httplib::Server::HandlerResponse::Unhandled;
+      // 400 unparsable framing, and any other refusal of httplib's (whose
+      // status stays as it is).
+      const int status = response.status;
+      problem = MakeProblemResponse({ProblemType::kMalformedRequest, "the HTTP request could not be read", {}, {}});
+      problem.status = status;
     }
     WriteResponse(application.Reject(ToHttpRequestHead(request), std::move(problem)), response);
     return httplib::Server::HandlerResponse::Handled;
@@ -154,18 +203,31 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
       });
 
   int bound_port = -1;
+  errno = 0;
   if (port == 0) {
     bound_port = server->bind_to_any_port(host);
   } else if (server->bind_to_port(host, port)) {
     bound_port = port;
   }
   if (bound_port <= 0) {
+    // httplib closes the socket after the failed bind(2); close(2) keeps
+    // errno on success, so it still tells why.
+    const int bind_error = errno;
+    const std::string address = host + ":" + std::to_string(port);
+    if (bind_error == EADDRINUSE) {
+      return Status(StatusCode::kUnavailable,
+                    "cannot listen on " + address + ": the address is in use (another process listens on it)");
+    }
     return Status(StatusCode::kUnavailable,
-                  "cannot listen on " + host + ":" + std::to_string(port) +
-                      " (address in use or not local?)");
+                  "cannot listen on " + address + " (" +
+                      (bind_error == 0 ? std::string("not a local address?") : std::strerror(bind_error)) + ")");
   }
-  // bind_to_* already called listen(2): connections queue in the backlog
-  // from here on, before the thread below starts accepting.
+  // bind_to_* already called listen(2) with a backlog of 5: connections
+  // queue from here on, before the thread below starts accepting. A second
+  // listen(2) raises the backlog.
+  if (!server->SetListenBacklog(options_.listen_backlog)) {
+    return Status(StatusCode::kUnavailable, "cannot set the listen backlog: " + std::string(std::strerror(errno)));
+  }
   server_ = std::move(server);
   port_ = bound_port;
   listener_ = std::thread([raw = server_.get()] { raw->listen_after_bind(); });

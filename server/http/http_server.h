@@ -1,8 +1,9 @@
 #pragma once
 
 // The cpp-httplib 0.11 binding of HttpApplication. httplib.h is included
-// only by http_server.cc: it is a large header and defines macros and names
-// (e.g. `_res`) that clash with Eigen when both reach one translation unit.
+// only by the transport's .cc files (and guarded_server.h, which only they
+// include): it is a large header and defines macros and names (e.g. `_res`)
+// that clash with Eigen when both reach one translation unit.
 
 #include <chrono>
 #include <cstddef>
@@ -14,20 +15,34 @@
 #include "server/http/http_application.h"
 #include "solvers/common/status.h"
 
-namespace httplib {
-class Server;
-}  // namespace httplib
-
 namespace drc::http {
+
+class GuardedServer;
 
 /// Transport settings of an HttpServer.
 struct HttpServerOptions {
-  /// Connection-handling threads (httplib's ThreadPool). HTTP threads never
-  /// solve, they wait for the worker pool, so a few more than the two
-  /// solver workers keep health checks answering while solves queue up.
+  /// Connection threads kept while idle. More are started on demand (one
+  /// per open connection, up to the connection limits), so a connection
+  /// never waits behind a slow one; the extra ones end when idle.
   size_t threads = 8;
-  /// Limit on reading one request (header or body chunk), so a slow or
-  /// silent client cannot hold a thread forever.
+  /// Connections served at once in total (--max-connections).
+  size_t max_connections = 256;
+  /// Connections served at once from one client IP address
+  /// (--max-connections-per-client).
+  size_t max_connections_per_client = 32;
+  /// Connections over a limit read at once for their one request (only
+  /// /healthz, /readyz and /metrics are answered, others get 503); more are
+  /// closed after a 503 without reading.
+  size_t max_over_limit_connections = 64;
+  /// Pending connections the kernel queues before accept (listen(2)).
+  int listen_backlog = 1024;
+  /// Reading one request head in total (a slow client is disconnected).
+  std::chrono::milliseconds head_timeout{10000};
+  /// The same for a connection over its limit.
+  std::chrono::milliseconds over_limit_head_timeout{1000};
+  /// Reading one request body in total.
+  std::chrono::milliseconds body_timeout{60000};
+  /// One wait for body bytes.
   std::chrono::seconds read_timeout{10};
   /// Limit on writing one response.
   std::chrono::seconds write_timeout{10};
@@ -39,11 +54,13 @@ struct HttpServerOptions {
 
 /// Serves an HttpApplication over HTTP/1.1 with cpp-httplib: every request
 /// is one call into HttpApplication::Handle. TCP_NODELAY is on (without it
-/// small responses stall ~40-90 ms on delayed ACKs). Bodies over the
-/// application's max_body_bytes get the contract's 413 problem: httplib
-/// 0.11 compares Content-Length with its payload limit before reading the
-/// body, then discards (without buffering) the body and sets status 413,
-/// which the error handler turns into the problem+json.
+/// small responses stall ~40-90 ms on delayed ACKs). Each connection first
+/// passes GuardedServer (guarded_server.h): connection limits, a total
+/// deadline on the request head, refusal of request-smuggling shapes, and a
+/// declared Content-Length over the application's max_body_bytes answered
+/// 413 at once; a chunked body is cut off at the limit while streaming. The
+/// port is bound without SO_REUSEPORT, so a port another process listens
+/// on is refused instead of shared.
 ///
 /// Thread-safety: Start and Stop are for one controlling thread; Handle
 /// runs on httplib's threads.
@@ -60,8 +77,8 @@ class HttpServer {
   /// Binds `host:port` (port 0: an ephemeral port) and serves on a
   /// background thread. Returns the bound port. Fails with kInvalidArgument
   /// when CheckListenAddressAllowed refuses the host (no tokens and not
-  /// loopback), kUnavailable when binding fails (address in use, bad host),
-  /// kAborted when already started.
+  /// loopback), kUnavailable when binding fails (address in use, also by
+  /// another process; bad host), kAborted when already started.
   StatusOr<int> Start(const std::string& host, int port);
 
   /// Stops accepting, lets in-flight requests finish, closes keep-alive
@@ -74,7 +91,7 @@ class HttpServer {
  private:
   HttpApplication& application_;
   HttpServerOptions options_;
-  std::unique_ptr<httplib::Server> server_;
+  std::unique_ptr<GuardedServer> server_;
   std::thread listener_;
   std::mutex lifecycle_mutex_;
   int port_ = 0;

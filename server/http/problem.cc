@@ -26,6 +26,12 @@ ProblemKind KindOf(ProblemType type) {
       return {"urn:drc:problem:payload-too-large", "Payload too large", 413};
     case ProblemType::kUnsupportedMediaType:
       return {"urn:drc:problem:unsupported-media-type", "Unsupported media type", 415};
+    case ProblemType::kMalformedRequest:
+      return {"urn:drc:problem:malformed-request", "Malformed request", 400};
+    case ProblemType::kUriTooLong:
+      return {"urn:drc:problem:uri-too-long", "URI too long", 414};
+    case ProblemType::kHeaderFieldsTooLarge:
+      return {"urn:drc:problem:header-fields-too-large", "Request header fields too large", 431};
     case ProblemType::kInvalidArgument:
       return {"urn:drc:problem:invalid-argument", "Invalid request", 422};
     case ProblemType::kResourceLimit:

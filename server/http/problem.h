@@ -50,6 +50,9 @@ enum class ProblemType {
   kMethodNotAllowed,      ///< 405: known path, other method (with Allow).
   kPayloadTooLarge,       ///< 413: body over the size limit.
   kUnsupportedMediaType,  ///< 415: body not sent as application/json.
+  kMalformedRequest,      ///< 400: HTTP framing refused (e.g. two Content-Length).
+  kUriTooLong,            ///< 414: request line over the transport's limit.
+  kHeaderFieldsTooLarge,  ///< 431: a header line or the whole head over its limit.
   kInvalidArgument,       ///< 422: valid JSON, invalid content.
   kResourceLimit,         ///< 422: a size limit of the request's content.
   kOverloaded,            ///< 503: queue full or shutting down (Retry-After).

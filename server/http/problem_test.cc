@@ -23,7 +23,9 @@ const std::set<std::string> kContractTypes = {
     "urn:drc:problem:payload-too-large",  "urn:drc:problem:unsupported-media-type",
     "urn:drc:problem:invalid-argument",   "urn:drc:problem:resource-limit",
     "urn:drc:problem:overloaded",         "urn:drc:problem:deadline-exceeded",
-    "urn:drc:problem:unavailable",        "urn:drc:problem:internal"};
+    "urn:drc:problem:unavailable",        "urn:drc:problem:internal",
+    "urn:drc:problem:malformed-request",  "urn:drc:problem:uri-too-long",
+    "urn:drc:problem:header-fields-too-large"};
 
 // Checks `response` by hand against the Problem schema and returns its body.
 json CheckProblemSchema(const HttpResponse& response) {
@@ -65,7 +67,9 @@ TEST(ProblemTest, EveryTypeHasContractUrnTitleAndStatus) {
       {ProblemType::kPayloadTooLarge, 413},      {ProblemType::kUnsupportedMediaType, 415},
       {ProblemType::kInvalidArgument, 422},      {ProblemType::kResourceLimit, 422},
       {ProblemType::kOverloaded, 503},           {ProblemType::kDeadlineExceeded, 504},
-      {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500}};
+      {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500},
+      {ProblemType::kMalformedRequest, 400},     {ProblemType::kUriTooLong, 414},
+      {ProblemType::kHeaderFieldsTooLarge, 431}};
   std::set<std::string> seen;
   for (const auto& [type, status] : kinds) {
     EXPECT_EQ(ProblemHttpStatus(type), status);
