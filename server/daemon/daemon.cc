@@ -148,9 +148,11 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
 
   http::HttpServerOptions server_options;
   server_options.threads = static_cast<size_t>(options.http_threads);
+  server_options.max_connections = static_cast<size_t>(options.max_connections);
+  server_options.max_connections_per_client = static_cast<size_t>(options.max_connections_per_client);
   http::HttpServer server(application, server_options);
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
-  if (!port.ok()) return fail("cannot listen on " + options.listen_host, port.status());
+  if (!port.ok()) return fail("cannot serve HTTP", port.status());
   log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
       ", data dir " + options.data_dir + ", " + std::to_string(options.workers) + " workers");
 

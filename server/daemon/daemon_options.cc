@@ -75,6 +75,10 @@ const std::vector<Setting>& Settings() {
                      [](long long v, DaemonOptions* o) { o->shutdown_grace = std::chrono::milliseconds(v); }),
       IntegerSetting("--http-threads", "DRCD_HTTP_THREADS", 1, 256,
                      [](long long v, DaemonOptions* o) { o->http_threads = int(v); }),
+      IntegerSetting("--max-connections", "DRCD_MAX_CONNECTIONS", 1, 65536,
+                     [](long long v, DaemonOptions* o) { o->max_connections = int(v); }),
+      IntegerSetting("--max-connections-per-client", "DRCD_MAX_CONNECTIONS_PER_CLIENT", 1, 65536,
+                     [](long long v, DaemonOptions* o) { o->max_connections_per_client = int(v); }),
       {"--dds", "DRCD_DDS",
        [](const std::string& text, DaemonOptions* options) -> std::string {
          if (text != "on" && text != "off") return "must be on or off, got '" + text + "'";
@@ -170,6 +174,7 @@ StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& argum
 std::string DaemonUsage() {
   return "usage: drcd [--listen HOST:PORT] [--data-dir DIR] [--workers 1|2] [--queue N] [--tokens FILE]\n"
          "            [--deadline-ms MS] [--max-body-bytes B] [--shutdown-grace-ms MS] [--http-threads N]\n"
+         "            [--max-connections N] [--max-connections-per-client N]\n"
          "            [--dds on|off] [--dds-domain N] [--dds-config XML|file://PATH] [--version] [--help]\n"
          "  --listen HOST:PORT      DRCD_LISTEN            default 127.0.0.1:8080 (port 0: any free port)\n"
          "  --data-dir DIR          DRCD_DATA_DIR          default ./drcd-data (SQLite store, WAL)\n"
@@ -181,6 +186,9 @@ std::string DaemonUsage() {
          "  --max-body-bytes B      DRCD_MAX_BODY_BYTES    default 8388608; larger bodies get 413\n"
          "  --shutdown-grace-ms MS  DRCD_SHUTDOWN_GRACE_MS default 10000: SIGTERM waits this long for work\n"
          "  --http-threads N        DRCD_HTTP_THREADS      default 8 (they never solve)\n"
+         "  --max-connections N     DRCD_MAX_CONNECTIONS   default 256 HTTP connections at once\n"
+         "  --max-connections-per-client N  DRCD_MAX_CONNECTIONS_PER_CLIENT  default 32 per client\n"
+         "                                                 address; beyond: 503 (health and metrics answer)\n"
          "  --dds on|off            DRCD_DDS               default on: drc_state/drc_control and the\n"
          "                                                 tightening topics (api/drc.idl)\n"
          "  --dds-domain N          DRCD_DDS_DOMAIN        default 0 (0..230)\n"

@@ -31,6 +31,11 @@ struct DaemonOptions {
   /// running work before cancelling it.
   std::chrono::milliseconds shutdown_grace{10000};
   int http_threads = 8;                   ///< --http-threads, DRCD_HTTP_THREADS
+  /// --max-connections, DRCD_MAX_CONNECTIONS: HTTP connections served at once.
+  int max_connections = 256;
+  /// --max-connections-per-client, DRCD_MAX_CONNECTIONS_PER_CLIENT: the same
+  /// per client IP address; over it only /healthz, /readyz, /metrics answer.
+  int max_connections_per_client = 32;
   bool dds_enabled = true;                ///< --dds on|off, DRCD_DDS: the DDS endpoint
   int dds_domain = 0;                     ///< --dds-domain, DRCD_DDS_DOMAIN: 0..230
   /// --dds-config, DRCD_DDS_CONFIG: Cyclone XML or file:// URIs; empty pins

@@ -31,7 +31,7 @@ ConnectionLimiter::Ticket ConnectionLimiter::Admit(const std::string& client_add
     ++over_limit_;
     return Ticket(this, client_address, ConnectionLane::kOverLimit);
   }
-  return Ticket(this, client_address, ConnectionLane::kClosedAtOnce);
+  return Ticket(this, client_address, ConnectionLane::kFlood);
 }
 
 void ConnectionLimiter::Release(const std::string& client_address, ConnectionLane lane) {

@@ -21,7 +21,7 @@ struct ConnectionLimits {
   size_t max_connections_per_client = 32;
   /// Connections over a limit that are still read for one request at a
   /// time (to answer /healthz, /readyz, /metrics, or 503 otherwise); past
-  /// this many they are closed without reading.
+  /// this many, only a head that is there at once is answered.
   size_t max_over_limit_connections = 64;
 };
 
@@ -29,7 +29,7 @@ struct ConnectionLimits {
 enum class ConnectionLane {
   kServed,        ///< Within the limits: served in full (keep-alive).
   kOverLimit,     ///< One request, answered only if operational, then closed.
-  kClosedAtOnce,  ///< Closed after a 503, without reading.
+  kFlood,  ///< As kOverLimit, but only a head there at once is read.
 };
 
 /// Thread-safe counters of open connections.
@@ -66,7 +66,7 @@ class ConnectionLimiter {
   /// port; "" when unknown, which is then one client). kServed while both
   /// the client's and the total count are under their limits, else
   /// kOverLimit while fewer than max_over_limit_connections are, else
-  /// kClosedAtOnce.
+  /// kFlood.
   Ticket Admit(const std::string& client_address);
 
   /// Connections currently counted in the kServed lane.

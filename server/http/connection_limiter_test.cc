@@ -24,7 +24,7 @@ TEST(ConnectionLimiterTest, PerClientAndTotalLimitsThenTheOverLimitLane) {
   EXPECT_EQ(limiter.over_limit_connections(), 1u);
   // The total is reached and the over-limit lane is full.
   tickets.push_back(limiter.Admit("10.0.0.3"));
-  EXPECT_EQ(tickets[4].lane(), ConnectionLane::kClosedAtOnce);
+  EXPECT_EQ(tickets[4].lane(), ConnectionLane::kFlood);
   EXPECT_EQ(tickets[4].client_address(), "10.0.0.3");
 }
 
@@ -36,7 +36,7 @@ TEST(ConnectionLimiterTest, TicketsGiveTheirCountBack) {
     EXPECT_EQ(limiter.served_connections(), 1u);
     ConnectionLimiter::Ticket over = limiter.Admit("a");
     EXPECT_EQ(over.lane(), ConnectionLane::kOverLimit);
-    EXPECT_EQ(limiter.Admit("a").lane(), ConnectionLane::kClosedAtOnce);  // released at once
+    EXPECT_EQ(limiter.Admit("a").lane(), ConnectionLane::kFlood);  // released at once
   }
   EXPECT_EQ(limiter.served_connections(), 0u);
   EXPECT_EQ(limiter.over_limit_connections(), 0u);

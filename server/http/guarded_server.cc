@@ -213,18 +213,19 @@ void GuardedServer::CloseConnectionAfterResponse() { close_after_response = true
 
 bool GuardedServer::process_and_close_socket(socket_t sock) {
   bool answered_by_guard = false;
+  bool flood = false;
   {
     ConnectionLimiter::Ticket ticket = limiter_.Admit(PeerHost(sock, nullptr));
+    flood = ticket.lane() == ConnectionLane::kFlood;
     ConnectionStream stream(sock, svr_sock_, options_);
-    if (ticket.lane() == ConnectionLane::kClosedAtOnce) {
-      // No linger here: this lane is for floods, its thread must be free at once.
+    answered_by_guard = Serve(stream, ticket.lane());
+    if (ticket.lane() == ConnectionLane::kFlood && !answered_by_guard) {
       Answer(stream, /*head_request=*/false,
              OverloadedProblem("too many connections; try again later", options_.retry_after_seconds));
-    } else {
-      answered_by_guard = Serve(stream, ticket.lane());
     }
   }
-  if (answered_by_guard) {
+  // No linger for the flood lane: its thread must be free at once.
+  if (answered_by_guard && !flood) {
     LingeringClose(sock);
   } else {
     ::shutdown(sock, SHUT_RDWR);
@@ -235,7 +236,12 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
 
 bool GuardedServer::Serve(ConnectionStream& stream, ConnectionLane lane) {
   const bool over_limit = lane != ConnectionLane::kServed;
-  const auto head_timeout = over_limit ? options_.over_limit_head_timeout : options_.head_timeout;
+  // A probe sends its head right after connecting, so even the flood lane
+  // waits a moment for one; a trickling head is cut sooner the further
+  // over the limits its connection is.
+  const auto head_timeout = lane == ConnectionLane::kServed      ? options_.head_timeout
+                            : lane == ConnectionLane::kOverLimit ? options_.over_limit_head_timeout
+                                                                 : options_.flood_head_timeout;
   auto head_started = Clock::now();
   const size_t max_requests = std::max<size_t>(1, options_.keep_alive_max_count);
   for (size_t served = 0; served < max_requests; ++served) {

@@ -11,7 +11,8 @@
 //    InspectRequestHead (smuggling shapes, 413/414/431 at once, with
 //    problem bodies),
 //  - answers a connection over its limit only for the operational GETs
-//    (/healthz, /readyz, /metrics) and with 503 otherwise,
+//    (/healthz, /readyz, /metrics) and with 503 otherwise, waiting the
+//    shorter for its head the further it is over the limits,
 //  - bounds the reading of a body in total as well as per recv,
 // and then hands the checked head and the rest of the connection to
 // httplib's process_request. Every wait is sliced so that stop() ends the
@@ -43,6 +44,9 @@ struct GuardedServerOptions {
   std::chrono::milliseconds head_timeout{10000};
   /// The same for a connection over its limit (it gets one answer).
   std::chrono::milliseconds over_limit_head_timeout{1000};
+  /// The same for a connection past the over-limit lane too: it gets an
+  /// operational answer only if its head is there almost at once, else 503.
+  std::chrono::milliseconds flood_head_timeout{20};
   /// Reading one request body, in total.
   std::chrono::milliseconds body_timeout{60000};
   /// One wait for body bytes.

@@ -31,8 +31,8 @@ struct HttpServerOptions {
   /// (--max-connections-per-client).
   size_t max_connections_per_client = 32;
   /// Connections over a limit read at once for their one request (only
-  /// /healthz, /readyz and /metrics are answered, others get 503); more are
-  /// closed after a 503 without reading.
+  /// /healthz, /readyz and /metrics are answered, others get 503); more
+  /// are answered only when their head is there at once (20 ms), else 503.
   size_t max_over_limit_connections = 64;
   /// Pending connections the kernel queues before accept (listen(2)).
   int listen_backlog = 1024;

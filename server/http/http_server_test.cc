@@ -435,15 +435,25 @@ TEST(HttpServerGuardTest, TheTotalLimitHoldsAcrossClientAddresses) {
   ASSERT_TRUE(health.Send("GET /healthz HTTP/1.1\r\n\r\n"));
   EXPECT_EQ(StatusOf(health.ReadUntilClosed()), 200);
 
-  // Over the over-limit lane too: closed after a 503, without reading.
+  // Past the over-limit lane too: a head that is there at once is still
+  // answered if operational, a connection that sends nothing gets 503.
   RawConnection over_a(served.port, "127.0.0.4");
   RawConnection over_b(served.port, "127.0.0.4");
   ASSERT_TRUE(over_a.Send("G"));
   ASSERT_TRUE(over_b.Send("G"));
   std::this_thread::sleep_for(200ms);
-  RawConnection flood(served.port, "127.0.0.5");
-  const std::string closed_at_once = flood.ReadUntilClosed();
+  RawConnection silent(served.port, "127.0.0.5");
+  const std::string closed_at_once = silent.ReadUntilClosed();
   EXPECT_EQ(StatusOf(closed_at_once), 503) << closed_at_once;
+  EXPECT_EQ(BodyOf(closed_at_once)["type"], "urn:drc:problem:overloaded");
+  RawConnection flood_probe(served.port, "127.0.0.5");
+  ASSERT_TRUE(flood_probe.Send("GET /metrics HTTP/1.1\r\n\r\n"));
+  EXPECT_EQ(StatusOf(flood_probe.ReadUntilClosed()), 200);
+  // The over-limit lane cuts a trickling head after its shorter timeout
+  // (1 s): the connection is closed without an answer.
+  bool closed = false;
+  EXPECT_EQ(over_a.ReadUntilClosed(&closed), "");
+  EXPECT_TRUE(closed);
 }
 
 TEST(HttpServerGuardTest, APortInUseIsRefusedNotShared) {
