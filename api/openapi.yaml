@@ -834,7 +834,10 @@ components:
 
   responses:
     MalformedJson:
-      description: The body is not one strict JSON document.
+      description: >-
+        The body is not one strict JSON document, or (type malformed-request)
+        the HTTP framing was refused before routing, e.g. two Content-Length
+        fields; the connection is then closed.
       content:
         application/problem+json:
           schema:
@@ -856,6 +859,14 @@ components:
                 status: 400
                 detail: duplicate field
                 field: /method/epsilon
+            framing:
+              summary: A request smuggling shape
+              value:
+                type: urn:drc:problem:malformed-request
+                title: Malformed request
+                status: 400
+                detail: more than one Content-Length field
+                field: /headers/content-length
     Unauthorized:
       description: No bearer token, or one the daemon does not know.
       headers:

@@ -84,6 +84,22 @@ TEST(DaemonOptions, BadValuesNameTheFlag) {
   }
 }
 
+TEST(DaemonOptions, ConnectionLimitsComeFromFlagsAndEnvironment) {
+  StatusOr<DaemonOptions> defaults = ParseDaemonOptions({}, Environment({}));
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->max_connections, 256);
+  EXPECT_EQ(defaults->max_connections_per_client, 32);
+  StatusOr<DaemonOptions> options = ParseDaemonOptions(
+      {"--max-connections", "40"}, Environment({{"DRCD_MAX_CONNECTIONS_PER_CLIENT", "4"}}));
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  EXPECT_EQ(options->max_connections, 40);
+  EXPECT_EQ(options->max_connections_per_client, 4);
+  StatusOr<DaemonOptions> zero = ParseDaemonOptions({"--max-connections-per-client", "0"}, Environment({}));
+  ASSERT_FALSE(zero.ok());
+  EXPECT_EQ(zero.status().field(), "--max-connections-per-client");
+  EXPECT_NE(DaemonUsage().find("DRCD_MAX_CONNECTIONS_PER_CLIENT"), std::string::npos);
+}
+
 TEST(DaemonOptions, UsageNamesEveryVariable) {
   const std::string usage = DaemonUsage();
   for (const char* name : {"DRCD_LISTEN", "DRCD_DATA_DIR", "DRCD_WORKERS", "DRCD_QUEUE", "DRCD_TOKENS",

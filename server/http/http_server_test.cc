@@ -5,6 +5,7 @@
 #include "server/http/http_server.h"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <httplib.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -454,6 +455,34 @@ TEST(HttpServerGuardTest, TheTotalLimitHoldsAcrossClientAddresses) {
   bool closed = false;
   EXPECT_EQ(over_a.ReadUntilClosed(&closed), "");
   EXPECT_TRUE(closed);
+}
+
+TEST(HttpServerGuardTest, DescriptorsAboveFdSetsizeAreServed) {
+  ServedApplication served;
+  ASSERT_GT(served.port, 0);
+  // Push this process's descriptors past FD_SETSIZE (1024), so that the
+  // server's accepted socket is above it: a daemon with hundreds of
+  // connections gets there, and an httplib built to wait with select()
+  // answers such sockets 500 (Debian's waits with poll()).
+  std::vector<int> fillers;
+  while (fillers.size() < 1100) {
+    const int fd = ::open("/dev/null", O_RDONLY);
+    if (fd < 0) break;
+    fillers.push_back(fd);
+  }
+  if (fillers.empty() || fillers.back() < 1024) {
+    for (int fd : fillers) ::close(fd);
+    GTEST_SKIP() << "the descriptor limit is below 1100";
+  }
+  std::string answer;
+  {
+    RawConnection connection(served.port);
+    ASSERT_TRUE(connection.Send(std::string(kEcho).replace(24, 0, "Connection: close\r\n")));
+    answer = connection.ReadUntilClosed();
+  }
+  for (int fd : fillers) ::close(fd);
+  EXPECT_EQ(StatusOf(answer), 200) << answer;
+  EXPECT_EQ(BodyOf(answer), json::parse(R"({"echo":{"a":1}})"));
 }
 
 TEST(HttpServerGuardTest, APortInUseIsRefusedNotShared) {
