@@ -96,7 +96,7 @@ std::string PeerAddress(socket_t sock) {
 // that end when the server stops.
 class GuardedServer::ConnectionStream final : public httplib::Stream {
  public:
-  ConnectionStream(socket_t sock, const std::atomic<socket_t>& listening, const GuardedServerOptions& options)
+  ConnectionStream(socket_t sock, const std::atomic<socket_t>& listening, const HttpServerOptions& options)
       : sock_(sock), listening_(listening), options_(options) {}
 
   std::string_view buffered() const { return std::string_view(buffer_).substr(consumed_); }
@@ -195,14 +195,18 @@ class GuardedServer::ConnectionStream final : public httplib::Stream {
 
   const socket_t sock_;
   const std::atomic<socket_t>& listening_;
-  const GuardedServerOptions& options_;
+  const HttpServerOptions& options_;
   std::string buffer_;
   size_t consumed_ = 0;
   Clock::time_point read_deadline_ = Clock::time_point::max();
 };
 
-GuardedServer::GuardedServer(HttpApplication& application, GuardedServerOptions options)
-    : application_(application), options_(std::move(options)), limiter_(options_.connection_limits) {}
+GuardedServer::GuardedServer(HttpApplication& application, HttpServerOptions options)
+    : application_(application),
+      options_(std::move(options)),
+      limiter_({options_.max_connections, options_.max_connections_per_client, options_.max_over_limit_connections}) {
+  head_limits_.max_body_bytes = application_.options().max_body_bytes;
+}
 
 bool GuardedServer::SetListenBacklog(int backlog) {
   const socket_t listening = svr_sock_;
@@ -252,7 +256,7 @@ bool GuardedServer::Serve(ConnectionStream& stream, ConnectionLane lane) {
     const auto head_deadline = head_started + head_timeout;
     HeadInspection inspection;
     for (;;) {
-      inspection = InspectRequestHead(stream.buffered(), options_.head_limits);
+      inspection = InspectRequestHead(stream.buffered(), head_limits_);
       if (inspection.verdict != HeadVerdict::kIncomplete) break;
       // Deadline, stop, error or the peer closed: nothing to answer.
       if (stream.Receive(head_deadline) <= 0) return false;

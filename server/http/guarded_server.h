@@ -29,45 +29,20 @@
 
 #include "server/http/connection_limiter.h"
 #include "server/http/http_application.h"
+#include "server/http/http_server.h"
 #include "server/http/request_head.h"
 
 namespace drc::http {
 
-/// Settings of a GuardedServer.
-struct GuardedServerOptions {
-  /// Head size limits and the body limit of a declared Content-Length.
-  RequestHeadLimits head_limits;
-  /// Connection limits.
-  ConnectionLimits connection_limits;
-  /// Reading one request head, from the connection's start or the first
-  /// byte of a keep-alive request to its empty line, in total.
-  std::chrono::milliseconds head_timeout{10000};
-  /// The same for a connection over its limit (it gets one answer).
-  std::chrono::milliseconds over_limit_head_timeout{1000};
-  /// The same for a connection past the over-limit lane too: it gets an
-  /// operational answer only if its head is there almost at once, else 503.
-  std::chrono::milliseconds flood_head_timeout{20};
-  /// Reading one request body, in total.
-  std::chrono::milliseconds body_timeout{60000};
-  /// One wait for body bytes.
-  std::chrono::milliseconds read_timeout{10000};
-  /// One wait to write response bytes.
-  std::chrono::milliseconds write_timeout{10000};
-  /// How long an idle keep-alive connection stays open.
-  std::chrono::milliseconds keep_alive_timeout{5000};
-  /// Requests served on one connection before it is closed (at least 1).
-  size_t keep_alive_max_count = 100;
-  /// Retry-After seconds of the 503 to a connection over its limit.
-  int retry_after_seconds = 1;
-};
-
 /// An httplib::Server whose connections are guarded as the file comment
-/// says. Configure and route it like any httplib::Server; `application`
-/// (which must outlive it) answers what the guard refuses, so that those
-/// answers are counted and logged like every other.
+/// says, with the limits and timeouts of HttpServerOptions (a declared
+/// Content-Length is limited to the application's max_body_bytes).
+/// Configure and route it like any httplib::Server; `application` (which
+/// must outlive it) answers what the guard refuses, so that those answers
+/// are counted and logged like every other.
 class GuardedServer final : public httplib::Server {
  public:
-  GuardedServer(HttpApplication& application, GuardedServerOptions options);
+  GuardedServer(HttpApplication& application, HttpServerOptions options);
 
   /// Calls listen(2) again on the bound socket: httplib listens with a
   /// backlog of 5, and Linux applies a second listen's backlog. False when
@@ -96,7 +71,8 @@ class GuardedServer final : public httplib::Server {
   void LingeringClose(socket_t sock) const;
 
   HttpApplication& application_;
-  const GuardedServerOptions options_;
+  const HttpServerOptions options_;
+  RequestHeadLimits head_limits_;
   ConnectionLimiter limiter_;
 };
 

@@ -83,18 +83,7 @@ StatusOr<int> HttpServer::Start(const std::string& host, int port) {
   if (server_) return Status(StatusCode::kAborted, "the HTTP server is already started");
   DRC_RETURN_IF_ERROR(CheckListenAddressAllowed(host, application_.authenticator().have_tokens()));
 
-  GuardedServerOptions guard;
-  guard.head_limits.max_body_bytes = application_.options().max_body_bytes;
-  guard.connection_limits = {options_.max_connections, options_.max_connections_per_client,
-                             options_.max_over_limit_connections};
-  guard.head_timeout = options_.head_timeout;
-  guard.over_limit_head_timeout = options_.over_limit_head_timeout;
-  guard.body_timeout = options_.body_timeout;
-  guard.read_timeout = options_.read_timeout;
-  guard.write_timeout = options_.write_timeout;
-  guard.keep_alive_timeout = options_.keep_alive_timeout;
-  guard.keep_alive_max_count = options_.keep_alive_max_count;
-  auto server = std::make_unique<GuardedServer>(application_, guard);
+  auto server = std::make_unique<GuardedServer>(application_, options_);
   // One thread per connection the limiter lets in at once, plus a few for
   // the connections it closes at once (each takes microseconds).
   GrowingThreadPoolOptions pool;

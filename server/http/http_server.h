@@ -40,6 +40,9 @@ struct HttpServerOptions {
   std::chrono::milliseconds head_timeout{10000};
   /// The same for a connection over its limit.
   std::chrono::milliseconds over_limit_head_timeout{1000};
+  /// The same past the over-limit lane: only a head that is there almost
+  /// at once is answered.
+  std::chrono::milliseconds flood_head_timeout{20};
   /// Reading one request body in total.
   std::chrono::milliseconds body_timeout{60000};
   /// One wait for body bytes.
@@ -50,6 +53,8 @@ struct HttpServerOptions {
   std::chrono::seconds keep_alive_timeout{5};
   /// Requests served on one connection before it is closed.
   size_t keep_alive_max_count = 100;
+  /// Retry-After seconds of the 503 to a connection over a limit.
+  int retry_after_seconds = 1;
 };
 
 /// Serves an HttpApplication over HTTP/1.1 with cpp-httplib: every request

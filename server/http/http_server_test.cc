@@ -31,23 +31,130 @@ namespace {
 
 using json = nlohmann::json;
 using ::testing::HasSubstr;
+using namespace std::chrono_literals;
 
 constexpr size_t kLimit = 64 * 1024;
 
-TEST(HttpServerTest, RoundTripOversizedBodyAndPromptStop) {
+
+// A connected TCP socket to 127.0.0.1:port from `source` (any port), with
+// a receive timeout; closed on destruction.
+class RawConnection {
+ public:
+  RawConnection(int port, const char* source = "127.0.0.1", std::chrono::milliseconds receive_timeout = 3000ms) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in local{};
+    local.sin_family = AF_INET;
+    inet_pton(AF_INET, source, &local.sin_addr);
+    ::bind(fd_, reinterpret_cast<sockaddr*>(&local), sizeof local);
+    sockaddr_in server{};
+    server.sin_family = AF_INET;
+    server.sin_port = htons(static_cast<uint16_t>(port));
+    inet_pton(AF_INET, "127.0.0.1", &server.sin_addr);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&server), sizeof server) == 0;
+    timeval timeout{static_cast<time_t>(receive_timeout.count() / 1000),
+                    static_cast<suseconds_t>((receive_timeout.count() % 1000) * 1000)};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  }
+  ~RawConnection() { ::close(fd_); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  bool connected() const { return connected_; }
+  bool Send(std::string_view bytes) {
+    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size());
+  }
+  // Everything until the server closes; `closed` tells whether it did
+  // (false: the receive timed out or failed first).
+  std::string ReadUntilClosed(bool* closed = nullptr) {
+    std::string received;
+    char buffer[4096];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n <= 0) {
+        if (closed != nullptr) *closed = n == 0;
+        return received;
+      }
+      received.append(buffer, static_cast<size_t>(n));
+    }
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+};
+
+int StatusOf(const std::string& response) {
+  if (response.rfind("HTTP/1.1 ", 0) != 0 || response.size() < 12) return 0;
+  return std::stoi(response.substr(9, 3));
+}
+
+std::string HeaderOf(const std::string& response, const std::string& name) {
+  const std::string key = "\r\n" + name + ": ";
+  const size_t at = response.find(key);
+  if (at == std::string::npos) return "<absent>";
+  const size_t start = at + key.size();
+  return response.substr(start, response.find("\r\n", start) - start);
+}
+
+json BodyOf(const std::string& response) {
+  const size_t at = response.find("\r\n\r\n");
+  if (at == std::string::npos) return json();
+  return json::parse(response.substr(at + 4), nullptr, /*allow_exceptions=*/false);
+}
+
+// Threads of this process (for the bounded-threads checks).
+size_t ProcessThreads() {
+  size_t count = 0;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator("/proc/self/task")) ++count;
+  return count;
+}
+
+// An application with POST /v1/echo and quiet logs.
+struct EchoApplication {
+  explicit EchoApplication(size_t max_body_bytes)
+      : application(
+            [&] {
+              HttpApplicationOptions options;
+              options.max_body_bytes = max_body_bytes;
+              options.log_sink = [](std::string_view) {};
+              return options;
+            }(),
+            BearerAuthenticator(), registry) {
+    EXPECT_TRUE(application.router()
+                    .Add(
+                        "POST", "/v1/echo",
+                        [](const HttpRequest&, const RequestContext& context) {
+                          return JsonResponse(200, {{"echo", *context.json_body}});
+                        },
+                        {.requires_auth = true, .json_body = true})
+                    .ok());
+  }
+
   MetricsRegistry registry;
-  HttpApplicationOptions options;
-  options.max_body_bytes = kLimit;
-  options.log_sink = [](std::string_view) {};
-  HttpApplication application(options, BearerAuthenticator(), registry);
-  ASSERT_TRUE(application.router()
-                  .Add(
-                      "POST", "/v1/echo",
-                      [](const HttpRequest&, const RequestContext& context) {
-                        return JsonResponse(200, {{"echo", *context.json_body}});
-                      },
-                      {.requires_auth = true, .json_body = true})
-                  .ok());
+  HttpApplication application;
+};
+
+// The EchoApplication served on 127.0.0.1, an ephemeral port.
+struct ServedApplication : EchoApplication {
+  explicit ServedApplication(HttpServerOptions server_options = {}, size_t max_body_bytes = 64 * 1024)
+      : EchoApplication(max_body_bytes), server(application, server_options) {
+    StatusOr<int> started = server.Start("127.0.0.1", 0);
+    EXPECT_TRUE(started.ok()) << started.status().ToString();
+    port = started.ok() ? *started : 0;
+  }
+
+  HttpServer server;
+  int port = 0;
+};
+
+const char kEcho[] =
+    "POST /v1/echo HTTP/1.1\r\nHost: a\r\nContent-Type: application/json\r\nContent-Length: 7\r\n\r\n{\"a\":1}";
+
+
+TEST(HttpServerTest, RoundTripOversizedBodyAndPromptStop) {
+  EchoApplication echo(kLimit);
+  HttpApplication& application = echo.application;
+  MetricsRegistry& registry = echo.registry;
 
   HttpServerOptions server_options;
   server_options.threads = 2;
@@ -150,122 +257,6 @@ TEST(HttpServerTest, RoundTripOversizedBodyAndPromptStop) {
   after.set_connection_timeout(std::chrono::seconds(1));
   EXPECT_FALSE(after.Get("/healthz"));
 }
-
-}  // namespace
-}  // namespace drc::http
-
-namespace drc::http {
-namespace {
-
-using json = nlohmann::json;
-using namespace std::chrono_literals;
-
-// A connected TCP socket to 127.0.0.1:port from `source` (any port), with
-// a receive timeout; closed on destruction.
-class RawConnection {
- public:
-  RawConnection(int port, const char* source = "127.0.0.1", std::chrono::milliseconds receive_timeout = 3000ms) {
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in local{};
-    local.sin_family = AF_INET;
-    inet_pton(AF_INET, source, &local.sin_addr);
-    ::bind(fd_, reinterpret_cast<sockaddr*>(&local), sizeof local);
-    sockaddr_in server{};
-    server.sin_family = AF_INET;
-    server.sin_port = htons(static_cast<uint16_t>(port));
-    inet_pton(AF_INET, "127.0.0.1", &server.sin_addr);
-    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&server), sizeof server) == 0;
-    timeval timeout{static_cast<time_t>(receive_timeout.count() / 1000),
-                    static_cast<suseconds_t>((receive_timeout.count() % 1000) * 1000)};
-    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  }
-  ~RawConnection() { ::close(fd_); }
-  RawConnection(const RawConnection&) = delete;
-  RawConnection& operator=(const RawConnection&) = delete;
-
-  bool connected() const { return connected_; }
-  bool Send(std::string_view bytes) {
-    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size());
-  }
-  // Everything until the server closes; `closed` tells whether it did
-  // (false: the receive timed out or failed first).
-  std::string ReadUntilClosed(bool* closed = nullptr) {
-    std::string received;
-    char buffer[4096];
-    for (;;) {
-      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
-      if (n <= 0) {
-        if (closed != nullptr) *closed = n == 0;
-        return received;
-      }
-      received.append(buffer, static_cast<size_t>(n));
-    }
-  }
-
- private:
-  int fd_ = -1;
-  bool connected_ = false;
-};
-
-int StatusOf(const std::string& response) {
-  if (response.rfind("HTTP/1.1 ", 0) != 0 || response.size() < 12) return 0;
-  return std::stoi(response.substr(9, 3));
-}
-
-std::string HeaderOf(const std::string& response, const std::string& name) {
-  const std::string key = "\r\n" + name + ": ";
-  const size_t at = response.find(key);
-  if (at == std::string::npos) return "<absent>";
-  const size_t start = at + key.size();
-  return response.substr(start, response.find("\r\n", start) - start);
-}
-
-json BodyOf(const std::string& response) {
-  const size_t at = response.find("\r\n\r\n");
-  if (at == std::string::npos) return json();
-  return json::parse(response.substr(at + 4), nullptr, /*allow_exceptions=*/false);
-}
-
-// Threads of this process (for the bounded-threads checks).
-size_t ProcessThreads() {
-  size_t count = 0;
-  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator("/proc/self/task")) ++count;
-  return count;
-}
-
-// An application with POST /v1/echo and quiet logs, served on 127.0.0.1.
-struct ServedApplication {
-  explicit ServedApplication(HttpServerOptions server_options = {}, size_t max_body_bytes = 64 * 1024)
-      : application(
-            [&] {
-              HttpApplicationOptions options;
-              options.max_body_bytes = max_body_bytes;
-              options.log_sink = [](std::string_view) {};
-              return options;
-            }(),
-            BearerAuthenticator(), registry),
-        server(application, server_options) {
-    EXPECT_TRUE(application.router()
-                    .Add(
-                        "POST", "/v1/echo",
-                        [](const HttpRequest&, const RequestContext& context) {
-                          return JsonResponse(200, {{"echo", *context.json_body}});
-                        },
-                        {.requires_auth = true, .json_body = true})
-                    .ok());
-    StatusOr<int> started = server.Start("127.0.0.1", 0);
-    EXPECT_TRUE(started.ok()) << started.status().ToString();
-    port = started.ok() ? *started : 0;
-  }
-
-  MetricsRegistry registry;
-  HttpApplication application;
-  HttpServer server;
-  int port = 0;
-};
-
-const char kEcho[] =
-    "POST /v1/echo HTTP/1.1\r\nHost: a\r\nContent-Type: application/json\r\nContent-Length: 7\r\n\r\n{\"a\":1}";
 
 TEST(HttpServerGuardTest, SmugglingShapesAndOversizedHeadsAreRefusedAtOnceAndClosed) {
   ServedApplication served;
@@ -488,11 +479,8 @@ TEST(HttpServerGuardTest, DescriptorsAboveFdSetsizeAreServed) {
 TEST(HttpServerGuardTest, APortInUseIsRefusedNotShared) {
   ServedApplication first;
   ASSERT_GT(first.port, 0);
-  MetricsRegistry registry;
-  HttpApplicationOptions options;
-  options.log_sink = [](std::string_view) {};
-  HttpApplication application(options, BearerAuthenticator(), registry);
-  HttpServer second(application);
+  EchoApplication other(kLimit);
+  HttpServer second(other.application);
   StatusOr<int> refused = second.Start("127.0.0.1", first.port);
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.status().code(), StatusCode::kUnavailable);
