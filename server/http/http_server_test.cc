@@ -446,6 +446,12 @@ TEST(HttpServerGuardTest, TheTotalLimitHoldsAcrossClientAddresses) {
   bool closed = false;
   EXPECT_EQ(over_a.ReadUntilClosed(&closed), "");
   EXPECT_TRUE(closed);
+
+  // Stop does not wait for the head deadline of the connections it holds.
+  std::future<void> stopped = std::async(std::launch::async, [&served] { served.server.Stop(); });
+  EXPECT_EQ(stopped.wait_for(2s), std::future_status::ready);
+  EXPECT_EQ(first.ReadUntilClosed(&closed), "");
+  EXPECT_TRUE(closed);
 }
 
 TEST(HttpServerGuardTest, DescriptorsAboveFdSetsizeAreServed) {
