@@ -54,3 +54,25 @@ idlc_generate(TARGET drc_spec_state_idl FILES dds/spec_state_measurement.idl)
 add_executable(unbounded_state_publisher dds/unbounded_state_publisher.cc)
 target_link_libraries(unbounded_state_publisher PRIVATE drc_spec_state_idl CycloneDDS::ddsc)
 target_include_directories(unbounded_state_publisher PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
+# Hostile requests (issue 10): several hundred malformed, oversized and
+# extreme requests, generated from examples/ and the limits, against a real
+# drcd child on 127.0.0.1:0; every answer a 4xx problem naming the field, a
+# 2xx for valid input, never a 5xx, and drcd's RSS back near its baseline.
+add_executable(hostile_requests_test
+               hostile/hostile_requests_test.cc hostile/hostile_cases.cc hostile/hostile_checks.cc
+               hostile/hostile_limits.cc hostile/hostile_mutations.cc hostile/raw_http.cc)
+target_include_directories(hostile_requests_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hostile_requests_test PRIVATE drc_bench_process nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(hostile_requests_test PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:drcd>"
+                                                         DRC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+add_dependencies(hostile_requests_test drcd)
+add_test(NAME hostile_requests COMMAND hostile_requests_test)
+set_tests_properties(hostile_requests PROPERTIES TIMEOUT 300)
+
+# The hostile suite's own rules and generator, on synthetic answers.
+add_executable(hostile_checks_test hostile/hostile_checks_test.cc hostile/hostile_checks.cc
+               hostile/hostile_mutations.cc hostile/raw_http.cc)
+target_include_directories(hostile_checks_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hostile_checks_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(hostile_checks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)

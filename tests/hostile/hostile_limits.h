@@ -1,0 +1,17 @@
+#pragma once
+
+// The hand-written part of the hostile table: every limit at and past its
+// bound (body size, nesting, scenario counts, horizon, dimensions, runs) and
+// the extreme values issue 10 reproduced (items 2-5, 7, 9, 11, 12).
+
+#include <vector>
+
+#include "tests/hostile/hostile_cases.h"
+
+namespace drc::hostile {
+
+/// Appends the limit cases; `examples` is LoadExampleRequests's answer.
+void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>& examples,
+                   std::vector<HostileCase>* cases);
+
+}  // namespace drc::hostile
