@@ -166,8 +166,10 @@ done
 wait "${capacity_pids[@]}"  # not a bare wait: drcd is a child too
 served=$(grep -c '^200 ' "$work/capacity.txt" || true)
 [ "$served" -ge 2 ] || fail "capacity run: only $served of $(wc -l < "$work/capacity.txt") answered 200"
-interval=$(awk -v n="$served" 'BEGIN{printf "%.3f", 5 / (2 * n)}')  # 2x the measured rate
-note "b) capacity $served requests in 5 s; offering one every $interval s for $overload_seconds s"
+# Open loop on a clock: request i leaves at start + i * interval (bash's
+# EPOCHREALTIME in microseconds), however long launching the previous took.
+interval_us=$((5000000 / (2 * served)))  # 2x the measured rate
+note "b) capacity $served requests in 5 s; offering one every $((interval_us / 1000)) ms for $overload_seconds s"
 
 : > "$work/overload.txt"
 : > "$work/rss.txt"
@@ -175,7 +177,13 @@ overload_started=$SECONDS
 next_sample=$SECONDS
 sent=0
 overload_pids=()
-while [ $((SECONDS - overload_started)) -lt "$overload_seconds" ]; do
+start_us=${EPOCHREALTIME/./}
+while now_us=${EPOCHREALTIME/./}; [ $((now_us - start_us)) -lt $((overload_seconds * 1000000)) ]; do
+  due_us=$((start_us + sent * interval_us))
+  if [ "$now_us" -lt "$due_us" ]; then
+    wait_us=$((due_us - now_us))
+    sleep "$((wait_us / 1000000)).$(printf '%06d' $((wait_us % 1000000)))"
+  fi
   post_tighten "$work/overload.txt" &
   overload_pids+=($!)
   sent=$((sent + 1))
@@ -183,7 +191,6 @@ while [ $((SECONDS - overload_started)) -lt "$overload_seconds" ]; do
     echo "$((SECONDS - overload_started)) $(rss_kib)" >> "$work/rss.txt"
     next_sample=$((SECONDS + 1))
   fi
-  sleep "$interval"
 done
 wait "${overload_pids[@]}"
 echo "$overload_seconds $(rss_kib)" >> "$work/rss.txt"
@@ -198,7 +205,7 @@ late=$(awk -v limit="$(awk -v d="$deadline_ms" 'BEGIN{print d / 1000 + 0.5}')" '
 # RSS flat: after the first 5 s (the arenas' warm-up), within 32 MiB.
 rss_min=$(awk '$1 >= 5 {print $2}' "$work/rss.txt" | sort -n | head -1)
 rss_max=$(awk '$1 >= 5 {print $2}' "$work/rss.txt" | sort -n | tail -1)
-note "b) overload: $sent sent, $ok answered 200 (p50 ${p50} s, p99 ${p99} s, $late after the deadline), $overloaded 503 ($no_retry_after without Retry-After), $others other; drcd RSS $((rss_min / 1024))..$((rss_max / 1024)) MiB"
+note "b) overload: $sent sent ($(awk -v s="$sent" -v t="$overload_seconds" -v c="$served" 'BEGIN{printf "%.1f", (s / t) / (c / 5)}')x the capacity), $ok answered 200 (p50 ${p50} s, p99 ${p99} s, $late after the deadline), $overloaded 503 ($no_retry_after without Retry-After), $others other; drcd RSS $((rss_min / 1024))..$((rss_max / 1024)) MiB"
 [ "$others" = 0 ] || fail "overload: $others answers neither 200 nor 503: $(grep -v '^\(200\|503\) ' "$work/overload.txt" | sort | uniq -c | head -5)"
 [ "$ok" -ge 1 ] && [ "$overloaded" -ge 1 ] || fail "overload: $ok answered 200 and $overloaded 503; 2x the capacity should give both"
 [ "$no_retry_after" = 0 ] || fail "overload: $no_retry_after 503s without Retry-After"
