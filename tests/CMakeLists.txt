@@ -74,13 +74,13 @@ set_tests_properties(hostile_requests PROPERTIES TIMEOUT 300)
 # acknowledged step = an uninterrupted twin's), 2x overload (200 within the
 # deadline or 503 + Retry-After, flat RSS), slow clients while /healthz
 # answers. The script's defaults are the issue's (50 kills, 60 s overload);
-# ctest runs 50 kills bounded to 90 s, 30 s of overload and 20 s of slow
+# ctest runs 50 kills bounded to 120 s, 30 s of overload and 20 s of slow
 # clients: about 3-4 minutes on 2 cores.
 add_executable(slow_clients hostile/slow_clients.cc)
 add_test(NAME drcd_soak
          COMMAND ${PROJECT_SOURCE_DIR}/tests/soak_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(drcd_soak PROPERTIES TIMEOUT 600
-                     ENVIRONMENT "SOAK_KILLS=50;SOAK_KILL_SECONDS=90;SOAK_OVERLOAD_SECONDS=30;SOAK_SLOW_SECONDS=20")
+                     ENVIRONMENT "SOAK_KILLS=50;SOAK_KILL_SECONDS=120;SOAK_OVERLOAD_SECONDS=30;SOAK_SLOW_SECONDS=20")
 
 # The hostile suite's own rules and generator, on synthetic answers.
 add_executable(hostile_checks_test hostile/hostile_checks_test.cc hostile/hostile_checks.cc

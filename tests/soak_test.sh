@@ -89,11 +89,11 @@ kill_started=$SECONDS
 acked_now() { { cat "$work"/acks-*.jsonl 2>/dev/null || true; } | wc -l; }
 while [ "$kills" -lt "$kills_wanted" ] && [ $((SECONDS - kill_started)) -lt "$kill_seconds" ]; do
   # Each restart first lets the controllers make progress (at least one
-  # answered step per controller, at most 10 s), then kills at a random
-  # moment 0 .. 0.3 s later, most likely in the middle of some step.
+  # answered step, at most 10 s), then kills at a random moment 0 .. 0.3 s
+  # later, most likely in the middle of some step.
   progress_from=$(acked_now)
   for _ in $(seq 1 200); do
-    [ $(($(acked_now) - progress_from)) -ge "$controllers" ] && break
+    [ "$(acked_now)" -gt "$progress_from" ] && break
     sleep 0.05
   done
   sleep "0.$((RANDOM % 4))"
@@ -109,6 +109,8 @@ for c in $(seq 1 "$controllers"); do
   wait "${stepper_pids[c]}" || true
 done
 note "a) $kills kills of drcd in $((SECONDS - kill_started)) s while $controllers controllers stepped"
+min_kills=$((kills_wanted < 5 ? kills_wanted : 5))
+[ "$kills" -ge "$min_kills" ] || fail "only $kills kills in $kill_seconds s (at least $min_kills wanted)"
 
 # Every acknowledged step: answered as step n, and persisted (the
 # controller's step counter is where the last answer left it).

@@ -4,10 +4,11 @@
 // per-address connection limit sees several clients, and the test's own
 // probes from 127.0.0.1 are a client of their own), sends each the start of
 // a request head and then one more byte per connection every second, never
-// finishing the head, for SECONDS. Prints one line:
-//   slow clients: opened O of N, closed by the server C, bytes sent B
-// and exits 0 (1 on bad arguments). A connection the server refuses or
-// closes is not reopened: what matters is that the server stays responsive.
+// finishing the head, for SECONDS. A connection the server closes (its
+// header deadline) is opened again at the next second, as an attacker
+// would, so the pressure lasts. Prints one line:
+//   slow clients: opened O of N, closed by the server C, reopened R, bytes sent B
+// and exits 0 (1 on bad arguments).
 //
 //   slow_clients PORT CONNECTIONS SECONDS [ADDRESSES]   (ADDRESSES default 8)
 #include <arpa/inet.h>
@@ -65,22 +66,32 @@ int main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);  // a closed connection is counted, not fatal
 
   const std::string head = "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ";
-  std::vector<int> sockets;
   long long bytes = 0;
-  for (int i = 0; i < connections; ++i) {
-    const int fd = OpenFrom(i, addresses, port);
-    if (fd < 0) continue;
+  auto open_one = [&](int index) {
+    const int fd = OpenFrom(index, addresses, port);
+    if (fd < 0) return -1;
     const ssize_t sent = send(fd, head.data(), head.size(), MSG_NOSIGNAL);
     if (sent > 0) bytes += sent;
-    sockets.push_back(fd);
+    return fd;
+  };
+  std::vector<int> sockets(static_cast<size_t>(connections), -1);
+  int opened = 0;
+  for (int i = 0; i < connections; ++i) {
+    sockets[static_cast<size_t>(i)] = open_one(i);
+    if (sockets[static_cast<size_t>(i)] >= 0) ++opened;
   }
-  const int opened = static_cast<int>(sockets.size());
   int closed = 0;
+  int reopened = 0;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
   while (std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
-    for (int& fd : sockets) {
-      if (fd < 0) continue;
+    for (int i = 0; i < connections; ++i) {
+      int& fd = sockets[static_cast<size_t>(i)];
+      if (fd < 0) {
+        fd = open_one(i);
+        if (fd >= 0) ++reopened;
+        continue;
+      }
       if (send(fd, "x", 1, MSG_NOSIGNAL) == 1) {
         ++bytes;
       } else {
@@ -93,7 +104,7 @@ int main(int argc, char** argv) {
   for (int fd : sockets) {
     if (fd >= 0) close(fd);
   }
-  std::printf("slow clients: opened %d of %d, closed by the server %d, bytes sent %lld\n", opened, connections,
-              closed, bytes);
+  std::printf("slow clients: opened %d of %d, closed by the server %d, reopened %d, bytes sent %lld\n", opened,
+              connections, closed, reopened, bytes);
   return 0;
 }
