@@ -54,3 +54,37 @@ idlc_generate(TARGET drc_spec_state_idl FILES dds/spec_state_measurement.idl)
 add_executable(unbounded_state_publisher dds/unbounded_state_publisher.cc)
 target_link_libraries(unbounded_state_publisher PRIVATE drc_spec_state_idl CycloneDDS::ddsc)
 target_include_directories(unbounded_state_publisher PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
+# Hostile requests (issue 10): several hundred malformed, oversized and
+# extreme requests, generated from examples/ and the limits, against a real
+# drcd child on 127.0.0.1:0; every answer a 4xx problem naming the field, a
+# 2xx for valid input, never a 5xx, and drcd's RSS back near its baseline.
+add_executable(hostile_requests_test
+               hostile/hostile_requests_test.cc hostile/hostile_cases.cc hostile/hostile_checks.cc
+               hostile/hostile_limits.cc hostile/hostile_mutations.cc hostile/raw_http.cc)
+target_include_directories(hostile_requests_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hostile_requests_test PRIVATE drc_bench_process nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(hostile_requests_test PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:drcd>"
+                                                         DRC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+add_dependencies(hostile_requests_test drcd)
+add_test(NAME hostile_requests COMMAND hostile_requests_test)
+set_tests_properties(hostile_requests PROPERTIES TIMEOUT 300)
+
+# Soak (issue 10): kill -9 of drcd while controllers step (then every
+# acknowledged step = an uninterrupted twin's), 2x overload (200 within the
+# deadline or 503 + Retry-After, flat RSS), slow clients while /healthz
+# answers. The script's defaults are the issue's (50 kills, 60 s overload);
+# ctest runs 50 kills bounded to 120 s, 30 s of overload and 20 s of slow
+# clients: about 3-4 minutes on 2 cores.
+add_executable(slow_clients hostile/slow_clients.cc)
+add_test(NAME drcd_soak
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/soak_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_soak PROPERTIES TIMEOUT 600
+                     ENVIRONMENT "SOAK_KILLS=50;SOAK_KILL_SECONDS=120;SOAK_OVERLOAD_SECONDS=30;SOAK_SLOW_SECONDS=20")
+
+# The hostile suite's own rules and generator, on synthetic answers.
+add_executable(hostile_checks_test hostile/hostile_checks_test.cc hostile/hostile_checks.cc
+               hostile/hostile_mutations.cc hostile/raw_http.cc)
+target_include_directories(hostile_checks_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hostile_checks_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(hostile_checks_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
