@@ -6,17 +6,42 @@
 
 namespace drc::store {
 
+namespace {
+
+// True for the I/O errors of writing, extending or syncing a file: on a
+// full disk SQLite reports ENOSPC as SQLITE_FULL from write(2), but the same
+// condition surfaces as one of these when the disk fills while it extends
+// the WAL index or syncs.
+bool IsWriteIoError(int extended_code) {
+  switch (extended_code) {
+    case SQLITE_IOERR_WRITE:
+    case SQLITE_IOERR_FSYNC:
+    case SQLITE_IOERR_DIR_FSYNC:
+    case SQLITE_IOERR_TRUNCATE:
+    case SQLITE_IOERR_SHMSIZE:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
 Status SqliteStatus(int result_code, std::string_view what, std::string_view detail) {
   std::string message(what);
   message += ": ";
   message += detail;
   message += " (sqlite code " + std::to_string(result_code) + ")";
+  if (IsWriteIoError(result_code)) return Status(StatusCode::kInsufficientStorage, std::move(message));
   switch (result_code & 0xff) {  // the primary code of an extended code
     case SQLITE_FULL:
+      return Status(StatusCode::kInsufficientStorage, std::move(message));
     case SQLITE_NOMEM:
-      return Status(StatusCode::kResourceExhausted, std::move(message));
     case SQLITE_BUSY:
     case SQLITE_LOCKED:
+    case SQLITE_IOERR:  // reads, locks: the store cannot serve now, the request may be repeated
+    case SQLITE_CANTOPEN:
+    case SQLITE_READONLY:
       return Status(StatusCode::kUnavailable, std::move(message));
     default:
       return Status(StatusCode::kInternal, std::move(message));

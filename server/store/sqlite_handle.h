@@ -21,11 +21,14 @@ struct sqlite3_stmt;
 
 namespace drc::store {
 
-/// Maps a SQLite result code to a Status: disk full and out of memory are
-/// kResourceExhausted, a lock held too long is kUnavailable, everything else
-/// (corruption, "file is not a database", I/O errors, constraint failures
-/// the store did not anticipate) is kInternal. `what` says what was being
-/// attempted; `detail` is usually sqlite3_errmsg. Never returns ok.
+/// Maps a SQLite result code to a Status: a full disk or database
+/// (SQLITE_FULL, and the I/O errors of writing, extending or syncing a file)
+/// is kInsufficientStorage; out of memory, a lock held too long, another I/O
+/// error, a file that cannot be opened or written is kUnavailable (the store
+/// cannot serve now; a repeat may succeed); everything else (corruption,
+/// "file is not a database", constraint failures the store did not
+/// anticipate) is kInternal. `what` says what was being attempted; `detail`
+/// is usually sqlite3_errmsg. Never returns ok.
 Status SqliteStatus(int result_code, std::string_view what, std::string_view detail);
 
 /// One prepared statement. Move-only; finalizes on destruction. Parameter

@@ -4,6 +4,7 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -37,6 +38,10 @@ struct PreparedStatements {
   SqliteStatement update_state;
   SqliteStatement select_revision;
   SqliteStatement delete_controller;
+  SqliteStatement count_controllers;
+  SqliteStatement select_answer;
+  SqliteStatement insert_answer;
+  SqliteStatement forget_old_answers;
 
   SqliteStatement insert_experiment;
   SqliteStatement select_experiment;
@@ -48,6 +53,7 @@ struct PreparedStatements {
   SqliteStatement count_runs;
   SqliteStatement select_runs;
   SqliteStatement finish_experiment;
+  SqliteStatement count_queued_runs;
 };
 
 namespace {
@@ -270,6 +276,37 @@ class WriteTransaction {
   PreparedStatements& statements_;
 };
 
+// Runs a statement of one integer column bound to `owner` (a count or sum).
+StatusOr<std::int64_t> CountOf(SqliteStatement& statement, const std::string& owner) {
+  ScopedReset reset(statement);
+  DRC_RETURN_IF_ERROR(statement.BindText(1, owner));
+  StatusOr<bool> row = statement.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return Status(StatusCode::kInternal, "an aggregate query returned no row");
+  return statement.ColumnInt64(0);
+}
+
+// kQuotaExceeded when `owned` controllers reach `limit` (0: no limit).
+Status ControllerQuotaStatus(std::int64_t owned, std::int64_t limit) {
+  if (limit <= 0 || owned < limit) return Status();
+  return Status(StatusCode::kQuotaExceeded,
+                "the quota of " + std::to_string(limit) + " controllers per token is used up; delete one first");
+}
+
+// kInvalidArgument when `runs` alone exceed `limit`, kQuotaExceeded when
+// `queued` plus `runs` do (0: no limit).
+Status RunQuotaStatus(std::int64_t queued, std::int64_t runs, std::int64_t limit) {
+  if (limit <= 0) return Status();
+  if (runs > limit) {
+    return Status::Invalid("/runs", "must be at most " + std::to_string(limit) + " (the queued runs a token may have)");
+  }
+  if (queued + runs <= limit) return Status();
+  return Status(StatusCode::kQuotaExceeded,
+                "the token has " + std::to_string(queued) + " queued experiment runs; " + std::to_string(runs) +
+                    " more would exceed its quota of " + std::to_string(limit) + "; wait for them or cancel some",
+                "/runs");
+}
+
 Status FsyncDirectory(const std::string& dir) {
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return Status(StatusCode::kInternal, "cannot open data dir " + dir + ": " + std::strerror(errno));
@@ -316,6 +353,16 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "SELECT s.revision FROM controller_states AS s JOIN controllers AS c ON c.id = s.controller_id "
        "WHERE c.id = ?1 AND c.owner = ?2"},
       {&s.delete_controller, "DELETE FROM controllers WHERE id = ?1 AND owner = ?2"},
+      {&s.count_controllers, "SELECT count(*) FROM controllers WHERE owner = ?1"},
+      {&s.select_answer,
+       "SELECT a.request_digest, a.answer_json FROM controller_answers AS a "
+       "JOIN controllers AS c ON c.id = a.controller_id WHERE a.controller_id = ?1 AND c.owner = ?2 AND a.key = ?3"},
+      {&s.insert_answer,
+       "INSERT INTO controller_answers (controller_id, key, request_digest, answer_json, revision) "
+       "VALUES (?1, ?2, ?3, ?4, ?5)"},
+      {&s.forget_old_answers,
+       "DELETE FROM controller_answers WHERE controller_id = ?1 AND revision NOT IN "
+       "(SELECT revision FROM controller_answers WHERE controller_id = ?1 ORDER BY revision DESC LIMIT ?2)"},
       {&s.insert_experiment,
        "INSERT INTO experiments (id, owner, spec_json, status, runs_total, runs_done, result_json, error, "
        "created_unix_ms, updated_unix_ms) VALUES (?1, ?2, ?3, 'queued', ?4, 0, '', '', ?5, ?5)"},
@@ -333,6 +380,9 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
       {&s.select_runs, "SELECT run_index, run_json FROM experiment_runs WHERE experiment_id = ?1 ORDER BY run_index"},
       {&s.finish_experiment,
        "UPDATE experiments SET status = ?2, result_json = ?3, error = ?4, updated_unix_ms = ?5 WHERE id = ?1"},
+      {&s.count_queued_runs,
+       "SELECT coalesce(sum(runs_total - runs_done), 0) FROM experiments "
+       "WHERE owner = ?1 AND status IN ('queued', 'running')"},
   };
   for (const Entry& entry : entries) {
     StatusOr<SqliteStatement> prepared = db.Prepare(entry.sql.c_str());
@@ -371,7 +421,7 @@ Store::Store(std::string data_dir, std::unique_ptr<DataDirLock> lock, std::uniqu
 
 Store::~Store() = default;
 
-StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& data_dir) {
+StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& data_dir, const StoreOptions& options) {
   if (data_dir.empty()) return Status::Invalid("", "the data dir must not be empty");
   try {
     std::error_code error;
@@ -417,6 +467,15 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& data_dir) {
       }
     }
 
+    if (options.max_database_bytes < 0) return Status::Invalid("/max_database_bytes", "must be >= 0");
+    if (options.max_database_bytes > 0) {
+      StatusOr<std::string> page_size = db->QueryText("PRAGMA page_size");
+      if (!page_size.ok()) return AboutFile(page_size.status(), path);
+      const std::int64_t pages = std::max<std::int64_t>(1, options.max_database_bytes / std::stoll(*page_size));
+      const std::string limit = "PRAGMA max_page_count = " + std::to_string(pages);
+      DRC_RETURN_IF_ERROR(AboutFile(db->Execute(limit.c_str()), path));
+    }
+
     DRC_RETURN_IF_ERROR(AboutFile(MigrateToLatest(*db), path));
     // A new database file (and its -wal) is a new directory entry; without
     // this a power loss right after the first open could lose the file.
@@ -427,7 +486,7 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& data_dir) {
     return std::unique_ptr<Store>(new Store(data_dir, std::make_unique<DataDirLock>(std::move(*lock)), std::move(db),
                                             std::move(statements)));
   } catch (const std::bad_alloc&) {
-    return Status(StatusCode::kResourceExhausted, "out of memory");
+    return Status(StatusCode::kUnavailable, "out of memory");
   } catch (const std::exception& e) {
     return Status(StatusCode::kInternal, std::string("store open: ") + e.what());
   }
@@ -439,7 +498,7 @@ auto Store::Locked(Body&& body) -> decltype(body()) {
     std::lock_guard<std::mutex> guard(mutex_);
     return body();
   } catch (const std::bad_alloc&) {
-    return Status(StatusCode::kResourceExhausted, "out of memory");
+    return Status(StatusCode::kUnavailable, "out of memory");
   } catch (const std::exception& e) {
     return Status(StatusCode::kInternal, std::string("store: ") + e.what());
   }
@@ -447,7 +506,8 @@ auto Store::Locked(Body&& body) -> decltype(body()) {
 
 // ---- Controllers ------------------------------------------------------------------
 
-StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft) {
+StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft,
+                                                   std::int64_t max_controllers_of_owner) {
   if (!ShapeMatches(draft.scenario_rows, draft.scenario_cols, draft.scenarios.size())) {
     return Status::Invalid("/scenarios", "has " + std::to_string(draft.scenarios.size()) + " values, not " +
                                              std::to_string(draft.scenario_rows) + " rows x " +
@@ -466,6 +526,11 @@ StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft
 
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
+    if (max_controllers_of_owner > 0) {
+      StatusOr<std::int64_t> owned = CountOf(statements_->count_controllers, record.owner);
+      if (!owned.ok()) return owned.status();
+      DRC_RETURN_IF_ERROR(ControllerQuotaStatus(*owned, max_controllers_of_owner));
+    }
     {
       SqliteStatement& insert = statements_->insert_controller;
       ScopedReset reset(insert);
@@ -498,6 +563,17 @@ StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft
     DRC_RETURN_IF_ERROR(transaction.Commit());
     return record;
   });
+}
+
+StatusOr<std::int64_t> Store::CountControllers(const std::string& owner) {
+  return Locked([&]() { return CountOf(statements_->count_controllers, owner); });
+}
+
+Status Store::CheckControllerQuota(const std::string& owner, std::int64_t max_controllers_of_owner) {
+  if (max_controllers_of_owner <= 0) return Status();
+  StatusOr<std::int64_t> owned = CountControllers(owner);
+  if (!owned.ok()) return owned.status();
+  return ControllerQuotaStatus(*owned, max_controllers_of_owner);
 }
 
 StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std::string& owner) {
@@ -559,8 +635,12 @@ StatusOr<std::vector<ControllerRecord>> Store::AllControllers() {
 
 StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const std::string& owner,
                                                     std::int64_t expected_revision,
-                                                    const ControllerStateRecord& new_state) {
+                                                    const ControllerStateRecord& new_state,
+                                                    const StoredAnswer* answer) {
   DRC_RETURN_IF_ERROR(ValidateState(new_state, ""));
+  if (answer != nullptr && (answer->key.empty() || answer->key.size() > 64)) {
+    return Status::Invalid("/key", "must be 1 to 64 characters");
+  }
   return Locked([&]() -> StatusOr<std::int64_t> {
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
@@ -603,8 +683,55 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
                                                std::to_string(select.ColumnInt64(0)) +
                                                " (two steps of one controller interleaved)");
     }
+    if (answer != nullptr) {
+      {
+        SqliteStatement& insert = statements_->insert_answer;
+        ScopedReset reset(insert);
+        DRC_RETURN_IF_ERROR(insert.BindText(1, id));
+        DRC_RETURN_IF_ERROR(insert.BindText(2, answer->key));
+        DRC_RETURN_IF_ERROR(insert.BindText(3, answer->request_digest));
+        DRC_RETURN_IF_ERROR(insert.BindText(4, answer->answer_json));
+        DRC_RETURN_IF_ERROR(insert.BindInt64(5, *new_revision));
+        DRC_RETURN_IF_ERROR(insert.Run());
+      }
+      SqliteStatement& forget = statements_->forget_old_answers;
+      ScopedReset reset(forget);
+      DRC_RETURN_IF_ERROR(forget.BindText(1, id));
+      DRC_RETURN_IF_ERROR(forget.BindInt64(2, kAnswersKeptPerController));
+      DRC_RETURN_IF_ERROR(forget.Run());
+    }
     DRC_RETURN_IF_ERROR(transaction.Commit());
     return *new_revision;
+  });
+}
+
+StatusOr<std::optional<StoredAnswer>> Store::FindAnswer(const std::string& id, const std::string& owner,
+                                                        const std::string& key) {
+  return Locked([&]() -> StatusOr<std::optional<StoredAnswer>> {
+    {
+      SqliteStatement& select = statements_->select_answer;
+      ScopedReset reset(select);
+      DRC_RETURN_IF_ERROR(select.BindText(1, id));
+      DRC_RETURN_IF_ERROR(select.BindText(2, owner));
+      DRC_RETURN_IF_ERROR(select.BindText(3, key));
+      StatusOr<std::optional<StoredAnswer>> found =
+          ReadOne<StoredAnswer>(select, [&key](const SqliteStatement& statement) -> StatusOr<StoredAnswer> {
+            RowReader row(statement);
+            StoredAnswer answer{key, row.Text(0), row.Text(1)};
+            if (!row.status().ok()) return row.status();
+            return answer;
+          });
+      if (!found.ok() || found->has_value()) return found;
+    }
+    // No answer: tell a missing controller from a key never stored.
+    SqliteStatement& owned = statements_->select_revision;
+    ScopedReset reset(owned);
+    DRC_RETURN_IF_ERROR(owned.BindText(1, id));
+    DRC_RETURN_IF_ERROR(owned.BindText(2, owner));
+    StatusOr<bool> row = owned.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return ControllerNotFound(id);
+    return std::optional<StoredAnswer>();
   });
 }
 
@@ -627,8 +754,9 @@ Status Store::DeleteController(const std::string& id, const std::string& owner) 
 // ---- Experiments ------------------------------------------------------------------
 
 StatusOr<ExperimentRecord> Store::CreateExperiment(const std::string& owner, const std::string& spec_json,
-                                                   std::int64_t runs_total) {
+                                                   std::int64_t runs_total, std::int64_t max_queued_runs_of_owner) {
   if (runs_total < 0) return Status::Invalid("/runs", "must be >= 0");
+  DRC_RETURN_IF_ERROR(RunQuotaStatus(0, runs_total, max_queued_runs_of_owner));
   return Locked([&]() -> StatusOr<ExperimentRecord> {
     StatusOr<std::string> id = RandomHexId();
     if (!id.ok()) return id.status();
@@ -643,6 +771,11 @@ StatusOr<ExperimentRecord> Store::CreateExperiment(const std::string& owner, con
 
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
+    if (max_queued_runs_of_owner > 0) {
+      StatusOr<std::int64_t> queued = CountOf(statements_->count_queued_runs, owner);
+      if (!queued.ok()) return queued.status();
+      DRC_RETURN_IF_ERROR(RunQuotaStatus(*queued, runs_total, max_queued_runs_of_owner));
+    }
     {
       SqliteStatement& insert = statements_->insert_experiment;
       ScopedReset reset(insert);
@@ -656,6 +789,19 @@ StatusOr<ExperimentRecord> Store::CreateExperiment(const std::string& owner, con
     DRC_RETURN_IF_ERROR(transaction.Commit());
     return record;
   });
+}
+
+StatusOr<std::int64_t> Store::QueuedExperimentRuns(const std::string& owner) {
+  return Locked([&]() { return CountOf(statements_->count_queued_runs, owner); });
+}
+
+Status Store::CheckExperimentRunQuota(const std::string& owner, std::int64_t runs_total,
+                                      std::int64_t max_queued_runs_of_owner) {
+  if (max_queued_runs_of_owner <= 0) return Status();
+  DRC_RETURN_IF_ERROR(RunQuotaStatus(0, runs_total, max_queued_runs_of_owner));
+  StatusOr<std::int64_t> queued = QueuedExperimentRuns(owner);
+  if (!queued.ok()) return queued.status();
+  return RunQuotaStatus(*queued, runs_total, max_queued_runs_of_owner);
 }
 
 StatusOr<ExperimentRecord> Store::ExperimentById(const std::string& id) {

@@ -26,15 +26,19 @@
 //
 // Errors: no exception leaves a method. kInvalidArgument (with a JSON
 // pointer into the argument) for values the store refuses; kNotFound for
-// missing ids; kResourceExhausted for a full disk or no memory; kUnavailable
-// for a data dir locked by another store; kInternal for a corrupt file, an
-// I/O error, and for a broken serialization contract (see
+// missing ids; kQuotaExceeded for an owner over a quota the caller passed;
+// kInsufficientStorage for a full disk (or a database at its size limit),
+// after which nothing of the failed write is stored and the store keeps
+// serving reads, and serves writes again once there is room; kUnavailable
+// for a data dir locked by another store, no memory, or another I/O error;
+// kInternal for a corrupt file and for a broken serialization contract (see
 // UpdateControllerState). Messages name the data dir or file when the
 // failure is about them.
 
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -154,6 +158,29 @@ struct ExperimentRunRecord {
   bool operator==(const ExperimentRunRecord&) const = default;
 };
 
+/// The answer of a step or reset sent with an Idempotency-Key, as kept with
+/// the state it produced (see UpdateControllerState).
+struct StoredAnswer {
+  /// The client's key: 1..64 characters.
+  std::string key;
+  /// What identifies the request (e.g. a hash of operation and body), so
+  /// that the same key with another request is told apart; opaque here.
+  std::string request_digest;
+  /// The answer's body as sent, byte-for-byte.
+  std::string answer_json;
+
+  /// Field-wise.
+  bool operator==(const StoredAnswer&) const = default;
+};
+
+/// Limits of a store, beyond the disk's own.
+struct StoreOptions {
+  /// The database file grows to at most this many bytes (rounded down to
+  /// whole pages, SQLite's max_page_count); a write past it fails as a full
+  /// disk does (kInsufficientStorage). 0: no limit but the disk's.
+  std::int64_t max_database_bytes = 0;
+};
+
 class SqliteDatabase;
 struct PreparedStatements;
 class DataDirLock;
@@ -172,7 +199,11 @@ class Store {
   /// written, when the file is not a SQLite database or not a drcd store,
   /// when its schema is newer than this build, or (kUnavailable) when
   /// another Store holds the data dir.
-  static StatusOr<std::unique_ptr<Store>> Open(const std::string& data_dir);
+  static StatusOr<std::unique_ptr<Store>> Open(const std::string& data_dir, const StoreOptions& options = {});
+
+  /// How many keyed answers (StoredAnswer) the store keeps per controller:
+  /// the newest ones; an older key is forgotten (its repeat is a new step).
+  static constexpr std::int64_t kAnswersKeptPerController = 32;
 
   /// Closes the connection (checkpointing the WAL) and releases the data
   /// dir lock. Must not run while another thread is inside a method.
@@ -191,8 +222,19 @@ class Store {
   /// "/state/nominal/i" or "/state/plan/i" for a non-finite value, at
   /// "/scenarios" when the shape does not match the size, at
   /// "/state/plan" for a plan without has_plan, at "/state/step" when
-  /// negative.
-  StatusOr<ControllerRecord> CreateController(const ControllerRecord& draft);
+  /// negative. With `max_controllers_of_owner` > 0, fails with
+  /// kQuotaExceeded (writing nothing) when the owner already has that many;
+  /// counted in the transaction that inserts, so concurrent creates cannot
+  /// overshoot.
+  StatusOr<ControllerRecord> CreateController(const ControllerRecord& draft, std::int64_t max_controllers_of_owner = 0);
+
+  /// How many controllers `owner` has.
+  StatusOr<std::int64_t> CountControllers(const std::string& owner);
+
+  /// The quota check of CreateController alone, for a caller that wants to
+  /// refuse before costly work: ok, or kQuotaExceeded as CreateController
+  /// would answer now (0: no limit).
+  Status CheckControllerQuota(const std::string& owner, std::int64_t max_controllers_of_owner);
 
   /// The controller `id` of `owner`, bit-exact as last written.
   StatusOr<ControllerRecord> GetController(const std::string& id, const std::string& owner);
@@ -217,9 +259,23 @@ class Store {
   /// message starting "revision conflict" and writes nothing.
   /// Validation as in CreateController, with fields "/nominal/i", "/plan/i",
   /// "/plan" and "/step".
+  ///
+  /// With `answer`, the answer is stored under its key in the same
+  /// transaction (so a state that survives a crash has its answer, and an
+  /// answer never outlives a state that was rolled back), and the keys of
+  /// the controller beyond the newest kAnswersKeptPerController are
+  /// forgotten. The caller looks the key up first (FindAnswer) under the
+  /// same per-controller ordering; a key already stored fails with kInternal.
   StatusOr<std::int64_t> UpdateControllerState(const std::string& id, const std::string& owner,
                                                std::int64_t expected_revision,
-                                               const ControllerStateRecord& new_state);
+                                               const ControllerStateRecord& new_state,
+                                               const StoredAnswer* answer = nullptr);
+
+  /// The answer stored under `key` for controller `id` of `owner`;
+  /// std::nullopt when there is none (never stored, or forgotten).
+  /// kNotFound when the controller is missing or another owner's.
+  StatusOr<std::optional<StoredAnswer>> FindAnswer(const std::string& id, const std::string& owner,
+                                                   const std::string& key);
 
   /// Deletes controller `id` of `owner` with its state.
   Status DeleteController(const std::string& id, const std::string& owner);
@@ -227,9 +283,22 @@ class Store {
   // ---- Experiments -----------------------------------------------------------
 
   /// Stores a new experiment, queued, with no runs; returns it as stored.
-  /// kInvalidArgument at "/runs" when runs_total is negative.
+  /// kInvalidArgument at "/runs" when runs_total is negative. With
+  /// `max_queued_runs_of_owner` > 0: kInvalidArgument at "/runs" when
+  /// runs_total alone exceeds it (it could never be accepted), and
+  /// kQuotaExceeded at "/runs" when the runs not yet finished of the owner's
+  /// live experiments plus runs_total exceed it; counted in the inserting
+  /// transaction.
   StatusOr<ExperimentRecord> CreateExperiment(const std::string& owner, const std::string& spec_json,
-                                              std::int64_t runs_total);
+                                              std::int64_t runs_total, std::int64_t max_queued_runs_of_owner = 0);
+
+  /// The runs not yet finished (runs_total - runs_done) of the queued and
+  /// running experiments of `owner`.
+  StatusOr<std::int64_t> QueuedExperimentRuns(const std::string& owner);
+
+  /// The quota checks of CreateExperiment alone (see CheckControllerQuota).
+  Status CheckExperimentRunQuota(const std::string& owner, std::int64_t runs_total,
+                                 std::int64_t max_queued_runs_of_owner);
 
   /// The experiment `id` of `owner`.
   StatusOr<ExperimentRecord> GetExperiment(const std::string& id, const std::string& owner);

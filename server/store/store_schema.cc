@@ -61,6 +61,22 @@ CREATE TABLE experiment_runs (
   PRIMARY KEY (experiment_id, run_index)
 ) STRICT, WITHOUT ROWID;
 )sql",
+    // 1 -> 2: the answers of steps and resets sent with an Idempotency-Key,
+    // written in the transaction of the state they produced, so that a
+    // repeated request after a lost answer (or a kill -9) gets the stored
+    // answer instead of a second step. `revision` is the state revision the
+    // answer produced: the store keeps the newest few per controller.
+    R"sql(
+CREATE TABLE controller_answers (
+  controller_id   TEXT NOT NULL REFERENCES controllers (id) ON DELETE CASCADE,
+  key             TEXT NOT NULL CHECK (length(key) BETWEEN 1 AND 64),
+  request_digest  TEXT NOT NULL,
+  answer_json     TEXT NOT NULL,
+  revision        INTEGER NOT NULL CHECK (revision >= 1),
+  PRIMARY KEY (controller_id, key)
+) STRICT, WITHOUT ROWID;
+CREATE INDEX controller_answers_by_revision ON controller_answers (controller_id, revision);
+)sql",
 };
 
 constexpr std::int64_t kMigrationCount = static_cast<std::int64_t>(sizeof kMigrations / sizeof kMigrations[0]);

@@ -9,7 +9,7 @@ namespace drc::store {
 
 /// The schema version this build writes. A file with a newer version is
 /// refused rather than guessed at (an older drcd must not damage it).
-inline constexpr std::int64_t kLatestSchemaVersion = 1;
+inline constexpr std::int64_t kLatestSchemaVersion = 2;
 
 /// Brings the database to kLatestSchemaVersion in one IMMEDIATE transaction
 /// (SQLite DDL is transactional, so a crash mid-migration leaves the old

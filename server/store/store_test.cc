@@ -81,7 +81,7 @@ void ExpectSameController(const ControllerRecord& actual, const ControllerRecord
 
 // ---- Opening ------------------------------------------------------------------------
 
-TEST(StoreTest, OpenCreatesTheDataDirInWalModeAtSchemaVersionOne) {
+TEST(StoreTest, OpenCreatesTheDataDirInWalModeAtTheLatestSchemaVersion) {
   TempDir dir;
   const std::string data_dir = dir.path() + "/nested/data";
   std::unique_ptr<Store> store = OpenOrDie(data_dir);
@@ -91,7 +91,7 @@ TEST(StoreTest, OpenCreatesTheDataDirInWalModeAtSchemaVersionOne) {
   // Asked on a second connection: WAL is a property of the file, not of the
   // store's connection.
   EXPECT_EQ(RawQuery(file, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "1");
+  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "2");
 }
 
 TEST(StoreTest, ReopeningKeepsTheSchemaAndMigratesNothingTwice) {
@@ -99,7 +99,7 @@ TEST(StoreTest, ReopeningKeepsTheSchemaAndMigratesNothingTwice) {
   OpenOrDie(dir.path()).reset();
   OpenOrDie(dir.path()).reset();
   EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT count(*) FROM schema_version"), "1");
-  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT version FROM schema_version"), "1");
+  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT version FROM schema_version"), "2");
 }
 
 TEST(StoreTest, AFileThatIsNotSqliteGivesAStatusNamingIt) {
@@ -127,7 +127,7 @@ TEST(StoreTest, AnotherApplicationsDatabaseIsNotWrittenInto) {
 TEST(StoreTest, ANewerSchemaIsRefused) {
   TempDir dir;
   OpenOrDie(dir.path()).reset();
-  RawQuery(DatabaseFile(dir), "UPDATE schema_version SET version = 2");
+  RawQuery(DatabaseFile(dir), "UPDATE schema_version SET version = 3");
   StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr("newer"));

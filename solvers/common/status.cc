@@ -13,6 +13,8 @@ const char* StatusCodeName(StatusCode code) {
     case StatusCode::kUnavailable: return "unavailable";
     case StatusCode::kCancelled: return "cancelled";
     case StatusCode::kAborted: return "aborted";
+    case StatusCode::kInsufficientStorage: return "insufficient_storage";
+    case StatusCode::kQuotaExceeded: return "quota_exceeded";
   }
   return "unknown";
 }

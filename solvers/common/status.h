@@ -18,6 +18,8 @@ enum class StatusCode {
   kUnavailable,        ///< Temporarily cannot serve (shutting down, worker died).
   kCancelled,          ///< The caller (or a shutdown) withdrew the request.
   kAborted,            ///< A concurrent change won (e.g. a stale revision); retry.
+  kInsufficientStorage,  ///< The server's disk (or database) is full: not the caller's fault.
+  kQuotaExceeded,        ///< The caller owns as many objects as its quota allows; `field` may name one.
 };
 
 /// Returns the stable lower-case name of `code` ("invalid_argument", ...).
