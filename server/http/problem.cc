@@ -30,6 +30,10 @@ ProblemKind KindOf(ProblemType type) {
       return {"urn:drc:problem:invalid-argument", "Invalid request", 422};
     case ProblemType::kResourceLimit:
       return {"urn:drc:problem:resource-limit", "Request too large", 422};
+    case ProblemType::kQuotaExceeded:
+      return {"urn:drc:problem:quota-exceeded", "Quota exceeded", 429};
+    case ProblemType::kInsufficientStorage:
+      return {"urn:drc:problem:insufficient-storage", "Insufficient storage", 507};
     case ProblemType::kOverloaded:
       return {"urn:drc:problem:overloaded", "Service overloaded", 503};
     case ProblemType::kDeadlineExceeded:
@@ -172,6 +176,10 @@ HttpResponse ProblemFromStatus(const Status& status, ResourceExhaustedMeaning re
       return WithRetryAfter(
           MakeProblemResponse({ProblemType::kOverloaded, status.message(), field, {}}),
           retry_after_seconds);
+    case StatusCode::kQuotaExceeded:
+      return MakeProblemResponse({ProblemType::kQuotaExceeded, status.message(), field, {}});
+    case StatusCode::kInsufficientStorage:
+      return MakeProblemResponse({ProblemType::kInsufficientStorage, status.message(), field, {}});
     case StatusCode::kInternal:
       return MakeProblemResponse({ProblemType::kInternal, status.message(), field, {}});
     case StatusCode::kOk:

@@ -20,6 +20,9 @@
 //   kAborted           -> 503 overloaded + Retry-After (a concurrent change
 //                         won; the contract has no 409, and "retry shortly"
 //                         is what the client should do)
+//   kQuotaExceeded     -> 429 quota-exceeded (field when the Status names one)
+//   kInsufficientStorage -> 507 insufficient-storage (the server's disk is
+//                         full: never the client's fault, never a 422)
 //   kInternal          -> 500 internal, detail = the Status message
 //   kOk                -> 500 internal (a caller bug; never a 2xx problem)
 //
@@ -52,6 +55,8 @@ enum class ProblemType {
   kUnsupportedMediaType,  ///< 415: body not sent as application/json.
   kInvalidArgument,       ///< 422: valid JSON, invalid content.
   kResourceLimit,         ///< 422: a size limit of the request's content.
+  kQuotaExceeded,         ///< 429: the token owns as much as its quota allows.
+  kInsufficientStorage,   ///< 507: the server's disk is full.
   kOverloaded,            ///< 503: queue full or shutting down (Retry-After).
   kDeadlineExceeded,      ///< 504: the request's deadline passed.
   kUnavailable,           ///< 503: not ready (/readyz only, Retry-After).
