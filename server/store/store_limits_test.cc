@@ -20,18 +20,12 @@ namespace {
 
 using ::testing::HasSubstr;
 using testing::Bits;
+using testing::kAlice;
+using testing::kBob;
+using testing::OpenOrDie;
 using testing::RawExecute;
 using testing::RawQuery;
 using testing::TempDir;
-
-constexpr const char* kAlice = "owner-hash-alice";
-constexpr const char* kBob = "owner-hash-bob";
-
-std::unique_ptr<Store> OpenOrDie(const std::string& dir, const StoreOptions& options = {}) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir, options);
-  EXPECT_TRUE(store.ok()) << store.status().ToString();
-  return store.ok() ? std::move(*store) : nullptr;
-}
 
 // A controller with `values` scenario values (one column), each distinct so
 // that a lost or mixed-up write shows in the bits.

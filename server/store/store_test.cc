@@ -23,18 +23,12 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::SizeIs;
 using testing::Bits;
+using testing::kAlice;
+using testing::kBob;
+using testing::OpenOrDie;
 using testing::RawExecute;
 using testing::RawQuery;
 using testing::TempDir;
-
-constexpr const char* kAlice = "owner-hash-alice";
-constexpr const char* kBob = "owner-hash-bob";
-
-std::unique_ptr<Store> OpenOrDie(const std::string& dir) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir);
-  EXPECT_TRUE(store.ok()) << store.status().ToString();
-  return store.ok() ? std::move(*store) : nullptr;
-}
 
 std::string DatabaseFile(const TempDir& dir) { return dir.path() + "/" + Store::kDatabaseFileName; }
 

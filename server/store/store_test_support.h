@@ -9,10 +9,13 @@
 #include <bit>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "server/store/store.h"
 
 namespace drc::store::testing {
 
@@ -74,6 +77,18 @@ inline void RawExecute(const std::string& file, const std::string& sql) {
     ADD_FAILURE() << "raw exec of " << sql << ": " << sqlite3_errmsg(db);
   }
   sqlite3_close(db);
+}
+
+/// Two owner keys (as the daemon's hashed tokens would be).
+inline constexpr const char* kAlice = "owner-hash-alice";
+inline constexpr const char* kBob = "owner-hash-bob";
+
+/// Opens a store in `dir`, adding a test failure (and returning null) when
+/// that fails.
+inline std::unique_ptr<Store> OpenOrDie(const std::string& dir, const StoreOptions& options = {}) {
+  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir, options);
+  EXPECT_TRUE(store.ok()) << store.status().ToString();
+  return store.ok() ? std::move(*store) : nullptr;
 }
 
 /// The bit patterns of `values`, for comparisons that tell -0.0 from 0.0.
