@@ -91,6 +91,9 @@ configure_file(server/daemon/openapi_document.cc.in ${PROJECT_BINARY_DIR}/genera
 target_sources(drc_daemon PRIVATE ${PROJECT_BINARY_DIR}/generated/openapi_document.cc)
 add_executable(drcd server/daemon/main.cc)
 target_link_libraries(drcd PRIVATE drc_daemon)
+# The registry's tests run real solver workers: drcd --worker.
+target_compile_definitions(drc_daemon_test PRIVATE DRC_DRCD="$<TARGET_FILE:drcd>")
+add_dependencies(drc_daemon_test drcd)
 
 drc_add_layer(drc_cli clients/drc drc_core PkgConfig::HTTPLIB)
 add_executable(drc clients/drc/main.cc)

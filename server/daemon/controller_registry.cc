@@ -1,6 +1,7 @@
 #include "server/daemon/controller_registry.h"
 
 #include "api/json_codec.h"
+#include "server/http/bearer_auth.h"
 
 namespace drc::daemon {
 namespace {
@@ -47,9 +48,34 @@ nlohmann::json View(nlohmann::json view, const std::string& id, std::int64_t ste
   return view;
 }
 
+// What identifies a keyed request: the operation and the body, as the
+// canonical dump (nlohmann::json keeps object keys sorted, so the same
+// members in another order are the same request).
+std::string RequestDigest(const std::string& operation, const nlohmann::json& request) {
+  return http::Sha256Hex(operation + "\n" + request.dump());
+}
+
+bool IsKeyCharacter(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+         c == '~' || c == '-';
+}
+
 }  // namespace
 
-ControllerRegistry::ControllerRegistry(store::Store& store, JobRunner& runner) : store_(store), runner_(runner) {}
+Status CheckIdempotencyKey(std::string_view key) {
+  if (key.empty() || key.size() > 64) {
+    return Status::Invalid(kIdempotencyKeyField, "Idempotency-Key must be 1 to 64 characters");
+  }
+  for (char c : key) {
+    if (!IsKeyCharacter(c)) {
+      return Status::Invalid(kIdempotencyKeyField, "Idempotency-Key may hold only A-Z a-z 0-9 . _ ~ -");
+    }
+  }
+  return Status();
+}
+
+ControllerRegistry::ControllerRegistry(store::Store& store, JobRunner& runner, Quota controller_quota)
+    : store_(store), runner_(runner), controller_quota_(std::move(controller_quota)) {}
 
 Status ControllerRegistry::Load() {
   StatusOr<std::vector<store::ControllerRecord>> all = store_.AllControllers();
@@ -60,6 +86,10 @@ Status ControllerRegistry::Load() {
 
 StatusOr<nlohmann::json> ControllerRegistry::Create(const std::string& owner, const nlohmann::json& request,
                                                     std::chrono::steady_clock::time_point deadline) {
+  // Checked before the worker's (costly) build; the store checks again.
+  if (Status quota = store_.CheckControllerQuota(owner, controller_quota_.limit); !quota.ok()) {
+    return quota.code() == StatusCode::kQuotaExceeded ? controller_quota_.Rejected(quota) : quota;
+  }
   StatusOr<nlohmann::json> reply =
       runner_.Run({{"op", "controller.create"}, {"request", request}}, {pool::JobPriority::kInteractive, deadline, ""});
   if (!reply.ok()) return reply.status();
@@ -77,8 +107,11 @@ StatusOr<nlohmann::json> ControllerRegistry::Create(const std::string& owner, co
   StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
   if (!state.ok()) return state.status();
   draft.state = *state;
-  StatusOr<store::ControllerRecord> stored = store_.CreateController(draft);
-  if (!stored.ok()) return stored.status();
+  StatusOr<store::ControllerRecord> stored = store_.CreateController(draft, controller_quota_.limit);
+  if (!stored.ok()) {
+    return stored.status().code() == StatusCode::kQuotaExceeded ? controller_quota_.Rejected(stored.status())
+                                                                 : stored.status();
+  }
   ++count_;
   return View(reply->at("controller"), stored->id, stored->state.step, &stored->state.nominal);
 }
@@ -117,9 +150,17 @@ Status ControllerRegistry::Delete(const std::string& owner, const std::string& i
 StatusOr<nlohmann::json> ControllerRegistry::Step(const std::string& owner, const std::string& id,
                                                   const nlohmann::json& request,
                                                   std::chrono::steady_clock::time_point deadline) {
-  StatusOr<nlohmann::json> reply = Advance("controller.step", owner, id, request, deadline);
-  if (!reply.ok()) return reply.status();
-  return reply->at("response");
+  StatusOr<ControllerAnswer> answer = IdempotentStep(owner, id, request, deadline, std::nullopt);
+  if (!answer.ok()) return answer.status();
+  return std::move(answer->body);
+}
+
+StatusOr<ControllerAnswer> ControllerRegistry::IdempotentStep(const std::string& owner, const std::string& id,
+                                                              const nlohmann::json& request,
+                                                              std::chrono::steady_clock::time_point deadline,
+                                                              const std::optional<std::string>& idempotency_key) {
+  return Advance("controller.step", owner, id, request, deadline, idempotency_key,
+                 [](const nlohmann::json& reply) -> StatusOr<nlohmann::json> { return reply.at("response"); });
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::StepAnyOwner(const std::string& id, const nlohmann::json& request,
@@ -132,24 +173,58 @@ StatusOr<nlohmann::json> ControllerRegistry::StepAnyOwner(const std::string& id,
 StatusOr<nlohmann::json> ControllerRegistry::Reset(const std::string& owner, const std::string& id,
                                                    const nlohmann::json& request,
                                                    std::chrono::steady_clock::time_point deadline) {
-  StatusOr<nlohmann::json> reply = Advance("controller.reset", owner, id, request, deadline);
-  if (!reply.ok()) return reply.status();
-  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
-  if (!state.ok()) return state.status();
-  return View(reply->at("controller"), id, state->step, &state->nominal);
+  StatusOr<ControllerAnswer> answer = IdempotentReset(owner, id, request, deadline, std::nullopt);
+  if (!answer.ok()) return answer.status();
+  return std::move(answer->body);
 }
 
-StatusOr<nlohmann::json> ControllerRegistry::Advance(const std::string& operation, const std::string& owner,
-                                                     const std::string& id, const nlohmann::json& request,
-                                                     std::chrono::steady_clock::time_point deadline) {
+StatusOr<ControllerAnswer> ControllerRegistry::IdempotentReset(const std::string& owner, const std::string& id,
+                                                               const nlohmann::json& request,
+                                                               std::chrono::steady_clock::time_point deadline,
+                                                               const std::optional<std::string>& idempotency_key) {
+  return Advance("controller.reset", owner, id, request, deadline, idempotency_key,
+                 [&id](const nlohmann::json& reply) -> StatusOr<nlohmann::json> {
+                   StatusOr<store::ControllerStateRecord> state = StateRecord(reply.at("state"));
+                   if (!state.ok()) return state.status();
+                   return View(reply.at("controller"), id, state->step, &state->nominal);
+                 });
+}
+
+StatusOr<ControllerAnswer> ControllerRegistry::Advance(
+    const std::string& operation, const std::string& owner, const std::string& id, const nlohmann::json& request,
+    std::chrono::steady_clock::time_point deadline, const std::optional<std::string>& idempotency_key,
+    const std::function<StatusOr<nlohmann::json>(const nlohmann::json& reply)>& answer_of) {
+  if (idempotency_key.has_value()) DRC_RETURN_IF_ERROR(CheckIdempotencyKey(*idempotency_key));
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
   StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
   if (!record.ok()) return record.status();
+  std::optional<store::StoredAnswer> keyed;
+  if (idempotency_key.has_value()) {
+    // Under the controller's lock, so that two repeats racing each other
+    // cannot both miss the answer and step twice.
+    StatusOr<std::optional<store::StoredAnswer>> stored = store_.FindAnswer(id, owner, *idempotency_key);
+    if (!stored.ok()) return stored.status();
+    const std::string digest = RequestDigest(operation, request);
+    if (stored->has_value()) {
+      if ((*stored)->request_digest != digest) {
+        return Status::Invalid(kIdempotencyKeyField,
+                               "this Idempotency-Key was used for another request on this controller");
+      }
+      StatusOr<nlohmann::json> body =
+          api::ParseJson((*stored)->answer_json, (*stored)->answer_json.size() + 1);
+      if (!body.ok()) return Status(StatusCode::kInternal, "corrupt stored answer of controller " + id);
+      return ControllerAnswer{std::move(*body), true};
+    }
+    keyed = store::StoredAnswer{*idempotency_key, digest, ""};
+  }
   StatusOr<nlohmann::json> reply = RunOnController(operation, *record, request, deadline);
   if (!reply.ok()) return reply.status();
-  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state")));
-  return reply;
+  StatusOr<nlohmann::json> body = answer_of(*reply);
+  if (!body.ok()) return body.status();
+  if (keyed.has_value()) keyed->answer_json = body->dump();
+  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state"), keyed.has_value() ? &*keyed : nullptr));
+  return ControllerAnswer{std::move(*body), false};
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::RunOnController(const std::string& operation,
@@ -171,11 +246,12 @@ StatusOr<nlohmann::json> ControllerRegistry::RunOnController(const std::string& 
   return runner_.Run(job, placement);
 }
 
-Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const nlohmann::json& state) {
+Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const nlohmann::json& state,
+                                      const store::StoredAnswer* answer) {
   StatusOr<store::ControllerStateRecord> next = StateRecord(state);
   if (!next.ok()) return next.status();
   StatusOr<std::int64_t> revision =
-      store_.UpdateControllerState(record.id, record.owner, record.state.revision, *next);
+      store_.UpdateControllerState(record.id, record.owner, record.state.revision, *next, answer);
   return revision.status();
 }
 

@@ -8,30 +8,52 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include "server/daemon/job_runner.h"
+#include "server/daemon/quota.h"
 #include "server/store/store.h"
 #include "solvers/common/status.h"
 
 namespace drc::daemon {
 
+/// The JSON pointer that names the Idempotency-Key header in problems.
+inline constexpr const char* kIdempotencyKeyField = "/headers/idempotency-key";
+
+/// kInvalidArgument at kIdempotencyKeyField unless `key` is 1..64
+/// characters of A-Z a-z 0-9 . _ ~ - (the contract's pattern).
+Status CheckIdempotencyKey(std::string_view key);
+
+/// The answer of a step or reset: its body, and whether it is the stored
+/// answer of an earlier request with the same Idempotency-Key (replayed:
+/// no step was taken for this request).
+struct ControllerAnswer {
+  nlohmann::json body;
+  bool replayed = false;
+};
+
 /// Controller operations on behalf of an owner (the hashed bearer token).
 /// Thread-safe; `store` and `runner` must outlive it.
 class ControllerRegistry {
  public:
-  ControllerRegistry(store::Store& store, JobRunner& runner);
+  /// `controller_quota` limits the controllers per owner (0: no limit).
+  ControllerRegistry(store::Store& store, JobRunner& runner, Quota controller_quota = {});
 
   /// Reads how many controllers the store holds (for the gauge).
   Status Load();
 
   /// POST /v1/controllers: builds the controller on a worker (DARE,
   /// scenarios, validation), stores it, returns the Controller JSON.
+  /// kQuotaExceeded when the owner has its quota of controllers (checked
+  /// before the worker runs, and again in the storing transaction).
   StatusOr<nlohmann::json> Create(const std::string& owner, const nlohmann::json& request,
                                   std::chrono::steady_clock::time_point deadline);
   /// GET /v1/controllers.
@@ -52,27 +74,53 @@ class ControllerRegistry {
   StatusOr<nlohmann::json> Reset(const std::string& owner, const std::string& id, const nlohmann::json& request,
                                  std::chrono::steady_clock::time_point deadline);
 
+  /// Step with an optional Idempotency-Key. With a key: when the store holds
+  /// an answer under it for this controller, a request identical to the one
+  /// that produced it (operation and body) gets that answer, replayed, and
+  /// no step is taken; another request is kInvalidArgument at
+  /// kIdempotencyKeyField. Otherwise the step runs and its answer is stored
+  /// under the key in the transaction that stores its state. Only answers
+  /// of successful steps are stored: a failed step changed nothing, and its
+  /// repeat runs it again.
+  StatusOr<ControllerAnswer> IdempotentStep(const std::string& owner, const std::string& id,
+                                            const nlohmann::json& request,
+                                            std::chrono::steady_clock::time_point deadline,
+                                            const std::optional<std::string>& idempotency_key);
+  /// Reset with an optional Idempotency-Key (as IdempotentStep).
+  StatusOr<ControllerAnswer> IdempotentReset(const std::string& owner, const std::string& id,
+                                             const nlohmann::json& request,
+                                             std::chrono::steady_clock::time_point deadline,
+                                             const std::optional<std::string>& idempotency_key);
+
   /// Controllers in the store.
   long long count() const { return count_.load(); }
 
  private:
-  /// Runs `operation` on controller `id` of `owner` under its lock and
-  /// stores the reply's state before returning the reply.
-  StatusOr<nlohmann::json> Advance(const std::string& operation, const std::string& owner, const std::string& id,
-                                   const nlohmann::json& request, std::chrono::steady_clock::time_point deadline);
+  /// Runs `operation` on controller `id` of `owner` under its lock, turns
+  /// the worker's reply into the answer with `answer_of`, and stores the
+  /// reply's state (and, with a key, the answer) before returning it; a
+  /// keyed repeat is answered from the store (see IdempotentStep).
+  StatusOr<ControllerAnswer> Advance(
+      const std::string& operation, const std::string& owner, const std::string& id,
+      const nlohmann::json& request, std::chrono::steady_clock::time_point deadline,
+      const std::optional<std::string>& idempotency_key,
+      const std::function<StatusOr<nlohmann::json>(const nlohmann::json& reply)>& answer_of);
   /// Runs a controller.step or controller.reset job for `record`, first
   /// without the stored parts (the worker may hold the controller), then
   /// with them on a cache miss; returns the reply.
   StatusOr<nlohmann::json> RunOnController(const std::string& operation, const store::ControllerRecord& record,
                                            const nlohmann::json& request,
                                            std::chrono::steady_clock::time_point deadline);
-  /// Stores the reply's "state" as the next revision of `record`.
-  Status WriteState(const store::ControllerRecord& record, const nlohmann::json& state);
+  /// Stores the reply's "state" as the next revision of `record`, with
+  /// `answer` when not null.
+  Status WriteState(const store::ControllerRecord& record, const nlohmann::json& state,
+                    const store::StoredAnswer* answer);
   /// The mutex that orders the steps of controller `id`.
   std::shared_ptr<std::mutex> LockFor(const std::string& id);
 
   store::Store& store_;
   JobRunner& runner_;
+  const Quota controller_quota_;
   std::atomic<long long> count_{0};
   std::mutex locks_mutex_;
   std::map<std::string, std::weak_ptr<std::mutex>> locks_;

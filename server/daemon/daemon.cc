@@ -108,9 +108,14 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   http::HttpApplication application(application_options, std::move(authenticator), registry);
 
   JobRunner runner(**pool, application.metrics());
-  ControllerRegistry controllers(**store, runner);
+  http::CounterFamily& quota_rejections = registry.AddCounter(
+      "drcd_quota_rejections_total", "Requests refused for a per-token quota, by quota.", {"quota"});
+  ControllerRegistry controllers(
+      **store, runner, {options.max_controllers, [&quota_rejections] { quota_rejections.Increment({"controllers"}); }});
   if (Status loaded = controllers.Load(); !loaded.ok()) return fail("cannot read the controllers", loaded);
-  ExperimentRunner experiments(**store, runner);
+  ExperimentRunner experiments(**store, runner, {options.max_experiment_runs, [&quota_rejections] {
+                                                   quota_rejections.Increment({"experiment_runs"});
+                                                 }});
 
   http::DrcdMetrics& metrics = application.metrics();
   metrics.queue_depth.SetCallback({"interactive"}, [&runner] { return double(runner.Stats().queued_interactive); });

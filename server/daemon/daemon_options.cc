@@ -88,6 +88,11 @@ const std::vector<Setting>& Settings() {
          options->dds_config = text;
          return "";
        }},
+      // Store quotas per token.
+      IntegerSetting("--max-controllers", "DRCD_MAX_CONTROLLERS", 0, 1ll << 40,
+                     [](long long v, DaemonOptions* o) { o->max_controllers = v; }),
+      IntegerSetting("--max-experiment-runs", "DRCD_MAX_EXPERIMENT_RUNS", 0, 1ll << 40,
+                     [](long long v, DaemonOptions* o) { o->max_experiment_runs = v; }),
   };
   return settings;
 }
@@ -109,6 +114,8 @@ bool DaemonOptions::IsValid(std::string* why) const {
   if (shutdown_grace.count() < 0) return fail("--shutdown-grace-ms must not be negative");
   if (http_threads < 1) return fail("--http-threads must be at least 1");
   if (dds_domain < 0 || dds_domain > 230) return fail("--dds-domain must be 0..230");
+  if (max_controllers < 0) return fail("--max-controllers must not be negative");
+  if (max_experiment_runs < 0) return fail("--max-experiment-runs must not be negative");
   return true;
 }
 
@@ -170,7 +177,8 @@ StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& argum
 std::string DaemonUsage() {
   return "usage: drcd [--listen HOST:PORT] [--data-dir DIR] [--workers 1|2] [--queue N] [--tokens FILE]\n"
          "            [--deadline-ms MS] [--max-body-bytes B] [--shutdown-grace-ms MS] [--http-threads N]\n"
-         "            [--dds on|off] [--dds-domain N] [--dds-config XML|file://PATH] [--version] [--help]\n"
+         "            [--dds on|off] [--dds-domain N] [--dds-config XML|file://PATH]\n"
+         "            [--max-controllers N] [--max-experiment-runs N] [--version] [--help]\n"
          "  --listen HOST:PORT      DRCD_LISTEN            default 127.0.0.1:8080 (port 0: any free port)\n"
          "  --data-dir DIR          DRCD_DATA_DIR          default ./drcd-data (SQLite store, WAL)\n"
          "  --workers 1|2           DRCD_WORKERS           default 2 solver worker processes\n"
@@ -186,6 +194,9 @@ std::string DaemonUsage() {
          "  --dds-domain N          DRCD_DDS_DOMAIN        default 0 (0..230)\n"
          "  --dds-config CONFIG     DRCD_DDS_CONFIG        Cyclone XML or file:// URIs; default: loopback\n"
          "                                                 only, no multicast, peer 127.0.0.1\n"
+         "  --max-controllers N     DRCD_MAX_CONTROLLERS   default 1000 per token; beyond: 429 (0: no limit)\n"
+         "  --max-experiment-runs N DRCD_MAX_EXPERIMENT_RUNS default 100000 unfinished runs per token;\n"
+         "                                                 beyond: 429 (0: no limit)\n"
          "Flags override the environment.\n";
 }
 

@@ -36,6 +36,14 @@ struct DaemonOptions {
   /// --dds-config, DRCD_DDS_CONFIG: Cyclone XML or file:// URIs; empty pins
   /// DDS to loopback (no multicast, peer 127.0.0.1).
   std::string dds_config;
+  // ---- Store quotas per token (0: no limit) ----
+  /// --max-controllers, DRCD_MAX_CONTROLLERS: controllers a token may own;
+  /// past it POST /v1/controllers is 429 quota-exceeded.
+  long long max_controllers = 1000;
+  /// --max-experiment-runs, DRCD_MAX_EXPERIMENT_RUNS: runs a token's live
+  /// experiments may have unfinished; past it POST /v1/experiments is 429
+  /// quota-exceeded at /runs (422 at /runs for one experiment larger).
+  long long max_experiment_runs = 100000;
   bool worker_mode = false;               ///< --worker: internal, run as a solver worker on fd 3
   bool show_version = false;              ///< --version
   bool show_help = false;                 ///< --help

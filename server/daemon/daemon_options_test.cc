@@ -93,5 +93,25 @@ TEST(DaemonOptions, UsageNamesEveryVariable) {
   }
 }
 
+// Store quotas per token: defaults from defaults.md, flag over environment,
+// 0 is "no limit", a negative value names the flag.
+TEST(DaemonOptions, StoreQuotasHaveDefaultsFlagsAndVariables) {
+  StatusOr<DaemonOptions> defaults = ParseDaemonOptions({}, Environment({}));
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->max_controllers, 1000);
+  EXPECT_EQ(defaults->max_experiment_runs, 100000);
+  StatusOr<DaemonOptions> set = ParseDaemonOptions(
+      {"--max-controllers", "3"}, Environment({{"DRCD_MAX_CONTROLLERS", "9"}, {"DRCD_MAX_EXPERIMENT_RUNS", "0"}}));
+  ASSERT_TRUE(set.ok()) << set.status().ToString();
+  EXPECT_EQ(set->max_controllers, 3);
+  EXPECT_EQ(set->max_experiment_runs, 0);
+  StatusOr<DaemonOptions> negative = ParseDaemonOptions({"--max-experiment-runs=-1"}, Environment({}));
+  ASSERT_FALSE(negative.ok());
+  EXPECT_EQ(negative.status().field(), "--max-experiment-runs");
+  const std::string usage = DaemonUsage();
+  EXPECT_NE(usage.find("DRCD_MAX_CONTROLLERS"), std::string::npos);
+  EXPECT_NE(usage.find("DRCD_MAX_EXPERIMENT_RUNS"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace drc::daemon

@@ -34,6 +34,32 @@ HttpResponse WithLocation(HttpResponse response, const std::string& collection) 
   return response;
 }
 
+// A step or reset with its optional Idempotency-Key header (sent at most
+// once; the registry checks its characters); a replayed stored answer is
+// marked with Idempotent-Replayed: true.
+template <typename Call>
+HttpResponse KeyedAnswer(const HttpRequest& request, const RequestContext& context,
+                         std::chrono::milliseconds default_deadline, Call call) {
+  std::optional<std::string> key;
+  const auto [first, last] = request.headers.equal_range("idempotency-key");
+  if (first != last) {
+    if (std::next(first) != last) {
+      return http::ProblemFromStatus(Status::Invalid(kIdempotencyKeyField, "Idempotency-Key must be sent once"));
+    }
+    key = first->second;
+  }
+  bool replayed = false;
+  HttpResponse response = WithDeadline(request, context, default_deadline, 200,
+                                       [&](Clock::time_point until) -> StatusOr<nlohmann::json> {
+                                         StatusOr<ControllerAnswer> answer = call(until, key);
+                                         if (!answer.ok()) return answer.status();
+                                         replayed = answer->replayed;
+                                         return std::move(answer->body);
+                                       });
+  if (replayed) response.headers.emplace_back("Idempotent-Replayed", "true");
+  return response;
+}
+
 }  // namespace
 
 StatusOr<Clock::time_point> RequestDeadline(const HttpRequest& request, const RequestContext& context,
@@ -88,16 +114,18 @@ Status RegisterDrcdRoutes(http::HttpApplication& application, JobRunner& runner,
   DRC_RETURN_IF_ERROR(routes.Add(
       "POST", "/v1/controllers/{id}/step",
       [&controllers, deadline](const HttpRequest& request, const RequestContext& context) {
-        return WithDeadline(request, context, deadline, 200, [&](Clock::time_point until) {
-          return controllers.Step(context.principal.owner_key, request.path_params.at("id"), *context.json_body, until);
+        return KeyedAnswer(request, context, deadline, [&](Clock::time_point until, const std::optional<std::string>& key) {
+          return controllers.IdempotentStep(context.principal.owner_key, request.path_params.at("id"),
+                                            *context.json_body, until, key);
         });
       },
       json_route));
   DRC_RETURN_IF_ERROR(routes.Add(
       "POST", "/v1/controllers/{id}/reset",
       [&controllers, deadline](const HttpRequest& request, const RequestContext& context) {
-        return WithDeadline(request, context, deadline, 200, [&](Clock::time_point until) {
-          return controllers.Reset(context.principal.owner_key, request.path_params.at("id"), *context.json_body, until);
+        return KeyedAnswer(request, context, deadline, [&](Clock::time_point until, const std::optional<std::string>& key) {
+          return controllers.IdempotentReset(context.principal.owner_key, request.path_params.at("id"),
+                                             *context.json_body, until, key);
         });
       },
       json_route));

@@ -29,6 +29,13 @@ constexpr auto kChunkDeadline = std::chrono::minutes(10);
 
 std::string ProblemText(const Status& status) { return http::ProblemFromStatus(status).body; }
 
+// A refusal for the run quota: over it (429), or one experiment larger
+// than the whole quota (422 at /runs).
+bool IsQuotaRefusal(const Status& status) {
+  return status.code() == StatusCode::kQuotaExceeded ||
+         (status.code() == StatusCode::kInvalidArgument && status.field() == "/runs");
+}
+
 }  // namespace
 
 StatusOr<nlohmann::json> ExperimentJson(const store::ExperimentRecord& record) {
@@ -55,7 +62,8 @@ StatusOr<nlohmann::json> ExperimentJson(const store::ExperimentRecord& record) {
   return view;
 }
 
-ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner) : store_(store), runner_(runner) {}
+ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota)
+    : store_(store), runner_(runner), run_quota_(std::move(run_quota)) {}
 
 ExperimentRunner::~ExperimentRunner() { Stop(); }
 
@@ -88,6 +96,10 @@ StatusOr<nlohmann::json> ExperimentRunner::Create(const std::string& owner, cons
                                                   std::chrono::steady_clock::time_point deadline) {
   StatusOr<api::ExperimentCreateRequest> decoded = api::DecodeExperimentCreateRequest(request);
   if (!decoded.ok()) return decoded.status();
+  // Checked before the worker's validation; the store checks again.
+  if (Status quota = store_.CheckExperimentRunQuota(owner, decoded->runs, run_quota_.limit); !quota.ok()) {
+    return IsQuotaRefusal(quota) ? run_quota_.Rejected(quota) : quota;
+  }
   // Build its controller once on a worker so that a bad system or
   // constraint is a 422 now rather than a failed experiment later; the
   // experiment's own fields are the controller body plus these three.
@@ -96,8 +108,9 @@ StatusOr<nlohmann::json> ExperimentRunner::Create(const std::string& owner, cons
   StatusOr<nlohmann::json> checked = runner_.Run({{"op", "controller.create"}, {"request", controller}},
                                                  {pool::JobPriority::kInteractive, deadline, ""});
   if (!checked.ok()) return checked.status();
-  StatusOr<store::ExperimentRecord> record = store_.CreateExperiment(owner, request.dump(), decoded->runs);
-  if (!record.ok()) return record.status();
+  StatusOr<store::ExperimentRecord> record =
+      store_.CreateExperiment(owner, request.dump(), decoded->runs, run_quota_.limit);
+  if (!record.ok()) return IsQuotaRefusal(record.status()) ? run_quota_.Rejected(record.status()) : record.status();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     queue_.push_back(*record);

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/daemon/job_runner.h"
+#include "server/daemon/quota.h"
 #include "server/store/store.h"
 #include "solvers/common/status.h"
 
@@ -28,7 +29,9 @@ namespace drc::daemon {
 /// `store` and `runner` must outlive it.
 class ExperimentRunner {
  public:
-  ExperimentRunner(store::Store& store, JobRunner& runner);
+  /// `run_quota` limits the runs not yet finished of an owner's live
+  /// experiments (0: no limit).
+  ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota = {});
   /// Stops the thread (see Stop).
   ~ExperimentRunner();
   ExperimentRunner(const ExperimentRunner&) = delete;
@@ -42,7 +45,10 @@ class ExperimentRunner {
   void Stop();
 
   /// POST /v1/experiments: validates on a worker (no run is computed),
-  /// stores the experiment queued and returns its Experiment JSON.
+  /// stores the experiment queued and returns its Experiment JSON. Past the
+  /// run quota: kInvalidArgument at /runs when `runs` alone exceeds it,
+  /// kQuotaExceeded at /runs when the owner's queued runs plus `runs` do
+  /// (checked before the worker runs, and again in the storing transaction).
   StatusOr<nlohmann::json> Create(const std::string& owner, const nlohmann::json& request,
                                   std::chrono::steady_clock::time_point deadline);
   /// GET /v1/experiments/{id}, with the partial result while running.
@@ -60,6 +66,7 @@ class ExperimentRunner {
 
   store::Store& store_;
   JobRunner& runner_;
+  const Quota run_quota_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<store::ExperimentRecord> queue_;

@@ -1,0 +1,182 @@
+// Tests of the ControllerRegistry's idempotent steps and resets and of the
+// per-token quotas, against a real store in a temporary data dir and real
+// solver workers (drcd --worker).
+#include "server/daemon/controller_registry.h"
+
+#include <stdlib.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "server/http/metrics.h"
+#include "server/pool/worker_pool.h"
+
+namespace drc::daemon {
+namespace {
+
+constexpr const char* kOwner = "owner-hash-alice";
+
+nlohmann::json ControllerRequest() {
+  return nlohmann::json::parse(R"({
+    "system": {"A": [[1, 1], [0, 1]], "B": [[0.5], [1]]},
+    "cost": {"Q": [[1, 0], [0, 1]], "R": [[1]]},
+    "horizon": 5,
+    "constraints": [{"constraint": {"type": "expression", "expr": "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"},
+                     "method": {"name": "scenario"}}],
+    "input_bounds": {"lower": [-10], "upper": [10]},
+    "noise": {"covariance": [[0.1, 0], [0, 0.1]]},
+    "scenarios": {"count": 10},
+    "initial_state": [10, 0],
+    "seed": 1})");
+}
+
+std::chrono::steady_clock::time_point Soon() { return std::chrono::steady_clock::now() + std::chrono::seconds(60); }
+
+// A data dir, a store on it, two workers and the registry, reopened at will
+// (as a restarted drcd would), the data dir kept.
+class RegistryFixture : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string pattern = ::testing::TempDir() + "drc_registry_XXXXXX";
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
+    data_dir_ = pattern;
+    pool::WorkerPoolOptions options;
+    options.workers = 1;
+    options.worker_argv = {DRC_DRCD, "--worker"};
+    StatusOr<std::unique_ptr<pool::WorkerPool>> started = pool::WorkerPool::Start(options);
+    ASSERT_TRUE(started.ok()) << started.status().ToString();
+    pool_ = std::move(*started);
+    runner_ = std::make_unique<JobRunner>(*pool_, metrics_);
+    Open();
+  }
+  void TearDown() override {
+    registry_.reset();
+    store_.reset();
+    runner_.reset();
+    if (pool_) pool_->Shutdown(std::chrono::seconds(5));
+    std::error_code ignored;
+    std::filesystem::remove_all(data_dir_, ignored);
+  }
+  void Open(std::int64_t max_controllers = 0) {
+    registry_.reset();
+    store_.reset();
+    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(data_dir_);
+    ASSERT_TRUE(store.ok()) << store.status().ToString();
+    store_ = std::move(*store);
+    registry_ = std::make_unique<ControllerRegistry>(*store_, *runner_,
+                                                     Quota{max_controllers, [this] { ++rejections_; }});
+  }
+  std::string Create() {
+    StatusOr<nlohmann::json> created = registry_->Create(kOwner, ControllerRequest(), Soon());
+    EXPECT_TRUE(created.ok()) << created.status().ToString();
+    return created.ok() ? created->at("id").get<std::string>() : "";
+  }
+
+  std::string data_dir_;
+  http::MetricsRegistry metrics_registry_;
+  http::DrcdMetrics metrics_{metrics_registry_};
+  std::unique_ptr<pool::WorkerPool> pool_;
+  std::unique_ptr<JobRunner> runner_;
+  std::unique_ptr<store::Store> store_;
+  std::unique_ptr<ControllerRegistry> registry_;
+  int rejections_ = 0;
+};
+
+TEST(IdempotencyKey, TheContractsPatternOnly) {
+  for (const char* good : {"a", "step-0001", "A.b_c~d-9", "0123456789012345678901234567890123456789012345678901234567890123"}) {
+    EXPECT_TRUE(CheckIdempotencyKey(good).ok()) << good;
+  }
+  for (const char* bad : {"", "has space", "semi;colon", "slash/", "\xc3\xa9",
+                          "01234567890123456789012345678901234567890123456789012345678901234"}) {
+    Status status = CheckIdempotencyKey(bad);
+    ASSERT_FALSE(status.ok()) << bad;
+    EXPECT_EQ(status.field(), kIdempotencyKeyField);
+  }
+}
+
+TEST_F(RegistryFixture, AKeyedStepRepeatedIsTheStoredAnswerAlsoAfterARestart) {
+  const std::string id = Create();
+  const nlohmann::json x0 = {{"x", {10, 0}}};
+  const nlohmann::json x1 = {{"x", {9.5, 0.25}}};
+  StatusOr<ControllerAnswer> first = registry_->IdempotentStep(kOwner, id, x0, Soon(), "k-0");
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  EXPECT_FALSE(first->replayed);
+  EXPECT_EQ(first->body.at("step"), 0);
+
+  StatusOr<ControllerAnswer> repeat = registry_->IdempotentStep(kOwner, id, x0, Soon(), "k-0");
+  ASSERT_TRUE(repeat.ok());
+  EXPECT_TRUE(repeat->replayed);
+  EXPECT_EQ(repeat->body.dump(), first->body.dump());
+  EXPECT_EQ(registry_->Get(kOwner, id)->at("step"), 1) << "the repeat took a second step";
+
+  // The same key with another body, or on a reset, is not the same request.
+  StatusOr<ControllerAnswer> other = registry_->IdempotentStep(kOwner, id, x1, Soon(), "k-0");
+  ASSERT_FALSE(other.ok());
+  EXPECT_EQ(other.status().field(), kIdempotencyKeyField);
+  StatusOr<ControllerAnswer> as_reset =
+      registry_->IdempotentReset(kOwner, id, {{"initial_state", {10, 0}}}, Soon(), "k-0");
+  ASSERT_FALSE(as_reset.ok());
+  EXPECT_EQ(as_reset.status().field(), kIdempotencyKeyField);
+
+  StatusOr<ControllerAnswer> second = registry_->IdempotentStep(kOwner, id, x1, Soon(), "k-1");
+  ASSERT_TRUE(second.ok());
+  EXPECT_EQ(second->body.at("step"), 1);
+
+  Open();  // a restarted daemon: new store connection, new registry
+  StatusOr<ControllerAnswer> after = registry_->IdempotentStep(kOwner, id, x1, Soon(), "k-1");
+  ASSERT_TRUE(after.ok()) << after.status().ToString();
+  EXPECT_TRUE(after->replayed);
+  EXPECT_EQ(after->body.dump(), second->body.dump());
+  // Unkeyed steps are never replayed, and continue from the stored state.
+  StatusOr<nlohmann::json> third = registry_->Step(kOwner, id, x1, Soon());
+  ASSERT_TRUE(third.ok());
+  EXPECT_EQ(third->at("step"), 2);
+  // Another owner's controller is not found, key or not.
+  EXPECT_EQ(registry_->IdempotentStep("owner-hash-bob", id, x1, Soon(), "k-1").status().code(),
+            StatusCode::kNotFound);
+}
+
+TEST_F(RegistryFixture, AKeyedResetIsAppliedOnce) {
+  const std::string id = Create();
+  const nlohmann::json reset = {{"initial_state", {10, 0}}};
+  StatusOr<ControllerAnswer> first = registry_->IdempotentReset(kOwner, id, reset, Soon(), "r-0");
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  ASSERT_TRUE(registry_->Step(kOwner, id, {{"x", {10, 0}}}, Soon()).ok());
+  StatusOr<ControllerAnswer> repeat = registry_->IdempotentReset(kOwner, id, reset, Soon(), "r-0");
+  ASSERT_TRUE(repeat.ok());
+  EXPECT_TRUE(repeat->replayed);
+  EXPECT_EQ(repeat->body.dump(), first->body.dump());
+  EXPECT_EQ(registry_->Get(kOwner, id)->at("step"), 1) << "the repeated reset was applied again";
+}
+
+TEST_F(RegistryFixture, AFailedKeyedStepIsNotStoredAndItsRepeatRunsAgain) {
+  const std::string id = Create();
+  StatusOr<ControllerAnswer> wrong = registry_->IdempotentStep(kOwner, id, {{"x", {1, 2, 3}}}, Soon(), "k-0");
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_EQ(wrong.status().code(), StatusCode::kInvalidArgument);
+  // The key is free: a correct request under it is a first step.
+  StatusOr<ControllerAnswer> right = registry_->IdempotentStep(kOwner, id, {{"x", {10, 0}}}, Soon(), "k-0");
+  ASSERT_TRUE(right.ok()) << right.status().ToString();
+  EXPECT_FALSE(right->replayed);
+  EXPECT_EQ(right->body.at("step"), 0);
+}
+
+TEST_F(RegistryFixture, TheControllerQuotaRefusesAndCountsItsRefusals) {
+  Open(2);
+  const std::string first = Create();
+  Create();
+  StatusOr<nlohmann::json> third = registry_->Create(kOwner, ControllerRequest(), Soon());
+  ASSERT_FALSE(third.ok());
+  EXPECT_EQ(third.status().code(), StatusCode::kQuotaExceeded);
+  EXPECT_EQ(rejections_, 1);
+  EXPECT_TRUE(registry_->Create("owner-hash-bob", ControllerRequest(), Soon()).ok());
+  ASSERT_TRUE(registry_->Delete(kOwner, first).ok());
+  EXPECT_TRUE(registry_->Create(kOwner, ControllerRequest(), Soon()).ok());
+  EXPECT_EQ(rejections_, 1);
+}
+
+}  // namespace
+}  // namespace drc::daemon
