@@ -32,9 +32,12 @@ info:
       413 a body over the size limit (default 8 MiB, `kDefaultMaxJsonBytes`);
       415 a body that is not `application/json`; 422 valid JSON with invalid
       content (wrong type, missing or unknown field, out-of-range value,
-      dimension mismatch, a size limit of the request's content); 503 queue
-      full or shutting down (with `Retry-After`); 504 the request's deadline
-      passed (default 10 s). A user's mistake is never a 500.
+      dimension mismatch, a size limit of the request's content); 429 a
+      per-token quota used up (controllers, queued experiment runs); 503 queue
+      full, shutting down or the store unavailable (with `Retry-After`); 504
+      the request's deadline passed (default 10 s); 507 the server's disk is
+      full (nothing of the request was stored). A user's mistake is never a
+      500.
   contact:
     name: drc maintainers
     url: https://github.com/drc/drc
@@ -347,12 +350,16 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/InvalidContent'
+        '429':
+          $ref: '#/components/responses/QuotaExceeded'
         '500':
           $ref: '#/components/responses/Internal'
         '503':
           $ref: '#/components/responses/Overloaded'
         '504':
           $ref: '#/components/responses/DeadlineExceeded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
     get:
       operationId: listControllers
       summary: List the caller's controllers
@@ -422,6 +429,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Overloaded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
 
   /v1/controllers/{id}/step:
     parameters:
@@ -438,6 +447,7 @@ paths:
       tags: [controllers]
       parameters:
         - $ref: '#/components/parameters/Deadline'
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -452,6 +462,9 @@ paths:
       responses:
         '200':
           description: The control action and the plan.
+          headers:
+            Idempotent-Replayed:
+              $ref: '#/components/headers/IdempotentReplayed'
           content:
             application/json:
               schema:
@@ -477,6 +490,8 @@ paths:
           $ref: '#/components/responses/Overloaded'
         '504':
           $ref: '#/components/responses/DeadlineExceeded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
 
   /v1/controllers/{id}/reset:
     parameters:
@@ -486,6 +501,8 @@ paths:
       summary: Start a controller again from a state
       description: Sets z(0) = x(0) = `initial_state` and k = 0; the scenarios and gains stay.
       tags: [controllers]
+      parameters:
+        - $ref: '#/components/parameters/IdempotencyKey'
       requestBody:
         required: true
         content:
@@ -500,6 +517,9 @@ paths:
       responses:
         '200':
           description: The controller after the reset.
+          headers:
+            Idempotent-Replayed:
+              $ref: '#/components/headers/IdempotentReplayed'
           content:
             application/json:
               schema:
@@ -521,6 +541,8 @@ paths:
           $ref: '#/components/responses/InvalidContent'
         '503':
           $ref: '#/components/responses/Overloaded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
 
   /v1/experiments:
     post:
@@ -564,8 +586,12 @@ paths:
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
           $ref: '#/components/responses/InvalidContent'
+        '429':
+          $ref: '#/components/responses/QuotaExceeded'
         '503':
           $ref: '#/components/responses/Overloaded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
     get:
       operationId: listExperiments
       summary: List the caller's experiments
@@ -665,6 +691,8 @@ paths:
           $ref: '#/components/responses/NotFound'
         '503':
           $ref: '#/components/responses/Overloaded'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
 
   /healthz:
     get:
@@ -811,6 +839,24 @@ components:
       description: The experiment's id, as returned by createExperiment.
       schema:
         $ref: '#/components/schemas/Id'
+    IdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      required: false
+      description: |
+        Makes the request safe to repeat (after a dropped connection, a
+        timeout, a daemon restart): its answer is stored durably with the
+        state it produced, and a repeat with the same key and the same body
+        gets that stored answer (same status and body, with
+        `Idempotent-Replayed: true`) instead of a second step. The same key
+        with another body is a 422 at `/headers/idempotency-key`. Keys are
+        per controller; the newest 32 of each controller are kept.
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 64
+        pattern: '^[A-Za-z0-9._~-]{1,64}$'
+      example: step-0007
 
   headers:
     Location:
@@ -825,6 +871,12 @@ components:
       schema:
         type: integer
         minimum: 0
+    IdempotentReplayed:
+      required: false
+      description: '`true` when this is the stored answer of an earlier request with the same Idempotency-Key (no step was taken now).'
+      schema:
+        type: string
+        enum: ['true']
     WwwAuthenticate:
       required: true
       description: 'The challenge: `Bearer` (RFC 6750), with `error="invalid_token"` for a wrong token.'
@@ -998,6 +1050,48 @@ components:
                 title: Not ready
                 status: 503
                 detail: no worker is alive
+    QuotaExceeded:
+      description: |
+        The calling token holds as much as its quota allows
+        (`--max-controllers` controllers, `--max-experiment-runs` unfinished
+        experiment runs); `field` names the request field when one applies.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            controllers:
+              summary: Too many controllers
+              value:
+                type: urn:drc:problem:quota-exceeded
+                title: Quota exceeded
+                status: 429
+                detail: the quota of 1000 controllers per token is used up; delete one first
+            runs:
+              summary: Too many queued runs
+              value:
+                type: urn:drc:problem:quota-exceeded
+                title: Quota exceeded
+                status: 429
+                detail: the token has 99990 queued experiment runs; 20 more would exceed its quota of 100000; wait for them or cancel some
+                field: /runs
+    InsufficientStorage:
+      description: |
+        The server's disk (or database) is full: nothing of this request was
+        stored, and what was acknowledged before is kept. Not the caller's
+        fault; a repeat succeeds once the operator frees room.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+          examples:
+            full:
+              summary: Disk full
+              value:
+                type: urn:drc:problem:insufficient-storage
+                title: Insufficient storage
+                status: 507
+                detail: 'store ./drcd-data/drcd.sqlite3: step [COMMIT]: database or disk is full (sqlite code 13)'
     DeadlineExceeded:
       description: The request's deadline passed before an answer; its solve was stopped.
       content:
@@ -2326,6 +2420,8 @@ components:
             - urn:drc:problem:deadline-exceeded
             - urn:drc:problem:unavailable
             - urn:drc:problem:internal
+            - urn:drc:problem:quota-exceeded
+            - urn:drc:problem:insufficient-storage
         title:
           type: string
           description: A short summary of the kind, the same for every occurrence.

@@ -33,6 +33,12 @@ add_test(NAME drcd_robustness
          COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_robustness_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(drcd_robustness PROPERTIES TIMEOUT 600)
 
+# The store at its limits: a keyed step repeated after kill -9, per-token
+# quotas, a full disk (a tmpfs filled; skipped without root), a deleted lock.
+add_test(NAME drcd_store
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/drcd_store_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(drcd_store PROPERTIES TIMEOUT 600)
+
 # The DDS endpoint: drcd and the drc-dds plant client as two processes on
 # loopback; closed loop over DDS = in process, tightening over DDS = HTTP,
 # bad data, an unknown controller, drcd restarted under a running client.
