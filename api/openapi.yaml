@@ -1017,7 +1017,7 @@ components:
                 detail: the kernel majorant solve ended numerical_error
                 field: /points/0
     Overloaded:
-      description: The queue is full or the daemon is shutting down; retry after `Retry-After` seconds.
+      description: The queue is full, the daemon is shutting down or its store is unavailable (busy, out of memory, an I/O error other than a full disk); retry after `Retry-After` seconds.
       headers:
         Retry-After:
           $ref: '#/components/headers/RetryAfter'

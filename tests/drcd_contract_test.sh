@@ -74,6 +74,10 @@ check 200 GET /v1/controllers
 check 200 GET "/v1/controllers/$id"
 printf '{"x": [10, 0]}' > "$work/x.json"
 check 200 POST "/v1/controllers/$id/step" "$work/x.json"
+# A keyed step and its replay: Idempotency-Key and Idempotent-Replayed.
+check 200 -H 'Idempotency-Key: contract-1' POST "/v1/controllers/$id/step" "$work/x.json"
+check 200 -H 'Idempotency-Key: contract-1' POST "/v1/controllers/$id/step" "$work/x.json"
+[ "$(header Idempotent-Replayed)" = true ] || fail "the keyed repeat was not replayed: $body"
 printf '{"x": [10]}' > "$work/short.json"
 check 422 POST "/v1/controllers/$id/step" "$work/short.json"
 printf '{"initial_state": [10, 0]}' > "$work/reset.json"
