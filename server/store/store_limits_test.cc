@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "server/store/sqlite_handle.h"
 #include "server/store/store.h"
 #include "server/store/store_test_support.h"
 
@@ -135,6 +137,26 @@ TEST(StoreLimitsTest, AFullDatabaseIsInsufficientStorageAndLosesNothingAcknowled
     EXPECT_EQ(stored->state, expected.state);
   }
   EXPECT_TRUE(reopened->CreateController(ControllerOf(kAlice, 2000)).ok());
+}
+
+// What each SQLite failure becomes: a full disk (also when it surfaces as a
+// write, sync or WAL-index I/O error) is 507 material, a passing condition
+// 503, corruption 500.
+TEST(StoreLimitsTest, SqliteFailuresMapToTheServersKindOfFailure) {
+  const std::pair<int, StatusCode> cases[] = {
+      {SQLITE_FULL, StatusCode::kInsufficientStorage},         {SQLITE_IOERR_WRITE, StatusCode::kInsufficientStorage},
+      {SQLITE_IOERR_FSYNC, StatusCode::kInsufficientStorage},  {SQLITE_IOERR_SHMSIZE, StatusCode::kInsufficientStorage},
+      {SQLITE_IOERR_READ, StatusCode::kUnavailable},           {SQLITE_IOERR_LOCK, StatusCode::kUnavailable},
+      {SQLITE_BUSY, StatusCode::kUnavailable},                 {SQLITE_NOMEM, StatusCode::kUnavailable},
+      {SQLITE_CANTOPEN, StatusCode::kUnavailable},             {SQLITE_READONLY, StatusCode::kUnavailable},
+      {SQLITE_CORRUPT, StatusCode::kInternal},                 {SQLITE_NOTADB, StatusCode::kInternal},
+      {SQLITE_CONSTRAINT_PRIMARYKEY, StatusCode::kInternal},
+  };
+  for (const auto& [code, expected] : cases) {
+    const Status status = SqliteStatus(code, "write", "detail");
+    EXPECT_EQ(status.code(), expected) << "sqlite code " << code << ": " << status.ToString();
+    EXPECT_THAT(status.message(), HasSubstr("sqlite code " + std::to_string(code)));
+  }
 }
 
 TEST(StoreLimitsTest, ANegativeDatabaseLimitIsInvalid) {
