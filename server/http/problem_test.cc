@@ -23,7 +23,8 @@ const std::set<std::string> kContractTypes = {
     "urn:drc:problem:payload-too-large",  "urn:drc:problem:unsupported-media-type",
     "urn:drc:problem:invalid-argument",   "urn:drc:problem:resource-limit",
     "urn:drc:problem:overloaded",         "urn:drc:problem:deadline-exceeded",
-    "urn:drc:problem:unavailable",        "urn:drc:problem:internal"};
+    "urn:drc:problem:unavailable",        "urn:drc:problem:internal",
+    "urn:drc:problem:quota-exceeded",     "urn:drc:problem:insufficient-storage"};
 
 // Checks `response` by hand against the Problem schema and returns its body.
 json CheckProblemSchema(const HttpResponse& response) {
@@ -65,7 +66,8 @@ TEST(ProblemTest, EveryTypeHasContractUrnTitleAndStatus) {
       {ProblemType::kPayloadTooLarge, 413},      {ProblemType::kUnsupportedMediaType, 415},
       {ProblemType::kInvalidArgument, 422},      {ProblemType::kResourceLimit, 422},
       {ProblemType::kOverloaded, 503},           {ProblemType::kDeadlineExceeded, 504},
-      {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500}};
+      {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500},
+      {ProblemType::kQuotaExceeded, 429},        {ProblemType::kInsufficientStorage, 507}};
   std::set<std::string> seen;
   for (const auto& [type, status] : kinds) {
     EXPECT_EQ(ProblemHttpStatus(type), status);
@@ -90,6 +92,8 @@ TEST(ProblemTest, TitlesMatchContractExamples) {
   EXPECT_EQ(ProblemTitle(ProblemType::kUnavailable), "Not ready");
   EXPECT_EQ(ProblemTitle(ProblemType::kDeadlineExceeded), "Deadline exceeded");
   EXPECT_EQ(ProblemTitle(ProblemType::kInternal), "Internal error");
+  EXPECT_EQ(ProblemTitle(ProblemType::kQuotaExceeded), "Quota exceeded");
+  EXPECT_EQ(ProblemTitle(ProblemType::kInsufficientStorage), "Insufficient storage");
 }
 
 TEST(ProblemTest, MalformedJsonCarriesField) {
@@ -186,6 +190,8 @@ TEST(ProblemFromStatusTest, RemainingCodes) {
       {StatusCode::kCancelled, 503, "urn:drc:problem:overloaded", true},
       {StatusCode::kAborted, 503, "urn:drc:problem:overloaded", true},
       {StatusCode::kInternal, 500, "urn:drc:problem:internal", false},
+      {StatusCode::kQuotaExceeded, 429, "urn:drc:problem:quota-exceeded", false},
+      {StatusCode::kInsufficientStorage, 507, "urn:drc:problem:insufficient-storage", false},
   };
   for (const Case& c : cases) {
     HttpResponse response = ProblemFromStatus(Status(c.code, "message of " + std::string(c.type)));
@@ -200,6 +206,9 @@ TEST(ProblemFromStatusTest, RemainingCodes) {
   json internal = CheckProblemSchema(
       ProblemFromStatus(Status(StatusCode::kInternal, "the kernel majorant solve ended", "/points/0")));
   EXPECT_EQ(internal["field"], "/points/0");
+  // A quota that applies to one field names it (the runs of an experiment).
+  json quota = CheckProblemSchema(ProblemFromStatus(Status(StatusCode::kQuotaExceeded, "too many runs", "/runs")));
+  EXPECT_EQ(quota["field"], "/runs");
   // An ok status is a caller bug, never a 2xx problem.
   EXPECT_EQ(ProblemFromStatus(Status()).status, 500);
 }
