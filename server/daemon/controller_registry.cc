@@ -182,12 +182,16 @@ StatusOr<ControllerAnswer> ControllerRegistry::IdempotentReset(const std::string
                                                                const nlohmann::json& request,
                                                                std::chrono::steady_clock::time_point deadline,
                                                                const std::optional<std::string>& idempotency_key) {
-  return Advance("controller.reset", owner, id, request, deadline, idempotency_key,
-                 [&id](const nlohmann::json& reply) -> StatusOr<nlohmann::json> {
-                   StatusOr<store::ControllerStateRecord> state = StateRecord(reply.at("state"));
-                   if (!state.ok()) return state.status();
-                   return View(reply.at("controller"), id, state->step, &state->nominal);
-                 });
+  StatusOr<ControllerAnswer> answer =
+      Advance("controller.reset", owner, id, request, deadline, idempotency_key,
+              [&id](const nlohmann::json& reply) -> StatusOr<nlohmann::json> {
+                StatusOr<store::ControllerStateRecord> state = StateRecord(reply.at("state"));
+                if (!state.ok()) return state.status();
+                return View(reply.at("controller"), id, state->step, &state->nominal);
+              });
+  // A replayed reset was not applied now: what observes resets saw it when it was.
+  if (answer.ok() && !answer->replayed && reset_observer_) reset_observer_(id);
+  return answer;
 }
 
 StatusOr<ControllerAnswer> ControllerRegistry::Advance(

@@ -95,6 +95,12 @@ class ControllerRegistry {
   /// Controllers in the store.
   long long count() const { return count_.load(); }
 
+  /// `observer(id)` runs after every reset applied to controller `id`
+  /// (Reset or IdempotentReset; not a replayed one)
+  /// (the DDS endpoint forgets the controller's seq history). Set it before
+  /// requests are served; it must be thread-safe and must not throw.
+  void SetResetObserver(std::function<void(const std::string& id)> observer) { reset_observer_ = std::move(observer); }
+
  private:
   /// Runs `operation` on controller `id` of `owner` under its lock, turns
   /// the worker's reply into the answer with `answer_of`, and stores the
@@ -122,6 +128,7 @@ class ControllerRegistry {
   JobRunner& runner_;
   const Quota controller_quota_;
   std::atomic<long long> count_{0};
+  std::function<void(const std::string& id)> reset_observer_;
   std::mutex locks_mutex_;
   std::map<std::string, std::weak_ptr<std::mutex>> locks_;
 };

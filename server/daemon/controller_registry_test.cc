@@ -141,6 +141,8 @@ TEST_F(RegistryFixture, AKeyedStepRepeatedIsTheStoredAnswerAlsoAfterARestart) {
 
 TEST_F(RegistryFixture, AKeyedResetIsAppliedOnce) {
   const std::string id = Create();
+  int observed = 0;
+  registry_->SetResetObserver([&observed, &id](const std::string& reset_id) { observed += reset_id == id ? 1 : 100; });
   const nlohmann::json reset = {{"initial_state", {10, 0}}};
   StatusOr<ControllerAnswer> first = registry_->IdempotentReset(kOwner, id, reset, Soon(), "r-0");
   ASSERT_TRUE(first.ok()) << first.status().ToString();
@@ -150,6 +152,7 @@ TEST_F(RegistryFixture, AKeyedResetIsAppliedOnce) {
   EXPECT_TRUE(repeat->replayed);
   EXPECT_EQ(repeat->body.dump(), first->body.dump());
   EXPECT_EQ(registry_->Get(kOwner, id)->at("step"), 1) << "the repeated reset was applied again";
+  EXPECT_EQ(observed, 1) << "the reset observer (DDS seq history) saw the reset once";
 }
 
 TEST_F(RegistryFixture, AFailedKeyedStepIsNotStoredAndItsRepeatRunsAgain) {

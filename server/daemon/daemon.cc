@@ -28,7 +28,7 @@ server_dds::DdsObserver DdsMetrics(http::MetricsRegistry& registry) {
   http::CounterFamily& received =
       registry.AddCounter("drcd_dds_messages_received_total", "DDS samples received, by topic.", {"topic"});
   http::CounterFamily& dropped = registry.AddCounter(
-      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid).",
+      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid, unpublished).",
       {"reason"});
   http::HistogramFamily& answered = registry.AddHistogram(
       "drcd_dds_answer_duration_seconds", "From a DDS sample's arrival to its answer's publication, by answer topic.",
@@ -142,6 +142,8 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
     if (!started.ok()) return fail("cannot start the DDS endpoint (--dds off to run without it)", started.status());
     dds = std::move(*started);
     dds_endpoint = dds.get();
+    // An HTTP reset restarts a controller: its plant may start its seq again.
+    controllers.SetResetObserver([endpoint = dds.get()](const std::string& id) { endpoint->ForgetSeqHistory(id); });
     if (!options.dds_config.empty()) {
       log("drcd: DDS with --dds-config: any participant of the domain may step any controller whose id it "
           "knows; govern the domain with DDS Security when it is not loopback");
@@ -153,9 +155,11 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
 
   http::HttpServerOptions server_options;
   server_options.threads = static_cast<size_t>(options.http_threads);
+  server_options.max_connections = static_cast<size_t>(options.max_connections);
+  server_options.max_connections_per_client = static_cast<size_t>(options.max_connections_per_client);
   http::HttpServer server(application, server_options);
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
-  if (!port.ok()) return fail("cannot listen on " + options.listen_host, port.status());
+  if (!port.ok()) return fail("cannot serve HTTP", port.status());
   log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
       ", data dir " + options.data_dir + ", " + std::to_string(options.workers) + " workers");
 

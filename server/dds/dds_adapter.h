@@ -51,8 +51,10 @@ struct DdsObserver {
   std::function<void(const std::string& topic)> received;
   /// An answer to a sample of `topic` was published `seconds` after arrival.
   std::function<void(const std::string& topic, double seconds)> answered;
-  /// A sample was dropped unsolved, with why ("stale", "replaced",
-  /// "overload": answered unavailable, "invalid": answered invalid_argument).
+  /// A sample was dropped unsolved, with why ("stale": answered stale,
+  /// "replaced", "overload": answered unavailable, "invalid": answered
+  /// invalid_argument unless its controller_id is over the length limit),
+  /// or its answer could not be written ("unpublished": dds_write failed).
   std::function<void(const std::string& reason)> dropped;
 };
 
@@ -84,6 +86,11 @@ class DdsAdapter {
   /// The endpoint's state for /readyz.
   DdsStatus Describe();
 
+  /// Forgets controller `controller_id`'s seq history
+  /// (MeasurementInbox::ForgetSeqHistory): called after an HTTP reset of
+  /// it, so that its plant may start again at any seq. Thread-safe; cheap.
+  void ForgetSeqHistory(const std::string& controller_id);
+
  private:
   DdsAdapter(const DdsAdapterOptions& options, DdsService& service, DdsObserver observer);
   Status CreateEntities();
@@ -114,7 +121,7 @@ class DdsAdapter {
   dds_entity_t stop_condition_ = 0;
   std::mutex entities_mutex_;  ///< Describe against Stop's deletion
   bool deleted_ = false;        ///< guarded by entities_mutex_
-  std::atomic<bool> receiving_{true};  ///< false once the receive thread failed
+  std::atomic<bool> receiving_{true};  ///< false once a Cyclone call of the endpoint failed
 
   std::mutex mutex_;
   std::condition_variable work_ready_;

@@ -24,6 +24,8 @@ const std::set<std::string> kContractTypes = {
     "urn:drc:problem:invalid-argument",   "urn:drc:problem:resource-limit",
     "urn:drc:problem:overloaded",         "urn:drc:problem:deadline-exceeded",
     "urn:drc:problem:unavailable",        "urn:drc:problem:internal",
+    "urn:drc:problem:malformed-request",  "urn:drc:problem:uri-too-long",
+    "urn:drc:problem:header-fields-too-large",
     "urn:drc:problem:quota-exceeded",     "urn:drc:problem:insufficient-storage"};
 
 // Checks `response` by hand against the Problem schema and returns its body.
@@ -67,6 +69,8 @@ TEST(ProblemTest, EveryTypeHasContractUrnTitleAndStatus) {
       {ProblemType::kInvalidArgument, 422},      {ProblemType::kResourceLimit, 422},
       {ProblemType::kOverloaded, 503},           {ProblemType::kDeadlineExceeded, 504},
       {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500},
+      {ProblemType::kMalformedRequest, 400},     {ProblemType::kUriTooLong, 414},
+      {ProblemType::kHeaderFieldsTooLarge, 431},
       {ProblemType::kQuotaExceeded, 429},        {ProblemType::kInsufficientStorage, 507}};
   std::set<std::string> seen;
   for (const auto& [type, status] : kinds) {
