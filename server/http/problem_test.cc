@@ -25,7 +25,8 @@ const std::set<std::string> kContractTypes = {
     "urn:drc:problem:overloaded",         "urn:drc:problem:deadline-exceeded",
     "urn:drc:problem:unavailable",        "urn:drc:problem:internal",
     "urn:drc:problem:malformed-request",  "urn:drc:problem:uri-too-long",
-    "urn:drc:problem:header-fields-too-large"};
+    "urn:drc:problem:header-fields-too-large",
+    "urn:drc:problem:quota-exceeded",     "urn:drc:problem:insufficient-storage"};
 
 // Checks `response` by hand against the Problem schema and returns its body.
 json CheckProblemSchema(const HttpResponse& response) {
@@ -69,7 +70,8 @@ TEST(ProblemTest, EveryTypeHasContractUrnTitleAndStatus) {
       {ProblemType::kOverloaded, 503},           {ProblemType::kDeadlineExceeded, 504},
       {ProblemType::kUnavailable, 503},          {ProblemType::kInternal, 500},
       {ProblemType::kMalformedRequest, 400},     {ProblemType::kUriTooLong, 414},
-      {ProblemType::kHeaderFieldsTooLarge, 431}};
+      {ProblemType::kHeaderFieldsTooLarge, 431},
+      {ProblemType::kQuotaExceeded, 429},        {ProblemType::kInsufficientStorage, 507}};
   std::set<std::string> seen;
   for (const auto& [type, status] : kinds) {
     EXPECT_EQ(ProblemHttpStatus(type), status);
@@ -94,6 +96,8 @@ TEST(ProblemTest, TitlesMatchContractExamples) {
   EXPECT_EQ(ProblemTitle(ProblemType::kUnavailable), "Not ready");
   EXPECT_EQ(ProblemTitle(ProblemType::kDeadlineExceeded), "Deadline exceeded");
   EXPECT_EQ(ProblemTitle(ProblemType::kInternal), "Internal error");
+  EXPECT_EQ(ProblemTitle(ProblemType::kQuotaExceeded), "Quota exceeded");
+  EXPECT_EQ(ProblemTitle(ProblemType::kInsufficientStorage), "Insufficient storage");
 }
 
 TEST(ProblemTest, MalformedJsonCarriesField) {
@@ -190,6 +194,8 @@ TEST(ProblemFromStatusTest, RemainingCodes) {
       {StatusCode::kCancelled, 503, "urn:drc:problem:overloaded", true},
       {StatusCode::kAborted, 503, "urn:drc:problem:overloaded", true},
       {StatusCode::kInternal, 500, "urn:drc:problem:internal", false},
+      {StatusCode::kQuotaExceeded, 429, "urn:drc:problem:quota-exceeded", false},
+      {StatusCode::kInsufficientStorage, 507, "urn:drc:problem:insufficient-storage", false},
   };
   for (const Case& c : cases) {
     HttpResponse response = ProblemFromStatus(Status(c.code, "message of " + std::string(c.type)));
@@ -204,6 +210,9 @@ TEST(ProblemFromStatusTest, RemainingCodes) {
   json internal = CheckProblemSchema(
       ProblemFromStatus(Status(StatusCode::kInternal, "the kernel majorant solve ended", "/points/0")));
   EXPECT_EQ(internal["field"], "/points/0");
+  // A quota that applies to one field names it (the runs of an experiment).
+  json quota = CheckProblemSchema(ProblemFromStatus(Status(StatusCode::kQuotaExceeded, "too many runs", "/runs")));
+  EXPECT_EQ(quota["field"], "/runs");
   // An ok status is a caller bug, never a 2xx problem.
   EXPECT_EQ(ProblemFromStatus(Status()).status, 500);
 }
