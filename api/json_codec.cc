@@ -751,10 +751,14 @@ json EncodeShift(const ShiftSpec& shift) {
 // parser, but knows the JSON pointer of the value being read. That turns a
 // number overflow (1e999) into a field error, and lets it reject duplicate
 // keys (which the DOM parser silently resolves to the last one) and
-// over-deep nesting.
+// over-deep nesting. It also counts against JsonLimits as the values come
+// in, so that an oversized document is refused after the first value past a
+// limit, not after it has been built.
 class DocumentBuilder {
  public:
   using string_t = json::string_t;
+
+  explicit DocumentBuilder(const JsonLimits& limits) : limits_(limits) {}
 
   bool null() { return Add(nullptr) != nullptr; }
   bool boolean(bool value) { return Add(value) != nullptr; }
@@ -775,7 +779,7 @@ class DocumentBuilder {
       return false;
     }
     top.key = std::move(name);
-    return true;
+    return CountNode();
   }
   bool parse_error(size_t position, const std::string&, const json::exception& error) {
     constexpr int kNumberOverflow = 406;  // nlohmann's out_of_range.406
@@ -809,6 +813,12 @@ class DocumentBuilder {
     }
     Frame& top = frames_.back();
     if (top.container->is_array()) {
+      if (top.container->size() >= limits_.max_array_items) {
+        failure_ = Status(StatusCode::kResourceExhausted,
+                          "has more than " + std::to_string(limits_.max_array_items) + " entries",
+                          PointerOfFrames(frames_.size() - 1));
+        return nullptr;
+      }
       top.container->push_back(json(std::forward<Value>(value)));
       return &top.container->back();
     }
@@ -817,24 +827,43 @@ class DocumentBuilder {
     return &slot;
   }
   bool Open(json::value_t type) {
-    if (frames_.size() >= static_cast<size_t>(kMaxJsonDepth)) {
+    if (frames_.size() >= static_cast<size_t>(limits_.max_depth)) {
       failure_ = Status::Invalid(CurrentPointer(),
-                                 "nesting is deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+                                 "nesting is deeper than " + std::to_string(limits_.max_depth) + " levels");
       return false;
     }
+    if (!CountNode()) return false;
     json* container = Add(type);
+    if (container == nullptr) return false;
     frames_.push_back(Frame{container, ""});
     return true;
   }
   bool Close() {
+    // push_back leaves up to half an array's capacity unused; give it back
+    // so that the document costs what it holds.
+    if (json& closed = *frames_.back().container; closed.is_array()) {
+      json::array_t& items = closed.get_ref<json::array_t&>();
+      if (items.capacity() > items.size() + items.size() / 8 + 8) items.shrink_to_fit();
+    }
     frames_.pop_back();
     return true;
   }
+  bool CountNode() {
+    if (++nodes_ <= limits_.max_nodes) return true;
+    failure_ = Status(StatusCode::kResourceExhausted,
+                      "the document has more than " + std::to_string(limits_.max_nodes) +
+                          " arrays, objects and object members",
+                      CurrentPointer());
+    return false;
+  }
   // Pointer of the value about to be added. An array's open child has
   // already been appended, so its index is size - 1; the next one is size.
-  std::string CurrentPointer() const {
+  std::string CurrentPointer() const { return PointerOfFrames(frames_.size()); }
+  // The pointer through the first `depth` open containers only:
+  // PointerOfFrames(frames_.size() - 1) is the innermost container's own.
+  std::string PointerOfFrames(size_t depth) const {
     std::string pointer;
-    for (size_t i = 0; i < frames_.size(); ++i) {
+    for (size_t i = 0; i < depth; ++i) {
       const Frame& frame = frames_[i];
       pointer += '/';
       if (frame.container->is_array()) {
@@ -847,21 +876,29 @@ class DocumentBuilder {
     return pointer;
   }
 
+  JsonLimits limits_;
   json root_;
   std::vector<Frame> frames_;
+  size_t nodes_ = 0;
   Status failure_;
 };
 
 }  // namespace
 
 StatusOr<json> ParseJson(std::string_view text, size_t max_bytes) {
-  if (text.size() > max_bytes) {
+  JsonLimits limits;
+  limits.max_bytes = max_bytes;
+  return ParseJson(text, limits);
+}
+
+StatusOr<json> ParseJson(std::string_view text, const JsonLimits& limits) {
+  if (text.size() > limits.max_bytes) {
     return Status(StatusCode::kResourceExhausted, "JSON text of " + std::to_string(text.size()) +
                                                       " bytes exceeds the limit of " +
-                                                      std::to_string(max_bytes) + " bytes");
+                                                      std::to_string(limits.max_bytes) + " bytes");
   }
   try {
-    DocumentBuilder builder;
+    DocumentBuilder builder(limits);
     bool parsed = json::sax_parse(text.begin(), text.end(), &builder, json::input_format_t::json,
                                   /*strict=*/true, /*ignore_comments=*/false);
     if (!builder.failure().ok()) return builder.failure();

@@ -15,6 +15,7 @@
 // Nothing here throws: nlohmann exceptions are caught at the boundary.
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -33,6 +34,42 @@ inline constexpr size_t kDefaultMaxJsonBytes = size_t{8} << 20;
 /// ten levels; the cap keeps recursive code downstream (copy, dump, compare)
 /// away from stack exhaustion on hostile input.
 inline constexpr int kMaxJsonDepth = 128;
+
+/// What ParseJson refuses while it streams, before the document costs
+/// memory: nlohmann's DOM spends about 16 bytes per value and 60 more per
+/// array, object or member, so "[0]," (4 bytes of text) costs 80 bytes;
+/// the counts below keep a document within a small multiple of its text.
+struct JsonLimits {
+  /// Longest text (checked before any parsing work).
+  size_t max_bytes = kDefaultMaxJsonBytes;
+  /// Deepest array/object nesting.
+  int max_depth = kMaxJsonDepth;
+  /// Most items of any one array.
+  size_t max_array_items = SIZE_MAX;
+  /// Most arrays, objects and object members in the whole document.
+  size_t max_nodes = SIZE_MAX;
+};
+
+/// The longest array of any request of the model: 100000 rows of
+/// `error_samples` or bootstrap `samples` (the stateless operations allow
+/// 10000 rows, points or samples; vectors and matrix rows 64 or 5000).
+inline constexpr size_t kMaxRequestArrayItems = 100000;
+/// Twice the longest array plus room for the objects around it: a request
+/// with 100000 sample rows and its controller spec fits; a body made of
+/// millions of tiny rows or members does not.
+inline constexpr size_t kMaxRequestJsonNodes = 2 * kMaxRequestArrayItems + 50000;
+
+/// The limits of a request body (HTTP, the drc command line): what the
+/// request model can hold, so that nothing a decoder would accept is refused.
+/// Failures of the two counts are kResourceExhausted with the field of the
+/// array ("has more than 100000 entries") or of the value that broke the
+/// node count.
+inline constexpr JsonLimits kRequestJsonLimits{kDefaultMaxJsonBytes, kMaxJsonDepth, kMaxRequestArrayItems,
+                                               kMaxRequestJsonNodes};
+
+/// Parses `text` as one strict JSON document within `limits` (see the
+/// overload below for the rules and its failures).
+StatusOr<nlohmann::json> ParseJson(std::string_view text, const JsonLimits& limits);
 
 /// Parses `text` as one strict JSON document (no comments, no trailing data,
 /// no duplicate keys, valid UTF-8). Failures: kResourceExhausted when `text`
