@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#include <optional>
 #include <utility>
 
 #include "server/pool/frame.h"
@@ -11,16 +12,16 @@
 namespace drc::pool {
 namespace {
 
-WorkerReply CallHandler(const WorkerHandler& handler, const WorkerJob& job) {
+// Empty when the handler ran out of memory.
+std::optional<WorkerReply> CallHandler(const WorkerHandler& handler, const WorkerJob& job) {
   try {
     return handler(job);
   } catch (const std::bad_alloc&) {
-    return {Status(StatusCode::kResourceExhausted, "worker ran out of memory handling job " + std::to_string(job.id)),
-            ""};
+    return std::nullopt;
   } catch (const std::exception& error) {
-    return {Status(StatusCode::kInternal, std::string("worker handler threw: ") + error.what()), ""};
+    return WorkerReply{Status(StatusCode::kInternal, std::string("worker handler threw: ") + error.what()), ""};
   } catch (...) {
-    return {Status(StatusCode::kInternal, "worker handler threw a non-standard exception"), ""};
+    return WorkerReply{Status(StatusCode::kInternal, "worker handler threw a non-standard exception"), ""};
   }
 }
 
@@ -50,7 +51,12 @@ int RunWorkerLoop(int fd, const WorkerHandler& handler) {
     }
 
     WorkerJob job{request->job_id, std::move(request->payload), FromMonotonicNs(request->deadline_ns)};
-    WorkerReply answer = CallHandler(handler, job);
+    std::optional<WorkerReply> answered = CallHandler(handler, job);
+    if (!answered) {
+      std::fprintf(stderr, "drc worker: out of memory in job %llu; exiting\n", static_cast<unsigned long long>(job.id));
+      return kWorkerExitOutOfMemory;
+    }
+    WorkerReply& answer = *answered;
 
     Frame reply;
     reply.kind = FrameKind::kReply;

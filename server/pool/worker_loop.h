@@ -26,6 +26,10 @@ inline constexpr int kWorkerFd = 3;
 inline constexpr int kWorkerExitShutdown = 0;       ///< The daemon closed the socket.
 inline constexpr int kWorkerExitStreamError = 1;    ///< I/O or protocol error on the socket.
 inline constexpr int kWorkerExitNotAPoolWorker = 2; ///< `fd` is not a pool socket (run by hand?).
+/// A job ran out of memory (std::bad_alloc, e.g. at the pool's RLIMIT_AS):
+/// the process leaves rather than serve on with a heap in an unknown state,
+/// and the pool answers the job as a crash and starts a fresh worker.
+inline constexpr int kWorkerExitOutOfMemory = 4;
 
 /// One job as the handler sees it.
 struct WorkerJob {
@@ -59,8 +63,9 @@ using WorkerHandler = std::function<WorkerReply(const WorkerJob&)>;
 /// Returns kWorkerExitShutdown on a clean end of stream (the daemon shut the
 /// pool down or died), kWorkerExitStreamError on an I/O or protocol error,
 /// kWorkerExitNotAPoolWorker when `fd` cannot be written at all (each with a
-/// line on stderr except the first). A handler exception becomes a
-/// kInternal reply (std::bad_alloc: kResourceExhausted), so no exception
+/// line on stderr except the first), kWorkerExitOutOfMemory without a reply
+/// when the handler threw std::bad_alloc. Any other handler exception
+/// becomes a kInternal reply, so no exception
 /// crosses the process boundary; an oversized reply becomes a
 /// kResourceExhausted reply. Ignores SIGPIPE for the whole process (a write
 /// to a dead daemon then fails with EPIPE instead of killing the worker).

@@ -281,7 +281,7 @@ struct WorkerPool::Impl {
   // Spawns a worker and waits for its hello, so that a broken command is
   // found here rather than by the first job.
   StatusOr<WorkerProcess> SpawnReadyWorker(const Slot& slot) {
-    StatusOr<WorkerProcess> spawned = WorkerProcess::Spawn(options.worker_argv);
+    StatusOr<WorkerProcess> spawned = WorkerProcess::Spawn(options.worker_argv, options.worker_memory_bytes);
     if (!spawned.ok()) return spawned.status();
     WorkerProcess worker = std::move(*spawned);
     const std::string& program = options.worker_argv[0];

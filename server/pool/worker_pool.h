@@ -79,6 +79,11 @@ struct WorkerPoolOptions {
   std::chrono::milliseconds restart_backoff{100};
   /// How long a new worker may take from exec to its hello. > 0.
   std::chrono::milliseconds start_timeout{10000};
+  /// Each worker's address space limit (RLIMIT_AS) in bytes; 0: none. A
+  /// job that exhausts it ends its worker (kWorkerExitOutOfMemory, or a
+  /// crash), which is answered and restarted like any crashed worker.
+  /// Sanitizer builds need 0 (ASan reserves terabytes of address space).
+  std::uint64_t worker_memory_bytes = 0;
   /// Optional sink for supervision events (a worker crashed, was killed,
   /// restarted, could not start), one human-readable line each. Called from
   /// dispatcher threads without pool locks held: it must be thread-safe and

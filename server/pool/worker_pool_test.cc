@@ -359,6 +359,24 @@ TEST(WorkerPoolTest, WorkerExitingMidJobIsReported) {
   EXPECT_EQ(Await(next).payload, "after");
 }
 
+TEST(WorkerPoolTest, JobPastTheMemoryLimitIsAnsweredAsACrash) {
+  WorkerPoolOptions options = TestOptions(1);
+  options.worker_memory_bytes = std::uint64_t{256} << 20;
+  auto pool = StartPool(options);
+  ASSERT_NE(pool, nullptr);
+  JobTicket within = pool->Submit(Spec("alloc:32"));
+  EXPECT_EQ(Await(within).payload, "allocated");
+  JobTicket past = pool->Submit(Spec("alloc:512"));
+  const JobOutcome outcome = Await(past);
+  EXPECT_EQ(outcome.status.code(), StatusCode::kUnavailable);
+  EXPECT_THAT(outcome.status.message(), HasSubstr("worker 0 ran out of memory (exit code 4) while running job"));
+  JobTicket next = pool->Submit(Spec("echo:after"));
+  EXPECT_EQ(Await(next).payload, "after") << "the pool keeps serving with a fresh worker";
+  const PoolStats stats = pool->Stats();
+  EXPECT_EQ(stats.crashes_total, 1u);
+  EXPECT_EQ(stats.restarts_total, 1u);
+}
+
 TEST(WorkerPoolTest, WorkerKilledWhileIdleIsReplaced) {
   auto pool = StartPool(TestOptions(1));
   ASSERT_NE(pool, nullptr);

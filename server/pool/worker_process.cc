@@ -46,7 +46,8 @@ void CloseRange(unsigned first, unsigned last) {
 // Everything between fork and exec: only async-signal-safe calls, because
 // the daemon is multithreaded and another thread may have held the malloc
 // lock at the fork. Never returns; on failure reports errno on `error_fd`.
-[[noreturn]] void BecomeWorker(char* const* argv, pid_t parent, int socket_fd, int null_fd, int error_fd) {
+[[noreturn]] void BecomeWorker(char* const* argv, pid_t parent, int socket_fd, int null_fd, int error_fd,
+                               std::uint64_t address_space_bytes) {
   auto fail = [&](int err) {
     // Best effort: if the pipe write fails, the parent sees an exit 127.
     [[maybe_unused]] const ssize_t ignored = ::write(error_fd, &err, sizeof err);
@@ -80,6 +81,10 @@ void CloseRange(unsigned first, unsigned last) {
   CloseRange(first_closed, static_cast<unsigned>(error_fd) - 1);
   CloseRange(static_cast<unsigned>(error_fd) + 1, ~0U);
 
+  if (address_space_bytes != 0) {
+    const rlimit address_space{static_cast<rlim_t>(address_space_bytes), static_cast<rlim_t>(address_space_bytes)};
+    if (::setrlimit(RLIMIT_AS, &address_space) != 0) fail(errno);
+  }
   ::execv(argv[0], argv);
   fail(errno);
   ::_exit(127);  // not reached
@@ -91,6 +96,9 @@ bool WorkerExit::Crashed() const { return known && WIFSIGNALED(wait_status) && !
 
 std::string WorkerExit::Describe() const {
   if (!known) return "ended (exit status unknown)";
+  if (WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == kWorkerExitOutOfMemory) {
+    return "ran out of memory (exit code " + std::to_string(kWorkerExitOutOfMemory) + ")";
+  }
   if (WIFEXITED(wait_status)) return "exited (code " + std::to_string(WEXITSTATUS(wait_status)) + ")";
   if (WIFSIGNALED(wait_status)) {
     const int sig = WTERMSIG(wait_status);
@@ -116,7 +124,7 @@ WorkerProcess& WorkerProcess::operator=(WorkerProcess&& other) noexcept {
 
 WorkerProcess::~WorkerProcess() { Terminate(std::chrono::milliseconds(0)); }
 
-StatusOr<WorkerProcess> WorkerProcess::Spawn(const std::vector<std::string>& argv) {
+StatusOr<WorkerProcess> WorkerProcess::Spawn(const std::vector<std::string>& argv, std::uint64_t address_space_bytes) {
   if (argv.empty() || argv[0].find('/') == std::string::npos) {
     return Status(StatusCode::kInvalidArgument, "worker argv[0] must be a path containing '/'");
   }
@@ -154,7 +162,7 @@ StatusOr<WorkerProcess> WorkerProcess::Spawn(const std::vector<std::string>& arg
 
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
-  if (pid == 0) BecomeWorker(child_argv.data(), parent, worker_end, null_fd, exec_error[1]);
+  if (pid == 0) BecomeWorker(child_argv.data(), parent, worker_end, null_fd, exec_error[1], address_space_bytes);
   const int fork_errno = errno;
   CloseIfOpen(worker_end);
   CloseIfOpen(null_fd);

@@ -6,6 +6,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,9 @@ struct WorkerExit {
 
   /// True when it died of a signal the pool did not send: a crash.
   bool Crashed() const;
-  /// "crashed (signal 6, SIGABRT)", "exited (code 3)", "was killed by the
-  /// pool (SIGKILL)", or "ended (exit status unknown)".
+  /// "crashed (signal 6, SIGABRT)", "exited (code 1)", "ran out of memory
+  /// (exit code 4)", "was killed by the pool (SIGKILL)", or "ended (exit
+  /// status unknown)".
   std::string Describe() const;
 };
 
@@ -52,13 +54,15 @@ class WorkerProcess {
   /// the pool down in order); PR_SET_PDEATHSIG = SIGKILL, so it dies when
   /// the *calling thread* ends (keep the thread alive as long as the
   /// worker), with a getppid() check for a parent that died before the
-  /// prctl; and the inherited environment.
+  /// prctl; the inherited environment; and, when `address_space_bytes` is
+  /// not 0, that as its RLIMIT_AS (soft and hard), so a job that allocates
+  /// past it gets std::bad_alloc (or ENOMEM) instead of the machine's memory.
   ///
   /// Returns once exec has succeeded (a close-on-exec pipe reports the
   /// child's exec errno). kUnavailable naming argv[0] and the errno when
   /// the socket, the fork or the exec fails. Does not wait for the worker's
   /// hello: that is the caller's job. Thread-safe (touches no shared state).
-  static StatusOr<WorkerProcess> Spawn(const std::vector<std::string>& argv);
+  static StatusOr<WorkerProcess> Spawn(const std::vector<std::string>& argv, std::uint64_t address_space_bytes = 0);
 
   /// The child's pid, or -1 after Terminate.
   pid_t pid() const { return pid_; }

@@ -13,6 +13,8 @@
 //   pid          -> ok, getpid()
 //   fds          -> ok, the open descriptors, space-separated
 //   big:BYTES    -> ok, BYTES 'x' characters (beyond the frame limit: refused)
+//   alloc:MIB    -> allocates and touches MIB MiB, ok "allocated" (past the
+//                   pool's RLIMIT_AS: std::bad_alloc, the loop exits)
 
 #include <dirent.h>
 #include <sys/resource.h>
@@ -20,6 +22,8 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <ctime>
 #include <stdexcept>
 #include <string>
@@ -92,6 +96,12 @@ WorkerReply Handle(const WorkerJob& job) {
   if (verb == "fail") return {Status(StatusCode::kInvalidArgument, argument, "/x"), "details"};
   if (verb == "pid") return {Status(), std::to_string(getpid())};
   if (verb == "fds") return {Status(), OpenFds()};
+  if (verb == "alloc") {
+    const auto bytes = static_cast<std::size_t>(std::atoll(argument.c_str())) << 20;
+    auto block = std::make_unique<char[]>(bytes);  // throws std::bad_alloc past the limit
+    std::memset(block.get(), 1, bytes);
+    return {Status(), block[bytes - 1] == 1 ? "allocated" : "?"};
+  }
   if (verb == "big") return {Status(), std::string(static_cast<std::size_t>(std::atoll(argument.c_str())), 'x')};
   return {Status(StatusCode::kInvalidArgument, "unknown test command '" + command + "'"), ""};
 }
