@@ -32,7 +32,10 @@ info:
       413 a body over the size limit (default 8 MiB, `kDefaultMaxJsonBytes`);
       415 a body that is not `application/json`; 422 valid JSON with invalid
       content (wrong type, missing or unknown field, out-of-range value,
-      dimension mismatch, a size limit of the request's content); 503 queue
+      dimension mismatch, a size limit of the request's content, including
+      an array of more than 100000 entries or a body of more than 250000
+      arrays, objects and members, refused while the body is parsed; a
+      non-object body is 422 at `""`); 503 queue
       full or shutting down (with `Retry-After`); 504 the request's deadline
       passed (default 10 s). A user's mistake is never a 500.
   contact:
@@ -791,7 +794,9 @@ components:
       description: |
         This request's deadline in milliseconds from its arrival, overriding
         the daemon's default (10 s). When it passes the request gets 504 and
-        its running solve is stopped.
+        its running solve is stopped. At most the daemon's
+        `--max-deadline-ms` (default 60000); a larger value is 422 at
+        `/headers/drc-deadline-ms`.
       schema:
         type: integer
         minimum: 1
@@ -948,6 +953,14 @@ components:
                 title: Request too large
                 status: 422
                 detail: the number of rows exceeds the limit of 10000
+                field: /scenarios
+            parse_limit:
+              summary: An array longer than any the request model holds
+              value:
+                type: urn:drc:problem:resource-limit
+                title: Request too large
+                status: 422
+                detail: has more than 100000 entries
                 field: /scenarios
     Internal:
       description: A failure that is not the caller's (a bug, a worker that died twice).

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Robustness of drcd on 127.0.0.1 (issue 4): a request deadline (504), a
+# Robustness of drcd on 127.0.0.1 (issues 4 and 10): a request deadline (504), a
 # full queue (503 + Retry-After), a worker killed mid-solve (503, restarted,
 # the controller unharmed), two bearer tokens that cannot see each other's
 # controllers and experiments, and an experiment interrupted by kill -9 of
@@ -364,5 +364,58 @@ if command -v sqlite3 >/dev/null; then
 else
   fail "no sqlite3 command (scripts/setup.sh installs it): cannot stage the last-run crash window"
 fi
+stop_drcd
+
+# ---- 7. Issue 10: a client's mistake is a 4xx before any worker; limits ----
+# Valid JSON that is not an object, on every JSON route; a body 128 levels
+# deep; a deadline over --max-deadline-ms; 2,000,000 one-column rows (8 MB),
+# eight at once, refused while parsing, and drcd's memory afterwards.
+vm() { awk -v key="$1:" '$1 == key {print $2}' "/proc/$drcd_pid/status"; }
+start_drcd limits --workers 1 --max-deadline-ms 5000 --worker-memory-mb 64
+request POST /v1/controllers "$source/examples/controller-pexp.json"; expect_code 201 "controller for the limits"
+limits_id=$(jq -r .id <<<"$body")
+for route in /v1/tighten /v1/solve /v1/scenario-count /v1/mmd /v1/radius /v1/controllers \
+             "/v1/controllers/$limits_id/step" "/v1/controllers/$limits_id/reset" /v1/experiments; do
+  for text in null 42 '"s"' '[]' true; do
+    printf '%s' "$text" > "$work/not-object.json"
+    request POST "$route" "$work/not-object.json"
+    expect_problem 422 urn:drc:problem:invalid-argument "body $text on $route"
+  done
+done
+printf '{"x":%s0%s}' "$(printf '[%.0s' $(seq 127))" "$(printf ']%.0s' $(seq 127))" > "$work/deep.json"
+request POST "/v1/controllers/$limits_id/step" "$work/deep.json"
+expect_problem 422 urn:drc:problem:invalid-argument "a step body 128 levels deep"
+[ "$(jq -r .field <<<"$body")" = /x/0 ] || fail "the deep step body's field: $body"
+request -H 'Drc-Deadline-Ms: 5001' POST /v1/scenario-count "$source/examples/scenario-count.json"
+expect_problem 422 urn:drc:problem:invalid-argument "a deadline over --max-deadline-ms"
+request -H 'Drc-Deadline-Ms: 5000' POST /v1/scenario-count "$source/examples/scenario-count.json"
+expect_code 200 "a deadline at --max-deadline-ms"
+{ printf '{"constraint":{"type":"linear","a":[1],"b":1},"scenarios":['
+  awk 'BEGIN { for (i = 1; i < 2000000; i++) printf "[0]," }'
+  printf '[0]],"method":{"name":"scenario","epsilon":0},"points":[[0]]}'; } > "$work/rows.json"
+rss_before=$(vm VmRSS)
+request POST /v1/tighten "$work/rows.json"
+expect_problem 422 urn:drc:problem:resource-limit "2,000,000 one-column rows"
+[ "$(jq -r .field <<<"$body")" = /scenarios ] || fail "the rows' field: $body"
+check "$elapsed < 5" || fail "2,000,000 rows took $elapsed s to refuse"
+for _ in $(seq 8); do
+  curl -s -o /dev/null -w '%{http_code}\n' -H 'Content-Type: application/json' --data-binary "@$work/rows.json" \
+    "http://127.0.0.1:$port/v1/tighten" >> "$work/eight.txt" &
+done
+wait
+[ "$(sort -u "$work/eight.txt")" = 422 ] || fail "eight bodies of 2,000,000 rows at once: $(sort "$work/eight.txt" | uniq -c)"
+request GET /healthz; expect_code 200 "healthz after the eight"
+sleep 2  # the memory releaser runs every second
+rss_after=$(vm VmRSS)
+note "2,000,000 rows refused in $elapsed s; drcd VmRSS $rss_before kB before, VmHWM $(vm VmHWM) kB, VmRSS $rss_after kB after eight at once"
+check "$rss_after < $rss_before + 65536" || fail "drcd kept $((rss_after - rss_before)) kB after the eight"
+# A worker past --worker-memory-mb (64 here) is answered like a crashed one.
+jq '.horizon = 200 | .scenarios = {count: 60000}' "$source/examples/controller-pexp.json" > "$work/huge-controller.json"
+restarts_before=$(metric drcd_worker_restarts_total)
+request -H 'Drc-Deadline-Ms: 5000' POST /v1/controllers "$work/huge-controller.json"
+expect_problem 503 urn:drc:problem:overloaded "a controller past the worker memory limit"
+jq -e '.detail | test("ran out of memory")' <<<"$body" >/dev/null || fail "the out-of-memory answer: $body"
+request POST /v1/scenario-count "$source/examples/scenario-count.json"; expect_code 200 "the pool after a worker ran out of memory"
+check "$(metric drcd_worker_restarts_total) == $restarts_before + 1" || fail "the worker's restart was not counted"
 stop_drcd
 echo "drcd robustness: ok"

@@ -11,6 +11,7 @@
 #include "server/daemon/drcd_routes.h"
 #include "server/daemon/experiment_runner.h"
 #include "server/daemon/job_runner.h"
+#include "server/daemon/memory_releaser.h"
 #include "server/http/bearer_auth.h"
 #include "server/http/http_application.h"
 #include "server/http/http_server.h"
@@ -75,6 +76,7 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   pool_options.workers = options.workers;
   pool_options.queue_capacity = options.queue_capacity;
   pool_options.worker_argv = {"/proc/self/exe", "--worker"};
+  pool_options.worker_memory_bytes = static_cast<std::uint64_t>(options.worker_memory_mb) << 20;
   pool_options.log_event = [&log](const std::string& event) { log("drcd: pool: " + event); };
   StatusOr<std::unique_ptr<pool::WorkerPool>> pool = pool::WorkerPool::Start(pool_options);
   if (!pool.ok()) return fail("cannot start the solver workers", pool.status());
@@ -87,6 +89,15 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   application_options.max_body_bytes = static_cast<size_t>(options.max_body_bytes);
   application_options.version = kVersion;
   application_options.openapi_yaml = EmbeddedOpenApiDocument();
+  // Bodies are parsed against what the request model can hold, counting as
+  // they stream; what the arenas keep of large ones goes back every second.
+  application_options.parse_json = [](std::string_view body) {
+    api::JsonLimits limits = api::kRequestJsonLimits;
+    limits.max_bytes = body.size() + 1;  // the body limit (413) applied first
+    return api::ParseJson(body, limits);
+  };
+  constexpr std::size_t kKeepFreeHeapBytes = std::size_t{32} << 20;
+  MemoryReleaser memory_releaser(std::chrono::seconds(1), kKeepFreeHeapBytes);
   pool::WorkerPool& workers = **pool;
   // Set once the DDS endpoint runs (it is made after the services it calls).
   std::atomic<server_dds::DdsAdapter*> dds_endpoint{nullptr};
@@ -118,7 +129,8 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   metrics.workers_alive.SetCallback({}, [&runner] { return double(runner.Stats().workers_alive); });
   metrics.controllers.SetCallback({}, [&controllers] { return double(controllers.count()); });
 
-  if (Status routes = RegisterDrcdRoutes(application, runner, controllers, experiments, options.default_deadline);
+  if (Status routes = RegisterDrcdRoutes(application, runner, controllers, experiments,
+                                         DeadlinePolicy{options.default_deadline, options.max_deadline});
       !routes.ok()) {
     return fail("cannot register the routes", routes);
   }

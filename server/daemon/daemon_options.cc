@@ -69,6 +69,10 @@ const std::vector<Setting>& Settings() {
        }},
       IntegerSetting("--deadline-ms", "DRCD_DEADLINE_MS", 1, 3600000,
                      [](long long v, DaemonOptions* o) { o->default_deadline = std::chrono::milliseconds(v); }),
+      IntegerSetting("--max-deadline-ms", "DRCD_MAX_DEADLINE_MS", 1, 3600000,
+                     [](long long v, DaemonOptions* o) { o->max_deadline = std::chrono::milliseconds(v); }),
+      IntegerSetting("--worker-memory-mb", "DRCD_WORKER_MEMORY_MB", 0, 1ll << 20,
+                     [](long long v, DaemonOptions* o) { o->worker_memory_mb = v; }),
       IntegerSetting("--max-body-bytes", "DRCD_MAX_BODY_BYTES", 1024, 1ll << 30,
                      [](long long v, DaemonOptions* o) { o->max_body_bytes = v; }),
       IntegerSetting("--shutdown-grace-ms", "DRCD_SHUTDOWN_GRACE_MS", 0, 600000,
@@ -105,6 +109,8 @@ bool DaemonOptions::IsValid(std::string* why) const {
   if (workers < 1 || workers > 2) return fail("--workers must be 1 or 2 (SPEC: at most two solver processes)");
   if (queue_capacity < 1) return fail("--queue must be at least 1");
   if (default_deadline.count() < 1) return fail("--deadline-ms must be at least 1");
+  if (max_deadline < default_deadline) return fail("--max-deadline-ms must be at least --deadline-ms");
+  if (worker_memory_mb != 0 && worker_memory_mb < 64) return fail("--worker-memory-mb must be 0 (no limit) or at least 64");
   if (max_body_bytes < 1024) return fail("--max-body-bytes must be at least 1024");
   if (shutdown_grace.count() < 0) return fail("--shutdown-grace-ms must not be negative");
   if (http_threads < 1) return fail("--http-threads must be at least 1");
@@ -170,6 +176,7 @@ StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& argum
 std::string DaemonUsage() {
   return "usage: drcd [--listen HOST:PORT] [--data-dir DIR] [--workers 1|2] [--queue N] [--tokens FILE]\n"
          "            [--deadline-ms MS] [--max-body-bytes B] [--shutdown-grace-ms MS] [--http-threads N]\n"
+         "            [--max-deadline-ms MS] [--worker-memory-mb MB]\n"
          "            [--dds on|off] [--dds-domain N] [--dds-config XML|file://PATH] [--version] [--help]\n"
          "  --listen HOST:PORT      DRCD_LISTEN            default 127.0.0.1:8080 (port 0: any free port)\n"
          "  --data-dir DIR          DRCD_DATA_DIR          default ./drcd-data (SQLite store, WAL)\n"
@@ -178,6 +185,9 @@ std::string DaemonUsage() {
          "  --tokens FILE           DRCD_TOKENS            bearer tokens, one per line; without it drcd\n"
          "                                                 serves loopback only, without authentication\n"
          "  --deadline-ms MS        DRCD_DEADLINE_MS       default 10000; a request may send Drc-Deadline-Ms\n"
+         "  --max-deadline-ms MS    DRCD_MAX_DEADLINE_MS   default 60000: the largest Drc-Deadline-Ms\n"
+         "  --worker-memory-mb MB   DRCD_WORKER_MEMORY_MB  default 4096: each worker's address space\n"
+         "                                                 (RLIMIT_AS); 0: no limit (sanitizer builds)\n"
          "  --max-body-bytes B      DRCD_MAX_BODY_BYTES    default 8388608; larger bodies get 413\n"
          "  --shutdown-grace-ms MS  DRCD_SHUTDOWN_GRACE_MS default 10000: SIGTERM waits this long for work\n"
          "  --http-threads N        DRCD_HTTP_THREADS      default 8 (they never solve)\n"

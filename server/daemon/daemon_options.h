@@ -25,6 +25,13 @@ struct DaemonOptions {
   /// --deadline-ms, DRCD_DEADLINE_MS: a request's deadline unless it sends
   /// its own Drc-Deadline-Ms header.
   std::chrono::milliseconds default_deadline{10000};
+  /// --max-deadline-ms, DRCD_MAX_DEADLINE_MS: the largest Drc-Deadline-Ms a
+  /// request may send (larger: 422); at least --deadline-ms.
+  std::chrono::milliseconds max_deadline{60000};
+  /// --worker-memory-mb, DRCD_WORKER_MEMORY_MB: each worker's address space
+  /// (RLIMIT_AS) in MiB; a worker that exhausts it is answered as crashed.
+  /// 0: no limit (sanitizer builds, which reserve terabytes of it).
+  long long worker_memory_mb = 4096;
   /// --max-body-bytes, DRCD_MAX_BODY_BYTES: larger bodies get 413.
   long long max_body_bytes = 8ll << 20;
   /// --shutdown-grace-ms, DRCD_SHUTDOWN_GRACE_MS: how long SIGTERM waits for

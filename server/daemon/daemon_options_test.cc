@@ -52,6 +52,19 @@ TEST(DaemonOptions, FlagsOverrideTheEnvironment) {
   EXPECT_EQ(options->default_deadline.count(), 250);
 }
 
+TEST(DaemonOptions, ResourceLimitsHaveSafeDefaultsAndFlags) {
+  StatusOr<DaemonOptions> defaults = ParseDaemonOptions({}, Environment({}));
+  ASSERT_TRUE(defaults.ok()) << defaults.status().ToString();
+  EXPECT_EQ(defaults->max_deadline.count(), 60000);
+  EXPECT_EQ(defaults->worker_memory_mb, 4096);
+  StatusOr<DaemonOptions> options = ParseDaemonOptions(
+      {"--max-deadline-ms", "120000", "--deadline-ms", "90000"}, Environment({{"DRCD_WORKER_MEMORY_MB", "0"}}));
+  ASSERT_TRUE(options.ok()) << options.status().ToString();
+  EXPECT_EQ(options->max_deadline.count(), 120000);
+  EXPECT_EQ(options->default_deadline.count(), 90000);
+  EXPECT_EQ(options->worker_memory_mb, 0) << "0: no limit";
+}
+
 TEST(DaemonOptions, ModesAreFlags) {
   StatusOr<DaemonOptions> options = ParseDaemonOptions({"--version", "--worker", "--help"}, Environment({}));
   ASSERT_TRUE(options.ok());
@@ -76,7 +89,11 @@ TEST(DaemonOptions, BadValuesNameTheFlag) {
                                          {{"--data-dir", ""}, {}, "--data-dir"},
                                          {{"--deadline-ms", "0"}, {}, "--deadline-ms"},
                                          {{"--dds", "maybe"}, {}, "--dds"},
-                                         {{"--dds-domain", "231"}, {}, "--dds-domain"}}) {
+                                         {{"--dds-domain", "231"}, {}, "--dds-domain"},
+                                         {{"--max-deadline-ms", "3600001"}, {}, "--max-deadline-ms"},
+                                         {{"--deadline-ms", "70000"}, {}, "--max-deadline-ms"},
+                                         {{"--worker-memory-mb", "-1"}, {}, "--worker-memory-mb"},
+                                         {{"--worker-memory-mb", "10"}, {}, "--worker-memory-mb"}}) {
     StatusOr<DaemonOptions> options = ParseDaemonOptions(c.arguments, Environment(c.environment));
     ASSERT_FALSE(options.ok()) << c.field;
     EXPECT_EQ(options.status().field(), c.field);
@@ -88,7 +105,8 @@ TEST(DaemonOptions, UsageNamesEveryVariable) {
   const std::string usage = DaemonUsage();
   for (const char* name : {"DRCD_LISTEN", "DRCD_DATA_DIR", "DRCD_WORKERS", "DRCD_QUEUE", "DRCD_TOKENS",
                            "DRCD_DEADLINE_MS", "DRCD_MAX_BODY_BYTES", "DRCD_SHUTDOWN_GRACE_MS", "DRCD_HTTP_THREADS",
-                           "DRCD_DDS", "DRCD_DDS_DOMAIN", "DRCD_DDS_CONFIG"}) {
+                           "DRCD_DDS", "DRCD_DDS_DOMAIN", "DRCD_DDS_CONFIG", "DRCD_MAX_DEADLINE_MS",
+                           "DRCD_WORKER_MEMORY_MB"}) {
     EXPECT_NE(usage.find(name), std::string::npos) << name;
   }
 }

@@ -1,7 +1,11 @@
 #include "server/daemon/drcd_routes.h"
 
 #include <cstdlib>
+#include <functional>
+#include <map>
 
+#include "api/controller_codec.h"
+#include "api/json_codec.h"
 #include "server/http/problem.h"
 
 namespace drc::daemon {
@@ -13,13 +17,43 @@ using http::JsonOrProblem;
 using http::RequestContext;
 using Clock = std::chrono::steady_clock;
 
-constexpr long long kMaxDeadlineMs = 3600000;
+// Decodes a body into the request model and keeps only the verdict.
+template <typename Request>
+Status Validate(StatusOr<Request> (*decode)(const nlohmann::json&), const nlohmann::json& body) {
+  StatusOr<Request> decoded = decode(body);
+  return decoded.ok() ? Status() : decoded.status();
+}
 
-// Runs `work` with the request's deadline, or answers the header's problem.
+// The request model's decoder of each JSON route, by route template. The
+// adapter answers every client mistake (422 naming the field) before a
+// worker sees the body, so a worker's "bad worker job" is a daemon bug.
+const std::map<std::string, std::function<Status(const nlohmann::json&)>>& BodyValidators() {
+  using nlohmann::json;
+  static const std::map<std::string, std::function<Status(const json&)>> validators = {
+      {"/v1/tighten", [](const json& body) { return Validate(api::DecodeTightenRequest, body); }},
+      {"/v1/solve", [](const json& body) { return Validate(api::DecodeSolveRequest, body); }},
+      {"/v1/scenario-count", [](const json& body) { return Validate(api::DecodeScenarioCountRequest, body); }},
+      {"/v1/mmd", [](const json& body) { return Validate(api::DecodeMmdRequest, body); }},
+      {"/v1/radius", [](const json& body) { return Validate(api::DecodeRadiusRequest, body); }},
+      {"/v1/controllers", [](const json& body) { return Validate(api::DecodeControllerCreateRequest, body); }},
+      {"/v1/controllers/{id}/step", [](const json& body) { return Validate(api::DecodeStepRequest, body); }},
+      {"/v1/controllers/{id}/reset", [](const json& body) { return Validate(api::DecodeResetRequest, body); }},
+      {"/v1/experiments", [](const json& body) { return Validate(api::DecodeExperimentCreateRequest, body); }},
+  };
+  return validators;
+}
+
+// Validates the body, then runs `work` with the request's deadline; answers
+// the body's or the header's problem instead.
 template <typename Work>
-HttpResponse WithDeadline(const HttpRequest& request, const RequestContext& context,
-                          std::chrono::milliseconds default_deadline, int success_status, Work work) {
-  StatusOr<Clock::time_point> deadline = RequestDeadline(request, context, default_deadline);
+HttpResponse WithDeadline(const HttpRequest& request, const RequestContext& context, const DeadlinePolicy& policy,
+                          int success_status, Work work) {
+  if (context.json_body != nullptr) {
+    if (Status valid = ValidateRequestBody(context.route, *context.json_body); !valid.ok()) {
+      return http::ProblemFromStatus(valid);
+    }
+  }
+  StatusOr<Clock::time_point> deadline = RequestDeadline(request, context, policy);
   if (!deadline.ok()) return http::ProblemFromStatus(deadline.status());
   return JsonOrProblem(work(*deadline), success_status);
 }
@@ -36,32 +70,41 @@ HttpResponse WithLocation(HttpResponse response, const std::string& collection) 
 
 }  // namespace
 
+Status ValidateRequestBody(const std::string& route, const nlohmann::json& body) {
+  const auto& validators = BodyValidators();
+  const auto validator = validators.find(route);
+  if (validator == validators.end()) return Status(StatusCode::kInternal, "no request decoder for " + route);
+  return validator->second(body);
+}
+
 StatusOr<Clock::time_point> RequestDeadline(const HttpRequest& request, const RequestContext& context,
-                                            std::chrono::milliseconds default_deadline) {
+                                            const DeadlinePolicy& policy) {
   auto header = request.headers.find("drc-deadline-ms");
-  if (header == request.headers.end()) return context.received_at + default_deadline;
+  if (header == request.headers.end()) return context.received_at + policy.default_deadline;
   const std::string& text = header->second;
   char* end = nullptr;
   const long long value = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || value < 1 || value > kMaxDeadlineMs) {
+  const long long max_ms = policy.max_deadline.count();
+  if (text.empty() || *end != '\0' || value < 1 || value > max_ms) {
     return Status::Invalid("/headers/drc-deadline-ms",
-                           "Drc-Deadline-Ms must be an integer from 1 to " + std::to_string(kMaxDeadlineMs));
+                           "Drc-Deadline-Ms must be an integer from 1 to " + std::to_string(max_ms));
   }
   return context.received_at + std::chrono::milliseconds(value);
 }
 
 Status RegisterDrcdRoutes(http::HttpApplication& application, JobRunner& runner, ControllerRegistry& controllers,
-                          ExperimentRunner& experiments, std::chrono::milliseconds default_deadline) {
+                          ExperimentRunner& experiments, const DeadlinePolicy& policy) {
   http::Router& routes = application.router();
   const http::RouteOptions json_route{.requires_auth = true, .json_body = true};
-  const std::chrono::milliseconds deadline = default_deadline;
+  const DeadlinePolicy deadline = policy;
   for (const char* operation : {"tighten", "solve", "scenario-count", "mmd", "radius"}) {
     const std::string name = operation;
     DRC_RETURN_IF_ERROR(routes.Add(
         "POST", "/v1/" + name,
         [&runner, name, deadline](const HttpRequest& request, const RequestContext& context) {
           return WithDeadline(request, context, deadline, 200, [&](Clock::time_point until) {
-            return runner.Run({{"op", name}, {"request", *context.json_body}}, {pool::JobPriority::kInteractive, until, ""});
+            // The body's own text, already strict JSON: no copy of its document.
+            return runner.RunRequest(name, request.body, {pool::JobPriority::kInteractive, until, ""});
           });
         },
         json_route));

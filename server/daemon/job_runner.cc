@@ -6,8 +6,22 @@ namespace drc::daemon {
 
 StatusOr<nlohmann::json> JobRunner::Run(const nlohmann::json& job, const JobPlacement& placement,
                                         std::atomic<std::uint64_t>* job_id) {
+  return RunPayload(job.dump(), job.value("op", "unknown"), placement, job_id);
+}
+
+StatusOr<nlohmann::json> JobRunner::RunRequest(const std::string& operation, const std::string& request_text,
+                                               const JobPlacement& placement) {
+  std::string payload = R"({"op":)" + nlohmann::json(operation).dump() + R"(,"request":)";
+  payload.reserve(payload.size() + request_text.size() + 1);
+  payload += request_text;
+  payload += '}';
+  return RunPayload(std::move(payload), operation, placement, nullptr);
+}
+
+StatusOr<nlohmann::json> JobRunner::RunPayload(std::string payload, const std::string& operation,
+                                               const JobPlacement& placement, std::atomic<std::uint64_t>* job_id) {
   pool::JobSpec spec;
-  spec.payload = job.dump();
+  spec.payload = std::move(payload);
   spec.priority = placement.priority;
   spec.deadline = placement.deadline;
   spec.affinity_key = placement.affinity_key;
@@ -23,7 +37,6 @@ StatusOr<nlohmann::json> JobRunner::Run(const nlohmann::json& job, const JobPlac
   }
   pool::JobOutcome outcome = ticket.outcome.get();
   Stats();
-  const std::string operation = job.value("op", "unknown");
   if (outcome.worker >= 0) metrics_.solve_duration_seconds.Observe({operation}, outcome.run_ms / 1000.0);
   if (!outcome.status.ok()) {
     const bool refused_by_pool = outcome.worker < 0 && outcome.payload.empty();

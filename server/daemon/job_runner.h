@@ -44,6 +44,13 @@ class JobRunner {
   StatusOr<nlohmann::json> Run(const nlohmann::json& job, const JobPlacement& placement,
                                std::atomic<std::uint64_t>* job_id = nullptr);
 
+  /// Runs the stateless operation `operation` ("tighten", ...) on
+  /// `request_text`, the request body's text, which must be one strict JSON
+  /// document (the HTTP layer parsed it): the job is written around the text,
+  /// so the body's document is never copied. Failures as for Run.
+  StatusOr<nlohmann::json> RunRequest(const std::string& operation, const std::string& request_text,
+                                      const JobPlacement& placement);
+
   /// Withdraws a job started by Run (see WorkerPool::Cancel).
   bool Cancel(std::uint64_t job_id) { return pool_.Cancel(job_id); }
 
@@ -51,6 +58,9 @@ class JobRunner {
   pool::PoolStats Stats();
 
  private:
+  StatusOr<nlohmann::json> RunPayload(std::string payload, const std::string& operation,
+                                      const JobPlacement& placement, std::atomic<std::uint64_t>* job_id);
+
   pool::WorkerPool& pool_;
   http::DrcdMetrics& metrics_;
   std::mutex restarts_mutex_;

@@ -12,8 +12,13 @@ namespace drc::daemon {
 int RunSolverWorker() {
   core::WorkerState state;
   return pool::RunWorkerLoop(pool::kWorkerFd, [&state](const pool::WorkerJob& job) -> pool::WorkerReply {
-    // The payload is the daemon's own JSON; a parse failure is its bug.
-    StatusOr<nlohmann::json> parsed = api::ParseJson(job.payload, job.payload.size() + 1);
+    // The payload is the daemon's own JSON; a parse failure is its bug. The
+    // job object wraps the request, one level deeper than the adapter saw
+    // it, and carries arrays (stored scenarios) longer than any request's.
+    api::JsonLimits limits;
+    limits.max_bytes = job.payload.size() + 1;
+    limits.max_depth = api::kMaxJsonDepth + 1;
+    StatusOr<nlohmann::json> parsed = api::ParseJson(job.payload, limits);
     if (!parsed.ok()) return {Status(StatusCode::kInternal, "malformed job: " + parsed.status().message()), ""};
     nlohmann::json request = std::move(*parsed);
     if (job.deadline != std::chrono::steady_clock::time_point::max()) {

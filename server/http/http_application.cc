@@ -169,7 +169,11 @@ HttpApplication::Outcome HttpApplication::Dispatch(HttpRequest& request,
     }
     StatusOr<json> parsed = options_.parse_json(request.body);
     if (!parsed.ok()) {
-      outcome.response = MalformedJsonProblem(parsed.status().message(), parsed.status().field());
+      // A count the parser stopped at (entries, nodes) is the content's
+      // size, not its syntax: 422 resource-limit naming the field.
+      outcome.response = parsed.status().code() == StatusCode::kResourceExhausted
+                             ? ProblemFromStatus(parsed.status())
+                             : MalformedJsonProblem(parsed.status().message(), parsed.status().field());
       return outcome;
     }
     body = std::move(*parsed);

@@ -53,8 +53,10 @@ inline constexpr size_t kDefaultMaxBodyBytes = size_t{8} << 20;
 /// "nesting deeper than 128" is malformed).
 inline constexpr int kMaxJsonNestingDepth = api::kMaxJsonDepth;
 
-/// Parses a request body. Any failure is answered 400 malformed-json with
-/// the Status message as detail and its field as `field`.
+/// Parses a request body. A failure is answered 400 malformed-json with
+/// the Status message as detail and its field as `field`, except
+/// kResourceExhausted (a content limit counted while parsing, e.g. "has more
+/// than 100000 entries"), which is 422 resource-limit.
 using JsonBodyParser = std::function<StatusOr<nlohmann::json>(std::string_view body)>;
 
 /// The default JsonBodyParser: one strict JSON document (no comments, no

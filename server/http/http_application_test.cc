@@ -335,15 +335,14 @@ TEST(HttpApplicationWithoutTokensTest, EveryRequestIsAnonymous) {
   EXPECT_EQ(application.Handle(request).status, 503);
 }
 
-TEST(HttpApplicationParserTest, InjectedParserFailuresAre400WithTheirField) {
+// POST {} to a JSON route of an application whose body parser is `parser`.
+HttpResponse PostThroughParser(JsonBodyParser parser) {
   MetricsRegistry registry;
   HttpApplicationOptions options;
   options.log_sink = [](std::string_view) {};
-  options.parse_json = [](std::string_view) -> StatusOr<json> {
-    return Status::Invalid("/a~1b", "custom rejection");
-  };
+  options.parse_json = std::move(parser);
   HttpApplication application(options, BearerAuthenticator(), registry);
-  ASSERT_TRUE(application.router()
+  EXPECT_TRUE(application.router()
                   .Add("POST", "/v1/x",
                        [](const HttpRequest&, const RequestContext&) { return NoContentResponse(); },
                        {.requires_auth = true, .json_body = true})
@@ -353,7 +352,23 @@ TEST(HttpApplicationParserTest, InjectedParserFailuresAre400WithTheirField) {
   request.path = "/v1/x";
   request.body = "{}";
   request.headers.emplace("content-type", "application/json");
-  HttpResponse response = application.Handle(request);
+  return application.Handle(request);
+}
+
+TEST(HttpApplicationParserTest, ParserContentLimitsAre422WithTheirField) {
+  HttpResponse response = PostThroughParser([](std::string_view) -> StatusOr<json> {
+    return Status(StatusCode::kResourceExhausted, "has more than 2 entries", "/rows");
+  });
+  EXPECT_EQ(response.status, 422);
+  json body = json::parse(response.body);
+  EXPECT_EQ(body["type"], "urn:drc:problem:resource-limit");
+  EXPECT_EQ(body["field"], "/rows");
+}
+
+TEST(HttpApplicationParserTest, InjectedParserFailuresAre400WithTheirField) {
+  HttpResponse response = PostThroughParser([](std::string_view) -> StatusOr<json> {
+    return Status::Invalid("/a~1b", "custom rejection");
+  });
   EXPECT_EQ(response.status, 400);
   json body = json::parse(response.body);
   EXPECT_EQ(body["field"], "/a~1b");
