@@ -371,7 +371,7 @@ stop_drcd
 # deep; a deadline over --max-deadline-ms; 2,000,000 one-column rows (8 MB),
 # eight at once, refused while parsing, and drcd's memory afterwards.
 vm() { awk -v key="$1:" '$1 == key {print $2}' "/proc/$drcd_pid/status"; }
-start_drcd limits --workers 1 --max-deadline-ms 5000 --worker-memory-mb 64
+start_drcd limits --workers 1 --deadline-ms 5000 --max-deadline-ms 5000 --worker-memory-mb 64
 request POST /v1/controllers "$source/examples/controller-pexp.json"; expect_code 201 "controller for the limits"
 limits_id=$(jq -r .id <<<"$body")
 for route in /v1/tighten /v1/solve /v1/scenario-count /v1/mmd /v1/radius /v1/controllers \
@@ -397,17 +397,20 @@ rss_before=$(vm VmRSS)
 request POST /v1/tighten "$work/rows.json"
 expect_problem 422 urn:drc:problem:resource-limit "2,000,000 one-column rows"
 [ "$(jq -r .field <<<"$body")" = /scenarios ] || fail "the rows' field: $body"
-check "$elapsed < 5" || fail "2,000,000 rows took $elapsed s to refuse"
+rows_seconds=$elapsed
+check "$rows_seconds < 5" || fail "2,000,000 rows took $rows_seconds s to refuse"
+eight=()
 for _ in $(seq 8); do
   curl -s -o /dev/null -w '%{http_code}\n' -H 'Content-Type: application/json' --data-binary "@$work/rows.json" \
     "http://127.0.0.1:$port/v1/tighten" >> "$work/eight.txt" &
+  eight+=($!)
 done
-wait
+wait "${eight[@]}"
 [ "$(sort -u "$work/eight.txt")" = 422 ] || fail "eight bodies of 2,000,000 rows at once: $(sort "$work/eight.txt" | uniq -c)"
 request GET /healthz; expect_code 200 "healthz after the eight"
 sleep 2  # the memory releaser runs every second
 rss_after=$(vm VmRSS)
-note "2,000,000 rows refused in $elapsed s; drcd VmRSS $rss_before kB before, VmHWM $(vm VmHWM) kB, VmRSS $rss_after kB after eight at once"
+note "2,000,000 rows refused in $rows_seconds s; drcd VmRSS $rss_before kB before, VmHWM $(vm VmHWM) kB, VmRSS $rss_after kB after eight at once"
 check "$rss_after < $rss_before + 65536" || fail "drcd kept $((rss_after - rss_before)) kB after the eight"
 # A worker past --worker-memory-mb (64 here) is answered like a crashed one.
 jq '.horizon = 200 | .scenarios = {count: 60000}' "$source/examples/controller-pexp.json" > "$work/huge-controller.json"
