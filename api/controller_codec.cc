@@ -4,8 +4,10 @@
 #include <utility>
 #include <variant>
 
+#include "api/controller_checks.h"
 #include "api/json_codec.h"
 #include "api/json_reader.h"
+#include "api/working_set.h"
 
 namespace drc::api {
 namespace {
@@ -362,10 +364,23 @@ json EncodeProblem(const ProblemDetails& problem) {
   return out;
 }
 
+// The working set of the controller (of one run for an experiment of
+// `experiment_steps` steps) against api::kMaxWorkingSetBytes.
+Status CheckControllerSize(const ControllerBodySpec& body, int experiment_steps) {
+  StatusOr<int> count = ScenarioCountFor(body.scenarios, static_cast<int>(body.system.A.size()));
+  if (!count.ok()) return count.status();
+  return CheckWorkingSet(EstimateControllerWorkingSet(body, *count, experiment_steps));
+}
+
 }  // namespace
 
 StatusOr<ControllerCreateRequest> DecodeControllerCreateRequest(const json& value) {
-  return DecodeDocument<ControllerCreateRequest>(value, "", NumberPolicy::kFinite, DecodeControllerCreate);
+  StatusOr<ControllerCreateRequest> request =
+      DecodeDocument<ControllerCreateRequest>(value, "", NumberPolicy::kFinite, DecodeControllerCreate);
+  if (!request.ok()) return request;
+  DRC_RETURN_IF_ERROR(CheckControllerBody(request->controller));
+  DRC_RETURN_IF_ERROR(CheckControllerSize(request->controller, 0));
+  return request;
 }
 StatusOr<StepRequest> DecodeStepRequest(const json& value) {
   return DecodeDocument<StepRequest>(value, "", NumberPolicy::kFinite, DecodeStep);
@@ -374,7 +389,13 @@ StatusOr<ResetRequest> DecodeResetRequest(const json& value) {
   return DecodeDocument<ResetRequest>(value, "", NumberPolicy::kFinite, DecodeReset);
 }
 StatusOr<ExperimentCreateRequest> DecodeExperimentCreateRequest(const json& value) {
-  return DecodeDocument<ExperimentCreateRequest>(value, "", NumberPolicy::kFinite, DecodeExperimentCreate);
+  StatusOr<ExperimentCreateRequest> request =
+      DecodeDocument<ExperimentCreateRequest>(value, "", NumberPolicy::kFinite, DecodeExperimentCreate);
+  if (!request.ok()) return request;
+  DRC_RETURN_IF_ERROR(CheckControllerBody(request->controller));
+  DRC_RETURN_IF_ERROR(CheckPlant(request->plant, request->controller));
+  DRC_RETURN_IF_ERROR(CheckControllerSize(request->controller, request->steps));
+  return request;
 }
 
 StatusOr<ControllerView> DecodeControllerView(const json& value) {
@@ -450,7 +471,7 @@ json Encode(const StepResponse& response) {
                        {"fallback", response.fallback},
                        {"solve_time_ms", response.solve_time_ms},
                        {"iterations", response.iterations},
-                       {"objective", response.objective}});
+                       {"objective", NullableNumber(response.objective)}});
 }
 
 json Encode(const ClosedLoopResultModel& result) {
@@ -460,8 +481,8 @@ json Encode(const ClosedLoopResultModel& result) {
                        {"standard_error", result.standard_error},
                        {"satisfaction_by_constraint", result.satisfaction_by_constraint},
                        {"satisfaction_by_step", result.satisfaction_by_step},
-                       {"mean_cost", result.mean_cost},
-                       {"cost_standard_error", result.cost_standard_error},
+                       {"mean_cost", NullableNumber(result.mean_cost)},
+                       {"cost_standard_error", NullableNumber(result.cost_standard_error)},
                        {"failed_steps", result.failed_steps},
                        {"solve_time_p50_ms", result.solve_time_p50_ms},
                        {"solve_time_p99_ms", result.solve_time_p99_ms}});
@@ -494,7 +515,7 @@ json Encode(const ClosedLoopRunModel& run) {
   }
   json out = json::object({{"run", run.run},
                            {"satisfied", std::move(satisfied)},
-                           {"cost", run.cost},
+                           {"cost", NullableNumber(run.cost)},
                            {"failed_steps", run.failed_steps},
                            {"solve_time_ms", run.solve_time_ms}});
   if (!run.states.empty()) out["states"] = run.states;

@@ -8,9 +8,11 @@
 // (matrices of the system, cost and noise at most 64 x 64, state vectors of
 // 1 to 64 entries, at most 100000 samples) and checks local to one object
 // (A square, B with A's rows, input bounds of equal length and lower <=
-// upper, exactly one form of noise and of scenarios). Agreement across
-// objects (Q against n, initial_state against n, a constraint's variables)
-// is left to the solver, which reports it at the same JSON pointers.
+// upper, exactly one form of noise and of scenarios). The request decoders
+// then check agreement across objects (api/controller_checks.h: Q, R,
+// initial_state, bounds, noise, error_samples, constraints, methods and an
+// experiment's plant against n and m), so a decoded request has no field a
+// solver would refuse later.
 // Errors are Status::Invalid with a JSON pointer into the request
 // ("/system/A/1/0", "/scenarios/error_samples", "/constraints/0/method/epsilon").
 //
@@ -61,7 +63,10 @@ nlohmann::json Encode(const StepRequest& request);
 nlohmann::json Encode(const ResetRequest& request);
 /// See Encode(const ControllerCreateRequest&).
 nlohmann::json Encode(const ExperimentCreateRequest& request);
-/// Response encoders; non-finite numbers become null on the wire (dump()).
+/// Response encoders; the contract's nullable numbers (objective, mean_cost,
+/// cost_standard_error, a run's cost) are explicit nulls when non-finite
+/// (api::NullableNumber), any other non-finite number is left for
+/// api::RequireFiniteNumbers to refuse.
 nlohmann::json Encode(const ControllerView& view);
 /// See Encode(const ControllerView&).
 nlohmann::json Encode(const ControllerList& list);

@@ -344,7 +344,7 @@ const BadInput kBadInputs[] = {
     {kController, kControllerPExp, "/options/iterations", "3", "/options/iterations", "unknown field"},
     // constraints: the embedded decoders report from this document's root
     {kController, kControllerPExp, "/constraints/0/method/epsilon", "-0.1", "/constraints/0/method/epsilon",
-     "must be >= 0"},
+     "must be in [0, 100]"},
     {kController, kControllerPExp, "/constraints/0/method/name", R"("lasso")", "/constraints/0/method/name",
      "must be one of scenario, gradient, kernel, rkhs_norm"},
     {kController, kControllerPExp, "/constraints/0/constraint/expr", R"("")", "/constraints/0/constraint/expr",

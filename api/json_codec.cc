@@ -1,5 +1,7 @@
 #include "api/json_codec.h"
 
+#include "api/working_set.h"
+
 #include <charconv>
 #include <climits>
 #include <cmath>
@@ -358,10 +360,12 @@ std::string Entries(size_t count) { return "has " + std::to_string(count) + " en
 
 // ---- constraints and methods -----------------------------------------------
 
+constexpr Range kLinearCoefficient{-kMaxLinearCoefficient, kMaxLinearCoefficient, false, false};
+
 void DecodeLinear(const Reader& reader, LinearSpec* linear) {
   if (!reader.AllowOnly({"type", "a", "g", "b"})) return;
-  reader.Required("a").ReadNumbers(&linear->a, Length::kNonEmpty);
-  reader.Field("g").ReadNumbers(&linear->g, Length::kAny);
+  reader.Required("a").ReadNumbers(&linear->a, Length::kNonEmpty, kLinearCoefficient);
+  reader.Field("g").ReadNumbers(&linear->g, Length::kAny, kLinearCoefficient);
   reader.Required("b").ReadNumber(&linear->b);
 }
 
@@ -429,7 +433,7 @@ void DecodeGrid(const Reader& reader, GridSpec* grid) {
   if (!reader.StrictObject({"points_per_dim", "margin"})) return;
   // A grid needs both ends of each interval; 64^3 caps the support points.
   reader.Field("points_per_dim").ReadInteger(&grid->points_per_dim, IntegerRange{2, 64});
-  reader.Field("margin").ReadNumber(&grid->margin, kNonNegative);
+  reader.Field("margin").ReadNumber(&grid->margin, Range{0, kMaxGridMargin, false, false});
 }
 
 void DecodeMethodSpec(const Reader& reader, MethodSpec* method) {
@@ -438,12 +442,12 @@ void DecodeMethodSpec(const Reader& reader, MethodSpec* method) {
   if (reader.failed()) return;
   // "scenario" ignores epsilon, but a sweep over methods may still send one.
   Reader epsilon = method->name == "scenario" ? reader.Field("epsilon") : reader.Required("epsilon");
-  epsilon.ReadNumber(&method->epsilon, kNonNegative);
+  epsilon.ReadNumber(&method->epsilon, Range{0, method->name == "kernel" ? kMaxKernelEpsilon : kMaxEpsilon, false, false});
   if (method->name != "kernel") {
     reader.Field("bandwidth").Forbid("only allowed with name kernel");
     reader.Field("grid").Forbid("only allowed with name kernel");
   }
-  reader.Field("bandwidth").ReadNumber(&method->bandwidth, kPositive);
+  reader.Field("bandwidth").ReadNumber(&method->bandwidth, Range{kMinBandwidth, kMaxBandwidth, false, false});
   reader.Field("grid").Decode(&method->grid, DecodeGrid);
 }
 
@@ -467,9 +471,16 @@ void DecodeCertificate(const Reader& reader, KernelCertificateModel* certificate
   reader.Required("rkhs_norm").ReadNumber(&certificate->rkhs_norm);
 }
 
+void ReadSolveStatus(const Reader& reader, std::optional<std::string>* status) {
+  if (!reader.active()) return;
+  std::string name;
+  reader.ReadEnum(&name, {"optimal", "infeasible", "iteration_limit", "time_limit", "numerical_error", "cancelled"});
+  if (!reader.failed()) *status = std::move(name);
+}
+
 void DecodeTightenPoint(const Reader& reader, TightenPoint* point) {
   if (!reader.StrictObject({"x", "scenario_value", "regularizer", "robust_value", "satisfied",
-                            "argmax_scenario", "gradient", "certificate"})) {
+                            "argmax_scenario", "gradient", "certificate", "status"})) {
     return;
   }
   reader.Required("x").ReadNumbers(&point->x, Length::kAny);
@@ -480,12 +491,14 @@ void DecodeTightenPoint(const Reader& reader, TightenPoint* point) {
   reader.Required("argmax_scenario").ReadInteger(&point->argmax_scenario, kNonNegativeInteger);
   reader.Required("gradient").ReadNumbers(&point->gradient, Length::kAny);
   reader.Field("certificate").Decode(&point->certificate, DecodeCertificate);
+  ReadSolveStatus(reader.Field("status"), &point->status);
 }
 
 void DecodeLinearTightening(const Reader& reader, LinearTightening* linear) {
-  if (!reader.StrictObject({"a", "b_tightened"})) return;
+  if (!reader.StrictObject({"a", "b_tightened", "status"})) return;
   reader.Required("a").ReadNumbers(&linear->a, Length::kAny);
   reader.Required("b_tightened").ReadNumber(&linear->b_tightened);
+  ReadSolveStatus(reader.Field("status"), &linear->status);
 }
 
 void DecodeTightenResult(const Reader& reader, TightenResponse* response) {
@@ -719,6 +732,7 @@ json EncodeTightenPoint(const TightenPoint& point) {
                            {"argmax_scenario", point.argmax_scenario},
                            {"gradient", point.gradient}});
   if (point.certificate) out["certificate"] = EncodeCertificate(*point.certificate);
+  if (point.status) out["status"] = *point.status;
   return out;
 }
 
@@ -734,8 +748,8 @@ json EncodeProgramConstraint(const ProgramConstraintSpec& constraint) {
 }
 
 json EncodeConstraintReport(const ConstraintReport& report) {
-  return json::object({{"robust_value", report.robust_value},
-                       {"slack", report.slack},
+  return json::object({{"robust_value", NullableNumber(report.robust_value)},
+                       {"slack", NullableNumber(report.slack)},
                        {"satisfied", report.satisfied}});
 }
 
@@ -882,10 +896,16 @@ StatusOr<MethodSpec> DecodeMethod(const json& value, const std::string& pointer)
 }
 
 StatusOr<TightenRequest> DecodeTightenRequest(const json& value) {
-  return DecodeDocument<TightenRequest>(value, "", NumberPolicy::kFinite, DecodeTighten);
+  StatusOr<TightenRequest> request = DecodeDocument<TightenRequest>(value, "", NumberPolicy::kFinite, DecodeTighten);
+  if (!request.ok()) return request;
+  DRC_RETURN_IF_ERROR(CheckWorkingSet(EstimateTightenWorkingSet(*request)));
+  return request;
 }
 StatusOr<SolveRequest> DecodeSolveRequest(const json& value) {
-  return DecodeDocument<SolveRequest>(value, "", NumberPolicy::kFinite, DecodeSolve);
+  StatusOr<SolveRequest> request = DecodeDocument<SolveRequest>(value, "", NumberPolicy::kFinite, DecodeSolve);
+  if (!request.ok()) return request;
+  DRC_RETURN_IF_ERROR(CheckWorkingSet(EstimateSolveWorkingSet(*request)));
+  return request;
 }
 StatusOr<ScenarioCountRequest> DecodeScenarioCountRequest(const json& value) {
   return DecodeDocument<ScenarioCountRequest>(value, "", NumberPolicy::kFinite, DecodeScenarioCount);
@@ -986,14 +1006,17 @@ json Encode(const TightenResponse& response) {
   if (response.linear) {
     out["linear"] =
         json::object({{"a", response.linear->a}, {"b_tightened", response.linear->b_tightened}});
+    if (response.linear->status) out["linear"]["status"] = *response.linear->status;
   }
   return out;
 }
 
 json Encode(const SolveResponse& response) {
+  json x = json::array();
+  for (double entry : response.x) x.push_back(NullableNumber(entry));
   return json::object({{"status", response.status},
-                       {"x", response.x},
-                       {"objective", response.objective},
+                       {"x", std::move(x)},
+                       {"objective", NullableNumber(response.objective)},
                        {"constraints", EncodeEach(response.constraints, EncodeConstraintReport)},
                        {"iterations", response.iterations},
                        {"solve_time_ms", response.solve_time_ms}});
@@ -1015,6 +1038,31 @@ json Encode(const RadiusResponse& response) {
   return json::object({{"epsilon", response.epsilon},
                        {"concentration", response.concentration},
                        {"shift_mmd", response.shift_mmd}});
+}
+
+json NullableNumber(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+Status RequireFiniteNumbers(const json& document) {
+  // Iterative, depth first: documents are shallow, but a response is no
+  // place to spend stack on recursion either.
+  std::vector<std::pair<const json*, std::string>> pending{{&document, ""}};
+  while (!pending.empty()) {
+    auto [value, pointer] = std::move(pending.back());
+    pending.pop_back();
+    if (value->is_number_float() && !std::isfinite(value->get<double>())) {
+      return Status(StatusCode::kInternal,
+                    "the answer has a non-finite number at " + (pointer.empty() ? std::string("\"\"") : pointer) +
+                        " where the contract requires a number");
+    }
+    if (value->is_object()) {
+      for (auto item = value->rbegin(); item != value->rend(); ++item) {
+        pending.emplace_back(&*item, pointer + "/" + PointerToken(item.key()));
+      }
+    } else if (value->is_array()) {
+      for (size_t i = value->size(); i-- > 0;) pending.emplace_back(&(*value)[i], pointer + "/" + std::to_string(i));
+    }
+  }
+  return Status();
 }
 
 }  // namespace drc::api

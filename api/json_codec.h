@@ -34,6 +34,31 @@ inline constexpr size_t kDefaultMaxJsonBytes = size_t{8} << 20;
 /// away from stack exhaustion on hostile input.
 inline constexpr int kMaxJsonDepth = 128;
 
+/// Bounds of the robust methods' numbers, checked at decode (422 at the
+/// field) so that every accepted request has a finite answer:
+/// - linear `a` and `g` entries in [-1e150, 1e150]: the methods and the
+///   solver square them (||g||, Hessians), and 1e150^2 * 64 is a double;
+/// - Gaussian `bandwidth` sigma in [1e-150, 1e150]: 2 sigma^2 stays a normal,
+///   nonzero double, so ||z - xi||^2 / (2 sigma^2) is never 0/0;
+/// - grid `margin` <= 1e150: the support box keeps a finite width;
+/// - `epsilon` <= 1e150 (gradient: eps * ||grad|| stays finite for gradients
+///   below 1e150), and for the kernel method <= 100: with the Gaussian
+///   kernel (k(x, x) = 1) every MMD is at most sqrt(2), so every radius
+///   beyond sqrt(2) describes the same ambiguity set (all distributions),
+///   and /v1/radius answers at most 39.6 for kernel_bound 1; a radius of
+///   1e308 only makes the majorant program's objective unscalable.
+inline constexpr double kMaxLinearCoefficient = 1e150;
+/// See kMaxLinearCoefficient.
+inline constexpr double kMinBandwidth = 1e-150;
+/// See kMaxLinearCoefficient.
+inline constexpr double kMaxBandwidth = 1e150;
+/// See kMaxLinearCoefficient.
+inline constexpr double kMaxGridMargin = 1e150;
+/// See kMaxLinearCoefficient.
+inline constexpr double kMaxEpsilon = 1e150;
+/// See kMaxLinearCoefficient.
+inline constexpr double kMaxKernelEpsilon = 100;
+
 /// Parses `text` as one strict JSON document (no comments, no trailing data,
 /// no duplicate keys, valid UTF-8). Failures: kResourceExhausted when `text`
 /// is longer than `max_bytes` (checked before any parsing work); otherwise
@@ -96,7 +121,9 @@ nlohmann::json Encode(const ScenarioCountRequest& request);
 nlohmann::json Encode(const MmdRequest& request);
 /// See Encode(const ConstraintSpec&).
 nlohmann::json Encode(const RadiusRequest& request);
-/// Response encoders; non-finite numbers become null on the wire (dump()).
+/// Response encoders. Nullable fields (see NullableNumber) are explicit
+/// nulls when non-finite; any other non-finite number stays in the document
+/// and is refused by RequireFiniteNumbers.
 nlohmann::json Encode(const TightenResponse& response);
 /// See Encode(const TightenResponse&).
 nlohmann::json Encode(const SolveResponse& response);
@@ -106,5 +133,19 @@ nlohmann::json Encode(const ScenarioCountResponse& response);
 nlohmann::json Encode(const MmdResponse& response);
 /// See Encode(const TightenResponse&).
 nlohmann::json Encode(const RadiusResponse& response);
+
+/// A response number the contract declares nullable (`[number, "null"]`:
+/// a diverged solve's objective, x, robust values; a closed loop's costs):
+/// the number itself when finite, else an explicit null. Every other
+/// response number is written as the number it is, so a non-finite one
+/// stays a non-finite double in the document for RequireFiniteNumbers.
+nlohmann::json NullableNumber(double value);
+
+/// The guard every encoded answer passes before it leaves a worker or the
+/// CLI: ok when `document` holds no non-finite number (nullable numbers are
+/// already explicit nulls, see NullableNumber); otherwise kInternal naming
+/// the JSON pointer of the first one, so that a number the contract
+/// promises is never silently written as null by dump().
+Status RequireFiniteNumbers(const nlohmann::json& document);
 
 }  // namespace drc::api

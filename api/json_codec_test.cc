@@ -30,8 +30,8 @@ DRC_TEST_EQUALITY(TightenRequest, v.constraint, v.scenarios, v.method, v.points)
 DRC_TEST_EQUALITY(KernelCertificateModel, v.f0, v.alpha, v.bandwidth, v.support_points,
                   v.rkhs_norm)
 DRC_TEST_EQUALITY(TightenPoint, v.x, v.scenario_value, v.regularizer, v.robust_value,
-                  v.satisfied, v.argmax_scenario, v.gradient, v.certificate)
-DRC_TEST_EQUALITY(LinearTightening, v.a, v.b_tightened)
+                  v.satisfied, v.argmax_scenario, v.gradient, v.certificate, v.status)
+DRC_TEST_EQUALITY(LinearTightening, v.a, v.b_tightened, v.status)
 DRC_TEST_EQUALITY(TightenResponse, v.method, v.epsilon, v.scenario_count, v.linear, v.points)
 DRC_TEST_EQUALITY(VariablesSpec, v.dimension, v.lower, v.upper, v.initial)
 DRC_TEST_EQUALITY(QuadraticObjective, v.H, v.c, v.constant)
@@ -153,12 +153,13 @@ TEST(JsonCodecRoundTrip, StatisticsRequests) {
 }
 
 TEST(JsonCodecRoundTrip, Responses) {
-  TightenPoint plain{{1, 2}, -0.5, 0.1, -0.4, true, 1, {0.3, -0.3}, std::nullopt};
+  TightenPoint plain{{1, 2}, -0.5, 0.1, -0.4, true, 1, {0.3, -0.3}, std::nullopt, std::nullopt};
   TightenPoint certified = plain;
   certified.certificate = Certificate();
+  certified.status = "time_limit";
   ExpectRoundTrip(TightenResponse{KernelMethod(true), 0.2, 34, std::nullopt, {plain, certified}},
                   DecodeTightenResponse);
-  ExpectRoundTrip(TightenResponse{Method("gradient"), 0.2, 3, LinearTightening{{1, -2.5}, 2.25},
+  ExpectRoundTrip(TightenResponse{Method("gradient"), 0.2, 3, LinearTightening{{1, -2.5}, 2.25, "optimal"},
                                   {plain}},
                   DecodeTightenResponse);
   ExpectRoundTrip(TightenResponse{Method("scenario"), 0, 1, std::nullopt, {}},
@@ -180,7 +181,7 @@ TEST(JsonCodecEncode, OptionalPartsAreOmittedWhenAbsent) {
   EXPECT_EQ(Encode(KernelMethod(false)),
             Parse(R"({"name":"kernel","epsilon":0.2,"grid":{"points_per_dim":7,"margin":1.0}})"));
   json response = Encode(TightenResponse{Method("gradient"), 0.2, 3, std::nullopt,
-                                         {TightenPoint{{1}, 0, 0, 0, true, 0, {1}, std::nullopt}}});
+                                         {TightenPoint{{1}, 0, 0, 0, true, 0, {1}, std::nullopt, std::nullopt}}});
   EXPECT_FALSE(response.contains("linear"));
   EXPECT_FALSE(response["points"][0].contains("certificate"));
   json plain_constraint = Encode(SolveRequest{VariablesSpec{1, {}, {}, {}}, ObjectiveSpec{"x1", {}},
@@ -199,6 +200,31 @@ TEST(JsonCodecEncode, NonFiniteResponseNumbersTravelAsNull) {
   EXPECT_TRUE(std::isnan(decoded->objective));
   EXPECT_TRUE(std::isnan(decoded->x[0]));
   EXPECT_EQ(decoded->x[1], 1);
+}
+
+TEST(JsonCodecEncode, RequireFiniteNumbersNamesTheFirstNonFiniteNumber) {
+  double nan = std::numeric_limits<double>::quiet_NaN();
+  TightenPoint point{{1, 2}, -0.5, 0.1, -0.4, true, 1, {0.3, -0.3}, std::nullopt, std::nullopt};
+  TightenResponse response{Method("gradient"), 0.2, 3, LinearTightening{{1, -2.5}, 2.25, std::nullopt}, {point, point}};
+  EXPECT_TRUE(RequireFiniteNumbers(Encode(response)).ok());
+  response.points[1].robust_value = nan;
+  Status status = RequireFiniteNumbers(Encode(response));
+  EXPECT_EQ(status.code(), StatusCode::kInternal);
+  EXPECT_THAT(status.message(), HasSubstr("/points/1/robust_value"));
+  response.points[1].robust_value = 0;
+  response.linear->b_tightened = std::numeric_limits<double>::infinity();
+  EXPECT_THAT(RequireFiniteNumbers(Encode(response)).message(), HasSubstr("/linear/b_tightened"));
+  EXPECT_THAT(RequireFiniteNumbers(Encode(RadiusResponse{nan, 0.5, 0})).message(), HasSubstr("/epsilon"));
+  // The contract's nullable numbers are explicit nulls and pass.
+  SolveResponse diverged{"numerical_error", {nan, 1}, nan, {{nan, nan, false}}, 3, 1};
+  json encoded = Encode(diverged);
+  EXPECT_TRUE(encoded["objective"].is_null());
+  EXPECT_TRUE(encoded["x"][0].is_null());
+  EXPECT_TRUE(encoded["constraints"][0]["robust_value"].is_null());
+  EXPECT_TRUE(RequireFiniteNumbers(encoded).ok());
+  // ... but not a non-finite solve time.
+  diverged.solve_time_ms = nan;
+  EXPECT_THAT(RequireFiniteNumbers(Encode(diverged)).message(), HasSubstr("/solve_time_ms"));
 }
 
 // ---- decoder details -------------------------------------------------------
@@ -355,7 +381,17 @@ const BadInput kBadInputs[] = {
     // tighten: method
     {kTightenDecoder, kTighten, "/method/epsilonn", "0.3", "/method/epsilonn", "unknown field"},
     {kTightenDecoder, kTighten, "/method/epsilon", kRemove, "/method/epsilon", "is required"},
-    {kTightenDecoder, kTighten, "/method/epsilon", "-1", "/method/epsilon", "must be >= 0"},
+    {kTightenDecoder, kTighten, "/method/epsilon", "-1", "/method/epsilon", "must be in [0, 1e+150]"},
+    // issue 10 item 3/4: parameters whose answer would not be finite
+    {kTightenDecoder, kTighten, "/method/epsilon", "1e308", "/method/epsilon", "must be in [0, 1e+150]"},
+    {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":1e308})", "/method/epsilon",
+     "must be in [0, 100]"},
+    {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":0.1,"bandwidth":1e-300})",
+     "/method/bandwidth", "must be in [1e-150, 1e+150]"},
+    {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":0.1,"grid":{"margin":1e300}})",
+     "/method/grid/margin", "must be in [0, 1e+150]"},
+    {kTightenDecoder, kTighten, "/constraint/a", "[1e300, 1]", "/constraint/a/0", "must be in [-1e+150, 1e+150]"},
+    {kTightenDecoder, kTighten, "/constraint/g", "[1, -1e151]", "/constraint/g/1", "must be in [-1e+150, 1e+150]"},
     {kTightenDecoder, kTighten, "/method/name", R"("foo")", "/method/name",
      "must be one of scenario, gradient, kernel, rkhs_norm"},
     {kTightenDecoder, kTighten, "/method", R"({"epsilon":0.1})", "/method/name", "is required"},
@@ -364,7 +400,7 @@ const BadInput kBadInputs[] = {
     {kTightenDecoder, kTighten, "/method/bandwidth", "0.5", "/method/bandwidth",
      "only allowed with name kernel"},
     {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":0.1,"bandwidth":0})",
-     "/method/bandwidth", "must be > 0"},
+     "/method/bandwidth", "must be in [1e-150, 1e+150]"},
     {kTightenDecoder, kTighten, "/method",
      R"({"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":2.5}})",
      "/method/grid/points_per_dim", "must be an integer"},

@@ -80,10 +80,15 @@ struct TightenPoint {
   int argmax_scenario = 0;    ///< j attaining scenario_value (0-based)
   Vector gradient;            ///< d g / d x
   std::optional<KernelCertificateModel> certificate;  ///< kernel only
+  /// Kernel only: how the majorant solve ended (a SolveStatus name). Not
+  /// "optimal": the values are the constant majorant's, a conservative bound.
+  std::optional<std::string> status;
 };
 struct LinearTightening {
   Vector a;
   double b_tightened = 0;  ///< a.x <= b_tightened
+  /// Kernel only: as TightenPoint::status, for the solve at x = 0.
+  std::optional<std::string> status;
 };
 struct TightenResponse {
   MethodSpec method;

@@ -165,7 +165,7 @@ TEST(IdlCodecTest, TightenReplyCarriesEveryPoint) {
   TightenResponse response;
   response.epsilon = 0.1;
   response.scenario_count = 10;
-  response.linear = LinearTightening{{1, 0}, 2.662922};
+  response.linear = LinearTightening{{1, 0}, 2.662922, std::nullopt};
   TightenPoint first;
   first.scenario_value = -4.01;
   first.regularizer = 0.1;

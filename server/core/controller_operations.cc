@@ -6,6 +6,7 @@
 #include <utility>
 #include <variant>
 
+#include "api/controller_checks.h"
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 #include "server/core/request_builder.h"
@@ -144,20 +145,7 @@ NoiseModel BuildNoiseModel(const api::NoiseSpec& noise) {
 }
 
 StatusOr<int> ScenarioCountFor(const api::ScenarioSourceSpec& scenarios, int state_dimension) {
-  if (const auto* samples = std::get_if<api::ScenarioSamplesSpec>(&scenarios)) {
-    return static_cast<int>(samples->error_samples.size());
-  }
-  ScenarioCountChoice choice;
-  if (const auto* count = std::get_if<api::ScenarioCountSpec>(&scenarios)) {
-    choice.count = count->count;
-  } else {
-    const auto& level = std::get<api::ScenarioLevelSpec>(scenarios);
-    choice.level = level.level;
-    choice.beta = level.beta;
-    choice.bound = level.bound == "exact" ? ScenarioBoundKind::kExact : ScenarioBoundKind::kSimplified;
-    choice.dimension = level.dimension;
-  }
-  return ChooseScenarioCount(choice, state_dimension);
+  return api::ScenarioCountFor(scenarios, state_dimension);
 }
 
 StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySpec& body) {

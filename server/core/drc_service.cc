@@ -54,6 +54,7 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
                                                                  " entries but point 0 has " + std::to_string(n));
     }
   }
+  DRC_RETURN_IF_ERROR(CheckScenarioWidthUsed(request.constraint, m, "/scenarios"));
   StatusOr<std::shared_ptr<const UncertainConstraint>> constraint =
       BuildConstraint(request.constraint, n, m, "/constraint");
   if (!constraint.ok()) return constraint.status();
@@ -68,15 +69,15 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
   response.epsilon = method->kind == RobustMethodKind::kScenario ? 0 : method->epsilon;
   response.scenario_count = static_cast<int>(request.scenarios.size());
   if (const LinearTighteningResult* closed = counterpart->linear_closed_form()) {
-    response.linear = api::LinearTightening{FromEigen(closed->a), closed->b_tightened};
+    response.linear = api::LinearTightening{FromEigen(closed->a), closed->b_tightened, std::nullopt};
+    if (method->kind == RobustMethodKind::kKernel) response.linear->status = SolveStatusName(closed->kernel_status);
   }
   for (size_t i = 0; i < request.points.size(); ++i) {
     StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), &solver_);
-    if (!evaluation.ok()) return evaluation.status().WithFieldPrefix("/points/" + std::to_string(i));
-    if (evaluation->kernel_status != SolveStatus::kOptimal) {
-      return Status(StatusCode::kInternal,
-                    std::string("the kernel majorant solve ended ") + SolveStatusName(evaluation->kernel_status),
-                    "/points/" + std::to_string(i));
+    if (!evaluation.ok()) {
+      // A method parameter that fails at this point is the method's field.
+      if (evaluation.status().field().rfind("/method", 0) == 0) return evaluation.status();
+      return evaluation.status().WithFieldPrefix("/points/" + std::to_string(i));
     }
     api::TightenPoint point;
     point.x = request.points[i];
@@ -87,6 +88,7 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
     point.argmax_scenario = evaluation->argmax_scenario;
     point.gradient = FromEigen(evaluation->gradient);
     if (evaluation->certificate) point.certificate = ToModel(*evaluation->certificate);
+    if (method->kind == RobustMethodKind::kKernel) point.status = SolveStatusName(evaluation->kernel_status);
     response.points.push_back(std::move(point));
   }
   return response;
@@ -134,6 +136,7 @@ StatusOr<api::SolveResponse> DrcService::Solve(const api::SolveRequest& request)
     }
     DRC_RETURN_IF_ERROR(CheckSamples(spec.scenarios, pointer + "/scenarios"));
     const int m = static_cast<int>(spec.scenarios[0].size());
+    DRC_RETURN_IF_ERROR(CheckScenarioWidthUsed(spec.constraint, m, pointer + "/scenarios"));
     StatusOr<std::shared_ptr<const UncertainConstraint>> uncertain =
         BuildConstraint(spec.constraint, k, m, pointer + "/constraint");
     if (!uncertain.ok()) return uncertain.status();

@@ -16,7 +16,9 @@ StatusOr<nlohmann::json> Run(StatusOr<Request> (*decode)(const nlohmann::json&),
   if (!request.ok()) return request.status();
   StatusOr<Response> response = (service.*operation)(*request);
   if (!response.ok()) return response.status();
-  return api::Encode(*response);
+  nlohmann::json encoded = api::Encode(*response);
+  DRC_RETURN_IF_ERROR(api::RequireFiniteNumbers(encoded));
+  return encoded;
 }
 
 constexpr std::array<std::string_view, 5> kOperations = {"tighten", "solve", "scenario-count", "mmd", "radius"};

@@ -118,6 +118,21 @@ StatusOr<std::shared_ptr<const UncertainConstraint>> BuildConstraint(const api::
   return Shared(MlpConstraint::Create(std::move(layers)), pointer);
 }
 
+Status CheckScenarioWidthUsed(const api::ConstraintSpec& spec, int num_uncertain,
+                              const std::string& scenarios_pointer) {
+  const auto* expression = std::get_if<api::ExpressionSpec>(&spec);
+  if (expression == nullptr) return Status();
+  StatusOr<CompiledExpression> compiled = CompiledExpression::Compile(expression->expr, 1 << 20, 1 << 20);
+  // A syntax error is BuildConstraint's to report, at the expression.
+  if (!compiled.ok() || compiled->max_xi_index() >= num_uncertain) return Status();
+  const int used = compiled->max_xi_index();
+  const std::string uses = used == 0 ? "no xi" : used == 1 ? "only xi1" : "only xi1..xi" + std::to_string(used);
+  return Status::Invalid(scenarios_pointer + "/0", "has " + Count(num_uncertain, "entries") +
+                                                       " but the expression uses " + uses +
+                                                       ": each scenario must have " + std::to_string(used) +
+                                                       (used == 1 ? " entry" : " entries"));
+}
+
 StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::string& pointer) {
   StatusOr<RobustMethodKind> kind = ParseRobustMethodName(spec.name);
   if (!kind.ok()) return kind.status().WithFieldPrefix(pointer);

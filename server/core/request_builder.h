@@ -31,6 +31,14 @@ StatusOr<std::shared_ptr<const UncertainConstraint>> BuildConstraint(const api::
                                                                      int num_decision, int num_uncertain,
                                                                      const std::string& pointer);
 
+/// Fails (kInvalidArgument at `scenarios_pointer` + "/0") when an expression
+/// uses fewer uncertain coordinates than the scenarios have: xi1..xik over
+/// scenarios of m > k columns would silently ignore the last m - k columns,
+/// which is a mistake in the request, not a choice. Other constraint kinds
+/// check the width themselves (BuildConstraint); an expression using more
+/// than m fails there too.
+Status CheckScenarioWidthUsed(const api::ConstraintSpec& spec, int num_uncertain, const std::string& scenarios_pointer);
+
 /// The solver's method from its spec (fields under `pointer`).
 StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::string& pointer);
 

@@ -207,11 +207,14 @@ StatusOr<json> RunWorkerOperation(WorkerState& worker, const json& job) {
     }
     return RunJsonOperation(worker.service, op, *envelope->request);
   }
-  if (op == "controller.create") return RunCreate(job, *envelope);
-  if (op == "controller.step") return RunStep(worker, job, *envelope);
-  if (op == "controller.reset") return RunReset(worker, job, *envelope);
-  if (op == "experiment.chunk") return RunChunk(job, *envelope);
-  return BadJob(Status::Invalid("/op", "unknown operation '" + op + "'"));
+  StatusOr<json> answer = BadJob(Status::Invalid("/op", "unknown operation '" + op + "'"));
+  if (op == "controller.create") answer = RunCreate(job, *envelope);
+  if (op == "controller.step") answer = RunStep(worker, job, *envelope);
+  if (op == "controller.reset") answer = RunReset(worker, job, *envelope);
+  if (op == "experiment.chunk") answer = RunChunk(job, *envelope);
+  // JSON operations pass the same guard inside RunJsonOperation.
+  if (answer.ok()) DRC_RETURN_IF_ERROR(api::RequireFiniteNumbers(*answer));
+  return answer;
 }
 
 json EncodeState(const ControllerStateSnapshot& state) {

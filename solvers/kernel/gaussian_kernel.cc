@@ -150,9 +150,13 @@ StatusOr<double> MmdBallRadius(int n, double alpha, double kernel_bound) {
   if (!std::isfinite(kernel_bound) || kernel_bound <= 0.0) {
     return Status::Invalid("/kernel_bound", "kernel bound must be finite and > 0");
   }
+  // sqrt(K/n) + sqrt(2 K log(1/alpha) / n), factored as sqrt(K/n) (1 +
+  // sqrt(2 log(1/alpha))) with -log(alpha): 1/alpha overflows for alpha
+  // below 1/DBL_MAX (5e-324 gives log(inf)), and 2 K log(..) for K near
+  // DBL_MAX. -log(alpha) <= 745 for every positive double, so the product
+  // is at most 40 sqrt(DBL_MAX): always finite.
   const double count = static_cast<double>(n);
-  return std::sqrt(kernel_bound / count) +
-         std::sqrt(2.0 * kernel_bound * std::log(1.0 / alpha) / count);
+  return std::sqrt(kernel_bound / count) * (1.0 + std::sqrt(-2.0 * std::log(alpha)));
 }
 
 StatusOr<ShiftedRadius> ShiftedMmdRadius(int n, double alpha, double kernel_bound,

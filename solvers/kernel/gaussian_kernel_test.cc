@@ -208,6 +208,20 @@ TEST(MmdBallRadius, HandValueAtThirtyFour) {
   EXPECT_NEAR(*MmdBallRadius(34, 0.05, 4.0), 2.0 * 0.591283703391329, 1e-12);
 }
 
+TEST(MmdBallRadius, FiniteAtTheEndsOfTheDoubleRange) {
+  // The smallest positive double: ln(4.94e-324) = -744.4400719213812
+  // (1/alpha is inf, so log(1/alpha) would be too); n = 1, K = 1 gives
+  // 1 + sqrt(2 * 744.4400719213812) = 39.58600969059592.
+  const auto tiny_alpha = MmdBallRadius(1, std::numeric_limits<double>::denorm_min(), 1.0);
+  ASSERT_TRUE(tiny_alpha.ok());
+  EXPECT_NEAR(*tiny_alpha, 39.58600969059592, 1e-9);
+  // K = DBL_MAX: 2 K log 20 overflows, sqrt(K) (1 + sqrt(2 ln 20)) =
+  // 1.340780792994260e154 * 3.4477468 = 4.62267272968367e154 does not.
+  const auto huge_bound = MmdBallRadius(1, 0.05, std::numeric_limits<double>::max());
+  ASSERT_TRUE(huge_bound.ok());
+  EXPECT_NEAR(*huge_bound / 4.62267272968367e154, 1.0, 1e-12);
+}
+
 TEST(MmdBallRadius, Errors) {
   auto field_of = [](const StatusOr<double>& result) {
     EXPECT_FALSE(result.ok());

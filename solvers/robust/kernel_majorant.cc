@@ -225,6 +225,21 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   const int n = static_cast<int>(basis.scenarios.rows()), s = static_cast<int>(basis.support_points.rows());
   solution->status = nlp.status;
   solution->iterations = nlp.iterations;
+  if (nlp.status != SolveStatus::kOptimal) {
+    // The constant majorant h = max_s c_s (f0 = max, alpha = 0, tau = 0) is
+    // feasible, so its value bounds the optimum from above: a sound,
+    // conservative answer where the solver gave none. Its envelope gradient
+    // is that of the largest c_s.
+    Eigen::Index largest = 0;
+    solution->value = constraint_at_support.maxCoeff(&largest);
+    solution->f0 = solution->value;
+    solution->alpha = Eigen::VectorXd::Zero(n);
+    solution->rkhs_norm = 0;
+    solution->support_multipliers = Eigen::VectorXd::Zero(s);
+    solution->support_multipliers[largest] = 1;
+    return Status();
+  }
+  solution->iterations = nlp.iterations;
   solution->f0 = nlp.w[0] * scale + shift;
   solution->alpha = basis.AlphaFromBeta(nlp.w.segment(1, n)) * scale;
   solution->rkhs_norm = std::sqrt(std::max(0.0, solution->alpha.dot(basis.gram * solution->alpha)));

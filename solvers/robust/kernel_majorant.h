@@ -85,7 +85,11 @@ struct KernelMajorantSolution {
 /// subject to h(z_s) >= c_s, as the conic program in (f0, beta, t, tau):
 /// min t + epsilon tau, h(xi_j) <= t, h(z_s) >= c_s, ||beta|| <= tau
 /// (smoothed, see smoothed_norm.h).
-/// `constraint_at_support` has length S. Runs Ipopt on `solver`.
+/// `constraint_at_support` has length S. Runs Ipopt on `solver`. When the
+/// solve does not end optimal (twice: the second try uses the adaptive
+/// barrier), `status` says how it ended and the solution is the constant
+/// majorant h = max_s c_s (alpha = 0, value = max_s c_s): feasible, hence a
+/// valid and conservative upper bound, never the solver's partial iterate.
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
                            IpoptSolver* solver, KernelMajorantSolution* solution);
 

@@ -39,12 +39,15 @@ StatusOr<RobustCounterpart> RobustCounterpart::Create(std::shared_ptr<const Unce
   counterpart.method_ = std::move(method);
   if (const LinearConstraint* linear = counterpart.constraint_->AsLinear()) {
     StatusOr<RobustEvaluation> at_zero = counterpart.Evaluate(Eigen::VectorXd::Zero(linear->num_decision()));
-    if (!at_zero.ok()) return at_zero.status();
-    if (at_zero->kernel_status != SolveStatus::kOptimal) {
-      return Status(StatusCode::kInternal, std::string("the kernel majorant of the linear closed form ended ") +
-                                               SolveStatusName(at_zero->kernel_status));
+    if (!at_zero.ok()) {
+      // At x = 0 only g.xi_j - b remains: a scenario made it overflow.
+      if (!at_zero.status().field().empty()) return at_zero.status();
+      return Status::Invalid("/scenarios", "make g.xi - b overflow; the tightened bound would not be finite");
     }
-    counterpart.linear_closed_form_ = LinearTighteningResult{linear->a(), -at_zero->robust_value};
+    if (!std::isfinite(at_zero->robust_value)) {
+      return Status::Invalid("/method/epsilon", "makes the tightened bound b - max_j g.xi_j - epsilon ||g|| overflow");
+    }
+    counterpart.linear_closed_form_ = LinearTighteningResult{linear->a(), -at_zero->robust_value, at_zero->kernel_status};
   }
   return counterpart;
 }
@@ -98,6 +101,15 @@ StatusOr<RobustEvaluation> RobustCounterpart::Evaluate(const Eigen::VectorXd& x,
       IpoptSolver local;
       IpoptSolver* used = solver != nullptr ? solver : &local;
       const Eigen::VectorXd at_support = ConstraintAtSupport(x);
+      // The scenarios' values are finite (checked above), so a non-finite
+      // value is at a grid point: the margin took the box where C overflows.
+      for (Eigen::Index s = 0; s < at_support.size(); ++s) {
+        if (!std::isfinite(at_support[s])) {
+          return Status::Invalid("/method/grid/margin",
+                                 "puts support point " + std::to_string(s) +
+                                     " where the constraint is not finite at x; use a smaller margin");
+        }
+      }
       KernelMajorantSolution majorant;
       DRC_RETURN_IF_ERROR(SolveKernelMajorant(*kernel_basis_, at_support, used, &majorant));
       out.kernel_status = majorant.status;

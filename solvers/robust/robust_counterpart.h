@@ -31,6 +31,9 @@ struct RobustEvaluation {
 struct LinearTighteningResult {
   Eigen::VectorXd a;
   double b_tightened = 0;
+  /// Kernel method: how the majorant solve at x = 0 ended; when not
+  /// optimal, b_tightened is the conservative constant-majorant bound.
+  SolveStatus kernel_status = SolveStatus::kOptimal;
 };
 
 /// The robust counterpart of one uncertain constraint over one scenario set
