@@ -13,16 +13,20 @@ namespace {
 // "Limits"): a worker idles at about 12 MB; an NLP row costs about 1.1 kB
 // (Ipopt's per-row vectors and the KKT system), a Jacobian or Hessian entry
 // 16 bytes (triplet and value), an entry of the kernel program's fill-in 28
-// bytes (the dense rows of h make MUMPS's factor dense in f0, beta); the
+// bytes in a controller's stages, 64 in a tighten's or solve's single
+// program (the dense rows of h make MUMPS's factor dense in f0, beta); the
 // tube MPC's objective Hessian is a dense (T (n + m))^2 matrix held about
-// three times (24 bytes an entry); a stored error scenario value about 110
+// three times (24 bytes an entry), a solve's dense objective triangle 96
+// bytes an entry with its fill; a stored error scenario value about 110
 // bytes (the samples, their flattened copy, the reply's JSON array and its
 // text), an experiment's in-memory one 10.
 constexpr double kBaseBytes = 12e6;
 constexpr double kRowBytes = 1100;
 constexpr double kNonzeroBytes = 16;
-constexpr double kFillBytes = 28;
+constexpr double kStagedFillBytes = 28;
+constexpr double kSingleFillBytes = 64;
 constexpr double kDensePlanEntryBytes = 24;
+constexpr double kDenseObjectiveEntryBytes = 96;
 constexpr double kStoredScenarioValueBytes = 110;
 constexpr double kSimulatedScenarioValueBytes = 10;
 constexpr double kMatrixEntryBytes = 8;
@@ -36,8 +40,8 @@ struct Block {
   double fill = 0;
   double basis_bytes = 0;  // the kernel basis, per time index it is built for
 
-  double SolveBytes() const {
-    return kRowBytes * rows + kNonzeroBytes * (jacobian + hessian) + kFillBytes * fill;
+  double SolveBytes(double fill_bytes = kSingleFillBytes) const {
+    return kRowBytes * rows + kNonzeroBytes * (jacobian + hessian) + fill_bytes * fill;
   }
 };
 
@@ -137,7 +141,7 @@ WorkingSetEstimate EstimateControllerWorkingSet(const ControllerBodySpec& body, 
   for (const StateConstraintSpec& constraint : body.constraints) {
     const Block block = RobustBlock(constraint.constraint, constraint.method, n, count, static_cast<int>(n));
     AddSolve(block, horizon, &estimate);
-    scenario_bytes += horizon * block.SolveBytes() + basis_times * block.basis_bytes;
+    scenario_bytes += horizon * block.SolveBytes(kStagedFillBytes) + basis_times * block.basis_bytes;
   }
   estimate.bytes = kBaseBytes + horizon_bytes + scenario_bytes;
   Attribution attribution;
@@ -172,8 +176,9 @@ WorkingSetEstimate EstimateSolveWorkingSet(const SolveRequest& request) {
   const double n = request.variables.dimension;
   estimate.variables = n;
   Attribution attribution;
-  // A quadratic objective is dense: its Hessian triangle and the KKT fill.
-  const double objective_bytes = (kNonzeroBytes + kFillBytes) * n * (n + 1) / 2;
+  // The objective's Hessian is a dense triangle over all n variables
+  // (ScenarioNlp), and so is the KKT factor's fill.
+  const double objective_bytes = kDenseObjectiveEntryBytes * n * (n + 1) / 2;
   estimate.hessian_nonzeros = n * (n + 1) / 2;
   double bytes = kBaseBytes + objective_bytes;
   attribution.Add(objective_bytes, "/variables/dimension");

@@ -11,7 +11,6 @@
 #include "api/json_codec.h"
 #include "server/core/request_builder.h"
 #include "solvers/mpc/dare.h"
-#include "solvers/mpc/scenario_count_choice.h"
 #include "solvers/nlp/solve_status.h"
 
 namespace drc::core {
@@ -144,10 +143,6 @@ NoiseModel BuildNoiseModel(const api::NoiseSpec& noise) {
   return NoiseModel::Bootstrap(ToEigen(std::get<api::BootstrapNoiseSpec>(noise).samples));
 }
 
-StatusOr<int> ScenarioCountFor(const api::ScenarioSourceSpec& scenarios, int state_dimension) {
-  return api::ScenarioCountFor(scenarios, state_dimension);
-}
-
 StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySpec& body) {
   TubeControllerSpec spec;
   spec.system.A = ToEigen(body.system.A);
@@ -204,7 +199,7 @@ StatusOr<BuiltController> BuildController(const api::ControllerCreateRequest& re
     // errors name /system, /cost before any sampling work).
     StatusOr<DareSolution> gains = SolveDare(spec->system, spec->cost);
     if (!gains.ok()) return gains.status();
-    StatusOr<int> count = ScenarioCountFor(body.scenarios, n);
+    StatusOr<int> count = api::ScenarioCountFor(body.scenarios, n);
     if (!count.ok()) return count.status();
     const NoiseModel noise = BuildNoiseModel(body.noise);
     DRC_RETURN_IF_ERROR(noise.Validate(n));
@@ -382,7 +377,7 @@ StatusOr<ClosedLoopSpec> BuildClosedLoopSpec(const api::ExperimentCreateRequest&
   StatusOr<TubeControllerSpec> controller = BuildTubeControllerSpec(body);
   if (!controller.ok()) return controller.status();
   const int n = static_cast<int>(controller->system.A.rows());
-  StatusOr<int> count = ScenarioCountFor(body.scenarios, n);
+  StatusOr<int> count = api::ScenarioCountFor(body.scenarios, n);
   if (!count.ok()) return count.status();
   ClosedLoopSpec spec;
   spec.controller = std::move(*controller);

@@ -104,9 +104,6 @@ StatusOr<TubeControllerState> ParseSnapshot(const ControllerStateSnapshot& snaps
 StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySpec& body);
 /// The noise model of a noise spec (validated later by its users).
 NoiseModel BuildNoiseModel(const api::NoiseSpec& noise);
-/// The number of error trajectories a scenario spec asks for, for n states
-/// (ChooseScenarioCount; supplied error_samples count their rows).
-StatusOr<int> ScenarioCountFor(const api::ScenarioSourceSpec& scenarios, int state_dimension);
 
 /// A controller built from a create request, with what the daemon stores.
 struct BuiltController {

@@ -771,6 +771,66 @@ TEST(DrcServiceErrors, DimensionMismatches) {
               "/constraints/0/constraint/a");
 }
 
+TEST(DrcServiceErrors, ScenarioColumnsTheExpressionDoesNotUse) {
+  // issue 10 item 7: xi3 of these scenarios would be ignored silently.
+  DrcService service;
+  const api::Matrix three_columns = {{0.1, 0.2, 0.3}, {0.4, 0.5, 0.6}};
+  Status status =
+      service.Tighten(Tighten(api::ExpressionSpec{"x1 + xi1 + xi2"}, three_columns, Method("scenario"), {{1}}))
+          .status();
+  ExpectError(status, StatusCode::kInvalidArgument, "/scenarios/0");
+  EXPECT_EQ(status.message(), "has 3 entries but the expression uses only xi1..xi2: each scenario must have 2 entries");
+  api::ProgramConstraintSpec robust = RobustX1(api::ExpressionSpec{"x1 + xi1 - 1"}, Method("scenario"));
+  robust.scenarios = {{0.1, 5}, {0.3, 5}};
+  ExpectError(service.Solve(Solve2(ExprObjective(), {robust})).status(), StatusCode::kInvalidArgument,
+              "/constraints/0/scenarios/0");
+  // Exactly as many columns as the expression uses is fine, with x1 + xi1 + xi2
+  // = 1 + max(0.3, 0.9) at x1 = 1.
+  StatusOr<api::TightenResponse> fitting = service.Tighten(
+      Tighten(api::ExpressionSpec{"x1 + xi1 + xi2"}, {{0.1, 0.2}, {0.4, 0.5}}, Method("scenario"), {{1}}));
+  ASSERT_TRUE(fitting.ok()) << fitting.status().ToString();
+  EXPECT_NEAR(fitting->points[0].scenario_value, 1.9, kTight);
+}
+
+TEST(DrcServiceErrors, ParametersWithoutAFiniteAnswerNameTheirField) {
+  DrcService service;
+  // issue 10 item 3: a margin of 1e100 puts grid points where exp(0.1 z)
+  // overflows.
+  api::MethodSpec kernel = Method("kernel", 0.1);
+  kernel.grid.points_per_dim = 5;
+  kernel.grid.margin = 1e100;
+  ExpectError(service
+                  .Tighten(Tighten(api::ExpressionSpec{"-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"}, kScenarios2, kernel,
+                                   {{10, 2}}))
+                  .status(),
+              StatusCode::kInvalidArgument, "/method/grid/margin");
+  // issue 10 item 4: g.xi - b overflows for a scenario, so no finite b_tightened.
+  ExpectError(
+      service.Tighten(Tighten(api::LinearSpec{{1, 1}, {1e150, 1}, 0}, {{1e300, 0}}, Method("scenario"), {})).status(),
+      StatusCode::kInvalidArgument, "/scenarios");
+}
+
+TEST(DrcServiceTightenKernel, PointsCarryTheMajorantSolveStatus) {
+  DrcService service;
+  api::MethodSpec kernel = Method("kernel", 0.2);
+  kernel.grid.points_per_dim = 5;
+  StatusOr<api::TightenResponse> response =
+      service.Tighten(Tighten(api::ExpressionSpec{"-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"}, kScenarios2, kernel,
+                              {{10, 0}}));
+  ASSERT_TRUE(response.ok()) << response.status().ToString();
+  EXPECT_EQ(response->points[0].status, "optimal");
+  StatusOr<api::TightenResponse> linear = service.Tighten(Tighten(kLinear, kLinearScenarios, kernel, {}));
+  ASSERT_TRUE(linear.ok()) << linear.status().ToString();
+  ASSERT_TRUE(linear->linear.has_value());
+  EXPECT_EQ(linear->linear->status, "optimal");
+  // Other methods have no solve to report.
+  StatusOr<api::TightenResponse> gradient =
+      service.Tighten(Tighten(kLinear, kLinearScenarios, Method("gradient", 0.1), {{0, 0}}));
+  ASSERT_TRUE(gradient.ok()) << gradient.status().ToString();
+  EXPECT_FALSE(gradient->points[0].status.has_value());
+  EXPECT_FALSE(gradient->linear->status.has_value());
+}
+
 TEST(DrcServiceErrors, MlpDimensionMatchesAndEvaluates) {
   // Sanity for the mismatch above: the same mlp with consistent sizes works,
   // C = tanh(s1 - s2), s = x + xi.
