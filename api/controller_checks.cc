@@ -79,15 +79,9 @@ Status CheckStateConstraint(const ConstraintSpec& spec, size_t n, const std::str
 }
 
 Status CheckMethod(const MethodSpec& spec, size_t n, const std::string& pointer) {
-  StatusOr<RobustMethodKind> kind = ParseRobustMethodName(spec.name);
-  if (!kind.ok()) return kind.status().WithFieldPrefix(pointer);
-  RobustMethod method;
-  method.kind = *kind;
-  method.epsilon = spec.epsilon;
-  method.bandwidth = spec.bandwidth;
-  method.grid.points_per_dim = spec.grid.points_per_dim;
-  method.grid.margin = spec.grid.margin;
-  return method.Validate(static_cast<int>(n)).WithFieldPrefix(pointer);
+  StatusOr<RobustMethod> method = BuildRobustMethod(spec, pointer);
+  if (!method.ok()) return method.status();
+  return method->Validate(static_cast<int>(n)).WithFieldPrefix(pointer);
 }
 
 }  // namespace
@@ -131,6 +125,18 @@ Status CheckControllerBody(const ControllerBodySpec& body) {
     DRC_RETURN_IF_ERROR(CheckMethod(body.constraints[i].method, n, pointer + "/method"));
   }
   return Status();
+}
+
+StatusOr<RobustMethod> BuildRobustMethod(const MethodSpec& spec, const std::string& pointer) {
+  StatusOr<RobustMethodKind> kind = ParseRobustMethodName(spec.name);
+  if (!kind.ok()) return kind.status().WithFieldPrefix(pointer);
+  RobustMethod method;
+  method.kind = *kind;
+  method.epsilon = spec.epsilon;
+  method.bandwidth = spec.bandwidth;
+  method.grid.points_per_dim = spec.grid.points_per_dim;
+  method.grid.margin = spec.grid.margin;
+  return method;
 }
 
 StatusOr<int> ScenarioCountFor(const ScenarioSourceSpec& scenarios, int state_dimension) {

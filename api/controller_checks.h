@@ -13,8 +13,11 @@
 // the request body ("/system/B/0", "/cost/Q", "/plant/B",
 // "/scenarios/error_samples/0", "/constraints/1/constraint/a").
 
+#include <string>
+
 #include "api/controller_model.h"
 #include "solvers/common/status.h"
+#include "solvers/robust/robust_method.h"
 
 namespace drc::api {
 
@@ -25,6 +28,11 @@ namespace drc::api {
 /// error_samples of n columns, every state constraint for x and xi of n
 /// entries, and every method for uncertainty of n coordinates.
 Status CheckControllerBody(const ControllerBodySpec& body);
+
+/// The solver's method from its spec, unvalidated (RobustMethod::Validate
+/// checks it for a dimension); fails only on an unknown name, at
+/// `pointer` + "/name".
+StatusOr<RobustMethod> BuildRobustMethod(const MethodSpec& spec, const std::string& pointer);
 
 /// The number of error trajectories `scenarios` asks for with n =
 /// `state_dimension` states: the count, the scenario bound's count for a

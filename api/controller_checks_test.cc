@@ -1,27 +1,17 @@
 #include "api/controller_checks.h"
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "api/controller_codec.h"
+#include "api/example_requests.h"
 #include "api/json_codec.h"
 
 namespace drc::api {
 namespace {
 
 using nlohmann::json;
-
-json Example(const std::string& name) {
-  std::ifstream file(std::string(DRC_SOURCE_DIR) + "/examples/" + name);
-  std::stringstream text;
-  text << file.rdbuf();
-  StatusOr<json> parsed = ParseJson(text.str());
-  EXPECT_TRUE(parsed.ok()) << name;
-  return parsed.ok() ? *parsed : json();
-}
 
 // An example, one edit (replace the value at a JSON pointer), and the field
 // the decoder must refuse it at.
@@ -33,7 +23,7 @@ struct CrossFieldCase {
 };
 
 Status DecodeEdited(const CrossFieldCase& input) {
-  json document = Example(input.example);
+  json document = testing::ExampleRequest(input.example);
   document[json::json_pointer(input.edit_at)] = json::parse(input.edit_value);
   if (std::string(input.example).rfind("experiment", 0) == 0) {
     return DecodeExperimentCreateRequest(document).status();
@@ -71,10 +61,10 @@ const CrossFieldCase kCases[] = {
 
 TEST(ControllerChecks, ExamplesAreAccepted) {
   for (const char* name : {"controller-pbox.json", "controller-pexp.json"}) {
-    StatusOr<ControllerCreateRequest> decoded = DecodeControllerCreateRequest(Example(name));
+    StatusOr<ControllerCreateRequest> decoded = DecodeControllerCreateRequest(testing::ExampleRequest(name));
     EXPECT_TRUE(decoded.ok()) << name << ": " << decoded.status().ToString();
   }
-  StatusOr<ExperimentCreateRequest> experiment = DecodeExperimentCreateRequest(Example("experiment-small.json"));
+  StatusOr<ExperimentCreateRequest> experiment = DecodeExperimentCreateRequest(testing::ExampleRequest("experiment-small.json"));
   EXPECT_TRUE(experiment.ok()) << experiment.status().ToString();
 }
 

@@ -920,6 +920,11 @@ components:
         Valid JSON whose content is wrong: a wrong type, a missing or unknown
         field, an out-of-range value, a dimension mismatch, a non-finite
         number, or a content size limit. `field` points at the culprit.
+        Type `urn:drc:problem:resource-limit` when the request's estimated
+        solver working set exceeds 1 GiB (`api::kMaxWorkingSetBytes`);
+        `field` is then the size that contributes most (`/horizon`,
+        `/scenarios/count`, `/scenarios`, `/constraints/i/scenarios`,
+        `/variables/dimension`).
       content:
         application/problem+json:
           schema:
@@ -1326,11 +1331,18 @@ components:
           type: array
           minItems: 1
           items:
-            type: number
+            $ref: '#/components/schemas/LinearCoefficient'
         g:
-          $ref: '#/components/schemas/Vector'
+          type: array
+          items:
+            $ref: '#/components/schemas/LinearCoefficient'
         b:
           type: number
+    LinearCoefficient:
+      type: number
+      description: At most 1e150 in magnitude, so that squares and norms of `a` and `g` stay finite.
+      minimum: -1.0e+150
+      maximum: 1.0e+150
     ExpressionConstraint:
       type: object
       description: A formula over x1..xn and xi1..xim.
@@ -1419,7 +1431,9 @@ components:
         name:
           const: scenario
         epsilon:
-          $ref: '#/components/schemas/NonNegative'
+          allOf:
+            - $ref: '#/components/schemas/NonNegative'
+          maximum: 1.0e+150
     RegularizedMethod:
       type: object
       description: '`gradient` (Wasserstein-1 motivated) or `rkhs_norm` (SVM constraints only) with radius `epsilon`.'
@@ -1430,7 +1444,9 @@ components:
           type: string
           enum: [gradient, rkhs_norm]
         epsilon:
-          $ref: '#/components/schemas/NonNegative'
+          allOf:
+            - $ref: '#/components/schemas/NonNegative'
+          maximum: 1.0e+150
     KernelMethod:
       type: object
       description: Kernel DRC (Corollary 4) with a Gaussian kernel; bandwidth by the median heuristic when absent.
@@ -1440,9 +1456,17 @@ components:
         name:
           const: kernel
         epsilon:
-          $ref: '#/components/schemas/NonNegative'
+          description: |
+            The MMD radius, at most 100: with the Gaussian kernel every MMD is
+            at most sqrt(2), so larger radii describe the same ambiguity set.
+          allOf:
+            - $ref: '#/components/schemas/NonNegative'
+          maximum: 100
         bandwidth:
-          $ref: '#/components/schemas/Positive'
+          description: The Gaussian sigma, in [1e-150, 1e150] so that 2 sigma^2 is a normal double.
+          type: number
+          minimum: 1.0e-150
+          maximum: 1.0e+150
         grid:
           $ref: '#/components/schemas/Grid'
     Grid:
@@ -1456,8 +1480,12 @@ components:
           maximum: 64
           default: 7
         margin:
+          description: |
+            At most 1e150; a margin that puts a grid point where the
+            constraint is not finite is a 422 at this field.
           type: number
           minimum: 0
+          maximum: 1.0e+150
           default: 1
 
     # ---- tighten ----------------------------------------------------------------
@@ -1510,6 +1538,9 @@ components:
           $ref: '#/components/schemas/Vector'
         b_tightened:
           type: number
+        status:
+          description: Kernel method only; as in TightenPoint.
+          $ref: '#/components/schemas/SolveStatus'
     TightenPoint:
       type: object
       additionalProperties: false
@@ -1539,6 +1570,12 @@ components:
           description: d g / d x.
         certificate:
           $ref: '#/components/schemas/KernelCertificate'
+        status:
+          description: |
+            Kernel method only: how the majorant solve ended. When it is not
+            `optimal` the point holds the constant majorant `h = max_s C(x, z_s)`
+            (alpha = 0), a valid but conservative bound, instead of an error.
+          $ref: '#/components/schemas/SolveStatus'
     KernelCertificate:
       type: object
       description: |

@@ -1,13 +1,12 @@
 #include "api/working_set.h"
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "api/controller_codec.h"
+#include "api/example_requests.h"
 #include "api/json_codec.h"
 
 namespace drc::api {
@@ -15,15 +14,6 @@ namespace {
 
 using nlohmann::json;
 using ::testing::HasSubstr;
-
-json Example(const std::string& name) {
-  std::ifstream file(std::string(DRC_SOURCE_DIR) + "/examples/" + name);
-  std::stringstream text;
-  text << file.rdbuf();
-  StatusOr<json> parsed = ParseJson(text.str());
-  EXPECT_TRUE(parsed.ok()) << name;
-  return parsed.ok() ? *parsed : json();
-}
 
 json Identity(int size, double diagonal) {
   json rows = json::array();
@@ -54,18 +44,18 @@ json LargeController() {
 
 TEST(WorkingSet, EveryExampleIsAccepted) {
   for (const char* name : {"tighten-kernel.json", "tighten-linear.json"}) {
-    StatusOr<TightenRequest> request = DecodeTightenRequest(Example(name));
+    StatusOr<TightenRequest> request = DecodeTightenRequest(testing::ExampleRequest(name));
     EXPECT_TRUE(request.ok()) << name << ": " << request.status().ToString();
   }
-  StatusOr<SolveRequest> solve = DecodeSolveRequest(Example("solve.json"));
+  StatusOr<SolveRequest> solve = DecodeSolveRequest(testing::ExampleRequest("solve.json"));
   EXPECT_TRUE(solve.ok()) << solve.status().ToString();
   for (const char* name : {"controller-pbox.json", "controller-pexp.json"}) {
-    StatusOr<ControllerCreateRequest> request = DecodeControllerCreateRequest(Example(name));
+    StatusOr<ControllerCreateRequest> request = DecodeControllerCreateRequest(testing::ExampleRequest(name));
     ASSERT_TRUE(request.ok()) << name << ": " << request.status().ToString();
     // Far below the limit: these are interactive requests.
     EXPECT_LT(EstimateControllerWorkingSet(request->controller, 35).bytes, 50e6) << name;
   }
-  StatusOr<ExperimentCreateRequest> experiment = DecodeExperimentCreateRequest(Example("experiment-small.json"));
+  StatusOr<ExperimentCreateRequest> experiment = DecodeExperimentCreateRequest(testing::ExampleRequest("experiment-small.json"));
   EXPECT_TRUE(experiment.ok()) << experiment.status().ToString();
 }
 
@@ -73,7 +63,7 @@ TEST(WorkingSet, CountsFollowTheTubeProgram) {
   // controller-pexp: n = 2, m = 1, horizon 10, one expression constraint with
   // the gradient method; with N = 35 scenarios every stage has N value rows
   // and N gradient-norm rows over z_i (2 variables) and the stage's slack.
-  StatusOr<ControllerCreateRequest> request = DecodeControllerCreateRequest(Example("controller-pexp.json"));
+  StatusOr<ControllerCreateRequest> request = DecodeControllerCreateRequest(testing::ExampleRequest("controller-pexp.json"));
   ASSERT_TRUE(request.ok()) << request.status().ToString();
   WorkingSetEstimate estimate = EstimateControllerWorkingSet(request->controller, 35);
   EXPECT_EQ(estimate.variables, 10 * (2 + 1));
@@ -98,7 +88,7 @@ TEST(WorkingSet, LargeControllerIsRefusedAtTheHorizon) {
 TEST(WorkingSet, ManyScenariosAreRefusedAtTheCount) {
   // The second reproduction: 62000 trajectories of e(0..400) with
   // n = 2 are 49.6 million stored values, 5.5 GB at 110 bytes each.
-  json document = Example("controller-pbox.json");
+  json document = testing::ExampleRequest("controller-pbox.json");
   document["horizon"] = 200;
   document["scenarios"] = {{"count", 62000}};
   Status status = DecodeControllerCreateRequest(document).status();
@@ -107,7 +97,7 @@ TEST(WorkingSet, ManyScenariosAreRefusedAtTheCount) {
   document["scenarios"] = {{"count", 5000}};
   EXPECT_TRUE(DecodeControllerCreateRequest(document).ok());
   // An experiment keeps its T + N + 1 time indices in memory only.
-  json experiment = Example("experiment-small.json");
+  json experiment = testing::ExampleRequest("experiment-small.json");
   experiment["scenarios"] = {{"count", 100000}};
   experiment["steps"] = 99000;
   status = DecodeExperimentCreateRequest(experiment).status();
@@ -116,7 +106,7 @@ TEST(WorkingSet, ManyScenariosAreRefusedAtTheCount) {
 }
 
 TEST(WorkingSet, KernelTightenGrowsWithTheSquareOfTheScenarios) {
-  json document = Example("tighten-kernel.json");
+  json document = testing::ExampleRequest("tighten-kernel.json");
   json scenarios = json::array();
   for (int i = 0; i < 10000; ++i) scenarios.push_back(json::array({i * 1e-3, -i * 1e-3}));
   document["scenarios"] = scenarios;

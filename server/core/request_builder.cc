@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "api/controller_checks.h"
 #include "solvers/constraints/expression.h"
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
@@ -134,15 +135,7 @@ Status CheckScenarioWidthUsed(const api::ConstraintSpec& spec, int num_uncertain
 }
 
 StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::string& pointer) {
-  StatusOr<RobustMethodKind> kind = ParseRobustMethodName(spec.name);
-  if (!kind.ok()) return kind.status().WithFieldPrefix(pointer);
-  RobustMethod method;
-  method.kind = *kind;
-  method.epsilon = spec.epsilon;
-  method.bandwidth = spec.bandwidth;
-  method.grid.points_per_dim = spec.grid.points_per_dim;
-  method.grid.margin = spec.grid.margin;
-  return method;
+  return api::BuildRobustMethod(spec, pointer);
 }
 
 IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec) {
