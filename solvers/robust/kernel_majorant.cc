@@ -199,7 +199,7 @@ StatusOr<CertificateCheck> VerifyKernelCertificate(const KernelCertificate& cert
 }
 
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
-                           IpoptSolver* solver, KernelMajorantSolution* solution) {
+                           IpoptSolver* solver, KernelMajorantSolution* solution, int max_iterations) {
   if (constraint_at_support.size() != basis.support_points.rows()) {
     return Status(StatusCode::kInternal, "constraint values do not match the support points");
   }
@@ -215,6 +215,7 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   const KernelMajorantProgram program(basis, normalized);
   IpoptOptions options;
   options.tolerance = 1e-10;
+  options.max_iterations = max_iterations;
   NlpSolution nlp;
   DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
   if (nlp.status != SolveStatus::kOptimal) {

@@ -90,7 +90,8 @@ struct KernelMajorantSolution {
 /// barrier), `status` says how it ended and the solution is the constant
 /// majorant h = max_s c_s (alpha = 0, value = max_s c_s): feasible, hence a
 /// valid and conservative upper bound, never the solver's partial iterate.
+/// `max_iterations` bounds each try (the default is Ipopt's own limit).
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
-                           IpoptSolver* solver, KernelMajorantSolution* solution);
+                           IpoptSolver* solver, KernelMajorantSolution* solution, int max_iterations = 3000);
 
 }  // namespace drc

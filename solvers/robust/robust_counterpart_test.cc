@@ -9,6 +9,7 @@
 #include "solvers/constraints/linear_constraint.h"
 #include "solvers/constraints/svm_constraint.h"
 #include "solvers/kernel/gaussian_kernel.h"
+#include "solvers/robust/kernel_majorant.h"
 
 namespace drc {
 namespace {
@@ -223,6 +224,38 @@ TEST(RobustCounterpart, RejectsBadScenariosAndMethods) {
                 .status()
                 .field(),
             "/method/bandwidth");
+}
+
+TEST(KernelMajorant, AnUnfinishedSolveAnswersTheConstantMajorant) {
+  // One iteration cannot reach the optimum; the answer is then h = max_s c_s
+  // with alpha = 0, which majorizes every c_s and costs max_s c_s (tau = 0).
+  Eigen::MatrixXd scenarios(4, 1);
+  scenarios << -0.3, -0.1, 0.2, 0.4;
+  RobustMethod method;
+  method.kind = RobustMethodKind::kKernel;
+  method.epsilon = 0.1;
+  method.grid.points_per_dim = 5;
+  StatusOr<KernelBasis> basis = KernelBasis::Create(scenarios, method);
+  ASSERT_TRUE(basis.ok()) << basis.status().ToString();
+  Eigen::VectorXd values(basis->support_points.rows());
+  for (Eigen::Index s = 0; s < values.size(); ++s) values[s] = std::sin(3 * basis->support_points(s, 0));
+  Eigen::Index largest = 0;
+  const double maximum = values.maxCoeff(&largest);
+  IpoptSolver solver;
+  KernelMajorantSolution unfinished;
+  ASSERT_TRUE(SolveKernelMajorant(*basis, values, &solver, &unfinished, /*max_iterations=*/1).ok());
+  EXPECT_EQ(unfinished.status, SolveStatus::kIterationLimit);
+  EXPECT_EQ(unfinished.value, maximum);
+  EXPECT_EQ(unfinished.f0, maximum);
+  EXPECT_EQ(unfinished.alpha, Eigen::VectorXd::Zero(4));
+  EXPECT_EQ(unfinished.rkhs_norm, 0);
+  EXPECT_EQ(unfinished.support_multipliers[largest], 1);
+  EXPECT_EQ(unfinished.support_multipliers.sum(), 1);
+  // The finished solve is no larger: the constant majorant is feasible.
+  KernelMajorantSolution finished;
+  ASSERT_TRUE(SolveKernelMajorant(*basis, values, &solver, &finished).ok());
+  EXPECT_EQ(finished.status, SolveStatus::kOptimal);
+  EXPECT_LE(finished.value, maximum + 1e-9);
 }
 
 }  // namespace
