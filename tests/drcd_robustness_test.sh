@@ -26,23 +26,6 @@ wait_experiment() {
   done
 }
 
-# expect_problem CODE TYPE WHAT: an application/problem+json answer of that
-# status and problem type.
-expect_problem() {
-  expect_code "$1" "$3"
-  case "$(header Content-Type)" in
-    application/problem+json*) ;;
-    *) fail "$3: Content-Type $(header Content-Type), not application/problem+json" ;;
-  esac
-  [ "$(jq -r .status <<<"$body")" = "$1" ] || fail "$3: problem status: $body"
-  [ "$(jq -r .type <<<"$body")" = "$2" ] || fail "$3: problem type: $body"
-}
-# A metric's value from /metrics (a series without labels).
-metric() {
-  request GET /metrics
-  expect_code 200 metrics
-  awk -v name="$1" '$1 == name {print $2}' <<<"$body"
-}
 readyz_workers_alive() {
   request GET /readyz
   [ "$code" = 200 ] && jq -r .workers_alive <<<"$body" || echo none

@@ -29,20 +29,6 @@ on_cleanup() {
 }
 source "$(dirname "$0")/lib/drcd_harness.sh"
 
-expect_problem() {
-  expect_code "$1" "$3"
-  case "$(header Content-Type)" in
-    application/problem+json*) ;;
-    *) fail "$3: Content-Type $(header Content-Type), not application/problem+json" ;;
-  esac
-  [ "$(jq -r .type <<<"$body")" = "$2" ] || fail "$3: problem type: $body"
-}
-# A metric's value from /metrics ("0" when the series is absent).
-metric() {
-  request GET /metrics
-  expect_code 200 metrics
-  awk -v name="$1" '$1 == name {found = $2} END {print (found == "" ? 0 : found)}' <<<"$body"
-}
 step_fields='{step, u, v, predicted_nominal, status, objective, iterations}'
 
 # ---- 1. Idempotent steps, across kill -9 ---------------------------------------------

@@ -52,6 +52,10 @@
 #                            prints a response header's value ("" if absent)
 #                            from HEADERS_FILE (default $work/headers).
 #   expect_code CODE WHAT    fails unless $code is CODE.
+#   expect_problem CODE TYPE WHAT
+#                            fails unless the answer is a problem+json of that
+#                            status and problem type.
+#   metric NAME              prints a series' value from /metrics (0 if absent).
 
 : "${build:?set build (the build directory) before sourcing drcd_harness.sh}"
 : "${source:?set source (the source directory) before sourcing drcd_harness.sh}"
@@ -149,3 +153,23 @@ header() {
   { grep -i "^$1:" "${2:-$work/headers}" || true; } | head -1 | sed 's/^[^:]*:[[:space:]]*//' | tr -d '\r'
 }
 expect_code() { [ "$code" = "$1" ] || fail "$2: expected HTTP $1, got $code: $body"; }
+
+# expect_problem CODE TYPE WHAT: an application/problem+json answer of that
+# status and problem type.
+expect_problem() {
+  expect_code "$1" "$3"
+  case "$(header Content-Type)" in
+    application/problem+json*) ;;
+    *) fail "$3: Content-Type $(header Content-Type), not application/problem+json" ;;
+  esac
+  [ "$(jq -r .status <<<"$body")" = "$1" ] || fail "$3: problem status: $body"
+  [ "$(jq -r .type <<<"$body")" = "$2" ] || fail "$3: problem type: $body"
+}
+
+# metric NAME: a series' value from /metrics ("0" when the series is absent:
+# a labelled counter appears only after its first event).
+metric() {
+  request GET /metrics
+  expect_code 200 metrics
+  awk -v name="$1" '$1 == name {found = $2} END {print (found == "" ? 0 : found)}' <<<"$body"
+}
