@@ -15,6 +15,31 @@ if(DRC_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# Sanitizer and fuzzing builds (scripts/test.sh and scripts/fuzz.sh use the
+# directory build-sanitize): every target, tests and drcd included, with
+# AddressSanitizer and UndefinedBehaviorSanitizer, where any undefined
+# behaviour aborts. DRC_FUZZ also instruments every library for libFuzzer's
+# coverage and builds the fuzz targets of fuzz/targets (clang only).
+option(DRC_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(DRC_FUZZ "Build the libFuzzer targets in fuzz/targets (clang; implies DRC_SANITIZE)" OFF)
+if(DRC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DRC_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14")
+  endif()
+  set(DRC_SANITIZE ON CACHE BOOL "Build with -fsanitize=address,undefined" FORCE)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(DRC_SANITIZE)
+  # -O1 keeps the instrumented tests fast enough while stack traces stay exact.
+  add_compile_options(-O1 -g -fno-omit-frame-pointer
+                      -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  # The runtimes' default options and leak suppressions, linked into every
+  # executable (an object library's objects go into each target linking it).
+  add_library(drc_sanitizer_options OBJECT fuzz/sanitizer/sanitizer_options.cc)
+  link_libraries(drc_sanitizer_options)
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
@@ -91,6 +116,13 @@ configure_file(server/daemon/openapi_document.cc.in ${PROJECT_BINARY_DIR}/genera
 target_sources(drc_daemon PRIVATE ${PROJECT_BINARY_DIR}/generated/openapi_document.cc)
 add_executable(drcd server/daemon/main.cc)
 target_link_libraries(drcd PRIVATE drc_daemon)
+
+# The fuzzing contracts (fuzz/, tested in every build) and, with DRC_FUZZ,
+# the libFuzzer targets over them.
+drc_add_layer(drc_fuzz fuzz drc_api_dds drc_pool drc_http EXCLUDE targets sanitizer regressions)
+if(DRC_FUZZ)
+  add_subdirectory(fuzz/targets)
+endif()
 
 drc_add_layer(drc_cli clients/drc drc_core PkgConfig::HTTPLIB)
 add_executable(drc clients/drc/main.cc)

@@ -1,0 +1,34 @@
+#include "fuzz/expression_contract.h"
+
+#include <gtest/gtest.h>
+
+namespace drc::fuzz {
+namespace {
+
+TEST(ExpressionContractTest, InputPacksDimensionsAndPointInTheFirstByte) {
+  const std::string input = ExpressionInput(3, 5, 2, "x1 + xi5");
+  ASSERT_EQ(input.size(), 9u);
+  EXPECT_EQ(static_cast<unsigned char>(input[0]), 3 | (5 << 3) | (2 << 6));
+  EXPECT_EQ(input.substr(1), "x1 + xi5");
+}
+
+TEST(ExpressionContractTest, HoldsForFormulasAtEveryPoint) {
+  for (const char* text : {"-5 + exp(0.1*(x1 + xi1)) - x2 - xi2", "(x1 - 2)^2 + (x2 - 1)^2", "x1^x2",
+                           "min(x1, xi1) * max(x2, 3) / abs(x1)", "sqrt(log(x1))", "pow(-x1, 3) + 2^-1*pi"}) {
+    for (int point = 0; point < 4; ++point) {
+      EXPECT_EQ(CheckExpressionContract(ExpressionInput(2, 2, point, text)), std::nullopt) << text;
+      EXPECT_EQ(CheckExpressionContract(ExpressionInput(6, 3, point, text)), std::nullopt) << text;
+    }
+  }
+}
+
+TEST(ExpressionContractTest, HoldsForTextsTheCompilerRefuses) {
+  for (const char* text : {"", "x1 +", "x3", "xi1", "foo(x1)", "1e999", "((((((", "x1 $ 2", "pow(x1)"}) {
+    EXPECT_EQ(CheckExpressionContract(ExpressionInput(2, 0, 0, text)), std::nullopt) << text;
+  }
+  EXPECT_EQ(CheckExpressionContract(""), std::nullopt);
+  EXPECT_EQ(CheckExpressionContract(ExpressionInput(1, 0, 0, std::string(5000, '1'))), std::nullopt);
+}
+
+}  // namespace
+}  // namespace drc::fuzz

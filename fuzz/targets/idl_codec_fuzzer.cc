@@ -1,0 +1,10 @@
+// libFuzzer target: fuzz/idl_codec_contract.h's contract on every input.
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz/idl_codec_contract.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  drc::fuzz::AbortOnViolation(drc::fuzz::CheckIdlCodecContract({reinterpret_cast<const char*>(data), size}));
+  return 0;
+}
