@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 
 #include "api/json_codec.h"
 #include "fuzz/fuzz_bytes.h"
@@ -162,6 +163,14 @@ Violation CheckTightenRequest(const TightenRequestValues& sent) {
                         {"client_id", "request_id", "constraint_kind", "expression", "linear_a", "linear_g",
                          "linear_b", "state_dimension", "uncertainty_dimension", "scenarios", "method", "epsilon",
                          "kernel_bandwidth", "grid_points_per_dim", "grid_margin", "points"});
+  }
+  // drcd sends an accepted request to a worker as JSON text (JobRunner::Run
+  // dumps it): text that cannot be dumped would be answered "internal".
+  try {
+    (void)api::Encode(*decoded).dump();
+  } catch (const std::exception& error) {
+    return std::string("DecodeTightenRequest accepted a request that is not valid JSON text (not UTF-8?): ") +
+           error.what();
   }
   for (const api::Vector& row : decoded->scenarios) {
     if (row.size() != sent.uncertainty_dimension) return "a decoded scenario row is not uncertainty_dimension long";

@@ -1,6 +1,9 @@
 #include "api/dds/idl_codec.h"
 
 #include <cmath>
+#include <exception>
+
+#include <nlohmann/json.hpp>
 
 namespace drc::api::dds {
 namespace {
@@ -48,6 +51,17 @@ StatusOr<Matrix> Rows(const Vector& values, std::uint32_t columns, const std::st
                    values.begin() + static_cast<std::ptrdiff_t>((r + 1) * columns));
   }
   return rows;
+}
+
+// The worker receives the request as JSON text, which only carries UTF-8:
+// JobRunner::Run's dump() would throw and the reply would say "internal".
+bool IsUtf8(const std::string& text) {
+  try {
+    (void)nlohmann::json(text).dump();
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 Vector Flatten(const Matrix& rows) {
@@ -249,6 +263,7 @@ StatusOr<TightenRequest> DecodeTightenRequest(const TightenRequestValues& values
     request.constraint = LinearSpec{values.linear_a, values.linear_g, values.linear_b};
   } else if (values.constraint_kind == "expression") {
     if (values.expression.empty()) return Status::Invalid("/expression", "must not be empty");
+    if (!IsUtf8(values.expression)) return Status::Invalid("/expression", "must be UTF-8 text");
     request.constraint = ExpressionSpec{values.expression};
   } else {
     return Status::Invalid("/constraint_kind", "must be \"linear\" or \"expression\", not \"" +
@@ -260,6 +275,7 @@ StatusOr<TightenRequest> DecodeTightenRequest(const TightenRequestValues& values
   if (!points.ok()) return points.status();
   request.scenarios = std::move(*scenarios);
   request.points = std::move(*points);
+  if (!IsUtf8(values.method)) return Status::Invalid("/method", "must be UTF-8 text");
   request.method.name = values.method;
   if (!std::isfinite(values.epsilon)) return Status::Invalid("/epsilon", "must be a finite number");
   request.method.epsilon = values.epsilon;

@@ -109,6 +109,13 @@ TEST(IdlCodecTest, BadTightenRequestsNameTheIdlField) {
   values = *encoded;
   values.client_id.clear();
   EXPECT_EQ(field_of(values), "/client_id");
+  values = *encoded;
+  values.method = "kern\xff";  // JSON (the worker's job) carries only UTF-8
+  EXPECT_EQ(field_of(values), "/method");
+  values = *encoded;
+  values.constraint_kind = "expression";
+  values.expression = "x1 + \xc3";
+  EXPECT_EQ(field_of(values), "/expression");
 }
 
 TEST(IdlCodecTest, StateMeasurementRoundTripsAndRejectsNonFinite) {
