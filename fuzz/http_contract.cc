@@ -303,6 +303,8 @@ Violation CheckResponse(const HttpRequest& request, const HttpResponse& response
 
 Violation CheckHttpContract(std::string_view input) {
   Application application;
+  // Once a request put the token elsewhere, later answers (/metrics) may echo it.
+  bool token_elsewhere = false;
   for (int count = 0; count < kMaxRequests && !input.empty(); ++count) {
     const size_t separator = input.find(kSeparator);
     const HttpRequest request = ParseRequest(input.substr(0, separator));
@@ -310,10 +312,10 @@ Violation CheckHttpContract(std::string_view input) {
 
     // The body may spell the token with JSON escapes that an echo undoes.
     const json body = json::parse(request.body, nullptr, /*allow_exceptions=*/false);
-    bool token_elsewhere = request.method.find(kFuzzToken) != std::string::npos ||
-                           request.path.find(kFuzzToken) != std::string::npos ||
-                           request.body.find(kFuzzToken) != std::string::npos ||
-                           (!body.is_discarded() && http::DumpJson(body).find(kFuzzToken) != std::string::npos);
+    token_elsewhere = token_elsewhere || request.method.find(kFuzzToken) != std::string::npos ||
+                      request.path.find(kFuzzToken) != std::string::npos ||
+                      request.body.find(kFuzzToken) != std::string::npos ||
+                      (!body.is_discarded() && http::DumpJson(body).find(kFuzzToken) != std::string::npos);
     for (const auto& [name, value] : request.headers) {
       if (name.find(kFuzzToken) != std::string::npos ||
           (name != "authorization" && value.find(kFuzzToken) != std::string::npos)) {

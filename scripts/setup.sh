@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs drc's dependencies from Debian's packages (idempotent), then
-# configures and builds into ./build. Usage: scripts/setup.sh
+# configures and builds into ./build. Usage: scripts/setup.sh [--sanitize]
+# --sanitize also installs clang-14 and its sanitizer and libFuzzer runtimes
+# (libclang-rt-14-dev) for scripts/sanitize-build.sh and scripts/fuzz.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev
   gnuplot-nox curl jq sqlite3
 )
+if [ "${1:-}" = --sanitize ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")

@@ -1,6 +1,22 @@
 #!/usr/bin/env bash
-# Sets up (scripts/setup.sh) and runs every test through ctest.
+# Sets up (scripts/setup.sh) and runs every test through ctest; then the
+# sanitizer suite: the same unit and end-to-end tests (tests/*.sh run
+# against the sanitized drcd) in the ASan+UBSan tree build-sanitize
+# (scripts/sanitize-build.sh), with the fuzz targets over their seeds and
+# regression inputs, and finally every fuzz target for a bounded time.
+#   DRC_SANITIZE_TESTS=0   skips the sanitizer suite and the fuzzing
+#   DRC_FUZZ_SECONDS=N     seconds per fuzz target (default 60; 2 at once)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+sanitize=${DRC_SANITIZE_TESTS:-1}
+if [ "$sanitize" = 1 ]; then scripts/setup.sh --sanitize; else scripts/setup.sh; fi
 ctest --test-dir build --output-on-failure -j 2 --timeout 600
+[ "$sanitize" = 1 ] || exit 0
+
+scripts/sanitize-build.sh
+# Not run under the sanitizers (each runs in the plain build above):
+excluded=(
+)
+exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
+ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"
+DRC_FUZZ_JOBS=2 scripts/fuzz.sh "${DRC_FUZZ_SECONDS:-60}"

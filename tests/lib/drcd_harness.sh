@@ -58,6 +58,12 @@
 : "${work:?set work (a scratch directory) before sourcing drcd_harness.sh}"
 
 test_name=${test_name:-$(basename "$0" .sh)}
+# A sanitized drcd (DRC_SANITIZE build, or DRC_SANITIZED=1) gets no worker
+# memory limit where it has the flag: ASan reserves terabytes of address space.
+harness_sanitizer_flags=()
+if [ "${DRC_SANITIZED:-}" = 1 ] || grep -qs '^DRC_SANITIZE:BOOL=ON' "$build/CMakeCache.txt"; then
+  if "$build/drcd" --help 2>&1 | grep -q -- --worker-memory-mb; then harness_sanitizer_flags=(--worker-memory-mb 0); fi
+fi
 if [ -z "${dds_flags+set}" ]; then dds_flags=(--dds-domain $((150 + $$ % 80))); fi
 request_base=${request_base:-}
 request_max_time=${request_max_time:-60}
@@ -106,7 +112,8 @@ start_drcd() {
   harness_starts=$((harness_starts + 1))
   log=$work/$name-$harness_starts.log
   : > "$log"
-  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/$name" ${dds_flags[@]+"${dds_flags[@]}"} "$@" 2>>"$log" &
+  "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/$name" ${harness_sanitizer_flags[@]+"${harness_sanitizer_flags[@]}"} \
+    ${dds_flags[@]+"${dds_flags[@]}"} "$@" 2>>"$log" &
   drcd_pid=$!
   port=""
   for _ in $(seq 1 300); do
