@@ -32,10 +32,12 @@ run_target() {
   local corpus=$build/fuzz-corpus/$target findings=$build/fuzz-findings/$target
   local inputs=("$corpus" "$seeds/$target")
   mkdir -p "$corpus" "$findings"
-  [ -d "fuzz/regressions/$target" ] && inputs+=("fuzz/regressions/$target")
+  if [ -d "fuzz/regressions/$target" ]; then inputs+=("fuzz/regressions/$target"); fi
+  local dictionary=()
+  if [ -s "$seeds/$target.dict" ]; then dictionary=(-dict="$seeds/$target.dict"); fi
   # New inputs go to the first directory, the corpus kept in the build tree.
   if "$build/fuzz/targets/${target}_fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-       -max_len="${max_len[$target]}" -dict="$seeds/$target.dict" -print_final_stats=1 \
+       -max_len="${max_len[$target]}" ${dictionary[@]+"${dictionary[@]}"} -print_final_stats=1 \
        -artifact_prefix="$findings/" "${inputs[@]}" >"$build/fuzz-findings/$target.log" 2>&1; then
     echo "fuzz: $target: no finding in ${seconds}s ($(grep -o 'stat::number_of_executed_units: [0-9]*' \
       "$build/fuzz-findings/$target.log" | grep -o '[0-9]*$') runs)"
