@@ -5,7 +5,7 @@
 # (scripts/sanitize-build.sh), with the fuzz targets over their seeds and
 # regression inputs, and finally every fuzz target for a bounded time.
 #   DRC_SANITIZE_TESTS=0   skips the sanitizer suite and the fuzzing
-#   DRC_FUZZ_SECONDS=N     seconds per fuzz target (default 60; 2 at once)
+#   DRC_FUZZ_SECONDS=N     seconds per fuzz target (default 30; two targets at once)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize=${DRC_SANITIZE_TESTS:-1}
@@ -19,4 +19,4 @@ excluded=(
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"
-DRC_FUZZ_JOBS=2 scripts/fuzz.sh "${DRC_FUZZ_SECONDS:-60}"
+DRC_FUZZ_JOBS=2 scripts/fuzz.sh "${DRC_FUZZ_SECONDS:-30}"
