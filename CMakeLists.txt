@@ -114,6 +114,9 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 file(READ ${PROJECT_SOURCE_DIR}/api/openapi.yaml DRC_OPENAPI_YAML)
 configure_file(server/daemon/openapi_document.cc.in ${PROJECT_BINARY_DIR}/generated/openapi_document.cc @ONLY)
 target_sources(drc_daemon PRIVATE ${PROJECT_BINARY_DIR}/generated/openapi_document.cc)
+# The contract is one literal longer than the 64 KiB clang's -Wpedantic warns about.
+set_source_files_properties(${PROJECT_BINARY_DIR}/generated/openapi_document.cc PROPERTIES
+                            COMPILE_OPTIONS -Wno-overlength-strings)
 add_executable(drcd server/daemon/main.cc)
 target_link_libraries(drcd PRIVATE drc_daemon)
 

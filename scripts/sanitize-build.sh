@@ -10,13 +10,13 @@ cd "$(dirname "$0")/.."
 build=${DRC_SANITIZE_BUILD:-build-sanitize}
 
 if [ ! -f "$build/build.ninja" ]; then
-  werror=OFF
-  [ "${CI:-}" = "true" ] && werror=ON
+  # Warnings are the plain build's (gcc, -Werror in CI); clang's own set
+  # must not fail the sanitizer suite.
   launcher=()
   if command -v ccache >/dev/null; then
     launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   fi
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DDRC_WERROR="$werror" \
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DDRC_WERROR=OFF \
     -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DDRC_FUZZ=ON ${launcher[@]+"${launcher[@]}"} >/dev/null
 fi
 targets=()

@@ -58,11 +58,14 @@
 : "${work:?set work (a scratch directory) before sourcing drcd_harness.sh}"
 
 test_name=${test_name:-$(basename "$0" .sh)}
-# A sanitized drcd (DRC_SANITIZE build, or DRC_SANITIZED=1) gets no worker
-# memory limit where it has the flag: ASan reserves terabytes of address space.
+# A sanitized drcd (DRC_SANITIZE build, or DRC_SANITIZED=1) solves ten times
+# slower: a default deadline of 120 s (a test's own --deadline-ms wins), and
+# no worker memory limit where it has the flag (ASan reserves terabytes of
+# address space).
 harness_sanitizer_flags=()
 if [ "${DRC_SANITIZED:-}" = 1 ] || grep -qs '^DRC_SANITIZE:BOOL=ON' "$build/CMakeCache.txt"; then
-  if "$build/drcd" --help 2>&1 | grep -q -- --worker-memory-mb; then harness_sanitizer_flags=(--worker-memory-mb 0); fi
+  harness_sanitizer_flags=(--deadline-ms 120000)
+  if "$build/drcd" --help 2>&1 | grep -q -- --worker-memory-mb; then harness_sanitizer_flags+=(--worker-memory-mb 0); fi
 fi
 if [ -z "${dds_flags+set}" ]; then dds_flags=(--dds-domain $((150 + $$ % 80))); fi
 request_base=${request_base:-}
