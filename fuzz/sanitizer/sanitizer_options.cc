@@ -16,9 +16,10 @@ __attribute__((used, visibility("default"))) const char* __ubsan_default_options
   return "print_stacktrace=1:halt_on_error=1";
 }
 
-// Leaks of the Debian libraries drc links but does not build (nothing of
-// drc's own is suppressed): they allocate process-lifetime state that they
-// never free.
+// LeakSanitizer stays on (detect_leaks=1 above): drcd (solving with Ipopt
+// and MUMPS, serving DDS) exits from SIGTERM without a leak report and the
+// fuzz targets report none, so nothing is suppressed. A leak of a Debian library drc does not build
+// would be listed here as "leak:<library or function>\n", never one of drc's.
 __attribute__((used, visibility("default"))) const char* __lsan_default_suppressions() {
   return "";
 }
