@@ -16,6 +16,9 @@ ctest --test-dir build --output-on-failure -j 2 --timeout 600
 scripts/sanitize-build.sh
 # Not run under the sanitizers (each runs in the plain build above):
 excluded=(
+  # The README's step must answer "optimal" within the controller's 10 s
+  # solve time limit; the sanitized first solve takes about that long.
+  '^readme_curl$'
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"
