@@ -73,7 +73,7 @@ HttpResponse WithLocation(HttpResponse response, const std::string& collection) 
 // marked with Idempotent-Replayed: true.
 template <typename Call>
 HttpResponse KeyedAnswer(const HttpRequest& request, const RequestContext& context,
-                         std::chrono::milliseconds default_deadline, Call call) {
+                         const DeadlinePolicy& policy, Call call) {
   std::optional<std::string> key;
   const auto [first, last] = request.headers.equal_range("idempotency-key");
   if (first != last) {
@@ -83,7 +83,7 @@ HttpResponse KeyedAnswer(const HttpRequest& request, const RequestContext& conte
     key = first->second;
   }
   bool replayed = false;
-  HttpResponse response = WithDeadline(request, context, default_deadline, 200,
+  HttpResponse response = WithDeadline(request, context, policy, 200,
                                        [&](Clock::time_point until) -> StatusOr<nlohmann::json> {
                                          StatusOr<ControllerAnswer> answer = call(until, key);
                                          if (!answer.ok()) return answer.status();
