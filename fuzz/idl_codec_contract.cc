@@ -240,7 +240,7 @@ Violation CheckTightenReply(TightenReplyValues sent) {
     point.satisfied = sent.satisfied[i];
     response.points.push_back(point);
   }
-  if (sent.has_linear) response.linear = api::LinearTightening{{}, sent.b_tightened};
+  if (sent.has_linear) response.linear = api::LinearTightening{{}, sent.b_tightened, std::nullopt};
   TightenReplyValues reply = EncodeTightenReply(sent.client_id, sent.request_id, response);
   if (reply.status != "ok" || reply.robust_values.size() != points || reply.satisfied.size() != points ||
       reply.has_linear != sent.has_linear || (sent.has_linear && !Same(reply.b_tightened, sent.b_tightened))) {

@@ -158,7 +158,7 @@ StatusOr<SeedCorpus> IdlSeeds(const std::vector<Example>& examples) {
   point.robust_value = -3.9;
   point.satisfied = true;
   tightening.points = {point, point};
-  tightening.linear = api::LinearTightening{{0, 1}, 2.66};
+  tightening.linear = api::LinearTightening{{0, 1}, 2.66, std::nullopt};
   corpus.inputs.push_back(IdlInput(api::dds::EncodeTightenReply("seed-client", 1, tightening)));
   corpus.dictionary = {"linear", "expression", "scenario", "gradient", "kernel", "rkhs_norm"};
   return corpus;
