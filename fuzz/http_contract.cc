@@ -277,7 +277,9 @@ Violation CheckResponse(const HttpRequest& request, const HttpResponse& response
         (!problem["field"].is_string() || !http::IsJsonPointer(problem["field"].get<std::string>()))) {
       return what + ": the problem's field is not a JSON pointer";
     }
-    if (response.status == 405 && http::FindHeader(response, "Allow").value_or("").empty()) {
+    // An empty Allow is a valid answer: the resource allows no method (TRACE
+    // on an unknown path); a 405 with no Allow field at all is not.
+    if (response.status == 405 && !http::FindHeader(response, "Allow")) {
       return what + ": a 405 without Allow";
     }
     if (response.status == 401 && !http::FindHeader(response, "WWW-Authenticate")) {

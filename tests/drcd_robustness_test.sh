@@ -395,8 +395,10 @@ sleep 2  # the memory releaser runs every second
 rss_after=$(vm VmRSS)
 note "2,000,000 rows refused in $rows_seconds s; drcd VmRSS $rss_before kB before, VmHWM $(vm VmHWM) kB, VmRSS $rss_after kB after eight at once"
 check "$rss_after < $rss_before + 65536" || fail "drcd kept $((rss_after - rss_before)) kB after the eight"
-# A worker past --worker-memory-mb (64 here) is answered like a crashed one.
-jq '.horizon = 200 | .scenarios = {count: 60000}' "$source/examples/controller-pexp.json" > "$work/huge-controller.json"
+# A worker past --worker-memory-mb (64 here) is answered like a crashed one:
+# this controller is within the decode-time working-set estimate (1 GiB) and
+# needs more than 64 MB in a worker.
+jq '.horizon = 50 | .scenarios = {count: 3000}' "$source/examples/controller-pexp.json" > "$work/huge-controller.json"
 restarts_before=$(metric drcd_worker_restarts_total)
 request -H 'Drc-Deadline-Ms: 5000' POST /v1/controllers "$work/huge-controller.json"
 expect_problem 503 urn:drc:problem:overloaded "a controller past the worker memory limit"

@@ -50,6 +50,13 @@ double SecondsLeft(Clock::time_point deadline) {
   return std::chrono::duration<double>(deadline - Clock::now()).count();
 }
 
+// The solve time a step may use when `left` seconds remain before its
+// deadline: the answer still has to be encoded, sent to drcd and written
+// durably before the deadline, so a tenth of what is left (at least 20 ms,
+// at most 0.5 s) is kept for that. A solve that runs into this limit answers
+// time_limit with the fallback input instead of the request answering 504.
+double SolveTimeBefore(double left) { return left - std::clamp(0.1 * left, 0.02, 0.5); }
+
 // The stored parts decode into a request and scenarios, or fail as the
 // daemon's (not the user's) problem.
 StatusOr<std::unique_ptr<TubeController>> RebuildFromStore(const StoredController& stored) {
@@ -323,9 +330,9 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
   TubeController& controller = *(*entry)->controller;
   double time_limit = (*entry)->own_time_limit_s;
   if (deadline) {
-    const double left = SecondsLeft(*deadline);
-    if (left <= 0) return Status(StatusCode::kDeadlineExceeded, "the deadline passed before the step was solved");
-    time_limit = std::min(time_limit, left);
+    const double solve_time = SolveTimeBefore(SecondsLeft(*deadline));
+    if (solve_time <= 0) return Status(StatusCode::kDeadlineExceeded, "the deadline passed before the step was solved");
+    time_limit = std::min(time_limit, solve_time);
   }
   controller.SetTimeLimit(time_limit);
   StatusOr<ControlStep> step = controller.Step(x);

@@ -380,7 +380,12 @@ TEST(ControllerCache, DeadlineStopsTheSolve) {
   const Persisted persisted = Persist(request, *built);
   ControllerCache cache;
   ASSERT_TRUE(cache.Reset("c-1", 1, &persisted.stored, Eigen::Vector2d(10, 0)).ok());  // build outside the deadline
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::microseconds(300);
+  // 300 us leave no solve time once the answer's reserve (at least 20 ms)
+  // is kept; 25 ms leave about 5 ms, less than the cold solve needs.
+  const auto too_close = std::chrono::steady_clock::now() + std::chrono::microseconds(300);
+  EXPECT_EQ(cache.Step("c-1", 2, nullptr, persisted.state, Eigen::Vector2d(10, 0), too_close).status().code(),
+            StatusCode::kDeadlineExceeded);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(25);
   StatusOr<StepOutcome> step = cache.Step("c-1", 2, nullptr, persisted.state, Eigen::Vector2d(10, 0), deadline);
   ASSERT_TRUE(step.ok()) << step.status().ToString();
   EXPECT_EQ(step->response.status, "time_limit");
