@@ -30,8 +30,9 @@ if(DRC_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 if(DRC_SANITIZE)
-  # -O1 keeps the instrumented tests fast enough while stack traces stay exact.
-  add_compile_options(-O1 -g -fno-omit-frame-pointer
+  # -O1 keeps the instrumented tests fast enough while stack traces stay exact;
+  # line tables are all a sanitizer report needs, and compile far faster than -g.
+  add_compile_options(-O1 -gline-tables-only -fno-omit-frame-pointer
                       -fsanitize=address,undefined -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   # The runtimes' default options and leak suppressions, linked into every
