@@ -84,7 +84,7 @@ function(drc_add_layer name dir)
     add_executable(${name}_test ${tests})
     target_link_libraries(${name}_test PRIVATE ${name} GTest::gmock_main)
     target_compile_definitions(${name}_test PRIVATE
-      DRC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+      DRC_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/bench/data"
       DRC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
   endif()

@@ -1,6 +1,6 @@
 add_library(drc_bench_problems STATIC benchmark_problems.cc)
 target_link_libraries(drc_bench_problems PUBLIC drc_solvers nlohmann_json::nlohmann_json)
-target_compile_definitions(drc_bench_problems PRIVATE DRC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+target_compile_definitions(drc_bench_problems PRIVATE DRC_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/bench/data")
 
 add_executable(solve_benchmark solve_benchmark.cc)
 target_link_libraries(solve_benchmark PRIVATE drc_bench_problems benchmark::benchmark)

@@ -18,7 +18,7 @@ int StateIndex(int i, int component) { return kHorizon + kStates * (i - 1) + com
 
 }  // namespace
 
-std::string DefaultBenchmarkPath() { return std::string(DRC_SHARED_DIR) + "/bench/p-exp-scenarios.json"; }
+std::string DefaultBenchmarkPath() { return std::string(DRC_BENCH_DATA_DIR) + "/p-exp-scenarios.json"; }
 
 StatusOr<BenchmarkData> LoadBenchmarkData(const std::string& path) {
   std::ifstream file(path);

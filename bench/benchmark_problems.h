@@ -9,7 +9,7 @@
 
 namespace drc::bench {
 
-/// The shared benchmark data (../shared/bench/p-exp-scenarios.json).
+/// The benchmark data of SPEC section 5 (bench/data/p-exp-scenarios.json).
 struct BenchmarkData {
   Eigen::MatrixXd scenarios;  ///< 34 x 2 error samples
   Eigen::Matrix2d dare_p;     ///< the DARE terminal weight
@@ -20,7 +20,7 @@ struct BenchmarkData {
 /// Reads `path`; fails with the reason when it is missing or malformed.
 StatusOr<BenchmarkData> LoadBenchmarkData(const std::string& path);
 
-/// The path of the shared file in this checkout (DRC_SHARED_DIR at build).
+/// The path of that file in this checkout (DRC_BENCH_DATA_DIR at build).
 std::string DefaultBenchmarkPath();
 
 /// Which scenario constraint every step carries.

@@ -20,7 +20,7 @@ constexpr const char* kExpConstraint = "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2";
 constexpr const char* kLinConstraint = "abs(x2 + xi2) - 3";
 
 api::Matrix SharedScenarios() {
-  std::ifstream file(std::string(DRC_SHARED_DIR) + "/bench/p-exp-scenarios.json");
+  std::ifstream file(std::string(DRC_BENCH_DATA_DIR) + "/p-exp-scenarios.json");
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   StatusOr<nlohmann::json> parsed = api::ParseJson(text);
   EXPECT_TRUE(parsed.ok()) << parsed.status().ToString();

@@ -12,7 +12,7 @@ namespace {
 // The shared P-exp scenarios, read without a JSON library: the numbers of
 // the "scenarios" array in order.
 Eigen::MatrixXd SharedScenarios() {
-  std::ifstream file(std::string(DRC_SHARED_DIR) + "/bench/p-exp-scenarios.json");
+  std::ifstream file(std::string(DRC_BENCH_DATA_DIR) + "/p-exp-scenarios.json");
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   const size_t begin = text.find("\"scenarios\"");
   const size_t end = text.find("\"P_dare\"");
