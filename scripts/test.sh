@@ -19,6 +19,12 @@ excluded=(
   # The README's step must answer "optimal" within the controller's 10 s
   # solve time limit; the sanitized first solve takes about that long.
   '^readme_curl$'
+  # Their verdicts are figures of drcd's resident memory and of answers
+  # within deadlines, which ASan's shadow memory and quarantine and its
+  # slowdown make meaningless; the decoders and the HTTP handling they drive
+  # are exercised under ASan by the unit tests and the fuzz targets.
+  '^hostile_requests$'
+  '^drcd_soak$'
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"

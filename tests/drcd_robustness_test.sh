@@ -354,7 +354,10 @@ stop_drcd
 # deep; a deadline over --max-deadline-ms; 2,000,000 one-column rows (8 MB),
 # eight at once, refused while parsing, and drcd's memory afterwards.
 vm() { awk -v key="$1:" '$1 == key {print $2}' "/proc/$drcd_pid/status"; }
-start_drcd limits --workers 1 --deadline-ms 5000 --max-deadline-ms 5000 --worker-memory-mb 64
+# A sanitized drcd is too slow for a 5 s cap and cannot run under a 64 MB
+# address-space limit (ASan's shadow memory): it gets a 60 s cap and no limit.
+if [ "$drcd_sanitized" = 0 ]; then cap_ms=5000; limit_flags=(--worker-memory-mb 64); else cap_ms=60000; limit_flags=(); fi
+start_drcd limits --workers 1 --deadline-ms "$cap_ms" --max-deadline-ms "$cap_ms" ${limit_flags[@]+"${limit_flags[@]}"}
 request POST /v1/controllers "$source/examples/controller-pexp.json"; expect_code 201 "controller for the limits"
 limits_id=$(jq -r .id <<<"$body")
 for route in /v1/tighten /v1/solve /v1/scenario-count /v1/mmd /v1/radius /v1/controllers \
@@ -369,9 +372,9 @@ printf '{"x":%s0%s}' "$(printf '[%.0s' $(seq 127))" "$(printf ']%.0s' $(seq 127)
 request POST "/v1/controllers/$limits_id/step" "$work/deep.json"
 expect_problem 422 urn:drc:problem:invalid-argument "a step body 128 levels deep"
 [ "$(jq -r .field <<<"$body")" = /x/0 ] || fail "the deep step body's field: $body"
-request -H 'Drc-Deadline-Ms: 5001' POST /v1/scenario-count "$source/examples/scenario-count.json"
+request -H "Drc-Deadline-Ms: $((cap_ms + 1))" POST /v1/scenario-count "$source/examples/scenario-count.json"
 expect_problem 422 urn:drc:problem:invalid-argument "a deadline over --max-deadline-ms"
-request -H 'Drc-Deadline-Ms: 5000' POST /v1/scenario-count "$source/examples/scenario-count.json"
+request -H "Drc-Deadline-Ms: $cap_ms" POST /v1/scenario-count "$source/examples/scenario-count.json"
 expect_code 200 "a deadline at --max-deadline-ms"
 { printf '{"constraint":{"type":"linear","a":[1],"b":1},"scenarios":['
   awk 'BEGIN { for (i = 1; i < 2000000; i++) printf "[0]," }'
@@ -394,10 +397,13 @@ request GET /healthz; expect_code 200 "healthz after the eight"
 sleep 2  # the memory releaser runs every second
 rss_after=$(vm VmRSS)
 note "2,000,000 rows refused in $rows_seconds s; drcd VmRSS $rss_before kB before, VmHWM $(vm VmHWM) kB, VmRSS $rss_after kB after eight at once"
-check "$rss_after < $rss_before + 65536" || fail "drcd kept $((rss_after - rss_before)) kB after the eight"
+if [ "$drcd_sanitized" = 0 ]; then
+  check "$rss_after < $rss_before + 65536" || fail "drcd kept $((rss_after - rss_before)) kB after the eight"
+fi
 # A worker past --worker-memory-mb (64 here) is answered like a crashed one:
 # this controller is within the decode-time working-set estimate (1 GiB) and
 # needs more than 64 MB in a worker.
+if [ "$drcd_sanitized" = 0 ]; then
 jq '.horizon = 50 | .scenarios = {count: 3000}' "$source/examples/controller-pexp.json" > "$work/huge-controller.json"
 restarts_before=$(metric drcd_worker_restarts_total)
 request -H 'Drc-Deadline-Ms: 5000' POST /v1/controllers "$work/huge-controller.json"
@@ -405,5 +411,6 @@ expect_problem 503 urn:drc:problem:overloaded "a controller past the worker memo
 jq -e '.detail | test("ran out of memory")' <<<"$body" >/dev/null || fail "the out-of-memory answer: $body"
 request POST /v1/scenario-count "$source/examples/scenario-count.json"; expect_code 200 "the pool after a worker ran out of memory"
 check "$(metric drcd_worker_restarts_total) == $restarts_before + 1" || fail "the worker's restart was not counted"
+fi
 stop_drcd
 echo "drcd robustness: ok"

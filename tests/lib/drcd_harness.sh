@@ -63,13 +63,15 @@
 
 test_name=${test_name:-$(basename "$0" .sh)}
 # A sanitized drcd (DRC_SANITIZE build, or DRC_SANITIZED=1) solves ten times
-# slower: a default deadline of 120 s (a test's own --deadline-ms wins), and
-# no worker memory limit where it has the flag (ASan reserves terabytes of
-# address space).
+# slower: a default deadline of 120 s (a test's own --deadline-ms and
+# --max-deadline-ms win), and no worker memory limit (ASan reserves terabytes
+# of address space). drcd_sanitized=1 tells a test that figures of resident
+# memory mean nothing here (ASan's quarantine keeps freed memory resident).
 harness_sanitizer_flags=()
+drcd_sanitized=0
 if [ "${DRC_SANITIZED:-}" = 1 ] || grep -qs '^DRC_SANITIZE:BOOL=ON' "$build/CMakeCache.txt"; then
-  harness_sanitizer_flags=(--deadline-ms 120000)
-  if "$build/drcd" --help 2>&1 | grep -q -- --worker-memory-mb; then harness_sanitizer_flags+=(--worker-memory-mb 0); fi
+  drcd_sanitized=1
+  harness_sanitizer_flags=(--deadline-ms 120000 --max-deadline-ms 120000 --worker-memory-mb 0)
 fi
 if [ -z "${dds_flags+set}" ]; then dds_flags=(--dds-domain $((150 + $$ % 80))); fi
 request_base=${request_base:-}
