@@ -25,6 +25,13 @@ excluded=(
   # are exercised under ASan by the unit tests and the fuzz targets.
   '^hostile_requests$'
   '^drcd_soak$'
+  # A statistical check over many closed-loop runs (over its 300 s limit
+  # when instrumented); the same closed loop runs under ASan in the shorter
+  # ClosedLoop tests.
+  '^ClosedLoop\.RobustMethodSatisfiesMoreUnderShiftAtAPrice$'
+  # Whole figure sets of closed-loop runs rendered by gnuplot, likewise over
+  # 300 s instrumented; the figures' code paths are the closed loop's.
+  '^FiguresCommand\.'
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"

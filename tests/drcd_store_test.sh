@@ -86,7 +86,7 @@ request GET "/v1/controllers/$id"; expect_code 200 "get after the repeated reset
 # ---- 2. A deleted lock file lets no second drcd in -----------------------------------
 rm "$work/keyed/drcd.lock"
 set +e
-timeout 30 "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/keyed" --dds off 2>"$work/second.log"
+timeout 30 "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/keyed" --dds off ${harness_sanitizer_flags[@]+"${harness_sanitizer_flags[@]}"} 2>"$work/second.log"
 second_status=$?
 set -e
 [ "$second_status" = 1 ] || fail "a second drcd on the live store exited with $second_status: $(cat "$work/second.log")"

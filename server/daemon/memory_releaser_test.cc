@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "solvers/common/sanitizers.h"
+
 namespace drc::daemon {
 namespace {
 
@@ -22,6 +24,7 @@ long ResidentKib() {
 }
 
 TEST(MemoryReleaser, FreedSmallBlocksGoBackToTheKernel) {
+  if (kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's allocator replaces the malloc that malloc_trim trims";
   // 128 MiB in 1 KiB blocks (below the mmap threshold: heap memory), all
   // freed but the last, which pins the heap's top so free() cannot trim it.
   constexpr int kBlocks = 128 * 1024;

@@ -376,8 +376,9 @@ TEST(HttpServerGuardTest, SlowClientsDoNotStallHealthOrOtherClients) {
   ASSERT_TRUE(other.Send(kEcho));
   EXPECT_EQ(StatusOf(other.ReadUntilClosed()), 200);
 
-  // One thread per connection at most, and none for the queue.
-  EXPECT_LE(ProcessThreads(), threads_before + kSlowClients + 8);
+  // One thread per connection at most, and none for the queue (the slack
+  // covers the pool's own threads and a sanitizer runtime's background one).
+  EXPECT_LE(ProcessThreads(), threads_before + kSlowClients + 10);
 
   // A slow client that keeps trickling is still cut at the head deadline:
   // the first one sends a byte every 200 ms.

@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "server/pool/frame.h"
+#include "solvers/common/sanitizers.h"
 
 #ifndef DRC_POOL_TEST_WORKER
 #error "DRC_POOL_TEST_WORKER must name the pool_test_worker executable"
@@ -360,6 +361,7 @@ TEST(WorkerPoolTest, WorkerExitingMidJobIsReported) {
 }
 
 TEST(WorkerPoolTest, JobPastTheMemoryLimitIsAnsweredAsACrash) {
+  if (kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer reserves more address space than any RLIMIT_AS";
   WorkerPoolOptions options = TestOptions(1);
   options.worker_memory_bytes = std::uint64_t{256} << 20;
   auto pool = StartPool(options);
