@@ -138,7 +138,8 @@ bool SameReply(const TightenReplyValues& a, const TightenReplyValues& b) {
 Violation CheckMeasurement(const StateMeasurementValues& sent) {
   const drc_StateMeasurement sample = sent.View();
   const StatusOr<StateMeasurementValues> decoded = DecodeStateMeasurement(sample);
-  const bool acceptable = !sent.controller_id.empty() && !sent.x.empty() && AllFinite(sent.x);
+  const bool acceptable = !sent.controller_id.empty() && sent.controller_id.size() <= kMaxControllerIdLength &&
+                          !sent.x.empty() && AllFinite(sent.x);
   if (!decoded.ok()) {
     // A size bound may refuse a long x; any other valid sample must pass.
     if (acceptable && decoded.status().field() != "/x") {

@@ -10,6 +10,7 @@
 # in fuzz/regressions/<target>/ once fixed).
 # Usage: scripts/fuzz.sh [SECONDS]
 #   DRC_FUZZ_JOBS=N  runs N targets at once (default 1)
+#   DRC_FUZZ_SEED=N  libFuzzer's -seed (default 0: random; scripts/test.sh uses 1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -36,7 +37,7 @@ run_target() {
   local dictionary=()
   if [ -s "$seeds/$target.dict" ]; then dictionary=(-dict="$seeds/$target.dict"); fi
   # New inputs go to the first directory, the corpus kept in the build tree.
-  if "$build/fuzz/targets/${target}_fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  if "$build/fuzz/targets/${target}_fuzzer" -max_total_time="$seconds" -seed="${DRC_FUZZ_SEED:-0}" -timeout=10 -rss_limit_mb=2048 \
        -max_len="${max_len[$target]}" ${dictionary[@]+"${dictionary[@]}"} -print_final_stats=1 \
        -artifact_prefix="$findings/" "${inputs[@]}" >"$build/fuzz-findings/$target.log" 2>&1; then
     echo "fuzz: $target: no finding in ${seconds}s ($(grep -o 'stat::number_of_executed_units: [0-9]*' \

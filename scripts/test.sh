@@ -35,4 +35,6 @@ excluded=(
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"
-DRC_FUZZ_JOBS=2 scripts/fuzz.sh "${DRC_FUZZ_SECONDS:-30}"
+# A fixed seed makes the bounded run a repeatable sweep (the same inputs in
+# the same order on a fresh tree); scripts/fuzz.sh alone explores at random.
+DRC_FUZZ_JOBS=2 DRC_FUZZ_SEED="${DRC_FUZZ_SEED:-1}" scripts/fuzz.sh "${DRC_FUZZ_SECONDS:-30}"
