@@ -97,6 +97,8 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
     return api::ParseJson(body, limits);
   };
   constexpr std::size_t kKeepFreeHeapBytes = std::size_t{32} << 20;
+  constexpr std::size_t kLargeBlockBytes = std::size_t{1} << 20;
+  if (!BoundHeapRetention(kLargeBlockBytes)) log("drcd: glibc refused the heap trim threshold; freed memory may stay");
   MemoryReleaser memory_releaser(std::chrono::seconds(1), kKeepFreeHeapBytes);
   pool::WorkerPool& workers = **pool;
   // Set once the DDS endpoint runs (it is made after the services it calls).

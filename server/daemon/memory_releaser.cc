@@ -11,6 +11,13 @@ bool ReleaseFreeHeap(std::size_t threshold_bytes) {
   return true;
 }
 
+bool BoundHeapRetention(std::size_t threshold_bytes) {
+  const int bytes = static_cast<int>(threshold_bytes);
+  const bool trim = ::mallopt(M_TRIM_THRESHOLD, bytes) == 1;
+  const bool mmap = ::mallopt(M_MMAP_THRESHOLD, bytes) == 1;
+  return trim && mmap;
+}
+
 MemoryReleaser::MemoryReleaser(std::chrono::milliseconds period, std::size_t threshold_bytes) {
   thread_ = std::thread([this, period, threshold_bytes] {
     std::unique_lock<std::mutex> lock(mutex_);

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -44,6 +45,25 @@ TEST(MemoryReleaser, FreedSmallBlocksGoBackToTheKernel) {
   const long after = ResidentKib();
   EXPECT_LT(after, before - 64 * 1024) << "before " << before << " KiB, after " << after << " KiB";
   EXPECT_EQ(top[1023], 1) << "the live block is untouched";
+}
+
+TEST(MemoryReleaser, ARequestThreadsLargeBodiesGoBackWhenFreedOnceTheThresholdsAreBound) {
+  if (kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's allocator replaces glibc's malloc and its thresholds";
+  ASSERT_TRUE(BoundHeapRetention(std::size_t{1} << 20));
+  long held = 0, after = 0;
+  // Two 16 MiB bodies, one after the other, on a thread of its own (its own
+  // arena). Unbound, freeing the first raises the mmap threshold past 16 MiB,
+  // so the second comes from the arena, whose top then stays resident: the
+  // drcd behaviour behind the hostile suite's final-RSS check.
+  std::thread request([&] {
+    for (int body = 0; body < 2; ++body) {
+      std::vector<char> large(std::size_t{16} << 20, 1);
+      held = ResidentKib();
+    }
+    after = ResidentKib();
+  });
+  request.join();
+  EXPECT_LT(after, held - 12 * 1024) << "with the body " << held << " KiB, after it " << after << " KiB";
 }
 
 TEST(MemoryReleaser, StopsPromptly) {
