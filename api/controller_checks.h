@@ -16,7 +16,7 @@
 #include <string>
 
 #include "api/controller_model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/robust/robust_method.h"
 
 namespace drc::api {

@@ -23,7 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/controller_model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::api {
 

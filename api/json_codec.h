@@ -22,33 +22,10 @@
 #include <nlohmann/json.hpp>
 
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/json_parse.h"
+#include "common/status.h"
 
 namespace drc::api {
-
-/// Default cap on JSON text size: large enough for tens of thousands of
-/// scenarios, small enough that one request cannot exhaust the daemon.
-inline constexpr size_t kDefaultMaxJsonBytes = size_t{8} << 20;
-
-/// Deepest array/object nesting ParseJson accepts. Real requests nest under
-/// ten levels; the cap keeps recursive code downstream (copy, dump, compare)
-/// away from stack exhaustion on hostile input.
-inline constexpr int kMaxJsonDepth = 128;
-
-/// What ParseJson refuses while it streams, before the document costs
-/// memory: nlohmann's DOM spends about 16 bytes per value and 60 more per
-/// array, object or member, so "[0]," (4 bytes of text) costs 80 bytes;
-/// the counts below keep a document within a small multiple of its text.
-struct JsonLimits {
-  /// Longest text (checked before any parsing work).
-  size_t max_bytes = kDefaultMaxJsonBytes;
-  /// Deepest array/object nesting.
-  int max_depth = kMaxJsonDepth;
-  /// Most items of any one array.
-  size_t max_array_items = SIZE_MAX;
-  /// Most arrays, objects and object members in the whole document.
-  size_t max_nodes = SIZE_MAX;
-};
 
 /// The longest array of any request of the model: 100000 rows of
 /// `error_samples` or bootstrap `samples` (the stateless operations allow
@@ -66,10 +43,6 @@ inline constexpr size_t kMaxRequestJsonNodes = 2 * kMaxRequestArrayItems + 50000
 /// node count.
 inline constexpr JsonLimits kRequestJsonLimits{kDefaultMaxJsonBytes, kMaxJsonDepth, kMaxRequestArrayItems,
                                                kMaxRequestJsonNodes};
-
-/// Parses `text` as one strict JSON document within `limits` (see the
-/// overload below for the rules and its failures).
-StatusOr<nlohmann::json> ParseJson(std::string_view text, const JsonLimits& limits);
 
 /// Bounds of the robust methods' numbers, checked at decode (422 at the
 /// field) so that every accepted request has a finite answer:
@@ -95,16 +68,6 @@ inline constexpr double kMaxGridMargin = 1e150;
 inline constexpr double kMaxEpsilon = 1e150;
 /// See kMaxLinearCoefficient.
 inline constexpr double kMaxKernelEpsilon = 100;
-
-/// Parses `text` as one strict JSON document (no comments, no trailing data,
-/// no duplicate keys, valid UTF-8). Failures: kResourceExhausted when `text`
-/// is longer than `max_bytes` (checked before any parsing work); otherwise
-/// invalid-argument, either at the field holding an out-of-range number
-/// ("must be a finite number", e.g. 1e999), at a repeated key ("duplicate
-/// field"), at an over-deep container, or with field "" and
-/// "malformed JSON at byte K: ..." for syntax errors.
-StatusOr<nlohmann::json> ParseJson(std::string_view text,
-                                   size_t max_bytes = kDefaultMaxJsonBytes);
 
 /// Decodes a constraint object found at `pointer` of a larger document;
 /// exported because controller and experiment requests embed constraints and

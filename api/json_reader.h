@@ -27,7 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::api::json_reader {
 

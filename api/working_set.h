@@ -15,7 +15,7 @@
 
 #include "api/controller_model.h"
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::api {
 

@@ -21,7 +21,7 @@
 // resets go over HTTP. Same counters (no server_/transport_ split).
 //
 // BM_InProcessStep/<problem>: the same controller built in this process from
-// the same JSON by the daemon's own code (core::BuildController), stepped
+// the same JSON by the daemon's own code (operations::BuildController), stepped
 // with the same loop; the HTTP steps are checked against it (u_mismatch).
 // step_benchmark's PExp_gradient / PBox_gradient build the controller from
 // the solver API instead and sample the error scenarios to t = 40 rather
@@ -80,8 +80,8 @@
 #include "api/json_codec.h"
 #include "bench/drcd_process.h"
 #include "clients/dds/dds_control_client.h"
-#include "server/core/controller_operations.h"
-#include "solvers/common/percentile.h"
+#include "operations/controller_operations.h"
+#include "common/percentile.h"
 
 #include <httplib.h>
 
@@ -263,11 +263,11 @@ StatusOr<Problem> LoadProblem(const std::string& name) {
 
 // The controller drcd's worker builds from `body`, built here.
 StatusOr<std::unique_ptr<TubeController>> InProcessController(const std::string& body) {
-  StatusOr<json> parsed = api::ParseJson(body);
+  StatusOr<json> parsed = drc::ParseJson(body);
   if (!parsed.ok()) return parsed.status();
   StatusOr<api::ControllerCreateRequest> request = api::DecodeControllerCreateRequest(*parsed);
   if (!request.ok()) return request.status();
-  StatusOr<core::BuiltController> built = core::BuildController(*request);
+  StatusOr<operations::BuiltController> built = operations::BuildController(*request);
   if (!built.ok()) return built.status();
   return std::move(built->controller);
 }

@@ -12,7 +12,7 @@
 
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
-#include "solvers/common/percentile.h"
+#include "common/percentile.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::bench {

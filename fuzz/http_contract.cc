@@ -178,7 +178,7 @@ std::optional<HttpResponse> FixedAnswer(const HttpRequest& request) {
   if (First(request, "authorization") != "Bearer " + std::string(kFuzzToken)) return std::nullopt;
   const std::optional<std::string> content_type = First(request, "content-type");
   if (!content_type || !http::IsJsonContentType(*content_type)) return std::nullopt;
-  StatusOr<json> body = api::ParseJson(request.body, request.body.size() + 1);
+  StatusOr<json> body = drc::ParseJson(request.body, request.body.size() + 1);
   if (!body.ok()) return std::nullopt;
   StatusOr<json> decoded = route->decode(*body);
   if (!decoded.ok()) return std::nullopt;

@@ -14,7 +14,7 @@ namespace {
 using nlohmann::json;
 
 // Re-encoded documents carry defaults the input left out; room for them.
-constexpr size_t kReparseLimitBytes = api::kDefaultMaxJsonBytes * 4;
+constexpr size_t kReparseLimitBytes = drc::kDefaultMaxJsonBytes * 4;
 
 bool IsClientFailure(StatusCode code) {
   return code == StatusCode::kInvalidArgument || code == StatusCode::kResourceExhausted;
@@ -64,7 +64,7 @@ Violation CheckDecoder(std::string_view name, const json& document, Decoder deco
 
   const std::optional<std::string> text = Dump(api::Encode(*decoded));
   if (!text) return std::string(name) + ": Encode produced a string that is not UTF-8";
-  const StatusOr<json> reparsed = api::ParseJson(*text, kReparseLimitBytes);
+  const StatusOr<json> reparsed = drc::ParseJson(*text, kReparseLimitBytes);
   if (!reparsed.ok()) return std::string(name) + ": ParseJson refuses Encode's text: " + reparsed.status().ToString();
   const StatusOr<T> again = decode(*reparsed);
   if (!again.ok()) {
@@ -82,7 +82,7 @@ Violation CheckDecoder(std::string_view name, const json& document, Decoder deco
 }  // namespace
 
 Violation CheckJsonDecoderContract(std::string_view text, std::vector<std::string>* accepted) {
-  const StatusOr<json> parsed = api::ParseJson(text);
+  const StatusOr<json> parsed = drc::ParseJson(text);
   if (!parsed.ok()) return CheckFailure("ParseJson", parsed.status(), nullptr);
   const json& document = *parsed;
   using namespace api;

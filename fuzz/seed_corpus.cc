@@ -42,7 +42,7 @@ StatusOr<std::vector<Example>> ReadExamples(const fs::path& directory) {
     std::ifstream file(path, std::ios::binary);
     std::stringstream text;
     text << file.rdbuf();
-    StatusOr<json> document = api::ParseJson(text.str());
+    StatusOr<json> document = drc::ParseJson(text.str());
     if (!file || !document.ok()) return Status(StatusCode::kNotFound, "cannot read " + path.string());
     examples.push_back({path.stem().string(), text.str(), std::move(*document)});
   }

@@ -9,7 +9,7 @@
 
 #include <dds/dds.h>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::api::dds {
 

@@ -20,7 +20,7 @@
 #include "api/controller_model.h"
 #include "api/model.h"
 #include "drc.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::api::dds {
 

@@ -1,8 +1,8 @@
 #include "clients/dds/controller_backends.h"
 
-#include "clients/drc/server_client.h"
-#include "server/core/controller_operations.h"
-#include "server/core/request_builder.h"
+#include "clients/http/server_client.h"
+#include "operations/controller_operations.h"
+#include "operations/request_builder.h"
 #include "solvers/nlp/solve_status.h"
 
 namespace drc::dds_client {
@@ -39,13 +39,13 @@ StatusOr<ControllerAnswer> DdsController::Step(const Eigen::VectorXd& x) {
     return Status(WireStatusCode(action.status), "drcd answered " + action.status + ": " + action.error_message,
                   action.error_field);
   }
-  return ControllerAnswer{core::ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
+  return ControllerAnswer{operations::ToEigen(action.u), action.status, action.solve_time_ms, exchange->round_trip_ms,
                           exchange->attempts};
 }
 
 Status DdsController::Reset(const Eigen::VectorXd& initial_state) {
   const nlohmann::json body = {{"initial_state", std::vector<double>(initial_state.data(), initial_state.data() + initial_state.size())}};
-  DRC_RETURN_IF_ERROR(cli::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status());
+  DRC_RETURN_IF_ERROR(http_client::PostToServer(server_url_, "controllers/" + controller_id_ + "/reset", body, 60).status());
   // The reset cleared drcd's seq history of this controller: the next run
   // counts from the start again, as a restarted plant would.
   next_seq_ = first_seq_;
@@ -53,7 +53,7 @@ Status DdsController::Reset(const Eigen::VectorXd& initial_state) {
 }
 
 StatusOr<std::unique_ptr<InProcessController>> InProcessController::Build(const api::ControllerCreateRequest& request) {
-  StatusOr<core::BuiltController> built = core::BuildController(request);
+  StatusOr<operations::BuiltController> built = operations::BuildController(request);
   if (!built.ok()) return built.status();
   return std::unique_ptr<InProcessController>(new InProcessController(std::move(built->controller)));
 }

@@ -14,7 +14,7 @@
 
 #include "api/dds/idl_codec.h"
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::dds_client {
 

@@ -38,9 +38,9 @@
 #include "clients/dds/controller_backends.h"
 #include "clients/dds/dds_control_client.h"
 #include "clients/dds/plant_loop.h"
-#include "clients/drc/server_client.h"
-#include "server/core/controller_operations.h"
-#include "solvers/common/percentile.h"
+#include "clients/http/server_client.h"
+#include "operations/controller_operations.h"
+#include "common/percentile.h"
 
 namespace {
 
@@ -121,7 +121,7 @@ StatusOr<nlohmann::json> ReadJson(const std::string& path, const std::string& fl
   if (!in) return Status::Invalid(flag, "cannot read " + path);
   std::stringstream text;
   text << in.rdbuf();
-  return api::ParseJson(text.str(), 64 << 20);
+  return drc::ParseJson(text.str(), 64 << 20);
 }
 
 
@@ -174,7 +174,7 @@ int RunPlant(const Arguments& arguments) {
   experiment.plant.mismatch_lambda = *lambda;
   experiment.runs = static_cast<int>(*runs);
   experiment.steps = static_cast<int>(*steps);
-  StatusOr<ClosedLoopSpec> plant = core::BuildClosedLoopSpec(experiment);
+  StatusOr<ClosedLoopSpec> plant = operations::BuildClosedLoopSpec(experiment);
   if (!plant.ok()) return Fail(plant.status());
   plant->seed = static_cast<std::uint64_t>(*seed);
 
@@ -193,7 +193,7 @@ int RunPlant(const Arguments& arguments) {
   const std::string server = Option(arguments, "--server", "http://127.0.0.1:8080");
   std::string id = Option(arguments, "--controller-id", "");
   if (id.empty()) {
-    StatusOr<nlohmann::json> created = cli::PostToServer(server, "controllers", *body, 120);
+    StatusOr<nlohmann::json> created = http_client::PostToServer(server, "controllers", *body, 120);
     if (!created.ok()) return Fail(created.status());
     if (!created->contains("id") || !(*created)["id"].is_string()) {
       return Fail(Status(StatusCode::kInternal, "drcd's answer to POST /v1/controllers has no id"));

@@ -8,8 +8,8 @@
 
 #include "api/json_codec.h"
 #include "clients/drc/experiment_command.h"
-#include "clients/drc/server_client.h"
-#include "server/core/json_operations.h"
+#include "clients/http/server_client.h"
+#include "operations/json_operations.h"
 
 namespace drc::cli {
 namespace {
@@ -42,7 +42,7 @@ using OperationRunner = std::function<StatusOr<nlohmann::json>(const std::string
 int RunJsonCommand(const std::vector<std::string>& arguments, std::istream& input, std::ostream& output,
                    std::ostream& error, const OperationRunner& run) {
   const std::string& operation = arguments[0];
-  if (!core::IsJsonOperation(operation)) {
+  if (!operations::IsJsonOperation(operation)) {
     error << "drc: unknown command '" << operation << "'\n" << kUsage;
     return kExitBadInput;
   }
@@ -61,7 +61,7 @@ int RunJsonCommand(const std::vector<std::string>& arguments, std::istream& inpu
   } else {
     text.assign(std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>());
   }
-  StatusOr<nlohmann::json> request = api::ParseJson(text);
+  StatusOr<nlohmann::json> request = drc::ParseJson(text);
   if (!request.ok()) return Fail(error, request.status());
   StatusOr<nlohmann::json> response = run(operation, *request);
   if (!response.ok()) return Fail(error, response.status());
@@ -85,7 +85,7 @@ int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input
     const std::string& url = arguments[1];
     return RunJsonCommand(std::vector<std::string>(arguments.begin() + 2, arguments.end()), input, output, error,
                           [&url](const std::string& operation, const nlohmann::json& request) {
-                            return PostToServer(url, operation, request);
+                            return http_client::PostToServer(url, operation, request);
                           });
   }
   const std::string& operation = arguments[0];
@@ -94,8 +94,8 @@ int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input
   }
   return RunJsonCommand(arguments, input, output, error,
                         [](const std::string& name, const nlohmann::json& request) {
-                          core::DrcService service;
-                          return core::RunJsonOperation(service, name, request);
+                          operations::DrcService service;
+                          return operations::RunJsonOperation(service, name, request);
                         });
 }
 

@@ -29,7 +29,7 @@ StatusOr<store::ControllerStateRecord> StateRecord(const nlohmann::json& state) 
 }
 
 StatusOr<nlohmann::json> StoredSpec(const store::ControllerRecord& record) {
-  StatusOr<nlohmann::json> spec = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  StatusOr<nlohmann::json> spec = drc::ParseJson(record.spec_json, record.spec_json.size() + 1);
   if (!spec.ok() || !spec->is_object() || !spec->contains(kRequestKey) || !spec->contains(kViewKey)) {
     return Status(StatusCode::kInternal, "corrupt stored spec of controller " + record.id);
   }
@@ -216,7 +216,7 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
                                "this Idempotency-Key was used for another request on this controller");
       }
       StatusOr<nlohmann::json> body =
-          api::ParseJson((*stored)->answer_json, (*stored)->answer_json.size() + 1);
+          drc::ParseJson((*stored)->answer_json, (*stored)->answer_json.size() + 1);
       if (!body.ok()) return Status(StatusCode::kInternal, "corrupt stored answer of controller " + id);
       return ControllerAnswer{std::move(*body), true};
     }

@@ -92,9 +92,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   // Bodies are parsed against what the request model can hold, counting as
   // they stream; what the arenas keep of large ones goes back every second.
   application_options.parse_json = [](std::string_view body) {
-    api::JsonLimits limits = api::kRequestJsonLimits;
+    drc::JsonLimits limits = api::kRequestJsonLimits;
     limits.max_bytes = body.size() + 1;  // the body limit (413) applied first
-    return api::ParseJson(body, limits);
+    return drc::ParseJson(body, limits);
   };
   constexpr std::size_t kKeepFreeHeapBytes = std::size_t{32} << 20;
   constexpr std::size_t kLargeBlockBytes = std::size_t{1} << 20;

@@ -79,7 +79,7 @@ TEST(ValidateRequestBody, DeepestBodyTheParserAcceptsIsRefusedAtItsField) {
   // {"x": [[[...0...]]]}: 127 brackets, 128 levels with the object, the
   // deepest document ParseJson accepts; the worker's job would add a level.
   const std::string text = R"({"x":)" + std::string(127, '[') + "0" + std::string(127, ']') + "}";
-  StatusOr<nlohmann::json> body = api::ParseJson(text, api::kRequestJsonLimits);
+  StatusOr<nlohmann::json> body = drc::ParseJson(text, api::kRequestJsonLimits);
   ASSERT_TRUE(body.ok()) << body.status().ToString();
   const Status status = ValidateRequestBody("/v1/controllers/{id}/step", *body);
   EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);

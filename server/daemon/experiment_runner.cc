@@ -2,7 +2,7 @@
 
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
-#include "server/core/controller_operations.h"
+#include "operations/controller_operations.h"
 #include "server/http/problem.h"
 
 namespace drc::daemon {
@@ -10,7 +10,7 @@ namespace {
 
 // A run as the store holds it (its JSON), decoded.
 StatusOr<api::ClosedLoopRunModel> DecodeStoredRun(const std::string& run_json) {
-  StatusOr<nlohmann::json> value = api::ParseJson(run_json, run_json.size() + 1);
+  StatusOr<nlohmann::json> value = drc::ParseJson(run_json, run_json.size() + 1);
   if (!value.ok()) return value.status();
   return api::DecodeClosedLoopRun(*value);
 }
@@ -18,7 +18,7 @@ StatusOr<api::ClosedLoopRunModel> DecodeStoredRun(const std::string& run_json) {
 // The result JSON over `runs`; empty when there are none.
 StatusOr<std::string> Aggregate(const std::vector<api::ClosedLoopRunModel>& runs) {
   if (runs.empty()) return std::string();
-  StatusOr<api::ClosedLoopResultModel> result = core::AggregateClosedLoopRuns(runs);
+  StatusOr<api::ClosedLoopResultModel> result = operations::AggregateClosedLoopRuns(runs);
   if (!result.ok()) return result.status();
   return api::Encode(*result).dump();
 }
@@ -46,16 +46,16 @@ StatusOr<nlohmann::json> ExperimentJson(const store::ExperimentRecord& record) {
                                                                    static_cast<double>(record.runs_total)},
                          {"runs", record.runs_total},
                          {"runs_done", record.runs_done}};
-  StatusOr<nlohmann::json> spec = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  StatusOr<nlohmann::json> spec = drc::ParseJson(record.spec_json, record.spec_json.size() + 1);
   if (!spec.ok()) return Status(StatusCode::kInternal, "corrupt stored experiment " + record.id);
   view["steps"] = spec->value("steps", 1);
   if (!record.result_json.empty()) {
-    StatusOr<nlohmann::json> result = api::ParseJson(record.result_json, record.result_json.size() + 1);
+    StatusOr<nlohmann::json> result = drc::ParseJson(record.result_json, record.result_json.size() + 1);
     if (!result.ok()) return Status(StatusCode::kInternal, "corrupt stored result of experiment " + record.id);
     view["result"] = *result;
   }
   if (!record.error.empty()) {
-    StatusOr<nlohmann::json> error = api::ParseJson(record.error, record.error.size() + 1);
+    StatusOr<nlohmann::json> error = drc::ParseJson(record.error, record.error.size() + 1);
     if (!error.ok()) return Status(StatusCode::kInternal, "corrupt stored error of experiment " + record.id);
     view["error"] = *error;
   }
@@ -165,7 +165,7 @@ void ExperimentRunner::RunLoop() {
 }
 
 void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
-  StatusOr<nlohmann::json> request = api::ParseJson(record.spec_json, record.spec_json.size() + 1);
+  StatusOr<nlohmann::json> request = drc::ParseJson(record.spec_json, record.spec_json.size() + 1);
   if (!request.ok()) {
     (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
                                   ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));

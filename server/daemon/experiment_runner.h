@@ -21,7 +21,7 @@
 #include "server/daemon/job_runner.h"
 #include "server/daemon/quota.h"
 #include "server/store/store.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::daemon {
 

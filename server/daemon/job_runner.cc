@@ -45,7 +45,7 @@ StatusOr<nlohmann::json> JobRunner::RunPayload(std::string payload, const std::s
     }
     return outcome.status;
   }
-  StatusOr<nlohmann::json> reply = api::ParseJson(outcome.payload, outcome.payload.size() + 1);
+  StatusOr<nlohmann::json> reply = drc::ParseJson(outcome.payload, outcome.payload.size() + 1);
   if (!reply.ok()) return Status(StatusCode::kInternal, "malformed worker reply: " + reply.status().message());
   return reply;
 }

@@ -13,7 +13,7 @@
 
 #include "server/http/metrics.h"
 #include "server/pool/worker_pool.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::daemon {
 

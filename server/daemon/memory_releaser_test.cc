@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "solvers/common/sanitizers.h"
+#include "common/sanitizers.h"
 
 namespace drc::daemon {
 namespace {

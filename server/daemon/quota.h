@@ -7,7 +7,7 @@
 #include <functional>
 #include <utility>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::daemon {
 

@@ -7,7 +7,7 @@
 namespace drc::daemon {
 
 /// Serves the pool's jobs on fd 3 until drcd closes it, running each with
-/// core::RunWorkerOperation; the job's deadline becomes its "deadline_ms".
+/// operations::RunWorkerOperation; the job's deadline becomes its "deadline_ms".
 /// Returns the process exit code (pool::RunWorkerLoop's). Call it before
 /// any other thread starts or any store is opened.
 int RunSolverWorker();

@@ -9,7 +9,7 @@
 
 #include "api/controller_model.h"
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::server_dds {
 

@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 

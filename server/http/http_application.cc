@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "api/json_codec.h"
+#include "common/json_parse.h"
 #include "server/http/problem.h"
 
 namespace drc::http {
@@ -35,7 +35,7 @@ void AddProblemInstance(HttpResponse& response, const std::string& request_id) {
 
 StatusOr<json> ParseStrictJson(std::string_view body) {
   // The request model's parser: one set of rules for drc and drcd.
-  return api::ParseJson(body, body.size() + 1);
+  return drc::ParseJson(body, body.size() + 1);
 }
 
 std::optional<std::string> SaneRequestId(std::string_view candidate) {

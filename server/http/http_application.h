@@ -36,13 +36,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "api/json_codec.h"
+#include "common/json_parse.h"
 #include "server/http/bearer_auth.h"
 #include "server/http/http_types.h"
 #include "server/http/metrics.h"
 #include "server/http/request_log.h"
 #include "server/http/router.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 
@@ -51,7 +51,7 @@ inline constexpr size_t kDefaultMaxBodyBytes = size_t{8} << 20;
 
 /// Deepest array/object nesting the default parser accepts (the contract:
 /// "nesting deeper than 128" is malformed).
-inline constexpr int kMaxJsonNestingDepth = api::kMaxJsonDepth;
+inline constexpr int kMaxJsonNestingDepth = drc::kMaxJsonDepth;
 
 /// Parses a request body. A failure is answered 400 malformed-json with
 /// the Status message as detail and its field as `field`, except
@@ -63,7 +63,7 @@ using JsonBodyParser = std::function<StatusOr<nlohmann::json>(std::string_view b
 /// trailing data), no duplicate keys ("duplicate field" at the key's
 /// pointer), nesting at most kMaxJsonNestingDepth, every number within
 /// double range ("must be a finite number" at its pointer); syntax errors
-/// say "malformed JSON at byte K: ...". It is api::ParseJson, the request
+/// say "malformed JSON at byte K: ...". It is drc::ParseJson, the request
 /// model's parser, without its size limit (the body limit applies first).
 StatusOr<nlohmann::json> ParseStrictJson(std::string_view body);
 

@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "server/http/http_application.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 

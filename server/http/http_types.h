@@ -14,7 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 

@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "server/http/http_types.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 

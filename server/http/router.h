@@ -15,7 +15,7 @@
 
 #include "server/http/bearer_auth.h"
 #include "server/http/http_types.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::http {
 

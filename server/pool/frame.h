@@ -33,7 +33,7 @@
 #include <string_view>
 
 #include "server/pool/posix_util.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::pool {
 

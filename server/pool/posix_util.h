@@ -8,7 +8,7 @@
 #include <chrono>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::pool {
 

@@ -15,7 +15,7 @@
 #include <functional>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::pool {
 

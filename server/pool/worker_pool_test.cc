@@ -21,7 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "server/pool/frame.h"
-#include "solvers/common/sanitizers.h"
+#include "common/sanitizers.h"
 
 #ifndef DRC_POOL_TEST_WORKER
 #error "DRC_POOL_TEST_WORKER must name the pool_test_worker executable"

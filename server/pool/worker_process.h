@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::pool {
 

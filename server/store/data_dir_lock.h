@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::store {
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::store {
 

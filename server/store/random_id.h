@@ -3,7 +3,7 @@
 #include <cstddef>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::store {
 

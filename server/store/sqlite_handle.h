@@ -14,7 +14,7 @@
 #include <string>
 #include <string_view>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 struct sqlite3;
 struct sqlite3_stmt;

@@ -3,7 +3,7 @@
 #include <cstdint>
 
 #include "server/store/sqlite_handle.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc::store {
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "solvers/common/autodiff.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/derivative_results.h"
 
 namespace drc {

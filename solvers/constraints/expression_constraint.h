@@ -3,7 +3,7 @@
 #include <memory>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/expression.h"
 #include "solvers/constraints/uncertain_constraint.h"
 

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 
 namespace drc {

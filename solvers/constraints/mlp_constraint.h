@@ -7,7 +7,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 
 namespace drc {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <memory>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 
 namespace drc {

@@ -9,7 +9,7 @@
 #include <Eigen/Dense>
 #include <optional>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

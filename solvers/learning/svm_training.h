@@ -11,7 +11,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/svm_constraint.h"
 
 namespace drc {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "solvers/common/percentile.h"
+#include "common/percentile.h"
 #include "solvers/mpc/simulated_plant.h"
 
 namespace drc {

@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/mpc/error_scenarios.h"
 #include "solvers/mpc/tube_controller.h"
 

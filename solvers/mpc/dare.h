@@ -2,7 +2,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/mpc/lti_system.h"
 
 namespace drc {

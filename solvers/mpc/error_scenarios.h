@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

@@ -2,7 +2,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/mpc/closed_loop.h"
 
 namespace drc {

@@ -6,7 +6,7 @@
 
 #include <optional>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

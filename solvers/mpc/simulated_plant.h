@@ -10,7 +10,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/mpc/closed_loop.h"
 
 namespace drc {

@@ -6,7 +6,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 #include "solvers/mpc/dare.h"
 #include "solvers/mpc/error_scenarios.h"

@@ -6,7 +6,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/nlp/nonlinear_program.h"
 #include "solvers/nlp/solve_status.h"
 

@@ -5,7 +5,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/nlp/nonlinear_program.h"
 #include "solvers/program/scenario_program.h"
 

@@ -6,7 +6,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/robust/robust_counterpart.h"

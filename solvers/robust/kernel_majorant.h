@@ -5,7 +5,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/robust/robust_method.h"
 

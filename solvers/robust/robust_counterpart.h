@@ -5,7 +5,7 @@
 
 #include <Eigen/Dense>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 #include "solvers/nlp/solve_status.h"
 #include "solvers/robust/kernel_majorant.h"

@@ -3,7 +3,7 @@
 #include <optional>
 #include <string>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/kernel/support_points.h"
 
 namespace drc {

@@ -5,7 +5,7 @@
 // probability >= level (Campi & Garatti 2011, Theorem 2.1, and the simplified
 // bound of Hewing et al. 2020 quoted in the paper, eq. stat_guarantee_scen).
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

@@ -5,9 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/core/drc_service.h"
+#include "operations/drc_service.h"
 
-namespace drc::core {
+namespace drc::operations {
 
 /// The operations reachable by name, as the CLI and the HTTP routes spell
 /// them: "tighten", "solve", "scenario-count", "mmd", "radius".
@@ -19,4 +19,4 @@ bool IsJsonOperation(std::string_view name);
 StatusOr<nlohmann::json> RunJsonOperation(DrcService& service, std::string_view name,
                                           const nlohmann::json& request);
 
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -38,12 +38,12 @@
 #include <Eigen/Dense>
 
 #include "api/controller_model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/mpc/closed_loop.h"
 #include "solvers/mpc/error_scenarios.h"
 #include "solvers/mpc/tube_controller.h"
 
-namespace drc::core {
+namespace drc::operations {
 
 /// An absolute point in time after which a job's solves must stop; unset
 /// means no deadline beyond the request's own options.
@@ -264,4 +264,4 @@ api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool
 /// or constraints or a run is inconsistent with itself.
 StatusOr<api::ClosedLoopResultModel> AggregateClosedLoopRuns(const std::vector<api::ClosedLoopRunModel>& runs);
 
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -1,4 +1,4 @@
-#include "solvers/common/status.h"
+#include "common/status.h"
 
 namespace drc {
 

@@ -8,9 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "solvers/common/status.h"
+#include "common/status.h"
 
-namespace drc::cli {
+namespace drc::http_client {
 
 /// The Status a drcd problem+json answer stands for: its `type` gives the
 /// code (invalid-argument and malformed-json: kInvalidArgument,
@@ -30,4 +30,4 @@ Status StatusFromProblem(int http_status, const std::string& body);
 StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::string& operation,
                                       const nlohmann::json& request, int timeout_s = 600);
 
-}  // namespace drc::cli
+}  // namespace drc::http_client

@@ -1,4 +1,4 @@
-#include "solvers/common/percentile.h"
+#include "common/percentile.h"
 
 #include <algorithm>
 #include <cmath>

@@ -6,12 +6,12 @@
 #include <Eigen/Dense>
 
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/robust/robust_method.h"
 
-namespace drc::core {
+namespace drc::operations {
 
 /// Row-major api matrix as Eigen (rows x cols; an empty matrix has 0 x `columns`).
 Eigen::MatrixXd ToEigen(const api::Matrix& rows, int columns = 0);
@@ -45,4 +45,4 @@ StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::strin
 /// The solver's options from the request's options.
 IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec);
 
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -1,10 +1,10 @@
-#include "server/core/json_operations.h"
+#include "operations/json_operations.h"
 
 #include <array>
 
 #include "api/json_codec.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 // Decode, run, encode: the same three steps for every operation.
@@ -44,4 +44,4 @@ StatusOr<nlohmann::json> RunJsonOperation(DrcService& service, std::string_view 
   return Status(StatusCode::kNotFound, "unknown operation '" + std::string(name) + "'");
 }
 
-}  // namespace drc::core
+}  // namespace drc::operations

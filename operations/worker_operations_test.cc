@@ -1,4 +1,4 @@
-#include "server/core/worker_operations.h"
+#include "operations/worker_operations.h"
 
 #include <string>
 
@@ -7,13 +7,13 @@
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 using nlohmann::json;
 
 json Parse(const std::string& text) {
-  StatusOr<json> parsed = api::ParseJson(text);
+  StatusOr<json> parsed = drc::ParseJson(text);
   EXPECT_TRUE(parsed.ok()) << parsed.status().ToString();
   return parsed.ok() ? *parsed : json();
 }
@@ -167,4 +167,4 @@ TEST(WorkerReply, CarriesResultsAndStatuses) {
 }
 
 }  // namespace
-}  // namespace drc::core
+}  // namespace drc::operations

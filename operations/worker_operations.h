@@ -61,10 +61,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/core/controller_operations.h"
-#include "server/core/drc_service.h"
+#include "operations/controller_operations.h"
+#include "operations/drc_service.h"
 
-namespace drc::core {
+namespace drc::operations {
 
 /// What one worker process keeps between jobs.
 struct WorkerState {
@@ -86,4 +86,4 @@ nlohmann::json EncodeState(const ControllerStateSnapshot& state);
 /// Reads STATE; errors are kInvalidArgument at pointers under "/state".
 StatusOr<ControllerStateSnapshot> DecodeState(const nlohmann::json& value);
 
-}  // namespace drc::core
+}  // namespace drc::operations

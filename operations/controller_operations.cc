@@ -1,4 +1,4 @@
-#include "server/core/controller_operations.h"
+#include "operations/controller_operations.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,11 +9,11 @@
 #include "api/controller_checks.h"
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
-#include "server/core/request_builder.h"
+#include "operations/request_builder.h"
 #include "solvers/mpc/dare.h"
 #include "solvers/nlp/solve_status.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -63,7 +63,7 @@ StatusOr<std::unique_ptr<TubeController>> RebuildFromStore(const StoredControlle
   auto internal = [](const Status& status) {
     return Status(StatusCode::kInternal, "the stored controller does not rebuild: " + status.ToString());
   };
-  StatusOr<nlohmann::json> parsed = api::ParseJson(stored.spec_json);
+  StatusOr<nlohmann::json> parsed = drc::ParseJson(stored.spec_json);
   if (!parsed.ok()) return internal(parsed.status());
   StatusOr<api::ControllerCreateRequest> request = api::DecodeControllerCreateRequest(*parsed);
   if (!request.ok()) return internal(request.status());
@@ -497,4 +497,4 @@ StatusOr<api::ClosedLoopResultModel> AggregateClosedLoopRuns(const std::vector<a
   return model;
 }
 
-}  // namespace drc::core
+}  // namespace drc::operations

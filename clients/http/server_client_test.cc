@@ -1,8 +1,8 @@
-#include "clients/drc/server_client.h"
+#include "clients/http/server_client.h"
 
 #include <gtest/gtest.h>
 
-namespace drc::cli {
+namespace drc::http_client {
 namespace {
 
 TEST(StatusFromProblem, ReadsTypeDetailAndField) {
@@ -36,4 +36,4 @@ TEST(PostToServer, AnUnreachableDaemonIsUnavailable) {
 }
 
 }  // namespace
-}  // namespace drc::cli
+}  // namespace drc::http_client

@@ -1,4 +1,4 @@
-#include "server/core/controller_operations.h"
+#include "operations/controller_operations.h"
 
 #include <chrono>
 #include <fstream>
@@ -8,12 +8,12 @@
 
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
-#include "server/core/request_builder.h"
-#include "server/core/worker_operations.h"
+#include "operations/request_builder.h"
+#include "operations/worker_operations.h"
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/mpc/dare.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 constexpr const char* kExpConstraint = "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2";
@@ -22,7 +22,7 @@ constexpr const char* kLinConstraint = "abs(x2 + xi2) - 3";
 api::Matrix SharedScenarios() {
   std::ifstream file(std::string(DRC_BENCH_DATA_DIR) + "/p-exp-scenarios.json");
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  StatusOr<nlohmann::json> parsed = api::ParseJson(text);
+  StatusOr<nlohmann::json> parsed = drc::ParseJson(text);
   EXPECT_TRUE(parsed.ok()) << parsed.status().ToString();
   return parsed.ok() ? (*parsed)["scenarios"].get<api::Matrix>() : api::Matrix{};
 }
@@ -222,7 +222,7 @@ Persisted Persist(const api::ControllerCreateRequest& request, const BuiltContro
 }
 
 ControllerStateSnapshot ThroughJson(const ControllerStateSnapshot& state) {
-  StatusOr<nlohmann::json> parsed = api::ParseJson(EncodeState(state).dump());
+  StatusOr<nlohmann::json> parsed = drc::ParseJson(EncodeState(state).dump());
   EXPECT_TRUE(parsed.ok());
   StatusOr<ControllerStateSnapshot> decoded = DecodeState(*parsed);
   EXPECT_TRUE(decoded.ok()) << decoded.status().ToString();
@@ -452,7 +452,7 @@ TEST(RunExperimentChunk, EqualsSimulateClosedLoopRunDirectly) {
   // Through the run JSON and back, the aggregate is AggregateClosedLoop's.
   std::vector<api::ClosedLoopRunModel> decoded;
   for (const api::ClosedLoopRunModel& run : chunk->runs) {
-    StatusOr<nlohmann::json> parsed = api::ParseJson(api::Encode(run).dump());
+    StatusOr<nlohmann::json> parsed = drc::ParseJson(api::Encode(run).dump());
     ASSERT_TRUE(parsed.ok());
     StatusOr<api::ClosedLoopRunModel> back = api::DecodeClosedLoopRun(*parsed);
     ASSERT_TRUE(back.ok()) << back.status().ToString();
@@ -493,4 +493,4 @@ TEST(RunExperimentChunk, DeadlineKeepsOnlyWholeRuns) {
 }
 
 }  // namespace
-}  // namespace drc::core
+}  // namespace drc::operations

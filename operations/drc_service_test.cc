@@ -1,7 +1,7 @@
 // Tests of DrcService on the request model (no JSON). Every expected number
 // is computed here independently of the library: by hand, in closed form, or
 // by a direct loop over the definition in SPEC section 1.
-#include "server/core/drc_service.h"
+#include "operations/drc_service.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 using ::testing::HasSubstr;
@@ -923,4 +923,4 @@ TEST(DrcServiceErrors, LimitsExceeded) {
 }
 
 }  // namespace
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -1,10 +1,10 @@
 #pragma once
 
 #include "api/model.h"
-#include "solvers/common/status.h"
+#include "common/status.h"
 #include "solvers/nlp/ipopt_solver.h"
 
-namespace drc::core {
+namespace drc::operations {
 
 /// Size limits of one request; beyond them the call fails with
 /// kResourceExhausted naming the field, before any work is done.
@@ -43,4 +43,4 @@ class DrcService {
   IpoptSolver solver_;
 };
 
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -1,16 +1,16 @@
-#include "clients/drc/server_client.h"
+#include "clients/http/server_client.h"
 
 #include <cstdlib>
 #include <map>
 
 #include <httplib.h>
 
-#include "api/json_codec.h"
+#include "common/json_parse.h"
 
-namespace drc::cli {
+namespace drc::http_client {
 
 Status StatusFromProblem(int http_status, const std::string& body) {
-  StatusOr<nlohmann::json> problem = api::ParseJson(body, body.size() + 1);
+  StatusOr<nlohmann::json> problem = drc::ParseJson(body, body.size() + 1);
   if (!problem.ok() || !problem->is_object() || !problem->contains("type")) {
     return Status(StatusCode::kInternal, "drcd answered HTTP " + std::to_string(http_status) + " without a problem");
   }
@@ -50,9 +50,9 @@ StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::st
                   "cannot reach drcd at " + base_url + ": " + httplib::to_string(result.error()));
   }
   if (result->status / 100 != 2) return StatusFromProblem(result->status, result->body);
-  StatusOr<nlohmann::json> response = api::ParseJson(result->body, result->body.size() + 1);
+  StatusOr<nlohmann::json> response = drc::ParseJson(result->body, result->body.size() + 1);
   if (!response.ok()) return Status(StatusCode::kInternal, "drcd answered malformed JSON: " + response.status().message());
   return response;
 }
 
-}  // namespace drc::cli
+}  // namespace drc::http_client

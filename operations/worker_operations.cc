@@ -1,4 +1,4 @@
-#include "server/core/worker_operations.h"
+#include "operations/worker_operations.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,10 +7,10 @@
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 #include "api/json_reader.h"
-#include "server/core/json_operations.h"
-#include "server/core/request_builder.h"
+#include "operations/json_operations.h"
+#include "operations/request_builder.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 using nlohmann::json;
@@ -257,4 +257,4 @@ StatusOr<json> DecodeWorkerReply(const json& reply) {
   return Status(StatusCode::kInternal, "malformed worker reply");
 }
 
-}  // namespace drc::core
+}  // namespace drc::operations

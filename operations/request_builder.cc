@@ -1,4 +1,4 @@
-#include "server/core/request_builder.h"
+#include "operations/request_builder.h"
 
 #include <algorithm>
 
@@ -9,7 +9,7 @@
 #include "solvers/constraints/mlp_constraint.h"
 #include "solvers/constraints/svm_constraint.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 std::string Count(int value, const char* noun) { return std::to_string(value) + " " + noun; }
@@ -147,4 +147,4 @@ IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec) {
   return options;
 }
 
-}  // namespace drc::core
+}  // namespace drc::operations

@@ -1,15 +1,15 @@
-#include "server/core/drc_service.h"
+#include "operations/drc_service.h"
 
 #include <cmath>
 
-#include "server/core/request_builder.h"
+#include "operations/request_builder.h"
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/program/scenario_program.h"
 #include "solvers/robust/robust_counterpart.h"
 #include "solvers/robust/scenario_bounds.h"
 
-namespace drc::core {
+namespace drc::operations {
 namespace {
 
 Status TooLarge(const std::string& field, const std::string& what, int limit) {
@@ -203,4 +203,4 @@ StatusOr<api::RadiusResponse> DrcService::Radius(const api::RadiusRequest& reque
   return api::RadiusResponse{radius->epsilon, radius->concentration, radius->shift_mmd};
 }
 
-}  // namespace drc::core
+}  // namespace drc::operations
