@@ -52,6 +52,8 @@ find_package(Threads REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(OpenSSL REQUIRED)
 find_package(CycloneDDS REQUIRED)
+# Command-line flags of drcd, drc and drc-dds (header-only).
+find_package(CLI11 2.1 REQUIRED)
 # libsvm (Debian libsvm-dev) ships neither a CMake config nor a .pc file.
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h REQUIRED)
 find_library(LIBSVM_LIBRARY svm REQUIRED)

@@ -10,7 +10,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev coinor-libipopt-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev
   gnuplot-nox curl jq sqlite3
 )
 if [ "${1:-}" = --sanitize ]; then packages+=(clang-14 libclang-rt-14-dev); fi
