@@ -24,7 +24,9 @@
 
 namespace drc::api::dds {
 
-/// Topic names (SPEC section 4).
+/// Topic names: a plant publishes drc_state and reads drc_control; a client
+/// of the stateless tightening writes drc_tighten_request and reads
+/// drc_tighten_reply (the types of api/drc.idl).
 inline constexpr const char* kStateTopic = "drc_state";
 inline constexpr const char* kControlTopic = "drc_control";
 inline constexpr const char* kTightenRequestTopic = "drc_tighten_request";
