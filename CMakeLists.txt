@@ -152,5 +152,10 @@ add_executable(drc-dds clients/dds/main.cc)
 target_link_libraries(drc-dds PRIVATE drc_dds_client)
 target_link_libraries(drc PRIVATE drc_cli)
 
+# The layers above, checked against every include of the tree (and the
+# architecture's rules on top: clients never use server/, nothing below api/
+# uses api/, the store, pool and HTTP layers link no solver).
+add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/tests/layering_test.sh ${PROJECT_SOURCE_DIR})
+
 add_subdirectory(bench)
 add_subdirectory(tests)
