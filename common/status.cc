@@ -1,5 +1,8 @@
 #include "common/status.h"
 
+#include <cstdio>
+#include <cstdlib>
+
 namespace drc {
 
 const char* StatusCodeName(StatusCode code) {
@@ -24,6 +27,11 @@ std::string Status::ToString() const {
   std::string text = StatusCodeName(code_);
   if (!field_.empty()) text += " at " + field_;
   return text + ": " + message_;
+}
+
+void AbortOnMissingValue(const Status& status) {
+  std::fprintf(stderr, "fatal: the value of a failed StatusOr was used; its status: %s\n", status.ToString().c_str());
+  std::abort();
 }
 
 }  // namespace drc

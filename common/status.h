@@ -64,6 +64,11 @@ class [[nodiscard]] Status {
   std::string field_;
 };
 
+/// Ends the process with `status` on stderr: the value of a failed StatusOr
+/// was used (a bug in the caller; a test that went on after a failed
+/// EXPECT). A message instead of the undefined behaviour of an empty optional.
+[[noreturn]] void AbortOnMissingValue(const Status& status);
+
 /// A value or the Status that explains its absence.
 template <typename T>
 class [[nodiscard]] StatusOr {
@@ -75,17 +80,27 @@ class [[nodiscard]] StatusOr {
 
   bool ok() const { return value_.has_value(); }
   const Status& status() const { return status_; }
-  /// The value; only valid when ok().
-  const T& value() const& { return *value_; }
-  T& value() & { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  const T& operator*() const& { return *value_; }
-  T& operator*() & { return *value_; }
-  T&& operator*() && { return std::move(*value_); }
-  const T* operator->() const { return &*value_; }
-  T* operator->() { return &*value_; }
+  /// The value; only valid when ok() (else the process ends with the
+  /// status on stderr: AbortOnMissingValue).
+  const T& value() const& { return Checked(); }
+  T& value() & { return Checked(); }
+  T&& value() && { return std::move(Checked()); }
+  const T& operator*() const& { return Checked(); }
+  T& operator*() & { return Checked(); }
+  T&& operator*() && { return std::move(Checked()); }
+  const T* operator->() const { return &Checked(); }
+  T* operator->() { return &Checked(); }
 
  private:
+  const T& Checked() const {
+    if (!value_.has_value()) AbortOnMissingValue(status_);
+    return *value_;
+  }
+  T& Checked() {
+    if (!value_.has_value()) AbortOnMissingValue(status_);
+    return *value_;
+  }
+
   Status status_;
   std::optional<T> value_;
 };
