@@ -1,3 +1,9 @@
+// WorkerPool: the supervisor threads around JobQueue (job_queue.h decides
+// which job runs where; this file forks, feeds, times, kills and restarts the
+// workers). It stays one file past 600 lines because the dispatcher's states
+// (spawn, wait, run, kill, restart) share one lock discipline and one set of
+// counters, which reads best in one place.
+
 #include "server/pool/worker_pool.h"
 
 #include <sys/eventfd.h>
@@ -6,14 +12,13 @@
 #include <algorithm>
 #include <cerrno>
 #include <condition_variable>
-#include <deque>
 #include <exception>
 #include <mutex>
 #include <thread>
-#include <unordered_map>
 #include <utility>
 
 #include "server/pool/frame.h"
+#include "server/pool/job_queue.h"
 #include "server/pool/posix_util.h"
 #include "server/pool/worker_process.h"
 
@@ -29,10 +34,6 @@ constexpr std::chrono::milliseconds kCrashReapWait{200};
 // A reply that has begun to arrive must arrive within this (or by the kill
 // time, if earlier); a worker stuck mid-write is treated as broken.
 constexpr std::chrono::seconds kReplyReadTimeout{10};
-// Affinity keys remembered only for their "last worker" preference are
-// forgotten beyond this many, so the map cannot grow with every controller
-// ever seen.
-constexpr std::size_t kMaxRememberedAffinityKeys = 4096;
 
 JobTicket ReadyTicket(Status status) {
   std::promise<JobOutcome> promise;
@@ -46,11 +47,8 @@ std::string Ms(double ms) { return std::to_string(static_cast<long long>(ms + 0.
 
 }  // namespace
 
-bool WorkerPoolOptions::IsValid(std::string* why) const {
-  auto reject = [&](std::string reason) {
-    if (why != nullptr) *why = std::move(reason);
-    return false;
-  };
+Status WorkerPoolOptions::Validate() const {
+  auto reject = [](std::string reason) { return Status(StatusCode::kInvalidArgument, "worker pool options: " + reason); };
   if (workers < 1 || workers > kMaxWorkers) {
     return reject("workers must be 1 or 2 (one single-threaded solver per core), got " + std::to_string(workers));
   }
@@ -62,41 +60,29 @@ bool WorkerPoolOptions::IsValid(std::string* why) const {
   if (kill_grace.count() < 0) return reject("kill_grace must not be negative");
   if (restart_backoff.count() < 0) return reject("restart_backoff must not be negative");
   if (start_timeout.count() <= 0) return reject("start_timeout must be positive");
-  return true;
+  return Status();
 }
 
 struct WorkerPool::Impl {
-  struct Job {
-    std::uint64_t id = 0;
-    JobSpec spec;
-    std::promise<JobOutcome> promise;
-    Clock::time_point submitted;
-    int requeues = 0;
-  };
-  using JobPtr = std::unique_ptr<Job>;
-
-  struct KeyState {
-    std::deque<std::uint64_t> queued;  // ids of waiting jobs, submission order
-    int running_on = -1;               // slot index running one of them, or -1
-    int last_worker = -1;              // slot whose live process ran the key last
-  };
+  using Job = PendingJob;
+  using JobPtr = PendingJobPtr;
 
   // One worker process and its dispatcher thread. The thread and the
   // eventfd are set up before any thread runs; the rest is guarded by mu.
+  // Whether the worker is alive and what it runs is kept by `queue`.
   struct Slot {
     int index = 0;
     int wake_fd = -1;  // eventfd: "look at the shared state again"
     std::thread thread;
-    bool alive = false;             // a ready worker process exists
     bool idle = false;              // the dispatcher sleeps waiting for work
-    Job* running = nullptr;         // owned by the dispatcher while it runs
-    bool cancel_requested = false;  // Cancel() of `running`
+    bool cancel_requested = false;  // Cancel() of the job it runs
   };
 
   enum class WaitResult { kJob, kWorkerGone, kStop };
   enum class RunResult { kWorkerHealthy, kWorkerKilled, kWorkerFailed };
 
-  explicit Impl(WorkerPoolOptions opts) : options(std::move(opts)) {}
+  explicit Impl(WorkerPoolOptions opts)
+      : options(std::move(opts)), queue(options.workers, static_cast<std::size_t>(options.queue_capacity)) {}
   ~Impl() {
     for (auto& slot : slots) {
       if (slot->wake_fd >= 0) ::close(slot->wake_fd);
@@ -108,8 +94,7 @@ struct WorkerPool::Impl {
   mutable std::mutex mu;
   std::condition_variable sweeper_cv;
   std::condition_variable started_cv;
-  std::deque<JobPtr> queues[2];  // indexed by JobPriority, each in id order
-  std::unordered_map<std::string, KeyState> keys;
+  JobQueue queue;  // the waiting jobs, what each worker runs, the policies
   std::vector<std::unique_ptr<Slot>> slots;
   bool accepting = true;
   bool stopping = false;
@@ -117,7 +102,6 @@ struct WorkerPool::Impl {
   int first_spawns_reported = 0;
   Status first_spawn_error;
   PoolStats counters;  // the *_total fields and last_worker_event
-  std::uint64_t next_job_id = 1;
   std::thread sweeper;
 
   std::mutex shutdown_mu;  // serializes Shutdown callers
@@ -141,8 +125,6 @@ struct WorkerPool::Impl {
       if (slot.get() != except && slot->idle) Wake(*slot);
     }
   }
-
-  std::size_t QueuedLocked() const { return queues[0].size() + queues[1].size(); }
 
   bool IsStopping() const {
     std::lock_guard lock(mu);
@@ -177,94 +159,33 @@ struct WorkerPool::Impl {
     job.promise.set_value(std::move(outcome));
   }
 
-  // Forgets a key's entry once nothing waits on or runs it, keeping only
-  // the "last worker" preference, and that only for a bounded number of keys.
-  void PruneKeyLocked(std::unordered_map<std::string, KeyState>::iterator it) {
-    const KeyState& state = it->second;
-    if (!state.queued.empty() || state.running_on >= 0) return;
-    if (state.last_worker < 0 || keys.size() > kMaxRememberedAffinityKeys) keys.erase(it);
-  }
-
-  // A queued job leaves its key's order (cancelled, expired, drained); the
-  // next job of the key may now be eligible.
-  void ForgetQueuedJobLocked(const Job& job) {
-    if (job.spec.affinity_key.empty()) return;
-    auto it = keys.find(job.spec.affinity_key);
-    if (it == keys.end()) return;
-    auto& queued = it->second.queued;
-    queued.erase(std::remove(queued.begin(), queued.end(), job.id), queued.end());
-    PruneKeyLocked(it);
-    WakeIdleSlotsLocked(nullptr);
-  }
-
-  // The first job in priority-then-submission order that may run on `slot`
-  // now, removed from its queue and marked running there; null if none.
+  // The first job that may run on `slot` now (JobQueue's policies), recorded
+  // as running there; null if none.
   JobPtr TakeEligibleJobLocked(Slot& slot) {
-    for (auto& queue : queues) {
-      for (auto it = queue.begin(); it != queue.end(); ++it) {
-        Job& job = **it;
-        if (!job.spec.affinity_key.empty()) {
-          KeyState& key = keys.at(job.spec.affinity_key);
-          if (key.running_on >= 0 || key.queued.front() != job.id) continue;
-          if (key.last_worker >= 0 && key.last_worker != slot.index) {
-            const Slot& preferred = *slots[static_cast<std::size_t>(key.last_worker)];
-            // The worker holding the key's cache is free and will take it
-            // when it looks (it always looks before sleeping, and is woken
-            // when this changes); a busy or dead one is not waited for.
-            if (preferred.alive && preferred.running == nullptr) continue;
-          }
-          key.queued.pop_front();
-          key.running_on = slot.index;
-        }
-        JobPtr taken = std::move(*it);
-        queue.erase(it);
-        slot.running = taken.get();
-        slot.cancel_requested = false;
-        // A job skipped above for preferring this slot must now go elsewhere.
-        if (QueuedLocked() > 0) WakeIdleSlotsLocked(&slot);
-        return taken;
-      }
-    }
-    return nullptr;
+    JobPtr taken = queue.TakeFor(slot.index);
+    if (!taken) return nullptr;
+    slot.cancel_requested = false;
+    // A job passed over for preferring this slot must now go elsewhere.
+    if (queue.size() > 0) WakeIdleSlotsLocked(&slot);
+    return taken;
   }
 
-  // The dispatcher is done with `job` (answered or failed): its key and slot
-  // are free and `counter` (if any) is bumped. Called before the outcome is
-  // resolved, so a caller who sees the outcome also sees it in Stats() and
+  // The dispatcher is done with its job (answered or failed): its key and
+  // slot are free and `counter` (if any) is bumped. Called before the outcome
+  // is resolved, so a caller who sees the outcome also sees it in Stats() and
   // finds the key free for its next job.
-  void FinishJob(Slot& slot, const Job& job, bool worker_alive, std::uint64_t PoolStats::*counter = nullptr) {
+  void FinishJob(Slot& slot, bool worker_alive, std::uint64_t PoolStats::*counter = nullptr) {
     std::lock_guard lock(mu);
     if (counter != nullptr) ++(counters.*counter);
-    if (!job.spec.affinity_key.empty()) {
-      auto it = keys.find(job.spec.affinity_key);
-      if (it != keys.end()) {
-        it->second.running_on = -1;
-        // A replaced process has no cache, so no preference survives it.
-        it->second.last_worker = worker_alive ? slot.index : -1;
-        PruneKeyLocked(it);
-      }
-    }
-    slot.running = nullptr;
+    queue.Finish(slot.index, worker_alive);
     slot.cancel_requested = false;
-    if (!worker_alive) slot.alive = false;
     WakeIdleSlotsLocked(&slot);
   }
 
   // Puts a job that never reached its (dead) worker back at its place.
   void RequeueLocked(Slot& slot, JobPtr job) {
-    if (!job->spec.affinity_key.empty()) {
-      KeyState& key = keys[job->spec.affinity_key];
-      key.running_on = -1;
-      key.last_worker = -1;
-      key.queued.push_front(job->id);  // it was the key's oldest
-    }
-    auto& queue = queues[static_cast<int>(job->spec.priority)];
-    const std::uint64_t id = job->id;
-    auto at = std::find_if(queue.begin(), queue.end(), [id](const JobPtr& other) { return other->id > id; });
-    queue.insert(at, std::move(job));
-    slot.running = nullptr;
+    queue.Requeue(slot.index, std::move(job));
     slot.cancel_requested = false;
-    slot.alive = false;
     WakeIdleSlotsLocked(&slot);
   }
 
@@ -373,7 +294,7 @@ struct WorkerPool::Impl {
 
     const Clock::time_point deadline = job->spec.deadline;
     if (deadline <= started) {
-      FinishJob(slot, *job, true, &PoolStats::expired_in_queue_total);
+      FinishJob(slot, true, &PoolStats::expired_in_queue_total);
       resolve(Status(StatusCode::kDeadlineExceeded, "deadline passed before " + job_name + " started (after " +
                                                         Ms(MillisecondsBetween(job->submitted, started)) +
                                                         " in the queue)"),
@@ -408,7 +329,7 @@ struct WorkerPool::Impl {
         RecordEvent(what + "; the job is queued again");
         return RunResult::kWorkerFailed;
       }
-      FinishJob(slot, *job, false);
+      FinishJob(slot, false);
       RecordEvent(what);
       resolve(Status(StatusCode::kUnavailable, what), "");
       return RunResult::kWorkerFailed;
@@ -427,7 +348,7 @@ struct WorkerPool::Impl {
       const Clock::time_point now = Clock::now();
       if (cancel) {
         worker.Terminate(std::chrono::milliseconds(0));
-        FinishJob(slot, *job, false, &PoolStats::cancel_kills_total);
+        FinishJob(slot, false, &PoolStats::cancel_kills_total);
         resolve(Status(StatusCode::kCancelled, job_name + " was cancelled while running on " + worker_name), "");
         RecordEvent(worker_name + " was killed to cancel " + job_name);
         return RunResult::kWorkerKilled;
@@ -441,14 +362,14 @@ struct WorkerPool::Impl {
       }
       if (now >= kill_at) {
         worker.Terminate(std::chrono::milliseconds(0));
-        FinishJob(slot, *job, false, &PoolStats::deadline_kills_total);
+        FinishJob(slot, false, &PoolStats::deadline_kills_total);
         RecordEvent(worker_name + " was killed: " + job_name + " did not stop within " +
                     std::to_string(options.kill_grace.count()) + " ms of its deadline");
         return RunResult::kWorkerKilled;
       }
       if (stop && now >= stop_at) {
         worker.Terminate(std::chrono::milliseconds(0));
-        FinishJob(slot, *job, false);
+        FinishJob(slot, false);
         resolve(Status(StatusCode::kUnavailable,
                        "the worker pool shut down while " + job_name + " was running on " + worker_name),
                 "");
@@ -483,12 +404,12 @@ struct WorkerPool::Impl {
                 ? worker_name + " " + exit.Describe() + " while running " + job_name
                 : worker_name + " sent a bad reply to " + job_name + " (" + broken.message() + ") and " +
                       exit.Describe();
-        FinishJob(slot, *job, false, &PoolStats::crashes_total);
+        FinishJob(slot, false, &PoolStats::crashes_total);
         RecordEvent(what);
         resolve(Status(StatusCode::kUnavailable, what), "");
         return RunResult::kWorkerFailed;
       }
-      FinishJob(slot, *job, true, &PoolStats::jobs_completed_total);
+      FinishJob(slot, true, &PoolStats::jobs_completed_total);
       resolve(std::move(reply->status), std::move(reply->payload));  // no-op if the deadline answered
       return RunResult::kWorkerHealthy;
     }
@@ -525,7 +446,7 @@ struct WorkerPool::Impl {
         worker = std::move(*spawned);
         {
           std::lock_guard lock(mu);
-          slot.alive = true;
+          queue.SetAlive(slot.index, true);
           if (restart) ++counters.restarts_total;
           WakeIdleSlotsLocked(&slot);
         }
@@ -544,7 +465,7 @@ struct WorkerPool::Impl {
         const auto delay = Backoff(consecutive_failures);
         {
           std::lock_guard lock(mu);
-          slot.alive = false;
+          queue.SetAlive(slot.index, false);
           ++counters.crashes_total;
           WakeIdleSlotsLocked(&slot);
         }
@@ -570,7 +491,7 @@ struct WorkerPool::Impl {
     // End of stream lets an idle worker exit 0 by itself.
     if (worker.running()) worker.Terminate(options.kill_grace);
     std::lock_guard lock(mu);
-    slot.alive = false;
+    queue.SetAlive(slot.index, false);
   }
 
   // Fails queued jobs whose deadline passes while no dispatcher looks.
@@ -579,21 +500,10 @@ struct WorkerPool::Impl {
     while (!stopping) {
       const Clock::time_point now = Clock::now();
       Clock::time_point earliest = kNoDeadline;
-      std::vector<JobPtr> expired;
-      for (auto& queue : queues) {
-        for (auto it = queue.begin(); it != queue.end();) {
-          if ((*it)->spec.deadline <= now) {
-            ForgetQueuedJobLocked(**it);
-            expired.push_back(std::move(*it));
-            it = queue.erase(it);
-          } else {
-            earliest = std::min(earliest, (*it)->spec.deadline);
-            ++it;
-          }
-        }
-      }
+      std::vector<JobPtr> expired = queue.TakeExpired(now, &earliest);
       if (!expired.empty()) {
         counters.expired_in_queue_total += expired.size();
+        WakeIdleSlotsLocked(nullptr);  // a key's next job may now be eligible
         lock.unlock();
         for (JobPtr& job : expired) {
           ResolveUnstarted(*job, Status(StatusCode::kDeadlineExceeded,
@@ -617,8 +527,7 @@ WorkerPool::WorkerPool(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 WorkerPool::~WorkerPool() { Shutdown(std::chrono::milliseconds(0)); }
 
 StatusOr<std::unique_ptr<WorkerPool>> WorkerPool::Start(WorkerPoolOptions options) {
-  std::string why;
-  if (!options.IsValid(&why)) return Status(StatusCode::kInvalidArgument, "worker pool options: " + why);
+  if (Status valid = options.Validate(); !valid.ok()) return valid;
   auto impl = std::make_unique<Impl>(std::move(options));
   for (int i = 0; i < impl->options.workers; ++i) {
     auto slot = std::make_unique<Impl::Slot>();
@@ -679,16 +588,12 @@ JobTicket WorkerPool::Submit(JobSpec spec) {
   {
     std::lock_guard lock(state.mu);
     if (!state.accepting) return ReadyTicket(Status(StatusCode::kUnavailable, "the worker pool is shutting down"));
-    if (state.QueuedLocked() >= static_cast<std::size_t>(state.options.queue_capacity)) {
+    StatusOr<std::uint64_t> queued = state.queue.Push(std::move(job));
+    if (!queued.ok()) {
       ++state.counters.rejected_queue_full_total;
-      return ReadyTicket(Status(StatusCode::kResourceExhausted,
-                                "the job queue is full (" + std::to_string(state.options.queue_capacity) +
-                                    " jobs waiting)"));
+      return ReadyTicket(queued.status());
     }
-    id = state.next_job_id++;
-    job->id = id;
-    if (!job->spec.affinity_key.empty()) state.keys[job->spec.affinity_key].queued.push_back(id);
-    state.queues[static_cast<int>(job->spec.priority)].push_back(std::move(job));
+    id = *queued;
     state.WakeIdleSlotsLocked(nullptr);
   }
   state.sweeper_cv.notify_one();
@@ -700,24 +605,16 @@ bool WorkerPool::Cancel(std::uint64_t job_id) {
   Impl::JobPtr withdrawn;
   {
     std::lock_guard lock(state.mu);
-    for (auto& queue : state.queues) {
-      auto it = std::find_if(queue.begin(), queue.end(), [job_id](const Impl::JobPtr& job) { return job->id == job_id; });
-      if (it != queue.end()) {
-        state.ForgetQueuedJobLocked(**it);
-        withdrawn = std::move(*it);
-        queue.erase(it);
-        break;
-      }
-    }
-    if (!withdrawn) {
-      for (auto& slot : state.slots) {
-        if (slot->running != nullptr && slot->running->id == job_id) {
-          slot->cancel_requested = true;
-          Impl::Wake(*slot);
-          return true;
-        }
-      }
-      return false;
+    withdrawn = state.queue.Remove(job_id);
+    if (withdrawn) {
+      state.WakeIdleSlotsLocked(nullptr);  // the key's next job may now be eligible
+    } else {
+      const int worker = state.queue.WorkerRunning(job_id);
+      if (worker < 0) return false;
+      Impl::Slot& slot = *state.slots[static_cast<std::size_t>(worker)];
+      slot.cancel_requested = true;
+      Impl::Wake(slot);
+      return true;
     }
   }
   Impl::ResolveUnstarted(*withdrawn, Status(StatusCode::kCancelled,
@@ -730,12 +627,12 @@ PoolStats WorkerPool::Stats() const {
   std::lock_guard lock(state.mu);
   PoolStats stats = state.counters;
   stats.workers_configured = state.options.workers;
-  for (const auto& slot : state.slots) {
-    if (slot->alive) ++stats.workers_alive;
-    if (slot->running != nullptr) ++stats.jobs_running;
+  for (int worker = 0; worker < state.options.workers; ++worker) {
+    if (state.queue.Alive(worker)) ++stats.workers_alive;
+    if (state.queue.Running(worker) != nullptr) ++stats.jobs_running;
   }
-  stats.queued_interactive = static_cast<int>(state.queues[static_cast<int>(JobPriority::kInteractive)].size());
-  stats.queued_batch = static_cast<int>(state.queues[static_cast<int>(JobPriority::kBatch)].size());
+  stats.queued_interactive = static_cast<int>(state.queue.Waiting(JobPriority::kInteractive));
+  stats.queued_batch = static_cast<int>(state.queue.Waiting(JobPriority::kBatch));
   return stats;
 }
 
@@ -743,7 +640,10 @@ bool WorkerPool::Healthy() const {
   const Impl& state = *impl_;
   std::lock_guard lock(state.mu);
   if (!state.accepting) return false;
-  return std::any_of(state.slots.begin(), state.slots.end(), [](const auto& slot) { return slot->alive; });
+  for (int worker = 0; worker < state.options.workers; ++worker) {
+    if (state.queue.Alive(worker)) return true;
+  }
+  return false;
 }
 
 void WorkerPool::Shutdown(std::chrono::milliseconds grace) {
@@ -756,18 +656,7 @@ void WorkerPool::Shutdown(std::chrono::milliseconds grace) {
     state.accepting = false;
     state.stopping = true;
     state.stop_deadline = SaturatingAdd(Clock::now(), std::max(grace, std::chrono::milliseconds(0)));
-    for (auto& queue : state.queues) {
-      for (auto& job : queue) drained.push_back(std::move(job));
-      queue.clear();
-    }
-    for (auto it = state.keys.begin(); it != state.keys.end();) {
-      it->second.queued.clear();
-      if (it->second.running_on < 0) {
-        it = state.keys.erase(it);
-      } else {
-        ++it;
-      }
-    }
+    drained = state.queue.Drain();
     for (const auto& slot : state.slots) Impl::Wake(*slot);
   }
   state.sweeper_cv.notify_all();

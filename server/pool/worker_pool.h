@@ -1,6 +1,6 @@
 #pragma once
 
-// The supervised pool of solver worker processes (SPEC section 3).
+// The supervised pool of solver worker processes.
 //
 // Why processes: Ipopt's MUMPS is not thread-safe, so two solves must never
 // share a process. The pool runs at most two single-threaded workers, each
@@ -91,9 +91,9 @@ struct WorkerPoolOptions {
   /// Shutdown (other calls are fine).
   std::function<void(const std::string&)> log_event;
 
-  /// True when the options can run; otherwise false with the reason in
-  /// `*why` (if not null).
-  bool IsValid(std::string* why) const;
+  /// Ok when the options can run; otherwise kInvalidArgument naming the
+  /// field and why ("worker pool options: workers must be 1 or 2 ...").
+  Status Validate() const;
 };
 
 /// What a caller submits. Plain value type.

@@ -550,24 +550,25 @@ TEST(WorkerPoolTest, StartFailsClearlyForAProgramThatIsNotAWorker) {
 }
 
 TEST(WorkerPoolTest, InvalidOptionsAreRejected) {
-  std::string why;
   WorkerPoolOptions options = TestOptions(3);
-  EXPECT_FALSE(options.IsValid(&why));
-  EXPECT_THAT(why, HasSubstr("1 or 2"));
+  Status valid = options.Validate();
+  EXPECT_EQ(valid.code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(valid.message(), HasSubstr("1 or 2"));
   EXPECT_EQ(WorkerPool::Start(options).status().code(), StatusCode::kInvalidArgument);
   options = TestOptions(1);
   options.worker_argv = {"drcd"};
-  EXPECT_FALSE(options.IsValid(&why));
-  EXPECT_THAT(why, HasSubstr("'/'"));
+  valid = options.Validate();
+  EXPECT_EQ(valid.code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(valid.message(), HasSubstr("'/'"));
   options.worker_argv.clear();
-  EXPECT_FALSE(options.IsValid(nullptr));
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
   options = TestOptions(1);
   options.queue_capacity = 0;
-  EXPECT_FALSE(options.IsValid(nullptr));
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
   options = TestOptions(1);
   options.kill_grace = milliseconds(-1);
-  EXPECT_FALSE(options.IsValid(nullptr));
-  EXPECT_TRUE(TestOptions(2).IsValid(nullptr));
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(TestOptions(2).Validate().ok());
 }
 
 TEST(WorkerPoolTest, LogEventReportsSupervision) {
