@@ -44,22 +44,18 @@ StatusOr<T> Guarded(Call call) {
 
 }  // namespace
 
-bool DdsAdapterOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& reason) {
-    if (why != nullptr) *why = reason;
-    return false;
-  };
+Status DdsAdapterOptions::Validate() const {
+  auto fail = [](std::string reason) { return Status::Invalid("/dds", std::move(reason)); };
   if (domain_id > kMaxDomainId) return fail("the DDS domain id must be 0.." + std::to_string(kMaxDomainId));
   if (deadline.count() < 1) return fail("the DDS deadline must be at least 1 ms");
   if (dispatchers < 1 || dispatchers > 64) return fail("dispatchers must be 1..64");
   if (max_waiting_tightenings < 1) return fail("max_waiting_tightenings must be at least 1");
-  return true;
+  return Status();
 }
 
 StatusOr<std::unique_ptr<DdsAdapter>> DdsAdapter::Start(const DdsAdapterOptions& options, DdsService& service,
                                                         DdsObserver observer) {
-  std::string why;
-  if (!options.IsValid(&why)) return Status::Invalid("/dds", why);
+  if (Status valid = options.Validate(); !valid.ok()) return valid;
   std::unique_ptr<DdsAdapter> adapter(new DdsAdapter(options, service, std::move(observer)));
   if (Status created = adapter->CreateEntities(); !created.ok()) {
     adapter->stopped_ = true;

@@ -1,6 +1,6 @@
 #pragma once
 
-// drcd's DDS endpoint (issue 5): subscribes to drc_state and
+// drcd's DDS endpoint: subscribes to drc_state and
 // drc_tighten_request, submits each sample to the DdsService (so to the
 // same worker pool as HTTP) and publishes the answer on drc_control or
 // drc_tighten_reply. QoS: api/dds/dds_entities.h. Admission of
@@ -40,8 +40,9 @@ struct DdsAdapterOptions {
   int dispatchers = 4;                ///< threads waiting on the service
   size_t max_waiting_tightenings = 64;  ///< beyond it, replies "unavailable"
 
-  /// True when the values are usable; otherwise false with why in `why`.
-  bool IsValid(std::string* why) const;
+  /// Ok when the values are usable; otherwise kInvalidArgument at field
+  /// "/dds" saying which value is out of range.
+  Status Validate() const;
 };
 
 /// Callbacks for metrics; any may be empty. Called from the adapter's

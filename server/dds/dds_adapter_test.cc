@@ -291,5 +291,29 @@ TEST_F(DdsAdapterTest, ATighteningIsAnsweredAndABadOneNamesItsField) {
   EXPECT_EQ(service_.tightenings.load(), 1);
 }
 
+TEST(DdsAdapterOptionsTest, ValidateNamesTheValueOutOfRange) {
+  EXPECT_TRUE(DdsAdapterOptions{}.Validate().ok());
+  auto expect_invalid = [](const DdsAdapterOptions& options, const std::string& part) {
+    const Status status = options.Validate();
+    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(status.field(), "/dds");
+    EXPECT_THAT(status.message(), ::testing::HasSubstr(part));
+  };
+  DdsAdapterOptions options;
+  options.domain_id = 231;
+  expect_invalid(options, "domain id");
+  options = DdsAdapterOptions{};
+  options.deadline = 0ms;
+  expect_invalid(options, "deadline");
+  options = DdsAdapterOptions{};
+  options.dispatchers = 0;
+  expect_invalid(options, "dispatchers");
+  options.dispatchers = 65;
+  expect_invalid(options, "dispatchers");
+  options = DdsAdapterOptions{};
+  options.max_waiting_tightenings = 0;
+  expect_invalid(options, "max_waiting_tightenings");
+}
+
 }  // namespace
 }  // namespace drc::server_dds
