@@ -2,8 +2,8 @@
 
 // The persistent controllers of drcd: each request reads the controller from
 // the store, runs the solve on a worker, and writes the new state durably
-// before it answers (issue 4: "a step is durable before its answer is
-// sent"). Steps of one controller are serialized here and carry its id as
+// before it answers: a step is durable before its answer is sent, so a
+// client that saw an answer never sees that step lost by a crash. Steps of one controller are serialized here and carry its id as
 // the pool's affinity key, so the worker that cached it serves it again.
 
 #include <atomic>

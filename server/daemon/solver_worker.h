@@ -1,8 +1,8 @@
 #pragma once
 
 // The body of `drcd --worker`: one single-threaded solver process of the
-// pool (SPEC section 3: MUMPS is not thread-safe, so solves are isolated in
-// processes, at most two).
+// pool (Ipopt's MUMPS is not thread-safe, so solves are isolated in
+// processes, at most two; see server/pool/worker_pool.h).
 
 namespace drc::daemon {
 
