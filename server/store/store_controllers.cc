@@ -1,0 +1,290 @@
+// Store's controller methods: create, read, list, compare-and-swap state
+// writes with their stored answers (idempotent retries), delete.
+#include "server/store/store.h"
+
+#include <sqlite3.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "server/store/double_blob.h"
+#include "server/store/random_id.h"
+#include "server/store/store_internal.h"
+
+namespace drc::store {
+namespace {
+
+Status ValidateState(const ControllerStateRecord& state, const std::string& prefix) {
+  if (state.step < 0) return Status::Invalid(prefix + "/step", "must be >= 0");
+  DRC_RETURN_IF_ERROR(CheckFinite(state.nominal, prefix + "/nominal"));
+  if (!state.has_plan && !state.plan.empty()) {
+    return Status::Invalid(prefix + "/plan", "must be empty when has_plan is false");
+  }
+  return CheckFinite(state.plan, prefix + "/plan");
+}
+
+bool ShapeMatches(std::int64_t rows, std::int64_t cols, std::size_t size) {
+  if (rows < 0 || cols < 0) return false;
+  if (rows == 0 || cols == 0) return size == 0;
+  const auto columns = static_cast<std::uint64_t>(cols);
+  return size % columns == 0 && size / columns == static_cast<std::uint64_t>(rows);
+}
+
+// kQuotaExceeded when `owned` controllers reach `limit` (0: no limit).
+Status ControllerQuotaStatus(std::int64_t owned, std::int64_t limit) {
+  if (limit <= 0 || owned < limit) return Status();
+  return Status(StatusCode::kQuotaExceeded,
+                "the quota of " + std::to_string(limit) + " controllers per token is used up; delete one first");
+}
+
+}  // namespace
+
+// ---- Controllers ------------------------------------------------------------------
+
+StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft,
+                                                   std::int64_t max_controllers_of_owner) {
+  if (!ShapeMatches(draft.scenario_rows, draft.scenario_cols, draft.scenarios.size())) {
+    return Status::Invalid("/scenarios", "has " + std::to_string(draft.scenarios.size()) + " values, not " +
+                                             std::to_string(draft.scenario_rows) + " rows x " +
+                                             std::to_string(draft.scenario_cols) + " columns");
+  }
+  DRC_RETURN_IF_ERROR(CheckFinite(draft.scenarios, "/scenarios"));
+  DRC_RETURN_IF_ERROR(ValidateState(draft.state, "/state"));
+  return Locked([&]() -> StatusOr<ControllerRecord> {
+    StatusOr<std::string> id = RandomHexId();
+    if (!id.ok()) return id.status();
+    ControllerRecord record = draft;
+    record.id = std::move(*id);
+    record.created_unix_ms = NowUnixMs();
+    record.state.revision = 1;
+    if (!record.state.has_plan) record.state.plan.clear();
+
+    WriteTransaction transaction(*db_, *statements_);
+    DRC_RETURN_IF_ERROR(transaction.Begin());
+    if (max_controllers_of_owner > 0) {
+      StatusOr<std::int64_t> owned = CountOf(statements_->count_controllers, record.owner);
+      if (!owned.ok()) return owned.status();
+      DRC_RETURN_IF_ERROR(ControllerQuotaStatus(*owned, max_controllers_of_owner));
+    }
+    {
+      SqliteStatement& insert = statements_->insert_controller;
+      ScopedReset reset(insert);
+      DRC_RETURN_IF_ERROR(insert.BindText(1, record.id));
+      DRC_RETURN_IF_ERROR(insert.BindText(2, record.owner));
+      DRC_RETURN_IF_ERROR(insert.BindText(3, record.spec_json));
+      DRC_RETURN_IF_ERROR(insert.BindInt64(4, record.scenario_rows));
+      DRC_RETURN_IF_ERROR(insert.BindInt64(5, record.scenario_cols));
+      DRC_RETURN_IF_ERROR(insert.BindBlob(6, EncodeDoubles(record.scenarios)));
+      DRC_RETURN_IF_ERROR(insert.BindInt64(7, record.created_unix_ms));
+      // A repeated 128-bit random id is not expected in the life of the
+      // universe; the primary key turns one into a kInternal failure rather
+      // than a merge of two controllers.
+      DRC_RETURN_IF_ERROR(insert.Run());
+    }
+    {
+      SqliteStatement& insert = statements_->insert_state;
+      ScopedReset reset(insert);
+      DRC_RETURN_IF_ERROR(insert.BindText(1, record.id));
+      DRC_RETURN_IF_ERROR(insert.BindInt64(2, record.state.step));
+      DRC_RETURN_IF_ERROR(insert.BindBlob(3, EncodeDoubles(record.state.nominal)));
+      if (record.state.has_plan) {
+        DRC_RETURN_IF_ERROR(insert.BindBlob(4, EncodeDoubles(record.state.plan)));
+      } else {
+        DRC_RETURN_IF_ERROR(insert.BindNull(4));
+      }
+      DRC_RETURN_IF_ERROR(insert.BindInt64(5, record.created_unix_ms));
+      DRC_RETURN_IF_ERROR(insert.Run());
+    }
+    DRC_RETURN_IF_ERROR(transaction.Commit());
+    return record;
+  });
+}
+
+StatusOr<std::int64_t> Store::CountControllers(const std::string& owner) {
+  return Locked([&]() { return CountOf(statements_->count_controllers, owner); });
+}
+
+Status Store::CheckControllerQuota(const std::string& owner, std::int64_t max_controllers_of_owner) {
+  if (max_controllers_of_owner <= 0) return Status();
+  StatusOr<std::int64_t> owned = CountControllers(owner);
+  if (!owned.ok()) return owned.status();
+  return ControllerQuotaStatus(*owned, max_controllers_of_owner);
+}
+
+StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std::string& owner) {
+  return Locked([&]() -> StatusOr<ControllerRecord> {
+    SqliteStatement& select = statements_->select_controller;
+    ScopedReset reset(select);
+    DRC_RETURN_IF_ERROR(select.BindText(1, id));
+    DRC_RETURN_IF_ERROR(select.BindText(2, owner));
+    StatusOr<std::optional<ControllerRecord>> record = ReadOne<ControllerRecord>(select, ReadController);
+    if (!record.ok()) return record.status();
+    if (!record->has_value()) return ControllerNotFound(id);
+    return std::move(**record);
+  });
+}
+
+StatusOr<std::string> Store::ControllerOwner(const std::string& id) {
+  return Locked([&]() -> StatusOr<std::string> {
+    SqliteStatement& select = statements_->select_controller_owner;
+    ScopedReset reset(select);
+    DRC_RETURN_IF_ERROR(select.BindText(1, id));
+    StatusOr<std::optional<std::string>> owner =
+        ReadOne<std::string>(select, [](const SqliteStatement& statement) -> StatusOr<std::string> {
+          return RowReader(statement).Text(0);
+        });
+    if (!owner.ok()) return owner.status();
+    if (!owner->has_value()) return ControllerNotFound(id);
+    return std::move(**owner);
+  });
+}
+
+StatusOr<std::vector<ControllerSummary>> Store::ListControllers(const std::string& owner) {
+  return Locked([&]() -> StatusOr<std::vector<ControllerSummary>> {
+    SqliteStatement& list = statements_->list_controllers;
+    ScopedReset reset(list);
+    DRC_RETURN_IF_ERROR(list.BindText(1, owner));
+    return ReadAll<ControllerSummary>(list, [](const SqliteStatement& statement) -> StatusOr<ControllerSummary> {
+      RowReader row(statement);
+      ControllerSummary summary;
+      summary.id = row.Text(0);
+      summary.spec_json = row.Text(1);
+      summary.scenario_rows = row.Int(2);
+      summary.scenario_cols = row.Int(3);
+      summary.step = row.Int(4);
+      summary.revision = row.Int(5);
+      summary.created_unix_ms = row.Int(6);
+      if (!row.status().ok()) return row.status();
+      return summary;
+    });
+  });
+}
+
+StatusOr<std::vector<ControllerRecord>> Store::AllControllers() {
+  return Locked([&]() -> StatusOr<std::vector<ControllerRecord>> {
+    SqliteStatement& select = statements_->select_all_controllers;
+    ScopedReset reset(select);
+    return ReadAll<ControllerRecord>(select, ReadController);
+  });
+}
+
+StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const std::string& owner,
+                                                    std::int64_t expected_revision,
+                                                    const ControllerStateRecord& new_state,
+                                                    const StoredAnswer* answer) {
+  DRC_RETURN_IF_ERROR(ValidateState(new_state, ""));
+  if (answer != nullptr && (answer->key.empty() || answer->key.size() > 64)) {
+    return Status::Invalid("/key", "must be 1 to 64 characters");
+  }
+  return Locked([&]() -> StatusOr<std::int64_t> {
+    WriteTransaction transaction(*db_, *statements_);
+    DRC_RETURN_IF_ERROR(transaction.Begin());
+    std::optional<std::int64_t> new_revision;
+    {
+      SqliteStatement& update = statements_->update_state;
+      ScopedReset reset(update);
+      DRC_RETURN_IF_ERROR(update.BindText(1, id));
+      DRC_RETURN_IF_ERROR(update.BindInt64(2, expected_revision));
+      DRC_RETURN_IF_ERROR(update.BindInt64(3, new_state.step));
+      DRC_RETURN_IF_ERROR(update.BindBlob(4, EncodeDoubles(new_state.nominal)));
+      if (new_state.has_plan) {
+        DRC_RETURN_IF_ERROR(update.BindBlob(5, EncodeDoubles(new_state.plan)));
+      } else {
+        DRC_RETURN_IF_ERROR(update.BindNull(5));
+      }
+      DRC_RETURN_IF_ERROR(update.BindInt64(6, NowUnixMs()));
+      DRC_RETURN_IF_ERROR(update.BindText(7, owner));
+      StatusOr<bool> row = update.Step();
+      if (!row.ok()) return row.status();
+      if (*row) new_revision = update.ColumnInt64(0);
+      // Step to SQLITE_DONE so that the statement has finished before COMMIT.
+      while (*row) {
+        row = update.Step();
+        if (!row.ok()) return row.status();
+      }
+    }
+    if (!new_revision.has_value()) {
+      // Nothing matched: the controller is missing (or another owner's), or
+      // its revision moved. Tell which, inside the same transaction.
+      SqliteStatement& select = statements_->select_revision;
+      ScopedReset reset(select);
+      DRC_RETURN_IF_ERROR(select.BindText(1, id));
+      DRC_RETURN_IF_ERROR(select.BindText(2, owner));
+      StatusOr<bool> row = select.Step();
+      if (!row.ok()) return row.status();
+      if (!*row) return ControllerNotFound(id);
+      return Status(StatusCode::kAborted, "revision conflict on controller " + id + ": expected revision " +
+                                               std::to_string(expected_revision) + ", stored " +
+                                               std::to_string(select.ColumnInt64(0)) +
+                                               " (two steps of one controller interleaved)");
+    }
+    if (answer != nullptr) {
+      {
+        SqliteStatement& insert = statements_->insert_answer;
+        ScopedReset reset(insert);
+        DRC_RETURN_IF_ERROR(insert.BindText(1, id));
+        DRC_RETURN_IF_ERROR(insert.BindText(2, answer->key));
+        DRC_RETURN_IF_ERROR(insert.BindText(3, answer->request_digest));
+        DRC_RETURN_IF_ERROR(insert.BindText(4, answer->answer_json));
+        DRC_RETURN_IF_ERROR(insert.BindInt64(5, *new_revision));
+        DRC_RETURN_IF_ERROR(insert.Run());
+      }
+      SqliteStatement& forget = statements_->forget_old_answers;
+      ScopedReset reset(forget);
+      DRC_RETURN_IF_ERROR(forget.BindText(1, id));
+      DRC_RETURN_IF_ERROR(forget.BindInt64(2, kAnswersKeptPerController));
+      DRC_RETURN_IF_ERROR(forget.Run());
+    }
+    DRC_RETURN_IF_ERROR(transaction.Commit());
+    return *new_revision;
+  });
+}
+
+StatusOr<std::optional<StoredAnswer>> Store::FindAnswer(const std::string& id, const std::string& owner,
+                                                        const std::string& key) {
+  return Locked([&]() -> StatusOr<std::optional<StoredAnswer>> {
+    {
+      SqliteStatement& select = statements_->select_answer;
+      ScopedReset reset(select);
+      DRC_RETURN_IF_ERROR(select.BindText(1, id));
+      DRC_RETURN_IF_ERROR(select.BindText(2, owner));
+      DRC_RETURN_IF_ERROR(select.BindText(3, key));
+      StatusOr<std::optional<StoredAnswer>> found =
+          ReadOne<StoredAnswer>(select, [&key](const SqliteStatement& statement) -> StatusOr<StoredAnswer> {
+            RowReader row(statement);
+            StoredAnswer answer{key, row.Text(0), row.Text(1)};
+            if (!row.status().ok()) return row.status();
+            return answer;
+          });
+      if (!found.ok() || found->has_value()) return found;
+    }
+    // No answer: tell a missing controller from a key never stored.
+    SqliteStatement& owned = statements_->select_revision;
+    ScopedReset reset(owned);
+    DRC_RETURN_IF_ERROR(owned.BindText(1, id));
+    DRC_RETURN_IF_ERROR(owned.BindText(2, owner));
+    StatusOr<bool> row = owned.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return ControllerNotFound(id);
+    return std::optional<StoredAnswer>();
+  });
+}
+
+Status Store::DeleteController(const std::string& id, const std::string& owner) {
+  return Locked([&]() -> Status {
+    WriteTransaction transaction(*db_, *statements_);
+    DRC_RETURN_IF_ERROR(transaction.Begin());
+    {
+      SqliteStatement& remove = statements_->delete_controller;
+      ScopedReset reset(remove);
+      DRC_RETURN_IF_ERROR(remove.BindText(1, id));
+      DRC_RETURN_IF_ERROR(remove.BindText(2, owner));
+      DRC_RETURN_IF_ERROR(remove.Run());
+    }
+    if (db_->Changes() == 0) return ControllerNotFound(id);
+    return transaction.Commit();
+  });
+}
+
+}  // namespace drc::store

@@ -1,0 +1,176 @@
+#include "server/store/store_internal.h"
+
+#include <chrono>
+
+#include "server/store/double_blob.h"
+
+namespace drc::store {
+namespace {
+
+constexpr const char* kControllerColumns =
+    "c.id, c.owner, c.spec_json, c.scenario_rows, c.scenario_cols, c.scenarios, c.created_unix_ms, "
+    "s.step, s.nominal, s.plan, s.revision "
+    "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id ";
+
+constexpr const char* kExperimentColumns =
+    "id, owner, spec_json, status, runs_total, runs_done, result_json, error, created_unix_ms, updated_unix_ms "
+    "FROM experiments ";
+
+std::optional<ExperimentStatus> ParseExperimentStatus(const std::string& name) {
+  for (ExperimentStatus status : {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
+                                  ExperimentStatus::kFailed, ExperimentStatus::kCancelled}) {
+    if (name == ExperimentStatusName(status)) return status;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::int64_t NowUnixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+Status ControllerNotFound(const std::string& id) {
+  return Status(StatusCode::kNotFound, "controller " + id + " not found");
+}
+
+Status ExperimentNotFound(const std::string& id) {
+  return Status(StatusCode::kNotFound, "experiment " + id + " not found");
+}
+
+// Decodes a row selected with kControllerColumns.
+StatusOr<ControllerRecord> ReadController(const SqliteStatement& statement) {
+  RowReader row(statement);
+  ControllerRecord record;
+  record.id = row.Text(0);
+  record.owner = row.Text(1);
+  record.spec_json = row.Text(2);
+  record.scenario_rows = row.Int(3);
+  record.scenario_cols = row.Int(4);
+  if (record.scenario_rows < 0 || record.scenario_cols < 0) {
+    row.Fail(Status(StatusCode::kInternal, "corrupt store: negative scenario shape of controller " + record.id));
+  } else {
+    // The schema's CHECK already ties the length to the shape; checked again
+    // because a damaged page can slip past CHECK constraints.
+    record.scenarios = row.Doubles(5, "scenarios of controller " + record.id,
+                                   static_cast<std::size_t>(record.scenario_rows * record.scenario_cols));
+  }
+  record.created_unix_ms = row.Int(6);
+  record.state.step = row.Int(7);
+  record.state.nominal = row.Doubles(8, "nominal state of controller " + record.id);
+  record.state.has_plan = !row.IsNull(9);
+  if (record.state.has_plan) record.state.plan = row.Doubles(9, "plan of controller " + record.id);
+  record.state.revision = row.Int(10);
+  if (!row.status().ok()) return row.status();
+  return record;
+}
+
+// Decodes a row selected with kExperimentColumns.
+StatusOr<ExperimentRecord> ReadExperiment(const SqliteStatement& statement) {
+  RowReader row(statement);
+  ExperimentRecord record;
+  record.id = row.Text(0);
+  record.owner = row.Text(1);
+  record.spec_json = row.Text(2);
+  const std::string status_name = row.Text(3);
+  record.runs_total = row.Int(4);
+  record.runs_done = row.Int(5);
+  record.result_json = row.Text(6);
+  record.error = row.Text(7);
+  record.created_unix_ms = row.Int(8);
+  record.updated_unix_ms = row.Int(9);
+  if (!row.status().ok()) return row.status();
+  std::optional<ExperimentStatus> status = ParseExperimentStatus(status_name);
+  if (!status.has_value()) {
+    return Status(StatusCode::kInternal,
+                  "corrupt store: experiment " + record.id + " has status '" + status_name + "'");
+  }
+  record.status = *status;
+  return record;
+}
+
+// Runs a statement of one integer column bound to `owner` (a count or sum).
+StatusOr<std::int64_t> CountOf(SqliteStatement& statement, const std::string& owner) {
+  ScopedReset reset(statement);
+  DRC_RETURN_IF_ERROR(statement.BindText(1, owner));
+  StatusOr<bool> row = statement.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return Status(StatusCode::kInternal, "an aggregate query returned no row");
+  return statement.ColumnInt64(0);
+}
+
+Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
+  struct Entry {
+    SqliteStatement* statement;
+    std::string sql;
+  };
+  const std::string controller_select = std::string("SELECT ") + kControllerColumns;
+  const std::string experiment_select = std::string("SELECT ") + kExperimentColumns;
+  const Entry entries[] = {
+      {&s.begin, "BEGIN IMMEDIATE"},
+      {&s.commit, "COMMIT"},
+      {&s.rollback, "ROLLBACK"},
+      {&s.insert_controller,
+       "INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, created_unix_ms) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
+      {&s.insert_state,
+       "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
+       "VALUES (?1, ?2, ?3, ?4, 1, ?5)"},
+      {&s.select_controller, controller_select + "WHERE c.id = ?1 AND c.owner = ?2"},
+      {&s.select_controller_owner, "SELECT owner FROM controllers WHERE id = ?1"},
+      {&s.select_all_controllers, controller_select + "ORDER BY c.created_unix_ms, c.id"},
+      {&s.list_controllers,
+       "SELECT c.id, c.spec_json, c.scenario_rows, c.scenario_cols, s.step, s.revision, c.created_unix_ms "
+       "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id "
+       "WHERE c.owner = ?1 ORDER BY c.created_unix_ms, c.id"},
+      {&s.update_state,
+       "UPDATE controller_states SET step = ?3, nominal = ?4, plan = ?5, revision = revision + 1, "
+       "updated_unix_ms = ?6 "
+       "WHERE controller_id = ?1 AND revision = ?2 "
+       "AND EXISTS (SELECT 1 FROM controllers WHERE id = ?1 AND owner = ?7) "
+       "RETURNING revision"},
+      {&s.select_revision,
+       "SELECT s.revision FROM controller_states AS s JOIN controllers AS c ON c.id = s.controller_id "
+       "WHERE c.id = ?1 AND c.owner = ?2"},
+      {&s.delete_controller, "DELETE FROM controllers WHERE id = ?1 AND owner = ?2"},
+      {&s.count_controllers, "SELECT count(*) FROM controllers WHERE owner = ?1"},
+      {&s.select_answer,
+       "SELECT a.request_digest, a.answer_json FROM controller_answers AS a "
+       "JOIN controllers AS c ON c.id = a.controller_id WHERE a.controller_id = ?1 AND c.owner = ?2 AND a.key = ?3"},
+      {&s.insert_answer,
+       "INSERT INTO controller_answers (controller_id, key, request_digest, answer_json, revision) "
+       "VALUES (?1, ?2, ?3, ?4, ?5)"},
+      {&s.forget_old_answers,
+       "DELETE FROM controller_answers WHERE controller_id = ?1 AND revision NOT IN "
+       "(SELECT revision FROM controller_answers WHERE controller_id = ?1 ORDER BY revision DESC LIMIT ?2)"},
+      {&s.insert_experiment,
+       "INSERT INTO experiments (id, owner, spec_json, status, runs_total, runs_done, result_json, error, "
+       "created_unix_ms, updated_unix_ms) VALUES (?1, ?2, ?3, 'queued', ?4, 0, '', '', ?5, ?5)"},
+      {&s.select_experiment, experiment_select + "WHERE id = ?1"},
+      {&s.select_owned_experiment, experiment_select + "WHERE id = ?1 AND owner = ?2"},
+      {&s.list_experiments, experiment_select + "WHERE owner = ?1 ORDER BY created_unix_ms, id"},
+      {&s.select_interrupted,
+       experiment_select + "WHERE status IN ('queued', 'running') ORDER BY created_unix_ms, id"},
+      {&s.update_progress,
+       "UPDATE experiments SET status = 'running', result_json = ?2, updated_unix_ms = ?3 WHERE id = ?1"},
+      {&s.insert_run, "INSERT INTO experiment_runs (experiment_id, run_index, run_json) VALUES (?1, ?2, ?3)"},
+      {&s.count_runs,
+       "UPDATE experiments SET status = 'running', updated_unix_ms = ?2, "
+       "runs_done = (SELECT count(*) FROM experiment_runs WHERE experiment_id = ?1) WHERE id = ?1"},
+      {&s.select_runs, "SELECT run_index, run_json FROM experiment_runs WHERE experiment_id = ?1 ORDER BY run_index"},
+      {&s.finish_experiment,
+       "UPDATE experiments SET status = ?2, result_json = ?3, error = ?4, updated_unix_ms = ?5 WHERE id = ?1"},
+      {&s.count_queued_runs,
+       "SELECT coalesce(sum(runs_total - runs_done), 0) FROM experiments "
+       "WHERE owner = ?1 AND status IN ('queued', 'running')"},
+  };
+  for (const Entry& entry : entries) {
+    StatusOr<SqliteStatement> prepared = db.Prepare(entry.sql.c_str());
+    if (!prepared.ok()) return prepared.status();
+    *entry.statement = std::move(*prepared);
+  }
+  return Status();
+}
+
+}  // namespace drc::store
