@@ -54,6 +54,16 @@ JobQueue AliveQueue(int workers, std::size_t capacity = 64, std::size_t remember
   return queue;
 }
 
+// Two live workers; job "k1" of key "k" ran on worker 1 and was answered,
+// so "k" prefers worker 1.
+JobQueue QueueWhereKeyRanLastOnWorker1() {
+  JobQueue queue = AliveQueue(2);
+  Push(queue, Job("k1", JobPriority::kInteractive, "k"));
+  EXPECT_EQ(TakePayload(queue, 1), "k1");
+  queue.Finish(1, true);
+  return queue;
+}
+
 TEST(JobQueueTest, IdsCountUpInSubmissionOrder) {
   JobQueue queue = AliveQueue(1);
   EXPECT_EQ(Push(queue, Job("a")), 1u);
@@ -122,10 +132,7 @@ TEST(JobQueueTest, EarlierBatchJobOfAKeyBlocksALaterInteractiveOne) {
 }
 
 TEST(JobQueueTest, KeyWaitsForItsFreeLastWorker) {
-  JobQueue queue = AliveQueue(2);
-  Push(queue, Job("k1", JobPriority::kInteractive, "k"));
-  EXPECT_EQ(TakePayload(queue, 1), "k1");
-  queue.Finish(1, true);
+  JobQueue queue = QueueWhereKeyRanLastOnWorker1();
   Push(queue, Job("k2", JobPriority::kInteractive, "k"));
   Push(queue, Job("free"));
   // Worker 0 passes over k2 (worker 1 holds the key's cache and is free).
@@ -134,10 +141,7 @@ TEST(JobQueueTest, KeyWaitsForItsFreeLastWorker) {
 }
 
 TEST(JobQueueTest, KeyFallsBackToAnotherWorkerWhenItsLastOneIsBusy) {
-  JobQueue queue = AliveQueue(2);
-  Push(queue, Job("k1", JobPriority::kInteractive, "k"));
-  EXPECT_EQ(TakePayload(queue, 1), "k1");
-  queue.Finish(1, true);
+  JobQueue queue = QueueWhereKeyRanLastOnWorker1();
   Push(queue, Job("long"));
   EXPECT_EQ(TakePayload(queue, 1), "long");  // worker 1 is now busy
   Push(queue, Job("k2", JobPriority::kInteractive, "k"));
@@ -145,10 +149,7 @@ TEST(JobQueueTest, KeyFallsBackToAnotherWorkerWhenItsLastOneIsBusy) {
 }
 
 TEST(JobQueueTest, KeyFallsBackToAnotherWorkerWhenItsLastOneIsDead) {
-  JobQueue queue = AliveQueue(2);
-  Push(queue, Job("k1", JobPriority::kInteractive, "k"));
-  EXPECT_EQ(TakePayload(queue, 1), "k1");
-  queue.Finish(1, true);
+  JobQueue queue = QueueWhereKeyRanLastOnWorker1();
   queue.SetAlive(1, false);
   Push(queue, Job("k2", JobPriority::kInteractive, "k"));
   EXPECT_EQ(TakePayload(queue, 0), "k2");

@@ -19,7 +19,8 @@
 // sweeper fails queued jobs whose deadline passes while every worker is
 // busy, so callers get their kDeadlineExceeded on time.
 //
-// Policies:
+// Policies (the queue and its order, affinity and limit are JobQueue, in
+// job_queue.h, tested there without processes):
 // - Order: interactive jobs before batch jobs; FIFO within a priority.
 // - Affinity: jobs with the same non-empty key run one at a time in
 //   submission order (across priorities: a batch job blocks a later
