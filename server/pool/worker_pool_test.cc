@@ -1,3 +1,6 @@
+// WorkerPool tested end to end with real worker processes (pool_test_worker),
+// sharing the helpers below; one file past 600 lines for that reason. The
+// queue policies alone are tested without processes in job_queue_test.cc.
 #include "server/pool/worker_pool.h"
 
 #include <fcntl.h>
