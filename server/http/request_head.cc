@@ -5,6 +5,7 @@
 #include <optional>
 #include <utility>
 
+#include "common/status.h"
 #include "server/http/problem.h"
 
 namespace drc::http {
@@ -86,27 +87,27 @@ std::string HeaderField(std::string_view lower_case_name) {
   return field;
 }
 
-// Parses "METHOD SP target SP version" into `head`; the detail of the
-// fault, or nullopt when the line is accepted.
-std::optional<std::string> ParseRequestLine(std::string_view line, RequestHead& head) {
+// Parses "METHOD SP target SP version" into `head`; kInvalidArgument with
+// the detail of the fault when the line is refused.
+Status ParseRequestLine(std::string_view line, RequestHead& head) {
   const size_t first_space = line.find(' ');
   const size_t last_space = line.rfind(' ');
   if (first_space == std::string_view::npos || first_space == last_space) {
-    return "the request line must be METHOD SP target SP HTTP-version";
+    return Status(StatusCode::kInvalidArgument, "the request line must be METHOD SP target SP HTTP-version");
   }
   head.method = std::string(line.substr(0, first_space));
   head.target = std::string(line.substr(first_space + 1, last_space - first_space - 1));
   head.version = std::string(line.substr(last_space + 1));
   head.path = head.target.substr(0, head.target.find_first_of("?#"));
-  if (!IsToken(head.method)) return "the request method is not a token";
+  if (!IsToken(head.method)) return Status(StatusCode::kInvalidArgument, "the request method is not a token");
   if (head.target.empty() || head.target.find(' ') != std::string::npos ||
       HasControlChar(head.target, /*tab_allowed=*/false)) {
-    return "the request target must be one word of visible characters";
+    return Status(StatusCode::kInvalidArgument, "the request target must be one word of visible characters");
   }
   if (head.version != "HTTP/1.1" && head.version != "HTTP/1.0") {
-    return "the HTTP version must be HTTP/1.1 or HTTP/1.0";
+    return Status(StatusCode::kInvalidArgument, "the HTTP version must be HTTP/1.1 or HTTP/1.0");
   }
-  return std::nullopt;
+  return Status();
 }
 
 // The framing rules; nullopt when the head may be served.
@@ -214,8 +215,8 @@ HeadInspection InspectRequestHead(std::string_view buffered, const RequestHeadLi
                                            {},
                                            {}}));
       }
-      if (std::optional<std::string> fault = ParseRequestLine(line, head)) {
-        return Malformed(std::move(head), std::move(*fault));
+      if (Status parsed = ParseRequestLine(line, head); !parsed.ok()) {
+        return Malformed(std::move(head), parsed.message());
       }
       head.forwarded_head.append(line).append(kCrlf);
       request_line = false;
