@@ -1,8 +1,10 @@
 #pragma once
 
-// JSON <-> request model (api/model.h). Every transport that speaks JSON (the
-// HTTP adapter, drcctl, contract tests) goes through these functions, so the
-// wire shape and the first line of input validation live in one place.
+// JSON <-> request model (api/model.h). Everything that speaks JSON (the
+// HTTP adapter of drcd, the drc command line, the contract and fuzz tests)
+// goes through these functions, so the wire shape and the first line of
+// input validation live in one place. The decoders are in json_codec.cc,
+// the encoders in json_codec_encode.cc.
 //
 // Decoding checks shape only: strict objects (unknown fields are errors),
 // types, required fields, enum strings, finite numbers, integer-valued

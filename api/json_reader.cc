@@ -4,26 +4,12 @@
 #include <charconv>
 #include <cmath>
 
+#include "common/json_parse.h"
+
 namespace drc::api::json_reader {
 namespace {
 
 using nlohmann::json;
-
-// RFC 6901: '~' and '/' inside a key would otherwise change the path's meaning.
-std::string PointerToken(std::string_view key) {
-  std::string token;
-  token.reserve(key.size());
-  for (char c : key) {
-    if (c == '~') {
-      token += "~0";
-    } else if (c == '/') {
-      token += "~1";
-    } else {
-      token += c;
-    }
-  }
-  return token;
-}
 
 // Shortest text that reads back as `value`.
 std::string NumberText(double value) {
@@ -123,7 +109,7 @@ Reader Reader::Field(std::string_view name) const {
     auto found = value_->find(name);
     if (found != value_->end()) child = &*found;
   }
-  return Reader(child, pointer_ + "/" + PointerToken(name), context_);
+  return Reader(child, pointer_ + "/" + JsonPointerToken(name), context_);
 }
 
 Reader Reader::Required(std::string_view name) const {
@@ -247,9 +233,9 @@ void Reader::ReadUnsigned(std::uint64_t* target) const {
                                       : static_cast<std::uint64_t>(*integer);
 }
 
-void Reader::ReadBoolean(bool* target) const {
+void Reader::ReadBoolean(bool* target, const char* not_boolean) const {
   if (!active()) return;
-  if (!value_->is_boolean()) return Fail("must be true or false");
+  if (!value_->is_boolean()) return Fail(not_boolean);
   *target = value_->get<bool>();
 }
 
@@ -259,6 +245,13 @@ void Reader::ReadString(std::string* target) const {
   const std::string& text = value_->get_ref<const std::string&>();
   if (text.empty()) return Fail("must not be empty");
   *target = text;
+}
+
+void Reader::ReadString(std::optional<std::string>* target) const {
+  if (!active()) return;
+  std::string text;
+  ReadString(&text);
+  if (!failed()) *target = std::move(text);
 }
 
 void Reader::ReadText(std::string* target) const {

@@ -1,17 +1,19 @@
 #pragma once
 
-// The strict JSON reader behind the controller and experiment codec
-// (api/controller_codec.h): a cursor on one JSON value and its JSON pointer
-// that turns every shape problem into Status::Invalid at that pointer, with
-// the same messages as api/json_codec.cc ("is required", "unknown field",
-// "must be a finite number", ...). json_codec.cc has its own copy in an
-// anonymous namespace; this is the shareable version.
+// The strict JSON reader behind every JSON codec of the api layer (the
+// stateless requests of api/json_codec.h, the controller and experiment
+// requests of api/controller_codec.h): a cursor on one JSON value and its
+// JSON pointer that turns every shape problem into Status::Invalid at that
+// pointer with a short lower-case message ("is required", "unknown field",
+// "must be a finite number", ...).
 //
 // A reader for an absent field is inactive: every read on it is a no-op
 // that leaves the target (the model's default) untouched, so optional
-// fields need no special code. Only the first failure of a decode is kept,
-// and after it every reader turns inactive, so decoders need not test for
-// errors between reads; they only guard code that indexes decoded data.
+// fields need no special code. Only the first failure of a decode is kept
+// (it is the one the caller can act on; later ones are often its
+// consequences), and after it every reader turns inactive, so decoders need
+// not test for errors between reads; they only guard code that indexes
+// decoded data.
 
 #include <climits>
 #include <cstddef>
@@ -80,7 +82,11 @@ inline constexpr SizeRange kAnySize{};
 /// At least one item.
 inline constexpr SizeRange kNonEmpty{1};
 
-/// Requests must be finite; responses may carry NaN as null.
+/// How a decode treats numbers that are not finite. Requests must be finite
+/// ("must be a finite number"); responses may carry them, because a
+/// diverged solve can legitimately report a NaN objective, which JSON only
+/// carries as null: under kAllowNonFinite a null number reads as NaN and a
+/// non-finite one (built in memory) is kept, range checks skipped.
 enum class NumberPolicy { kFinite, kAllowNonFinite };
 
 /// State shared by every reader of one decode: the number policy and the
@@ -131,7 +137,9 @@ class Reader {
 
   /// True for an object; fails ("must be an object") otherwise.
   bool IsObject() const;
-  /// Fails at the first key not in `names` ("unknown field").
+  /// Fails at the first key not in `names` ("unknown field"). Objects are
+  /// strict because a misspelt optional field would otherwise be silently
+  /// ignored and its default used instead.
   bool AllowOnly(std::initializer_list<std::string_view> names) const;
   /// IsObject() && AllowOnly(names).
   bool StrictObject(std::initializer_list<std::string_view> names) const;
@@ -154,7 +162,9 @@ class Reader {
     for (std::size_t i = 0; i < items.size() && !failed(); ++i) read_element(Element(i), &items[i]);
     if (!failed()) *target = std::move(items);
   }
-  /// Reads an array of numbers in `range`.
+  /// Reads an array of numbers in `range`, without a Reader per element:
+  /// scenario sets run to hundreds of thousands of numbers, and an
+  /// element's pointer is only built for its error.
   void ReadNumbers(Vector* target, SizeRange size, Range range = kAnyNumber) const;
   /// Reads a non-ragged matrix: `rows` items, each a non-empty array of
   /// `columns` numbers, all as long as row 0.
@@ -186,7 +196,9 @@ class Reader {
   void ReadNumber(double* target, Range range = kAnyNumber) const;
   /// Reads an optional number (set only when present).
   void ReadNumber(std::optional<double>* target, Range range = kAnyNumber) const;
-  /// Reads an integer (3 or 3.0) in `range`.
+  /// Reads an integer in `range`. 3.0 is accepted as 3 (some encoders write
+  /// every number as a double); out-of-range values saturate, so that the
+  /// range check reports them ("must be <= 64").
   void ReadInteger(int* target, IntegerRange range = {}) const;
   /// Reads a 64-bit integer in `range`.
   void ReadInteger(std::int64_t* target, IntegerRange range) const;
@@ -194,10 +206,16 @@ class Reader {
   void ReadInteger(std::optional<std::int64_t>* target, IntegerRange range) const;
   /// Reads a non-negative integer up to 2^64 - 1.
   void ReadUnsigned(std::uint64_t* target) const;
-  /// Reads true or false.
-  void ReadBoolean(bool* target) const;
-  /// Reads a non-empty string.
+  /// Reads true or false; anything else fails with `not_boolean`. The two
+  /// codecs word it differently and an error message is part of what a
+  /// client sees: the stateless requests say "must be a boolean", the
+  /// controller and experiment requests "must be true or false".
+  void ReadBoolean(bool* target, const char* not_boolean = "must be true or false") const;
+  /// Reads a non-empty string: strings in the model are names or
+  /// expressions, and an empty one is never meant.
   void ReadString(std::string* target) const;
+  /// Reads an optional non-empty string (set only when present).
+  void ReadString(std::optional<std::string>* target) const;
   /// Reads a string, empty allowed.
   void ReadText(std::string* target) const;
   /// Reads an optional string, empty allowed.
