@@ -33,19 +33,19 @@ Status DecodeEdited(const CrossFieldCase& input) {
 
 // Every example's n = 2 (A 2 x 2), m = 1 (B 2 x 1).
 const CrossFieldCase kCases[] = {
-    // issue 10 item 5: the noise is checked even when error_samples replace it.
+    // The noise is checked even when error_samples replace it.
     {"controller-pexp.json", "/scenarios", R"({"error_samples": [[0.1, 0], [0, 0.1]]})", ""},
     {"controller-pexp.json", "/noise/covariance", "[[0.1, 0], [0, -0.1]]", "/noise/covariance"},
     {"controller-pexp.json", "/noise/covariance", "[[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]", "/noise/covariance"},
     {"controller-pexp.json", "/noise", R"({"samples": [[0.1, 0.2, 0.3]]})", "/noise/samples/0"},
-    // issue 10 item 5: an experiment's plant at submission.
+    // An experiment's plant is checked at submission.
     {"experiment-small.json", "/plant/B", "[[1, 2, 3]]", "/plant/B"},
     {"experiment-small.json", "/plant/B", "[[1, 2], [3, 4]]", "/plant/B/0"},
     {"experiment-small.json", "/plant/mismatch_pattern", "[[1]]", "/plant/mismatch_pattern"},
     {"experiment-small.json", "/plant/noise", R"({"covariance": [[-1, 0], [0, 1]]})", "/plant/noise/covariance"},
     {"experiment-small.json", "/cost/Q", "[[1, 0], [0, -1]]", "/cost/Q"},
     {"experiment-small.json", "/constraints/0/constraint/expr", R"("x3 + xi1")", "/constraints/0/constraint/expr"},
-    // issue 10 item 7: the field that is wrong, not a consequence of it.
+    // The error names the field that is wrong, not a consequence of it.
     {"controller-pexp.json", "/system/B", "[[0.5], [1]]", ""},
     {"controller-pexp.json", "/cost/R", "[[1, 0], [0, 1]]", "/system/B/0"},
     {"controller-pexp.json", "/cost/R", "[[0]]", "/cost/R"},

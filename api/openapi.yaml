@@ -8,9 +8,9 @@ info:
     scenario-count, mmd, radius) with exactly the same request and response
     JSON, plus persistent tube-MPC controllers and closed-loop experiments.
 
-    This file is the single source of truth for the HTTP contract (SPEC
-    section 4). CI runs the daemon behind a validating proxy and fails on any
-    request or response that breaks it.
+    This file is the single source of truth for the HTTP contract. CI runs
+    the daemon behind a validating proxy and fails on any request or
+    response that breaks it.
 
     Conventions:
 
@@ -1137,7 +1137,7 @@ components:
 
   examples:
     ControllerCreatePExp:
-      summary: P-exp of SPEC section 5 with Kernel DRC (34 sampled error scenarios)
+      summary: The P-exp controller (examples/controller-pexp.json) with Kernel DRC (34 sampled error scenarios)
       value:
         system:
           A: [[1, 1], [0, 1]]
@@ -1163,7 +1163,7 @@ components:
         initial_state: [10, 0]
         seed: 1
     ControllerPExp:
-      summary: A new controller (the DARE of SPEC section 5)
+      summary: A new controller (its gain and terminal cost from the discrete Riccati equation of the P-exp system)
       value:
         id: c-7f3a9e
         gain_K: [[-0.43448324327595583, -1.0284659329503845]]
