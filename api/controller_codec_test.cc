@@ -9,76 +9,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "api/codec_test_support.h"
 #include "api/json_codec.h"
 
 namespace drc::api {
-// Comparisons for the round trips only (the model is plain data), with
-// internal linkage so that json_codec_test.cc's copies in the same binary
-// do not collide.
-#define DRC_TEST_EQUALITY(Type, ...)                                              \
-  [[maybe_unused]] static bool operator==(const Type& left, const Type& right) { \
-    auto tie = [](const Type& v) { return std::tie(__VA_ARGS__); };              \
-    return tie(left) == tie(right);                                              \
-  }
-DRC_TEST_EQUALITY(LinearSpec, v.a, v.g, v.b)
-DRC_TEST_EQUALITY(ExpressionSpec, v.expr)
-DRC_TEST_EQUALITY(SvmSpec, v.support_vectors, v.coefficients, v.intercept, v.gamma)
-DRC_TEST_EQUALITY(LayerSpec, v.weights, v.bias, v.activation)
-DRC_TEST_EQUALITY(MlpSpec, v.layers)
-DRC_TEST_EQUALITY(GridSpec, v.points_per_dim, v.margin)
-DRC_TEST_EQUALITY(MethodSpec, v.name, v.epsilon, v.bandwidth, v.grid)
-DRC_TEST_EQUALITY(SolveOptionsSpec, v.tolerance, v.max_iterations, v.time_limit_s, v.print_level)
-DRC_TEST_EQUALITY(SystemSpec, v.A, v.B)
-DRC_TEST_EQUALITY(CostSpec, v.Q, v.R)
-DRC_TEST_EQUALITY(StateConstraintSpec, v.constraint, v.method)
-DRC_TEST_EQUALITY(InputBoundsSpec, v.lower, v.upper)
-DRC_TEST_EQUALITY(GaussianNoiseSpec, v.covariance)
-DRC_TEST_EQUALITY(BootstrapNoiseSpec, v.samples)
-DRC_TEST_EQUALITY(ScenarioCountSpec, v.count)
-DRC_TEST_EQUALITY(ScenarioLevelSpec, v.level, v.beta, v.bound, v.dimension)
-DRC_TEST_EQUALITY(ScenarioSamplesSpec, v.error_samples)
-DRC_TEST_EQUALITY(ControllerBodySpec, v.system, v.cost, v.horizon, v.constraints, v.input_bounds, v.noise,
-                  v.scenarios, v.initial_state, v.seed, v.stationary, v.options)
-DRC_TEST_EQUALITY(ControllerCreateRequest, v.controller, v.deadline_ms)
-DRC_TEST_EQUALITY(StepRequest, v.x)
-DRC_TEST_EQUALITY(ResetRequest, v.initial_state)
-DRC_TEST_EQUALITY(PlantSpec, v.mismatch_lambda, v.mismatch_pattern, v.B, v.noise)
-DRC_TEST_EQUALITY(ExperimentCreateRequest, v.controller, v.plant, v.runs, v.steps)
-DRC_TEST_EQUALITY(ControllerView, v.id, v.gain_K, v.terminal_P, v.scenario_count, v.state_dimension,
-                  v.input_dimension, v.horizon, v.step, v.nominal_state)
-DRC_TEST_EQUALITY(ControllerList, v.controllers)
-DRC_TEST_EQUALITY(StepResponse, v.step, v.u, v.v, v.nominal_state, v.predicted_nominal, v.status, v.fallback,
-                  v.solve_time_ms, v.iterations, v.objective)
-DRC_TEST_EQUALITY(ClosedLoopResultModel, v.runs, v.steps, v.satisfaction, v.standard_error,
-                  v.satisfaction_by_constraint, v.satisfaction_by_step, v.mean_cost, v.cost_standard_error,
-                  v.failed_steps, v.solve_time_p50_ms, v.solve_time_p99_ms)
-DRC_TEST_EQUALITY(ProblemDetails, v.type, v.title, v.status, v.detail, v.field, v.instance)
-DRC_TEST_EQUALITY(ExperimentView, v.id, v.status, v.progress, v.runs, v.runs_done, v.steps, v.result, v.error)
-DRC_TEST_EQUALITY(ExperimentList, v.experiments)
-DRC_TEST_EQUALITY(ClosedLoopRunModel, v.run, v.satisfied, v.cost, v.failed_steps, v.solve_time_ms, v.states,
-                  v.nominal, v.inputs)
-#undef DRC_TEST_EQUALITY
-
 namespace {
 
 using nlohmann::json;
-
-json Parse(const std::string& text) {
-  StatusOr<json> parsed = ParseJson(text);
-  EXPECT_TRUE(parsed.ok()) << parsed.status().ToString() << " in " << text;
-  return parsed.ok() ? *parsed : json();
-}
-
-// Encode -> text -> ParseJson -> Decode, so that number formatting and the
-// strict parser are part of every round trip.
-template <typename T, typename Decoder>
-void ExpectRoundTrip(const T& original, Decoder decode) {
-  const std::string text = Encode(original).dump();
-  StatusOr<T> decoded = decode(Parse(text));
-  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString() << " in " << text;
-  EXPECT_TRUE(*decoded == original) << text;
-  EXPECT_EQ(Encode(*decoded), Encode(original));
-}
+using api::testing::BadInput;
+using api::testing::Decoder;
+using api::testing::ExpectEachEditFailsAtItsField;
+using api::testing::ExpectRoundTrip;
+using api::testing::kRemove;
+using api::testing::Parse;
+using api::testing::StatusOf;
 
 // The contract's example ControllerCreatePExp (api/openapi.yaml).
 constexpr const char* kControllerPExp = R"({
@@ -288,11 +232,6 @@ TEST(ControllerCodecDecode, NonFiniteRequestNumbersAreRejected) {
 
 // ---- bad inputs --------------------------------------------------------------
 
-using Decoder = Status (*)(const json&);
-template <auto Decode>
-Status StatusOf(const json& value) {
-  return Decode(value).status();
-}
 const Decoder kController = StatusOf<DecodeControllerCreateRequest>;
 const Decoder kExperiment = StatusOf<DecodeExperimentCreateRequest>;
 const Decoder kStep = StatusOf<DecodeStepRequest>;
@@ -301,20 +240,8 @@ const Decoder kStepAnswer = StatusOf<DecodeStepResponse>;
 const Decoder kExperimentAnswer = StatusOf<DecodeExperimentView>;
 const Decoder kRunAnswer = StatusOf<DecodeClosedLoopRun>;
 
-constexpr const char* kRemove = "<remove>";
 constexpr const char* kStepBody = R"({"x": [1, 2]})";
 constexpr const char* kResetBody = R"({"initial_state": [10, 0]})";
-
-// A valid document, one edit (replace or remove the value at a JSON pointer),
-// and the error it must produce.
-struct BadInput {
-  Decoder decode;
-  const char* base;
-  const char* edit_at;
-  const char* edit_value;
-  const char* field;
-  const char* message;
-};
 
 const BadInput kBadInputs[] = {
     // top level
@@ -419,17 +346,6 @@ const BadInput kBadInputs[] = {
     {kRunAnswer, kRun, "/satisfied/0/0", "1", "/satisfied/0/0", "must be true or false"},
 };
 
-json Edited(const BadInput& input) {
-  json document = Parse(input.base);
-  const json::json_pointer at(input.edit_at);
-  if (std::string(input.edit_value) == kRemove) {
-    document.at(at.parent_pointer()).erase(at.back());
-  } else {
-    document[at] = Parse(input.edit_value);
-  }
-  return document;
-}
-
 TEST(ControllerCodecBadInput, BaseDocumentsAreValid) {
   for (auto [decode, base] :
        {std::pair{kController, kControllerPExp}, std::pair{kExperiment, kExperimentKernel},
@@ -440,16 +356,7 @@ TEST(ControllerCodecBadInput, BaseDocumentsAreValid) {
   }
 }
 
-TEST(ControllerCodecBadInput, EachEditFailsAtTheExpectedField) {
-  for (const BadInput& input : kBadInputs) {
-    const json document = Edited(input);
-    SCOPED_TRACE(document.dump());
-    Status status = input.decode(document);
-    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
-    EXPECT_EQ(status.field(), input.field);
-    EXPECT_EQ(status.message(), input.message);
-  }
-}
+TEST(ControllerCodecBadInput, EachEditFailsAtTheExpectedField) { ExpectEachEditFailsAtItsField(kBadInputs); }
 
 TEST(ControllerCodecBadInput, WholeDocumentOfTheWrongType) {
   for (Decoder decode : {kController, kExperiment, kStep, kReset, kStepAnswer, kExperimentAnswer, kRunAnswer}) {

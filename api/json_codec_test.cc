@@ -9,72 +9,21 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace drc::api {
-// The model has no comparisons (it is plain data for several transports);
-// the round-trip tests need them. Internal linkage keeps them out of other
-// test binaries, and being in drc::api lets std::vector/optional/variant
-// find them.
-#define DRC_TEST_EQUALITY(Type, ...)                              \
-  [[maybe_unused]] static bool operator==(const Type& left, const Type& right) { \
-    auto tie = [](const Type& v) { return std::tie(__VA_ARGS__); };              \
-    return tie(left) == tie(right);                                              \
-  }
-DRC_TEST_EQUALITY(LinearSpec, v.a, v.g, v.b)
-DRC_TEST_EQUALITY(ExpressionSpec, v.expr)
-DRC_TEST_EQUALITY(SvmSpec, v.support_vectors, v.coefficients, v.intercept, v.gamma)
-DRC_TEST_EQUALITY(LayerSpec, v.weights, v.bias, v.activation)
-DRC_TEST_EQUALITY(MlpSpec, v.layers)
-DRC_TEST_EQUALITY(GridSpec, v.points_per_dim, v.margin)
-DRC_TEST_EQUALITY(MethodSpec, v.name, v.epsilon, v.bandwidth, v.grid)
-DRC_TEST_EQUALITY(TightenRequest, v.constraint, v.scenarios, v.method, v.points)
-DRC_TEST_EQUALITY(KernelCertificateModel, v.f0, v.alpha, v.bandwidth, v.support_points,
-                  v.rkhs_norm)
-DRC_TEST_EQUALITY(TightenPoint, v.x, v.scenario_value, v.regularizer, v.robust_value,
-                  v.satisfied, v.argmax_scenario, v.gradient, v.certificate, v.status)
-DRC_TEST_EQUALITY(LinearTightening, v.a, v.b_tightened, v.status)
-DRC_TEST_EQUALITY(TightenResponse, v.method, v.epsilon, v.scenario_count, v.linear, v.points)
-DRC_TEST_EQUALITY(VariablesSpec, v.dimension, v.lower, v.upper, v.initial)
-DRC_TEST_EQUALITY(QuadraticObjective, v.H, v.c, v.constant)
-DRC_TEST_EQUALITY(ObjectiveSpec, v.expr, v.quadratic)
-DRC_TEST_EQUALITY(ProgramConstraintSpec, v.constraint, v.scenarios, v.method, v.variables,
-                  v.equality)
-DRC_TEST_EQUALITY(SolveOptionsSpec, v.tolerance, v.max_iterations, v.time_limit_s,
-                  v.print_level)
-DRC_TEST_EQUALITY(SolveRequest, v.variables, v.objective, v.constraints, v.options)
-DRC_TEST_EQUALITY(ConstraintReport, v.robust_value, v.slack, v.satisfied)
-DRC_TEST_EQUALITY(SolveResponse, v.status, v.x, v.objective, v.constraints, v.iterations,
-                  v.solve_time_ms)
-DRC_TEST_EQUALITY(ScenarioCountRequest, v.level, v.beta, v.dimension)
-DRC_TEST_EQUALITY(ScenarioCountResponse, v.simplified_bound, v.simplified, v.exact)
-DRC_TEST_EQUALITY(MmdRequest, v.x, v.y, v.bandwidth)
-DRC_TEST_EQUALITY(MmdResponse, v.mmd2_unbiased, v.mmd, v.bandwidth)
-DRC_TEST_EQUALITY(ShiftSpec, v.train, v.test, v.bandwidth)
-DRC_TEST_EQUALITY(RadiusRequest, v.n, v.alpha, v.kernel_bound, v.shift)
-DRC_TEST_EQUALITY(RadiusResponse, v.epsilon, v.concentration, v.shift_mmd)
-#undef DRC_TEST_EQUALITY
+#include "api/codec_test_support.h"
 
+namespace drc::api {
 namespace {
 
 using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-json Parse(const std::string& text) {
-  StatusOr<json> parsed = ParseJson(text);
-  EXPECT_TRUE(parsed.ok()) << parsed.status().ToString() << " in " << text;
-  return parsed.ok() ? *parsed : json();
-}
-
-// Encode -> text -> ParseJson -> Decode, so that number formatting and the
-// SAX parser are part of every round trip.
-template <typename T, typename Decoder>
-void ExpectRoundTrip(const T& original, Decoder decode) {
-  std::string text = Encode(original).dump();
-  StatusOr<T> decoded = decode(Parse(text));
-  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString() << " in " << text;
-  EXPECT_TRUE(*decoded == original) << text;
-  EXPECT_EQ(Encode(*decoded), Encode(original));
-}
+using api::testing::BadInput;
+using api::testing::Decoder;
+using api::testing::ExpectEachEditFailsAtItsField;
+using api::testing::ExpectRoundTrip;
+using api::testing::kRemove;
+using api::testing::Parse;
+using api::testing::StatusOf;
 
 // ---- sample values ---------------------------------------------------------
 
@@ -229,7 +178,7 @@ TEST(JsonCodecEncode, RequireFiniteNumbersNamesTheFirstNonFiniteNumber) {
 
 // ---- decoder details -------------------------------------------------------
 
-TEST(JsonCodecDecode, SpecExampleAndDefaults) {
+TEST(JsonCodecDecode, WholeNumbersAndDefaults) {
   StatusOr<ScenarioCountRequest> count =
       DecodeScenarioCountRequest(Parse(R"({"level":0.85,"beta":0.15,"dimension":2.0})"));
   ASSERT_TRUE(count.ok()) << count.status().ToString();
@@ -283,25 +232,6 @@ TEST(JsonCodecDecode, NonFiniteValuesBuiltInMemoryAreRejected) {
 }
 
 // ---- the table of bad inputs -------------------------------------------------
-
-using Decoder = Status (*)(const json&);
-template <auto DecodeFunction>
-Status StatusOf(const json& value) {
-  return DecodeFunction(value).status();
-}
-
-constexpr const char* kRemove = "<remove>";
-
-// A valid document, one edit (replace or remove the value at a JSON pointer;
-// "" replaces the whole document), and the error it must produce.
-struct BadInput {
-  Decoder decode;
-  const char* base;
-  const char* edit_at;
-  const char* edit_value;
-  const char* field;
-  const char* message;
-};
 
 constexpr const char* kTighten =
     R"({"constraint":{"type":"linear","a":[1,2],"b":3},"scenarios":[[0.1,0.2],[0.3,0.4]],
@@ -382,7 +312,7 @@ const BadInput kBadInputs[] = {
     {kTightenDecoder, kTighten, "/method/epsilonn", "0.3", "/method/epsilonn", "unknown field"},
     {kTightenDecoder, kTighten, "/method/epsilon", kRemove, "/method/epsilon", "is required"},
     {kTightenDecoder, kTighten, "/method/epsilon", "-1", "/method/epsilon", "must be in [0, 1e+150]"},
-    // issue 10 item 3/4: parameters whose answer would not be finite
+    // parameters whose answer would not be finite
     {kTightenDecoder, kTighten, "/method/epsilon", "1e308", "/method/epsilon", "must be in [0, 1e+150]"},
     {kTightenDecoder, kTighten, "/method", R"({"name":"kernel","epsilon":1e308})", "/method/epsilon",
      "must be in [0, 100]"},
@@ -504,17 +434,6 @@ const BadInput kBadInputs[] = {
      "/points/0/certificate/extra", "unknown field"},
 };
 
-json Edited(const BadInput& input) {
-  json document = Parse(input.base);
-  json::json_pointer at(input.edit_at);
-  if (std::string(input.edit_value) == kRemove) {
-    document.at(at.parent_pointer()).erase(at.back());
-  } else {
-    document[at] = Parse(input.edit_value);
-  }
-  return document;
-}
-
 TEST(JsonCodecBadInput, BaseDocumentsAreValid) {
   for (auto [decode, base] : {std::pair{kTightenDecoder, kTighten}, std::pair{kSolveDecoder, kSolve},
                               std::pair{kCountDecoder, kCount}, std::pair{kMmdDecoder, kMmd},
@@ -526,16 +445,7 @@ TEST(JsonCodecBadInput, BaseDocumentsAreValid) {
   }
 }
 
-TEST(JsonCodecBadInput, EachEditFailsAtTheExpectedField) {
-  for (const BadInput& input : kBadInputs) {
-    json document = Edited(input);
-    SCOPED_TRACE(document.dump());
-    Status status = input.decode(document);
-    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
-    EXPECT_EQ(status.field(), input.field);
-    EXPECT_EQ(status.message(), input.message);
-  }
-}
+TEST(JsonCodecBadInput, EachEditFailsAtTheExpectedField) { ExpectEachEditFailsAtItsField(kBadInputs); }
 
 TEST(JsonCodecBadInput, ResponsesAcceptNullNumbersButRequestsDoNot) {
   json response = Parse(kTightenResponse);
