@@ -16,13 +16,7 @@ namespace drc::api {
 namespace {
 
 using nlohmann::json;
-using api::testing::BadInput;
-using api::testing::Decoder;
-using api::testing::ExpectEachEditFailsAtItsField;
-using api::testing::ExpectRoundTrip;
-using api::testing::kRemove;
-using api::testing::Parse;
-using api::testing::StatusOf;
+using namespace api::testing;  // Parse, ExpectRoundTrip, the BadInput table
 
 // The contract's example ControllerCreatePExp (api/openapi.yaml).
 constexpr const char* kControllerPExp = R"({

@@ -17,13 +17,7 @@ namespace {
 using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-using api::testing::BadInput;
-using api::testing::Decoder;
-using api::testing::ExpectEachEditFailsAtItsField;
-using api::testing::ExpectRoundTrip;
-using api::testing::kRemove;
-using api::testing::Parse;
-using api::testing::StatusOf;
+using namespace api::testing;  // Parse, ExpectRoundTrip, the BadInput table
 
 // ---- sample values ---------------------------------------------------------
 
