@@ -3,12 +3,17 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <map>
+#include <optional>
+#include <set>
 #include <sstream>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
 #include "clients/drc/drc_command.h"
 #include "clients/drc/figures_command.h"
+#include "clients/drc/progress_meter.h"
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/mpc/paper_experiment.h"
 
@@ -118,16 +123,21 @@ std::string ParseTableOptions(Table table, const std::vector<std::string>& argum
 }
 
 // Runs one row's closed loop; the row's JSON, or an error already reported.
-bool EvaluateRow(const PaperExperiment& experiment, std::ostream& error, nlohmann::json* row) {
+// `meter` (null with --json) counts the row's runs toward the whole table's.
+bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMeter* meter, std::ostream& error,
+                 nlohmann::json* row) {
   StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
   if (!spec.ok()) {
     error << "drc: " << spec.status().ToString() << "\n";
     return false;
   }
   auto progress = [&](int done, int total) {
-    if (done == total || done % 50 == 0) {
-      error << "experiment: " << RobustMethodName(experiment.method) << " lambda " << experiment.lambda << " eps "
-            << experiment.epsilon << " N " << experiment.scenario_count << ": " << done << "/" << total << " runs\n";
+    if (meter == nullptr) return;
+    std::ostringstream context;
+    context << "experiment: " << RobustMethodName(experiment.method) << " lambda " << experiment.lambda << " eps "
+            << experiment.epsilon << " N " << experiment.scenario_count << ", run " << done << "/" << total;
+    if (std::optional<std::string> line = meter->Update(context.str(), runs_before + done, MonotonicSeconds())) {
+      error << *line << "\n" << std::flush;
     }
   };
   StatusOr<ClosedLoopResult> result = EvaluateClosedLoop(*spec, progress);
@@ -148,9 +158,36 @@ bool EvaluateRow(const PaperExperiment& experiment, std::ostream& error, nlohman
           {"solve_time_p99_ms", result->solve_time_p99_ms},
           {"runs", result->runs},
           {"steps", result->steps}};
-  const double paper = PaperTableOneRate(experiment.method, experiment.lambda);
-  if (paper >= 0 && experiment.scenario_count == PaperExperiment{}.scenario_count) (*row)["paper"] = paper;
   return true;
+}
+
+// The paper's Table 1 has one rate per (method, lambda) and does not say at
+// which radius. A row gets it as its "paper" cell when it is the only row of
+// its (method, lambda) at the paper's scenario count; the rates of methods
+// swept over several radii are listed once under the table instead of
+// beside every radius. Returns those listed rates (method, lambda, rate).
+nlohmann::json AttachPaperRates(nlohmann::json* rows) {
+  const int paper_count = PaperExperiment{}.scenario_count;
+  std::map<std::pair<std::string, double>, int> rows_per_setting;
+  for (const nlohmann::json& row : *rows) {
+    ++rows_per_setting[{row["method"].get<std::string>(), row["lambda"].get<double>()}];
+  }
+  nlohmann::json listed = nlohmann::json::array();
+  std::set<std::pair<std::string, double>> seen;
+  for (nlohmann::json& row : *rows) {
+    if (row["scenario_count"].get<int>() != paper_count) continue;
+    const std::string method = row["method"].get<std::string>();
+    const double lambda = row["lambda"].get<double>();
+    StatusOr<RobustMethodKind> kind = ParseRobustMethodName(method);
+    const double paper = kind.ok() ? PaperTableOneRate(*kind, lambda) : -1;
+    if (paper < 0) continue;
+    if (rows_per_setting[{method, lambda}] == 1) {
+      row["paper"] = paper;
+    } else if (seen.insert({method, lambda}).second) {
+      listed.push_back({{"method", method}, {"lambda", lambda}, {"paper", paper}});
+    }
+  }
+  return listed;
 }
 
 std::string FormatRow(const nlohmann::json& row) {
@@ -244,19 +281,35 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
     error << "drc: " << experiments.status().ToString() << "\n";
     return kExitBadInput;
   }
+  // One meter over the whole table; quiet with --json.
+  int total_runs = 0;
+  for (const PaperExperiment& experiment : *experiments) total_runs += experiment.runs;
+  ProgressMeter meter(total_runs, MonotonicSeconds(), {.terminal = IsTerminal(error)});
   nlohmann::json rows = nlohmann::json::array();
-  std::string text = TableHeading(table, options);
+  int runs_before = 0;
   for (const PaperExperiment& experiment : *experiments) {
     nlohmann::json row;
-    if (!EvaluateRow(experiment, error, &row)) return kExitFailure;
-    text += FormatRow(row);
+    if (!EvaluateRow(experiment, runs_before, options.json ? nullptr : &meter, error, &row)) return kExitFailure;
+    runs_before += experiment.runs;
     rows.push_back(std::move(row));
   }
+  const nlohmann::json listed = AttachPaperRates(&rows);
   if (options.json) {
-    output << nlohmann::json{{"rows", rows}}.dump(2) << "\n";
-  } else {
-    output << text;
+    nlohmann::json document = {{"rows", rows}};
+    if (!listed.empty()) document["paper_rates_without_epsilon"] = listed;
+    output << document.dump(2) << "\n";
+    return kExitOk;
   }
+  std::string text = TableHeading(table, options);
+  for (const nlohmann::json& row : rows) text += FormatRow(row);
+  for (const nlohmann::json& rate : listed) {
+    char line[160];
+    std::snprintf(line, sizeof line, "paper, %s at lambda %g (its epsilon not given): %.3f\n",
+                  rate["method"].get<std::string>().c_str(), rate["lambda"].get<double>(),
+                  rate["paper"].get<double>());
+    text += line;
+  }
+  output << text;
   return kExitOk;
 }
 

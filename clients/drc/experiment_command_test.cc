@@ -1,7 +1,10 @@
 #include "clients/drc/experiment_command.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -36,7 +39,41 @@ TEST(ExperimentCommand, TableOneJsonMatchesTheLibrary) {
   ASSERT_TRUE(result.ok());
   EXPECT_DOUBLE_EQ(table["rows"][1]["satisfaction"].get<double>(), result->satisfaction);
   EXPECT_DOUBLE_EQ(table["rows"][1]["mean_cost"].get<double>(), result->mean_cost);
-  EXPECT_NE(error.str().find("experiment: kernel lambda 0.1 eps 0.1 N 34: 2/2 runs"), std::string::npos);
+  // --json is quiet: no progress lines.
+  EXPECT_EQ(error.str(), "");
+}
+
+// Without --json (and stderr not a terminal) a line at each tenth of the
+// table's runs, naming the row and the whole table's count, and a text
+// table; a method swept over several radii gets the paper's rate once,
+// under the table, not beside each radius.
+TEST(ExperimentCommand, TextTableReportsProgressAndThePaperRateOnce) {
+  std::ostringstream output, error;
+  ASSERT_EQ(RunExperimentCommand({"table1", "--runs", "2", "--steps", "2", "--lambda", "0.1", "--method", "scenario",
+                                  "--method", "gradient", "--gradient-epsilon", "0.1", "--gradient-epsilon", "0.3"},
+                                 output, error),
+            kExitOk)
+      << error.str();
+  const std::string progress = error.str();
+  EXPECT_NE(progress.find("experiment: scenario lambda 0.1 eps 0 N 34, run 1/2; 1/6 runs, "), std::string::npos)
+      << progress;
+  EXPECT_NE(progress.find("experiment: gradient lambda 0.1 eps 0.3 N 34, run 2/2; 6/6 runs, "), std::string::npos)
+      << progress;
+  EXPECT_NE(progress.find(" elapsed, done\n"), std::string::npos) << progress;
+  // Six runs, ten tenths: one line per run.
+  EXPECT_EQ(std::count(progress.begin(), progress.end(), '\n'), 6) << progress;
+  const std::string text = output.str();
+  std::istringstream lines(text);
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(lines, line)) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 6u) << text;  // title, column names, 3 rows, 1 paper rate
+  EXPECT_EQ(rows[2].rfind("scenario ", 0), 0u) << rows[2];
+  EXPECT_NE(rows[2].find("  0.812 "), std::string::npos) << rows[2];
+  EXPECT_EQ(rows[3].rfind("gradient ", 0), 0u) << rows[3];
+  EXPECT_EQ(rows[3].find("0.994"), std::string::npos) << rows[3];
+  EXPECT_EQ(rows[4].find("0.994"), std::string::npos) << rows[4];
+  EXPECT_EQ(rows[5], "paper, gradient at lambda 0.1 (its epsilon not given): 0.994");
 }
 
 TEST(ExperimentCommand, MethodFilterRunsOnlyTheNamedMethods) {
