@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "common/status.h"
 #include "solvers/learning/svm_training.h"
 
 namespace drc::cli {
@@ -67,6 +68,11 @@ struct FiguresOptions {
   /// The renderer; a name is looked up on PATH. Overridable so the
   /// missing-gnuplot path can be tested on machines that have it.
   std::string gnuplot = "gnuplot";
+
+  /// Ok when every number above is in its range (checked before anything
+  /// runs); otherwise kInvalidArgument at "/<field>" with a message fit
+  /// for the command line.
+  Status Validate() const;
 };
 
 /// Runs the experiments of `options` and writes into out_dir:
@@ -82,7 +88,12 @@ struct FiguresOptions {
 /// The PNGs are rendered with gnuplot. The files written are listed on
 /// `output`, one per line, even on failure, so a caller can still use the
 /// CSVs when gnuplot is missing (exit kExitFailure). Bad options exit
-/// kExitBadInput; a failed experiment kExitFailure. Progress goes to `error`.
+/// kExitBadInput; a failed experiment kExitFailure. Progress goes to
+/// `error`: a line every 2 s when it is a terminal, else at each tenth of
+/// the runs (ProgressMeter). The work is split by idea: figure_series.h
+/// runs the closed loops, figure_tightening.h computes the bands,
+/// figure_csv.h writes the CSVs, figure_plots.h the gnuplot script, and
+/// gnuplot_process.h renders it.
 int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostream& error);
 
 /// `drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]`:
