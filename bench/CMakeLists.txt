@@ -20,7 +20,8 @@ add_library(drc_bench_process STATIC drcd_process.cc)
 target_link_libraries(drc_bench_process PUBLIC drc_common PRIVATE PkgConfig::HTTPLIB)
 
 # drcd over HTTP and DDS (steps, throughput) against the in-process solve.
-add_executable(http_benchmark http_benchmark.cc)
+add_executable(http_benchmark http_benchmark.cc http_bench_fixture.cc http_step_benchmarks.cc
+                              http_throughput_benchmark.cc)
 target_link_libraries(http_benchmark PRIVATE drc_bench_process drc_operations drc_dds_client benchmark::benchmark PkgConfig::HTTPLIB
                                              nlohmann_json::nlohmann_json)
 target_compile_definitions(http_benchmark PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:drcd>"

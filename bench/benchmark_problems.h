@@ -9,7 +9,8 @@
 
 namespace drc::bench {
 
-/// The benchmark data of SPEC section 5 (bench/data/p-exp-scenarios.json).
+/// The benchmark problems' fixed data (bench/data/p-exp-scenarios.json): 34
+/// error scenarios drawn once, so every solver that is compared sees the same.
 struct BenchmarkData {
   Eigen::MatrixXd scenarios;  ///< 34 x 2 error samples
   Eigen::Matrix2d dare_p;     ///< the DARE terminal weight
@@ -29,7 +30,7 @@ enum class BenchmarkConstraint {
   kBox,  ///< C_lin = |x2 + xi2| - 3 as two linear constraints (closed form)
 };
 
-/// P-exp / P-box (SPEC section 5): the double integrator, horizon 10,
+/// The benchmark problems P-exp / P-box: the double integrator, horizon 10,
 /// z0 = (10, 0), |v| <= 10, cost sum z'Qz + v'Rv + z_N' P z_N (Q = I, R = 1,
 /// z0'Qz0 included), the robust constraint on z_1..z_10 with `method`.
 /// Decision layout: v_0..v_9 at 0..9, z_i at 10 + 2(i-1) + {0, 1}.

@@ -1,5 +1,5 @@
-// P-exp and P-box against SPEC section 5's reference optima (Ipopt tol
-// 1e-11, bound_relax_factor 0, computed by the peers' stacks).
+// P-exp and P-box against their reference optima (Ipopt tol
+// 1e-11, bound_relax_factor 0, computed outside drc by other Ipopt-based implementations of the problems).
 #include "bench/benchmark_problems.h"
 
 #include "solvers/constraints/linear_constraint.h"

@@ -1,4 +1,4 @@
-// Solve times of the SPEC section 5 benchmark problems, one core, cold
+// Solve times of the benchmark problems P-exp and P-box, one core, cold
 // start (a fresh NLP every iteration, one Ipopt application reused).
 #include <benchmark/benchmark.h>
 

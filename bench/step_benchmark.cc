@@ -18,6 +18,8 @@
 namespace drc::bench {
 namespace {
 
+constexpr int kStepsPerLoop = 20;
+
 void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box) {
   PaperExperiment experiment;
   experiment.method = kind;
@@ -47,7 +49,7 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
   int k = 0;
   std::vector<double> times_ms, warm_times_ms;
   for (auto _ : state) {
-    if (k == 20) {
+    if (k == kStepsPerLoop) {
       state.PauseTiming();
       (void)(*controller)->Reset(x0);
       x = x0;
@@ -72,12 +74,23 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
   state.counters["p95_warm_ms"] = Percentile(warm_times_ms, 0.95);
 }
 
-BENCHMARK_CAPTURE(Step, PExp_scenario, RobustMethodKind::kScenario, 0.0, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Step, PExp_gradient, RobustMethodKind::kGradient, 0.1, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Step, PExp_kernel, RobustMethodKind::kKernel, 0.1, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Step, PBox_scenario, RobustMethodKind::kScenario, 0.0, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Step, PBox_gradient, RobustMethodKind::kGradient, 0.1, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(Step, PBox_kernel, RobustMethodKind::kKernel, 0.1, true)->Unit(benchmark::kMillisecond);
+// Whole 20-step loops, so that the percentiles weigh cold and warm steps as
+// a control loop meets them (a time-based stop would cut a loop short: a
+// slow case then measured 4 steps, one of them cold). The loop counts keep
+// each case near 5-60 s on one core and give the README's figures.
+
+BENCHMARK_CAPTURE(Step, PExp_scenario, RobustMethodKind::kScenario, 0.0, false)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
+BENCHMARK_CAPTURE(Step, PExp_gradient, RobustMethodKind::kGradient, 0.1, false)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 10);
+BENCHMARK_CAPTURE(Step, PExp_kernel, RobustMethodKind::kKernel, 0.1, false)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 3);
+BENCHMARK_CAPTURE(Step, PBox_scenario, RobustMethodKind::kScenario, 0.0, true)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
+BENCHMARK_CAPTURE(Step, PBox_gradient, RobustMethodKind::kGradient, 0.1, true)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
+BENCHMARK_CAPTURE(Step, PBox_kernel, RobustMethodKind::kKernel, 0.1, true)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
 
 }  // namespace
 }  // namespace drc::bench
