@@ -28,7 +28,7 @@ struct ClosedLoopSpec {
   Eigen::MatrixXd plant_input;
   int scenario_count = 34;    ///< N_s offline error trajectories per run
   double mismatch_lambda = 0; ///< the plant's A + lambda D
-  /// D, n x n; empty means the identity (the SPEC's A + lambda I).
+  /// D, n x n; empty means the identity (the plant A + lambda I).
   Eigen::MatrixXd mismatch_pattern;
   int runs = 10;
   int steps = 20;             ///< T
