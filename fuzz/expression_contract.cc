@@ -44,8 +44,8 @@ std::string ExpressionInput(int num_x, int num_xi, int point, std::string_view t
   return input;
 }
 
-Violation CheckExpressionContract(std::string_view input) {
-  if (input.empty()) return std::nullopt;
+Status CheckExpressionContract(std::string_view input) {
+  if (input.empty()) return Status();
   const auto control = static_cast<unsigned char>(input[0]);
   const int num_x = control & 7;
   const int num_xi = (control >> 3) & 7;
@@ -55,20 +55,22 @@ Violation CheckExpressionContract(std::string_view input) {
   StatusOr<CompiledExpression> compiled = CompiledExpression::Compile(text, num_x, num_xi);
   if (!compiled.ok()) {
     if (compiled.status().code() != StatusCode::kInvalidArgument) {
-      return "Compile failed with " + compiled.status().ToString() + " instead of invalid_argument";
+      return ContractBroken("Compile failed with " + compiled.status().ToString() + " instead of invalid_argument");
     }
     if (!compiled.status().field().empty()) {
-      return "Compile's error names field '" + compiled.status().field() + "'; the caller owns the pointer";
+      return ContractBroken(
+          "Compile's error names field '" + compiled.status().field() + "'; the caller owns the pointer",
+          compiled.status().field());
     }
-    return std::nullopt;
+    return Status();
   }
   const CompiledExpression& expression = *compiled;
   if (expression.max_x_index() > num_x || expression.max_xi_index() > num_xi) {
-    return "compiled formula reads x" + std::to_string(expression.max_x_index()) + " / xi" +
-           std::to_string(expression.max_xi_index()) + " with n = " + std::to_string(num_x) +
-           ", m = " + std::to_string(num_xi);
+    return ContractBroken("compiled formula reads x" + std::to_string(expression.max_x_index()) + " / xi" +
+                          std::to_string(expression.max_xi_index()) + " with n = " + std::to_string(num_x) +
+                          ", m = " + std::to_string(num_xi));
   }
-  if (expression.num_nodes() == 0) return "compiled program is empty";
+  if (expression.num_nodes() == 0) return ContractBroken("compiled program is empty");
 
   Eigen::VectorXd x(num_x), xi(num_xi);
   for (int i = 0; i < num_x; ++i) x[i] = Coordinate(point, i, false);
@@ -78,23 +80,23 @@ Violation CheckExpressionContract(std::string_view input) {
   const ConstraintHessianInX hessian = expression.HessianInX(x, xi);
   const ConstraintGradientInX gradient = expression.GradientInX(x, xi);
   if (!Same(hessian.value, value)) {
-    return "HessianInX value " + Text(hessian.value) + " differs from Evaluate's " + Text(value);
+    return ContractBroken("HessianInX value " + Text(hessian.value) + " differs from Evaluate's " + Text(value));
   }
   if (!Same(gradient.value, value)) {
-    return "GradientInX value " + Text(gradient.value) + " differs from Evaluate's " + Text(value);
+    return ContractBroken("GradientInX value " + Text(gradient.value) + " differs from Evaluate's " + Text(value));
   }
   if (hessian.grad_x.size() != num_x || gradient.grad_x.size() != num_x || hessian.hess_x.rows() != num_x ||
       hessian.hess_x.cols() != num_x) {
-    return "derivatives are not sized n = " + std::to_string(num_x);
+    return ContractBroken("derivatives are not sized n = " + std::to_string(num_x));
   }
   for (int i = 0; i < num_x; ++i) {
     if (!Same(gradient.grad_x[i], hessian.grad_x[i])) {
-      return "gradient entry " + std::to_string(i) + ": GradientInX " + Text(gradient.grad_x[i]) +
-             ", HessianInX " + Text(hessian.grad_x[i]);
+      return ContractBroken("gradient entry " + std::to_string(i) + ": GradientInX " + Text(gradient.grad_x[i]) +
+                            ", HessianInX " + Text(hessian.grad_x[i]));
     }
     for (int j = 0; j < i; ++j) {
       if (!Same(hessian.hess_x(i, j), hessian.hess_x(j, i))) {
-        return "Hessian is not symmetric at (" + std::to_string(i) + ", " + std::to_string(j) + ")";
+        return ContractBroken("Hessian is not symmetric at (" + std::to_string(i) + ", " + std::to_string(j) + ")");
       }
     }
   }
@@ -104,13 +106,14 @@ Violation CheckExpressionContract(std::string_view input) {
   for (int j = 0; j < num_xi; ++j) constant_xi[j] = AutoDiff(xi[j]);
   const AutoDiff dual = expression.Evaluate<AutoDiff>(seeded_x, constant_xi);
   if (!Same(dual.value(), value)) {
-    return "Evaluate<AutoDiff> value " + Text(dual.value()) + " differs from Evaluate<double>'s " + Text(value);
+    return ContractBroken("Evaluate<AutoDiff> value " + Text(dual.value()) + " differs from Evaluate<double>'s " +
+                          Text(value));
   }
   if (num_x > 0 && dual.derivatives().size() != num_x) {
-    return "Evaluate<AutoDiff> left " + std::to_string(dual.derivatives().size()) +
-           " derivatives, not n = " + std::to_string(num_x);
+    return ContractBroken("Evaluate<AutoDiff> left " + std::to_string(dual.derivatives().size()) +
+                          " derivatives, not n = " + std::to_string(num_x));
   }
-  return std::nullopt;
+  return Status();
 }
 
 }  // namespace drc::fuzz

@@ -11,13 +11,13 @@
 #include <string>
 #include <string_view>
 
-#include "fuzz/violation.h"
+#include "fuzz/contract_status.h"
 
 namespace drc::fuzz {
 
 /// Fuzz input: byte 0 holds n (bits 0-2), m (bits 3-5) and which of four
 /// evaluation points to use (bits 6-7); the rest is the formula's text.
-Violation CheckExpressionContract(std::string_view input);
+Status CheckExpressionContract(std::string_view input);
 
 /// The input that compiles `text` for n = `num_x`, m = `num_xi` (each 0..7)
 /// at evaluation point `point` (0..3).

@@ -1,6 +1,9 @@
 #include "fuzz/expression_contract.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "fuzz/contract_matchers.h"
 
 namespace drc::fuzz {
 namespace {
@@ -16,18 +19,18 @@ TEST(ExpressionContractTest, HoldsForFormulasAtEveryPoint) {
   for (const char* text : {"-5 + exp(0.1*(x1 + xi1)) - x2 - xi2", "(x1 - 2)^2 + (x2 - 1)^2", "x1^x2",
                            "min(x1, xi1) * max(x2, 3) / abs(x1)", "sqrt(log(x1))", "pow(-x1, 3) + 2^-1*pi"}) {
     for (int point = 0; point < 4; ++point) {
-      EXPECT_EQ(CheckExpressionContract(ExpressionInput(2, 2, point, text)), std::nullopt) << text;
-      EXPECT_EQ(CheckExpressionContract(ExpressionInput(6, 3, point, text)), std::nullopt) << text;
+      EXPECT_THAT(CheckExpressionContract(ExpressionInput(2, 2, point, text)), HoldsContract()) << text;
+      EXPECT_THAT(CheckExpressionContract(ExpressionInput(6, 3, point, text)), HoldsContract()) << text;
     }
   }
 }
 
 TEST(ExpressionContractTest, HoldsForTextsTheCompilerRefuses) {
   for (const char* text : {"", "x1 +", "x3", "xi1", "foo(x1)", "1e999", "((((((", "x1 $ 2", "pow(x1)"}) {
-    EXPECT_EQ(CheckExpressionContract(ExpressionInput(2, 0, 0, text)), std::nullopt) << text;
+    EXPECT_THAT(CheckExpressionContract(ExpressionInput(2, 0, 0, text)), HoldsContract()) << text;
   }
-  EXPECT_EQ(CheckExpressionContract(""), std::nullopt);
-  EXPECT_EQ(CheckExpressionContract(ExpressionInput(1, 0, 0, std::string(5000, '1'))), std::nullopt);
+  EXPECT_THAT(CheckExpressionContract(""), HoldsContract());
+  EXPECT_THAT(CheckExpressionContract(ExpressionInput(1, 0, 0, std::string(5000, '1'))), HoldsContract());
 }
 
 }  // namespace

@@ -27,37 +27,38 @@ std::uint32_t LittleEndian32(std::string_view bytes) {
   return value;
 }
 
-Violation CheckBody(std::string_view body) {
+Status CheckBody(std::string_view body) {
   const StatusOr<Frame> frame = pool::DecodeFrame(body);
   if (!frame.ok()) {
     if (frame.status().code() != StatusCode::kInternal || frame.status().message().rfind("malformed frame: ", 0) != 0) {
-      return "DecodeFrame failed with " + frame.status().ToString() + ", not internal \"malformed frame: ...\"";
+      return ContractBroken("DecodeFrame failed with " + frame.status().ToString() +
+                            ", not internal \"malformed frame: ...\"");
     }
-    return std::nullopt;
+    return Status();
   }
   const std::size_t status_bytes =
       frame->status.ok() ? 0 : frame->status.message().size() + frame->status.field().size();
   if (frame->status.ok() != (body[4] == 0 && body[5] == 0 && body[6] == 0 && body[7] == 0)) {
-    return "DecodeFrame's status does not follow the status code field";
+    return ContractBroken("DecodeFrame's status does not follow the status code field");
   }
   const std::size_t announced = LittleEndian32(body.substr(24)) + std::size_t{LittleEndian32(body.substr(28))};
   if (frame->payload.size() != body.size() - pool::kFrameHeaderBytes - announced ||
       (!frame->status.ok() && status_bytes != announced)) {
-    return "DecodeFrame's status text and payload do not fill the body";
+    return ContractBroken("DecodeFrame's status text and payload do not fill the body");
   }
   const std::string encoded = pool::EncodeFrame(*frame);
   const StatusOr<Frame> again = pool::DecodeFrame(encoded);
-  if (!again.ok()) return "DecodeFrame refuses what EncodeFrame wrote: " + again.status().ToString();
-  if (!SameFrame(*again, *frame)) return "DecodeFrame(EncodeFrame(frame)) is another frame";
-  return std::nullopt;
+  if (!again.ok()) return ContractBroken("DecodeFrame refuses what EncodeFrame wrote: " + again.status().ToString());
+  if (!SameFrame(*again, *frame)) return ContractBroken("DecodeFrame(EncodeFrame(frame)) is another frame");
+  return Status();
 }
 
 // Reads `stream` through a pipe with ReadRawFrame and compares every
 // outcome with the one the length prefixes predict.
-Violation CheckStream(std::string_view stream) {
+Status CheckStream(std::string_view stream) {
   stream = stream.substr(0, kMaxStreamBytes);
   int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) return std::nullopt;  // out of descriptors: nothing to learn
+  if (::pipe2(fds, O_CLOEXEC) != 0) return Status();  // out of descriptors: nothing to learn
   fcntl(fds[1], F_SETPIPE_SZ, static_cast<int>(kMaxStreamBytes));
   std::size_t written = 0;
   while (written < stream.size()) {
@@ -68,53 +69,53 @@ Violation CheckStream(std::string_view stream) {
   ::close(fds[1]);
   stream = stream.substr(0, written);
 
-  Violation violation;
+  Status result;
   std::size_t offset = 0;
-  while (!violation) {
+  while (result.ok()) {
     const StatusOr<std::string> body = pool::ReadRawFrame(fds[0], kFuzzFrameLimitBytes);
     const std::size_t left = stream.size() - offset;
     if (left == 0) {
       if (body.ok() || body.status().code() != StatusCode::kUnavailable) {
-        violation = "ReadRawFrame at the end of the stream did not say \"end of stream\"";
+        result = ContractBroken("ReadRawFrame at the end of the stream did not say \"end of stream\"");
       }
       break;
     }
     if (left < 4) {
       if (body.ok() || body.status().code() != StatusCode::kInternal) {
-        violation = "ReadRawFrame inside a length prefix did not say \"truncated frame\"";
+        result = ContractBroken("ReadRawFrame inside a length prefix did not say \"truncated frame\"");
       }
       break;
     }
     const std::size_t length = LittleEndian32(stream.substr(offset));
     if (length > kFuzzFrameLimitBytes) {
       if (body.ok() || body.status().code() != StatusCode::kResourceExhausted) {
-        violation = "ReadRawFrame took a frame of " + std::to_string(length) + " bytes over the limit";
+        result = ContractBroken("ReadRawFrame took a frame of " + std::to_string(length) + " bytes over the limit");
       }
       break;
     }
     if (left - 4 < length) {
       if (body.ok() || body.status().code() != StatusCode::kInternal) {
-        violation = "ReadRawFrame inside a frame's body did not say \"truncated frame\"";
+        result = ContractBroken("ReadRawFrame inside a frame's body did not say \"truncated frame\"");
       }
       break;
     }
     if (!body.ok()) {
-      violation = "ReadRawFrame refused a complete frame: " + body.status().ToString();
+      result = ContractBroken("ReadRawFrame refused a complete frame: " + body.status().ToString());
     } else if (*body != stream.substr(offset + 4, length)) {
-      violation = "ReadRawFrame returned other bytes than the frame's";
+      result = ContractBroken("ReadRawFrame returned other bytes than the frame's");
     } else {
-      violation = CheckBody(*body);
+      result = CheckBody(*body);
     }
     offset += 4 + length;
   }
   ::close(fds[0]);
-  return violation;
+  return result;
 }
 
 }  // namespace
 
-Violation CheckFrameContract(std::string_view input) {
-  if (Violation violation = CheckBody(input)) return violation;
+Status CheckFrameContract(std::string_view input) {
+  DRC_RETURN_IF_ERROR(CheckBody(input));
   return CheckStream(input);
 }
 

@@ -13,7 +13,7 @@
 #include <cstddef>
 #include <string_view>
 
-#include "fuzz/violation.h"
+#include "fuzz/contract_status.h"
 
 namespace drc::fuzz {
 
@@ -22,6 +22,6 @@ namespace drc::fuzz {
 inline constexpr std::size_t kFuzzFrameLimitBytes = 4096;
 
 /// Runs both checks on `input`.
-Violation CheckFrameContract(std::string_view input);
+Status CheckFrameContract(std::string_view input);
 
 }  // namespace drc::fuzz

@@ -1,7 +1,9 @@
 #include "fuzz/frame_contract.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fuzz/contract_matchers.h"
 #include "server/pool/frame.h"
 
 namespace drc::fuzz {
@@ -24,28 +26,28 @@ pool::Frame Reply() {
 
 TEST(FrameContractTest, HoldsForBodiesAndStreamsOfValidFrames) {
   const std::string body = pool::EncodeFrame(Reply());
-  EXPECT_EQ(CheckFrameContract(body), std::nullopt);
-  EXPECT_EQ(CheckFrameContract(Prefixed(body) + Prefixed(body)), std::nullopt);
+  EXPECT_THAT(CheckFrameContract(body), HoldsContract());
+  EXPECT_THAT(CheckFrameContract(Prefixed(body) + Prefixed(body)), HoldsContract());
 }
 
 TEST(FrameContractTest, HoldsForTruncatedAndOversizedStreams) {
   const std::string stream = Prefixed(pool::EncodeFrame(Reply()));
   for (size_t cut = 0; cut < stream.size(); ++cut) {
-    EXPECT_EQ(CheckFrameContract(stream.substr(0, cut)), std::nullopt) << cut;
+    EXPECT_THAT(CheckFrameContract(stream.substr(0, cut)), HoldsContract()) << cut;
   }
-  EXPECT_EQ(CheckFrameContract(Prefixed(std::string(kFuzzFrameLimitBytes + 1, 'x'))), std::nullopt);
+  EXPECT_THAT(CheckFrameContract(Prefixed(std::string(kFuzzFrameLimitBytes + 1, 'x'))), HoldsContract());
 }
 
 TEST(FrameContractTest, HoldsForMalformedBodies) {
   std::string body = pool::EncodeFrame(Reply());
   body[0] = 9;  // version
-  EXPECT_EQ(CheckFrameContract(body), std::nullopt);
+  EXPECT_THAT(CheckFrameContract(body), HoldsContract());
   body = pool::EncodeFrame(Reply());
   body[24] = static_cast<char>(0xFF);  // message length past the end
-  EXPECT_EQ(CheckFrameContract(body), std::nullopt);
+  EXPECT_THAT(CheckFrameContract(body), HoldsContract());
   body = pool::EncodeFrame(Reply());
   body[4] = 0;  // status ok: the status text is dropped
-  EXPECT_EQ(CheckFrameContract(body), std::nullopt);
+  EXPECT_THAT(CheckFrameContract(body), HoldsContract());
 }
 
 }  // namespace

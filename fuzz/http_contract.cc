@@ -10,6 +10,7 @@
 
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
+#include "fuzz/json_codecs.h"
 #include "server/http/http_application.h"
 #include "server/http/problem.h"
 
@@ -24,36 +25,15 @@ using http::RequestContext;
 constexpr std::string_view kSeparator = "\n--next--\n";
 constexpr int kMaxRequests = 4;
 
-// A JSON route of drcd: its decoder, re-encoding on success.
-using DecodeOnly = std::function<StatusOr<json>(const json& body)>;
-
-template <typename Decoder>
-DecodeOnly Decoding(Decoder decode) {
-  return [decode](const json& body) -> StatusOr<json> {
-    auto decoded = decode(body);
-    if (!decoded.ok()) return decoded.status();
-    return api::Encode(*decoded);
-  };
-}
-
-struct JsonRoute {
-  std::string path_template;
-  int success_status;
-  DecodeOnly decode;
-};
-
-const std::vector<JsonRoute>& JsonRoutes() {
-  static const std::vector<JsonRoute> routes = {
-      {"/v1/tighten", 200, Decoding(api::DecodeTightenRequest)},
-      {"/v1/solve", 200, Decoding(api::DecodeSolveRequest)},
-      {"/v1/scenario-count", 200, Decoding(api::DecodeScenarioCountRequest)},
-      {"/v1/mmd", 200, Decoding(api::DecodeMmdRequest)},
-      {"/v1/radius", 200, Decoding(api::DecodeRadiusRequest)},
-      {"/v1/controllers", 201, Decoding(api::DecodeControllerCreateRequest)},
-      {"/v1/controllers/{id}/step", 200, Decoding(api::DecodeStepRequest)},
-      {"/v1/controllers/{id}/reset", 200, Decoding(api::DecodeResetRequest)},
-      {"/v1/experiments", 202, Decoding(api::DecodeExperimentCreateRequest)},
-  };
+// drcd's JSON routes: the request codecs, each with its route.
+const std::vector<const JsonCodec*>& JsonRoutes() {
+  static const std::vector<const JsonCodec*> routes = [] {
+    std::vector<const JsonCodec*> requests;
+    for (const JsonCodec& codec : JsonCodecs()) {
+      if (!codec.route.empty()) requests.push_back(&codec);
+    }
+    return requests;
+  }();
   return routes;
 }
 
@@ -76,14 +56,15 @@ struct Application {
     application = std::make_unique<http::HttpApplication>(std::move(options), std::move(*authenticator), registry);
     http::Router& routes = application->router();
     bool added = true;
-    for (const JsonRoute& route : JsonRoutes()) {
-      added &= routes
-                   .Add("POST", route.path_template,
-                        [&route](const HttpRequest&, const RequestContext& context) {
-                          return http::JsonOrProblem(route.decode(*context.json_body), route.success_status);
-                        },
-                        {.requires_auth = true, .json_body = true})
-                   .ok();
+    for (const JsonCodec* route : JsonRoutes()) {
+      added &=
+          routes
+              .Add("POST", std::string(route->route),
+                   [route](const HttpRequest&, const RequestContext& context) {
+                     return http::JsonOrProblem(route->decode_then_encode(*context.json_body), route->success_status);
+                   },
+                   {.requires_auth = true, .json_body = true})
+              .ok();
     }
     for (const char* collection : {"/v1/controllers", "/v1/experiments"}) {
       const json empty = std::string(collection) == "/v1/controllers" ? api::Encode(api::ControllerList{})
@@ -148,13 +129,13 @@ std::optional<std::string> First(const HttpRequest& request, const char* name) {
 
 // The JSON route `request` addresses (POST, the path's segments matching
 // the template's), or null; written independently of the Router.
-const JsonRoute* AddressedJsonRoute(const HttpRequest& request) {
+const JsonCodec* AddressedJsonRoute(const HttpRequest& request) {
   if (request.method != "POST") return nullptr;
-  for (const JsonRoute& route : JsonRoutes()) {
-    const std::string& pattern = route.path_template;
+  for (const JsonCodec* route : JsonRoutes()) {
+    const std::string pattern(route->route);
     const size_t parameter = pattern.find("{id}");
     if (parameter == std::string::npos) {
-      if (request.path == pattern) return &route;
+      if (request.path == pattern) return route;
       continue;
     }
     const std::string prefix = pattern.substr(0, parameter);
@@ -163,7 +144,7 @@ const JsonRoute* AddressedJsonRoute(const HttpRequest& request) {
     if (path.size() > prefix.size() + suffix.size() && path.compare(0, prefix.size(), prefix) == 0 &&
         path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0 &&
         path.substr(prefix.size(), path.size() - prefix.size() - suffix.size()).find('/') == std::string::npos) {
-      return &route;
+      return route;
     }
   }
   return nullptr;
@@ -173,14 +154,14 @@ const JsonRoute* AddressedJsonRoute(const HttpRequest& request) {
 // route reached with a valid token, a JSON Content-Type and a body within
 // the limit that parses and decodes.
 std::optional<HttpResponse> FixedAnswer(const HttpRequest& request) {
-  const JsonRoute* route = AddressedJsonRoute(request);
+  const JsonCodec* route = AddressedJsonRoute(request);
   if (route == nullptr || request.body.size() > kFuzzMaxBodyBytes) return std::nullopt;
   if (First(request, "authorization") != "Bearer " + std::string(kFuzzToken)) return std::nullopt;
   const std::optional<std::string> content_type = First(request, "content-type");
   if (!content_type || !http::IsJsonContentType(*content_type)) return std::nullopt;
   StatusOr<json> body = drc::ParseJson(request.body, request.body.size() + 1);
   if (!body.ok()) return std::nullopt;
-  StatusOr<json> decoded = route->decode(*body);
+  StatusOr<json> decoded = route->decode_then_encode(*body);
   if (!decoded.ok()) return std::nullopt;
   return http::JsonResponse(route->success_status, *decoded);
 }
@@ -189,7 +170,7 @@ bool HasLineBreakOrNul(std::string_view text) { return text.find_first_of(std::s
 
 // Prometheus text format 0.0.4: "# HELP|TYPE ..." or
 // name[{label="escaped value",...}] value.
-Violation CheckPrometheusText(std::string_view text) {
+Status CheckPrometheusText(std::string_view text) {
   auto is_name_char = [](char c, bool first) {
     return std::isalpha(static_cast<unsigned char>(c)) || c == '_' || c == ':' ||
            (!first && std::isdigit(static_cast<unsigned char>(c)));
@@ -198,112 +179,135 @@ Violation CheckPrometheusText(std::string_view text) {
     const std::string line(TakeLine(text));
     if (line.empty()) continue;
     if (line[0] == '#') {
-      if (line.rfind("# HELP ", 0) != 0 && line.rfind("# TYPE ", 0) != 0) return "/metrics comment line: " + line;
+      if (line.rfind("# HELP ", 0) != 0 && line.rfind("# TYPE ", 0) != 0) {
+        return ContractBroken("/metrics comment line: " + line);
+      }
       continue;
     }
     size_t i = 0;
     while (i < line.size() && is_name_char(line[i], i == 0)) ++i;
-    if (i == 0) return "/metrics line without a metric name: " + line.substr(0, 200);
+    if (i == 0) return ContractBroken("/metrics line without a metric name: " + line.substr(0, 200));
     if (i < line.size() && line[i] == '{') {
       ++i;
       while (i < line.size() && line[i] != '}') {
         const size_t name_start = i;
         while (i < line.size() && is_name_char(line[i], i == name_start) && line[i] != ':') ++i;
         if (i == name_start || i + 1 >= line.size() || line[i] != '=' || line[i + 1] != '"') {
-          return "/metrics label is not name=\"value\": " + line.substr(0, 200);
+          return ContractBroken("/metrics label is not name=\"value\": " + line.substr(0, 200));
         }
         i += 2;
         while (i < line.size() && line[i] != '"') {
           if (line[i] == '\\') {
             if (i + 1 >= line.size() || (line[i + 1] != '\\' && line[i + 1] != '"' && line[i + 1] != 'n')) {
-              return "/metrics label value has a bad escape: " + line.substr(0, 200);
+              return ContractBroken("/metrics label value has a bad escape: " + line.substr(0, 200));
             }
             ++i;
           }
           ++i;
         }
-        if (i >= line.size()) return "/metrics label value is not closed: " + line.substr(0, 200);
+        if (i >= line.size()) return ContractBroken("/metrics label value is not closed: " + line.substr(0, 200));
         ++i;
         if (i < line.size() && line[i] == ',') ++i;
       }
-      if (i >= line.size()) return "/metrics labels are not closed: " + line.substr(0, 200);
+      if (i >= line.size()) return ContractBroken("/metrics labels are not closed: " + line.substr(0, 200));
       ++i;
     }
-    if (i >= line.size() || line[i] != ' ') return "/metrics sample without a value: " + line.substr(0, 200);
+    if (i >= line.size() || line[i] != ' ') {
+      return ContractBroken("/metrics sample without a value: " + line.substr(0, 200));
+    }
     const std::string value = line.substr(i + 1);
     char* end = nullptr;
     std::strtod(value.c_str(), &end);
-    if (value.empty() || *end != '\0') return "/metrics sample value '" + value + "' is not a number";
+    if (value.empty() || *end != '\0') return ContractBroken("/metrics sample value '" + value + "' is not a number");
   }
-  return std::nullopt;
+  return Status();
 }
 
-Violation CheckResponse(const HttpRequest& request, const HttpResponse& response, bool token_elsewhere) {
+Status CheckResponse(const HttpRequest& request, const HttpResponse& response, bool token_elsewhere) {
   const std::string what = "answer " + std::to_string(response.status) + " to " + request.method.substr(0, 40) + " " +
                            request.path.substr(0, 80);
-  if (response.status < 200 || response.status > 499) return what + ": a 5xx (or no status) for a client's request";
+  if (response.status < 200 || response.status > 499) {
+    return ContractBroken(what + ": a 5xx (or no status) for a client's request");
+  }
 
   int request_ids = 0;
   for (const auto& [name, value] : response.headers) {
-    if (HasLineBreakOrNul(name) || HasLineBreakOrNul(value)) return what + ": header " + name + " has CR, LF or NUL";
+    if (HasLineBreakOrNul(name) || HasLineBreakOrNul(value)) {
+      return ContractBroken(what + ": header " + name + " has CR, LF or NUL");
+    }
     if (Lower(name) != "x-request-id") continue;
     ++request_ids;
-    if (!http::SaneRequestId(value)) return what + ": X-Request-Id '" + value + "' is not sane";
+    if (!http::SaneRequestId(value)) return ContractBroken(what + ": X-Request-Id '" + value + "' is not sane");
     const std::optional<std::string> sent = First(request, "x-request-id");
-    if (sent && http::SaneRequestId(*sent) && value != *sent) return what + ": the client's X-Request-Id was not kept";
+    if (sent && http::SaneRequestId(*sent) && value != *sent) {
+      return ContractBroken(what + ": the client's X-Request-Id was not kept");
+    }
   }
-  if (request_ids != 1) return what + ": " + std::to_string(request_ids) + " X-Request-Id headers";
+  if (request_ids != 1) return ContractBroken(what + ": " + std::to_string(request_ids) + " X-Request-Id headers");
   const std::string request_id(*http::FindHeader(response, "X-Request-Id"));
 
   if (!token_elsewhere) {
-    if (response.body.find(kFuzzToken) != std::string::npos) return what + ": the body shows the bearer token";
+    if (response.body.find(kFuzzToken) != std::string::npos) {
+      return ContractBroken(what + ": the body shows the bearer token");
+    }
     for (const auto& header : response.headers) {
-      if (header.second.find(kFuzzToken) != std::string::npos) return what + ": a header shows the bearer token";
+      if (header.second.find(kFuzzToken) != std::string::npos) {
+        return ContractBroken(what + ": a header shows the bearer token");
+      }
     }
   }
 
   if (response.status >= 400) {
-    if (response.content_type != http::kProblemContentType) return what + ": a 4xx that is not problem+json";
+    if (response.content_type != http::kProblemContentType) {
+      return ContractBroken(what + ": a 4xx that is not problem+json");
+    }
     const json problem = json::parse(response.body, nullptr, /*allow_exceptions=*/false);
-    if (!problem.is_object()) return what + ": the problem body is not a JSON object";
+    if (!problem.is_object()) return ContractBroken(what + ": the problem body is not a JSON object");
     if (!problem.contains("type") || !problem["type"].is_string() ||
         problem["type"].get<std::string>().rfind("urn:drc:problem:", 0) != 0) {
-      return what + ": the problem has no urn:drc:problem: type";
+      return ContractBroken(what + ": the problem has no urn:drc:problem: type");
     }
-    if (!problem.contains("title") || !problem["title"].is_string()) return what + ": the problem has no title";
-    if (problem.value("status", 0) != response.status) return what + ": the problem's status differs";
-    if (problem.value("instance", std::string()) != request_id) return what + ": the problem's instance is not the id";
+    if (!problem.contains("title") || !problem["title"].is_string()) {
+      return ContractBroken(what + ": the problem has no title");
+    }
+    if (problem.value("status", 0) != response.status) return ContractBroken(what + ": the problem's status differs");
+    if (problem.value("instance", std::string()) != request_id) {
+      return ContractBroken(what + ": the problem's instance is not the id");
+    }
     if (problem.contains("field") &&
         (!problem["field"].is_string() || !http::IsJsonPointer(problem["field"].get<std::string>()))) {
-      return what + ": the problem's field is not a JSON pointer";
+      return ContractBroken(what + ": the problem's field is not a JSON pointer");
     }
     // An empty Allow is a valid answer: the resource allows no method (TRACE
     // on an unknown path); a 405 with no Allow field at all is not.
     if (response.status == 405 && !http::FindHeader(response, "Allow")) {
-      return what + ": a 405 without Allow";
+      return ContractBroken(what + ": a 405 without Allow");
     }
     if (response.status == 401 && !http::FindHeader(response, "WWW-Authenticate")) {
-      return what + ": a 401 without WWW-Authenticate";
+      return ContractBroken(what + ": a 401 without WWW-Authenticate");
     }
   } else if (response.content_type == http::kJsonContentType) {
-    if (json::parse(response.body, nullptr, false).is_discarded()) return what + ": the JSON body does not parse";
+    if (json::parse(response.body, nullptr, false).is_discarded()) {
+      return ContractBroken(what + ": the JSON body does not parse");
+    }
   }
 
   if (const std::optional<HttpResponse> fixed = FixedAnswer(request)) {
     if (response.status != fixed->status || response.body != fixed->body) {
-      return what + ": a valid request to a decode-only route was not answered with the decoded request (" +
-             response.body.substr(0, 200) + ")";
+      return ContractBroken(what +
+                            ": a valid request to a decode-only route was not answered with the decoded request (" +
+                            response.body.substr(0, 200) + ")");
     }
   }
   if (response.status == 200 && request.path == "/metrics" && (request.method == "GET" || request.method == "HEAD")) {
-    if (Violation violation = CheckPrometheusText(response.body)) return violation;
+    DRC_RETURN_IF_ERROR(CheckPrometheusText(response.body));
   }
-  return std::nullopt;
+  return Status();
 }
 
 }  // namespace
 
-Violation CheckHttpContract(std::string_view input) {
+Status CheckHttpContract(std::string_view input) {
   Application application;
   // Once a request put the token elsewhere, later answers (/metrics) may echo it.
   bool token_elsewhere = false;
@@ -326,12 +330,12 @@ Violation CheckHttpContract(std::string_view input) {
     }
     application.log.clear();
     const HttpResponse response = application.application->Handle(request);
-    if (Violation violation = CheckResponse(request, response, token_elsewhere)) return violation;
+    DRC_RETURN_IF_ERROR(CheckResponse(request, response, token_elsewhere));
     if (!token_elsewhere && application.log.find(kFuzzToken) != std::string::npos) {
-      return "the log line shows the bearer token: " + application.log;
+      return ContractBroken("the log line shows the bearer token: " + application.log);
     }
   }
-  return std::nullopt;
+  return Status();
 }
 
 std::string HttpJsonInput(std::string_view method, std::string_view path, std::string_view body) {

@@ -27,7 +27,7 @@
 #include <string>
 #include <string_view>
 
-#include "fuzz/violation.h"
+#include "fuzz/contract_status.h"
 
 namespace drc::fuzz {
 
@@ -38,7 +38,7 @@ inline constexpr std::size_t kFuzzMaxBodyBytes = 4096;
 
 /// Handles every request of `input` on a fresh application and checks
 /// each response.
-Violation CheckHttpContract(std::string_view input);
+Status CheckHttpContract(std::string_view input);
 
 /// A fuzz input of one request with a valid token and a JSON body.
 std::string HttpJsonInput(std::string_view method, std::string_view path, std::string_view body);

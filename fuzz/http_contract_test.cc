@@ -1,6 +1,9 @@
 #include "fuzz/http_contract.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "fuzz/contract_matchers.h"
 
 namespace drc::fuzz {
 namespace {
@@ -8,11 +11,12 @@ namespace {
 const std::string kToken = "authorization: Bearer " + std::string(kFuzzToken) + "\n";
 
 TEST(HttpContractTest, HoldsForValidRequestsToEveryRoute) {
-  EXPECT_EQ(CheckHttpContract(HttpJsonInput("POST", "/v1/controllers/c-1/step", R"({"x": [1, 2]})")), std::nullopt);
-  EXPECT_EQ(CheckHttpContract(HttpJsonInput("POST", "/v1/controllers/c-1/reset", R"({"initial_state": [0]})")),
-            std::nullopt);
-  EXPECT_EQ(CheckHttpContract("GET /v1/controllers\n" + kToken + "\n"), std::nullopt);
-  EXPECT_EQ(CheckHttpContract("GET /healthz\n\n"), std::nullopt);
+  EXPECT_THAT(CheckHttpContract(HttpJsonInput("POST", "/v1/controllers/c-1/step", R"({"x": [1, 2]})")),
+              HoldsContract());
+  EXPECT_THAT(CheckHttpContract(HttpJsonInput("POST", "/v1/controllers/c-1/reset", R"({"initial_state": [0]})")),
+              HoldsContract());
+  EXPECT_THAT(CheckHttpContract("GET /v1/controllers\n" + kToken + "\n"), HoldsContract());
+  EXPECT_THAT(CheckHttpContract("GET /healthz\n\n"), HoldsContract());
 }
 
 TEST(HttpContractTest, HoldsForRefusals) {
@@ -23,13 +27,13 @@ TEST(HttpContractTest, HoldsForRefusals) {
         std::string("POST /v1/tighten\nauthorization: Bearer nope\ncontent-type: application/json\n\n{}"),
         "POST /v1/tighten\n" + kToken + "content-type: text/json\n\n{}", std::string("TRACE / HTTP/1.1\n\n"),
         "GET /v1/controllers/\xff\n" + kToken + "x-request-id: a b\n\n", std::string("\n\n")}) {
-    EXPECT_EQ(CheckHttpContract(input), std::nullopt) << input;
+    EXPECT_THAT(CheckHttpContract(input), HoldsContract()) << input;
   }
 }
 
 TEST(HttpContractTest, HoldsForMetricsAfterOddRequests) {
-  EXPECT_EQ(CheckHttpContract("G\"E\\T /a\nx: y\n\n\n--next--\nPOST /v1/mmd\n\n{}\n--next--\nGET /metrics\n\n"),
-            std::nullopt);
+  EXPECT_THAT(CheckHttpContract("G\"E\\T /a\nx: y\n\n\n--next--\nPOST /v1/mmd\n\n{}\n--next--\nGET /metrics\n\n"),
+              HoldsContract());
 }
 
 }  // namespace

@@ -1,9 +1,12 @@
 #include "fuzz/idl_codec_contract.h"
 
 #include <bit>
+#include <concepts>
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <type_traits>
+#include <vector>
 
 #include "api/json_codec.h"
 #include "fuzz/fuzz_bytes.h"
@@ -42,100 +45,161 @@ bool AllFinite(const api::Vector& values) {
 
 // A refusal must be invalid-argument at "/member" or "/member/index" of
 // the IDL struct whose members are `members`.
-Violation CheckRefusal(std::string_view what, const Status& status, std::initializer_list<std::string_view> members) {
+Status CheckRefusal(std::string_view what, const Status& status, std::initializer_list<std::string_view> members) {
   if (status.code() != StatusCode::kInvalidArgument && status.code() != StatusCode::kResourceExhausted) {
-    return std::string(what) + " refused with " + status.ToString() + ", not invalid_argument";
+    return ContractBroken(std::string(what) + " refused with " + status.ToString() + ", not invalid_argument",
+                          status.field());
   }
   const std::string& field = status.field();
-  if (field.size() < 2 || field[0] != '/') return std::string(what) + " refused at '" + field + "', not a member";
+  if (field.size() < 2 || field[0] != '/') {
+    return ContractBroken(std::string(what) + " refused at '" + field + "', not a member", field);
+  }
   const std::string_view member = std::string_view(field).substr(1, field.find('/', 1) - 1);
   for (std::string_view name : members) {
-    if (member == name) return std::nullopt;
+    if (member == name) return Status();
   }
-  return std::string(what) + " refused at '" + field + "', which is no member of the IDL struct";
+  return ContractBroken(std::string(what) + " refused at '" + field + "', which is no member of the IDL struct", field);
 }
 
 std::string Encoded(const api::TightenRequest& request) { return api::Encode(request).dump(); }
 
-StateMeasurementValues ReadMeasurement(ByteReader& reader) {
-  StateMeasurementValues values;
-  values.controller_id = CString(reader.String());
-  values.seq = reader.U64();
-  values.x = reader.Doubles();
-  return values;
+// A sample type, const or not.
+template <typename T, typename Sample>
+concept SampleOf = std::same_as<std::remove_const_t<T>, Sample>;
+
+// Each sample's fields in declaration order, handed to `fields` as one
+// member of every sample in `samples` at a time: the one field list that
+// reads a fuzz input (FieldReader), writes a seed (FieldWriter) and compares
+// two samples (FieldComparer).
+template <typename Fields, SampleOf<StateMeasurementValues>... Samples>
+void SampleFields(Fields& fields, Samples&... samples) {
+  fields.String(samples.controller_id...);
+  fields.U64(samples.seq...);
+  fields.Doubles(samples.x...);
 }
 
-TightenRequestValues ReadTightenRequest(ByteReader& reader) {
-  TightenRequestValues values;
-  values.client_id = CString(reader.String());
-  values.request_id = reader.U64();
-  values.constraint_kind = CString(reader.String());
-  values.expression = CString(reader.String());
-  values.linear_a = reader.Doubles();
-  values.linear_g = reader.Doubles();
-  values.linear_b = reader.Double();
-  values.state_dimension = reader.U32();
-  values.uncertainty_dimension = reader.U32();
-  values.scenarios = reader.Doubles();
-  values.method = CString(reader.String());
-  values.epsilon = reader.Double();
-  values.kernel_bandwidth = reader.Double();
-  values.grid_points_per_dim = reader.U32();
-  values.grid_margin = reader.Double();
-  values.points = reader.Doubles();
-  return values;
+template <typename Fields, SampleOf<TightenRequestValues>... Samples>
+void SampleFields(Fields& fields, Samples&... samples) {
+  fields.String(samples.client_id...);
+  fields.U64(samples.request_id...);
+  fields.String(samples.constraint_kind...);
+  fields.String(samples.expression...);
+  fields.Doubles(samples.linear_a...);
+  fields.Doubles(samples.linear_g...);
+  fields.Double(samples.linear_b...);
+  fields.U32(samples.state_dimension...);
+  fields.U32(samples.uncertainty_dimension...);
+  fields.Doubles(samples.scenarios...);
+  fields.String(samples.method...);
+  fields.Double(samples.epsilon...);
+  fields.Double(samples.kernel_bandwidth...);
+  fields.U32(samples.grid_points_per_dim...);
+  fields.Double(samples.grid_margin...);
+  fields.Doubles(samples.points...);
 }
 
-ControlActionValues ReadControlAction(ByteReader& reader) {
-  ControlActionValues values;
-  values.controller_id = CString(reader.String());
-  values.seq = reader.U64();
-  values.u = reader.Doubles();
-  values.status = CString(reader.String());
-  values.solve_time_ms = reader.Double();
-  values.error_message = CString(reader.String());
-  values.error_field = CString(reader.String());
-  values.step = reader.U64();
-  values.v = reader.Doubles();
-  values.fallback = (reader.U8() & 1) != 0;
-  values.iterations = reader.U32();
-  return values;
+template <typename Fields, SampleOf<ControlActionValues>... Samples>
+void SampleFields(Fields& fields, Samples&... samples) {
+  fields.String(samples.controller_id...);
+  fields.U64(samples.seq...);
+  fields.Doubles(samples.u...);
+  fields.String(samples.status...);
+  fields.Double(samples.solve_time_ms...);
+  fields.String(samples.error_message...);
+  fields.String(samples.error_field...);
+  fields.U64(samples.step...);
+  fields.Doubles(samples.v...);
+  fields.Flag(samples.fallback...);
+  fields.U32(samples.iterations...);
 }
 
-TightenReplyValues ReadTightenReply(ByteReader& reader) {
-  TightenReplyValues values;
-  values.client_id = CString(reader.String());
-  values.request_id = reader.U64();
-  values.status = CString(reader.String());
-  values.error_message = CString(reader.String());
-  values.error_field = CString(reader.String());
-  values.epsilon = reader.Double();
-  values.scenario_count = reader.U32();
-  values.scenario_values = reader.Doubles();
-  values.regularizers = reader.Doubles();
-  values.robust_values = reader.Doubles();
-  for (char flag : reader.String()) values.satisfied.push_back((flag & 1) != 0);
-  values.has_linear = (reader.U8() & 1) != 0;
-  values.b_tightened = reader.Double();
-  return values;
+template <typename Fields, SampleOf<TightenReplyValues>... Samples>
+void SampleFields(Fields& fields, Samples&... samples) {
+  fields.String(samples.client_id...);
+  fields.U64(samples.request_id...);
+  fields.String(samples.status...);
+  fields.String(samples.error_message...);
+  fields.String(samples.error_field...);
+  fields.Double(samples.epsilon...);
+  fields.U32(samples.scenario_count...);
+  fields.Doubles(samples.scenario_values...);
+  fields.Doubles(samples.regularizers...);
+  fields.Doubles(samples.robust_values...);
+  fields.Flags(samples.satisfied...);
+  fields.Flag(samples.has_linear...);
+  fields.Double(samples.b_tightened...);
 }
 
-bool SameAction(const ControlActionValues& a, const ControlActionValues& b) {
-  return a.controller_id == b.controller_id && a.seq == b.seq && Same(a.u, b.u) && a.status == b.status &&
-         Same(a.solve_time_ms, b.solve_time_ms) && a.error_message == b.error_message &&
-         a.error_field == b.error_field && a.step == b.step && Same(a.v, b.v) && a.fallback == b.fallback &&
-         a.iterations == b.iterations;
+// Fills a sample from a fuzz input. A string stops at its first NUL, as a
+// C sample's would; a flag is a byte's lowest bit; a list of flags is a
+// string of such bytes.
+struct FieldReader {
+  ByteReader& reader;
+  void String(std::string& value) { value = CString(reader.String()); }
+  void U64(std::uint64_t& value) { value = reader.U64(); }
+  void U32(std::uint32_t& value) { value = reader.U32(); }
+  void Double(double& value) { value = reader.Double(); }
+  void Doubles(std::vector<double>& values) { values = reader.Doubles(); }
+  void Flag(bool& value) { value = (reader.U8() & 1) != 0; }
+  void Flags(std::vector<bool>& values) {
+    for (char flag : reader.String()) values.push_back((flag & 1) != 0);
+  }
+};
+
+// Writes a sample as FieldReader reads it.
+struct FieldWriter {
+  ByteWriter& writer;
+  void String(const std::string& value) { writer.String(value); }
+  void U64(std::uint64_t value) { writer.U64(value); }
+  void U32(std::uint32_t value) { writer.U32(value); }
+  void Double(double value) { writer.Double(value); }
+  void Doubles(const std::vector<double>& values) { writer.Doubles(values); }
+  void Flag(bool value) { writer.U8(value ? 1 : 0); }
+  void Flags(const std::vector<bool>& values) {
+    std::string flags;
+    for (bool value : values) flags.push_back(value ? '\1' : '\0');
+    writer.String(flags);
+  }
+};
+
+// Whether two samples hold the same values: numbers bit for bit (NaN
+// matching NaN), strings and flags equal.
+struct FieldComparer {
+  bool same = true;
+  void String(const std::string& a, const std::string& b) { same = same && a == b; }
+  void U64(std::uint64_t a, std::uint64_t b) { same = same && a == b; }
+  void U32(std::uint32_t a, std::uint32_t b) { same = same && a == b; }
+  void Double(double a, double b) { same = same && Same(a, b); }
+  void Doubles(const std::vector<double>& a, const std::vector<double>& b) { same = same && Same(a, b); }
+  void Flag(bool a, bool b) { same = same && a == b; }
+  void Flags(const std::vector<bool>& a, const std::vector<bool>& b) { same = same && a == b; }
+};
+
+template <typename Sample>
+Sample ReadSample(ByteReader& reader) {
+  Sample sample;
+  FieldReader fields{reader};
+  SampleFields(fields, sample);
+  return sample;
 }
 
-bool SameReply(const TightenReplyValues& a, const TightenReplyValues& b) {
-  return a.client_id == b.client_id && a.request_id == b.request_id && a.status == b.status &&
-         a.error_message == b.error_message && a.error_field == b.error_field && Same(a.epsilon, b.epsilon) &&
-         a.scenario_count == b.scenario_count && Same(a.scenario_values, b.scenario_values) &&
-         Same(a.regularizers, b.regularizers) && Same(a.robust_values, b.robust_values) &&
-         a.satisfied == b.satisfied && a.has_linear == b.has_linear && Same(a.b_tightened, b.b_tightened);
+template <typename Sample>
+std::string WriteSample(SampleKind kind, const Sample& sample) {
+  ByteWriter writer;
+  writer.U8(static_cast<std::uint8_t>(kind));
+  FieldWriter fields{writer};
+  SampleFields(fields, sample);
+  return writer.bytes();
 }
 
-Violation CheckMeasurement(const StateMeasurementValues& sent) {
+template <typename Sample>
+bool SameSample(const Sample& a, const Sample& b) {
+  FieldComparer comparer;
+  SampleFields(comparer, a, b);
+  return comparer.same;
+}
+
+Status CheckMeasurement(const StateMeasurementValues& sent) {
   const drc_StateMeasurement sample = sent.View();
   const StatusOr<StateMeasurementValues> decoded = DecodeStateMeasurement(sample);
   const bool acceptable = !sent.controller_id.empty() && sent.controller_id.size() <= kMaxControllerIdLength &&
@@ -143,19 +207,20 @@ Violation CheckMeasurement(const StateMeasurementValues& sent) {
   if (!decoded.ok()) {
     // A size bound may refuse a long x; any other valid sample must pass.
     if (acceptable && decoded.status().field() != "/x") {
-      return "a valid measurement was refused: " + decoded.status().ToString();
+      return ContractBroken("a valid measurement was refused: " + decoded.status().ToString(),
+                            decoded.status().field());
     }
     return CheckRefusal("DecodeStateMeasurement", decoded.status(), {"controller_id", "seq", "x"});
   }
-  if (!acceptable) return "DecodeStateMeasurement accepted an empty id, an empty x or a non-finite x";
+  if (!acceptable) return ContractBroken("DecodeStateMeasurement accepted an empty id, an empty x or a non-finite x");
   if (decoded->controller_id != sent.controller_id || decoded->seq != sent.seq || !Same(decoded->x, sent.x)) {
-    return "DecodeStateMeasurement changed the sample's values";
+    return ContractBroken("DecodeStateMeasurement changed the sample's values");
   }
-  if (!Same(ToStepRequest(*decoded).x, sent.x)) return "ToStepRequest changed x";
-  return std::nullopt;
+  if (!Same(ToStepRequest(*decoded).x, sent.x)) return ContractBroken("ToStepRequest changed x", "/x");
+  return Status();
 }
 
-Violation CheckTightenRequest(const TightenRequestValues& sent) {
+Status CheckTightenRequest(const TightenRequestValues& sent) {
   const drc_TightenRequest sample = sent.View();
   const TightenRequestValues copied = CopyTightenRequest(sample);
   const StatusOr<api::TightenRequest> decoded = DecodeTightenRequest(copied);
@@ -170,31 +235,38 @@ Violation CheckTightenRequest(const TightenRequestValues& sent) {
   try {
     (void)api::Encode(*decoded).dump();
   } catch (const std::exception& error) {
-    return std::string("DecodeTightenRequest accepted a request that is not valid JSON text (not UTF-8?): ") +
-           error.what();
+    return ContractBroken(
+        std::string("DecodeTightenRequest accepted a request that is not valid JSON text (not UTF-8?): ") +
+        error.what());
   }
   for (const api::Vector& row : decoded->scenarios) {
-    if (row.size() != sent.uncertainty_dimension) return "a decoded scenario row is not uncertainty_dimension long";
+    if (row.size() != sent.uncertainty_dimension) {
+      return ContractBroken("a decoded scenario row is not uncertainty_dimension long");
+    }
   }
   for (const api::Vector& row : decoded->points) {
-    if (row.size() != sent.state_dimension) return "a decoded point is not state_dimension long";
+    if (row.size() != sent.state_dimension) return ContractBroken("a decoded point is not state_dimension long");
   }
   const StatusOr<TightenRequestValues> encoded = EncodeTightenRequest(*decoded, copied.client_id, copied.request_id);
-  if (!encoded.ok()) return "EncodeTightenRequest refuses what the decoder made: " + encoded.status().ToString();
+  if (!encoded.ok()) {
+    return ContractBroken("EncodeTightenRequest refuses what the decoder made: " + encoded.status().ToString());
+  }
   const drc_TightenRequest resent = encoded->View();
   const StatusOr<api::TightenRequest> again = DecodeTightenRequest(CopyTightenRequest(resent));
-  if (!again.ok()) return "DecodeTightenRequest refuses what EncodeTightenRequest wrote: " + again.status().ToString();
-  if (Encoded(*again) != Encoded(*decoded)) {
-    return "decode(encode(request)) differs:\n  " + Encoded(*decoded).substr(0, 300) + "\n  " +
-           Encoded(*again).substr(0, 300);
+  if (!again.ok()) {
+    return ContractBroken("DecodeTightenRequest refuses what EncodeTightenRequest wrote: " + again.status().ToString());
   }
-  return std::nullopt;
+  if (Encoded(*again) != Encoded(*decoded)) {
+    return ContractBroken("decode(encode(request)) differs:\n  " + Encoded(*decoded).substr(0, 300) + "\n  " +
+                          Encoded(*again).substr(0, 300));
+  }
+  return Status();
 }
 
-Violation CheckControlAction(const ControlActionValues& sent) {
+Status CheckControlAction(const ControlActionValues& sent) {
   const drc_ControlAction sample = sent.View();
   const ControlActionValues decoded = DecodeControlAction(sample);
-  if (!SameAction(decoded, sent)) return "DecodeControlAction(View()) changed a value";
+  if (!SameSample(decoded, sent)) return ContractBroken("DecodeControlAction(View()) changed a value");
   // The answer to a step carries the step's values...
   api::StepResponse step;
   step.step = static_cast<std::int64_t>(sent.step & INT64_MAX);
@@ -209,24 +281,26 @@ Violation CheckControlAction(const ControlActionValues& sent) {
       !Same(answer.v, step.v) || answer.status != step.status || answer.fallback != step.fallback ||
       !Same(answer.solve_time_ms, step.solve_time_ms) || answer.step != static_cast<std::uint64_t>(step.step) ||
       answer.iterations != static_cast<std::uint32_t>(step.iterations) || !answer.error_message.empty()) {
-    return "EncodeControlAction(step) does not carry the step's values";
+    return ContractBroken("EncodeControlAction(step) does not carry the step's values");
   }
-  if (!SameAction(DecodeControlAction(answer.View()), answer)) return "an encoded answer does not survive View()";
+  if (!SameSample(DecodeControlAction(answer.View()), answer)) {
+    return ContractBroken("an encoded answer does not survive View()");
+  }
   // ... and the answer to a failure carries no u and the failure.
   const Status failure(StatusCode::kInvalidArgument, sent.error_message.empty() ? "bad" : sent.error_message,
                        sent.error_field);
   const ControlActionValues refused = EncodeControlAction(sent.controller_id, sent.seq, failure);
   if (!refused.u.empty() || refused.status != "invalid_argument" || refused.error_message != failure.message() ||
       refused.error_field != failure.field()) {
-    return "EncodeControlAction(failure) does not carry the failure";
+    return ContractBroken("EncodeControlAction(failure) does not carry the failure");
   }
-  return std::nullopt;
+  return Status();
 }
 
-Violation CheckTightenReply(TightenReplyValues sent) {
+Status CheckTightenReply(TightenReplyValues sent) {
   const drc_TightenReply sample = sent.View();
   const TightenReplyValues decoded = DecodeTightenReply(sample);
-  if (!SameReply(decoded, sent)) return "DecodeTightenReply(View()) changed a value";
+  if (!SameSample(decoded, sent)) return ContractBroken("DecodeTightenReply(View()) changed a value");
   // The reply to a tightening carries one entry per point.
   api::TightenResponse response;
   response.epsilon = sent.epsilon;
@@ -245,99 +319,40 @@ Violation CheckTightenReply(TightenReplyValues sent) {
   TightenReplyValues reply = EncodeTightenReply(sent.client_id, sent.request_id, response);
   if (reply.status != "ok" || reply.robust_values.size() != points || reply.satisfied.size() != points ||
       reply.has_linear != sent.has_linear || (sent.has_linear && !Same(reply.b_tightened, sent.b_tightened))) {
-    return "EncodeTightenReply(response) does not carry the response";
+    return ContractBroken("EncodeTightenReply(response) does not carry the response");
   }
   for (size_t i = 0; i < points; ++i) {
     if (!Same(reply.scenario_values[i], sent.scenario_values[i]) || !Same(reply.regularizers[i], sent.regularizers[i]) ||
         !Same(reply.robust_values[i], sent.robust_values[i]) || reply.satisfied[i] != sent.satisfied[i]) {
-      return "EncodeTightenReply(response) changed point " + std::to_string(i);
+      return ContractBroken("EncodeTightenReply(response) changed point " + std::to_string(i));
     }
   }
   const drc_TightenReply resent = reply.View();  // changes no value of `reply`
-  if (!SameReply(DecodeTightenReply(resent), reply)) return "an encoded reply does not survive View()";
-  return std::nullopt;
+  if (!SameSample(DecodeTightenReply(resent), reply)) return ContractBroken("an encoded reply does not survive View()");
+  return Status();
 }
 
 }  // namespace
 
-Violation CheckIdlCodecContract(std::string_view input) {
+Status CheckIdlCodecContract(std::string_view input) {
   ByteReader reader(input);
   switch (static_cast<SampleKind>(reader.U8() % kSampleKinds)) {
-    case SampleKind::kStateMeasurement: return CheckMeasurement(ReadMeasurement(reader));
-    case SampleKind::kTightenRequest: return CheckTightenRequest(ReadTightenRequest(reader));
-    case SampleKind::kControlAction: return CheckControlAction(ReadControlAction(reader));
-    case SampleKind::kTightenReply: return CheckTightenReply(ReadTightenReply(reader));
+    case SampleKind::kStateMeasurement: return CheckMeasurement(ReadSample<StateMeasurementValues>(reader));
+    case SampleKind::kTightenRequest: return CheckTightenRequest(ReadSample<TightenRequestValues>(reader));
+    case SampleKind::kControlAction: return CheckControlAction(ReadSample<ControlActionValues>(reader));
+    case SampleKind::kTightenReply: return CheckTightenReply(ReadSample<TightenReplyValues>(reader));
   }
-  return std::nullopt;
+  return Status();
 }
 
 std::string IdlInput(const StateMeasurementValues& measurement) {
-  ByteWriter writer;
-  writer.U8(static_cast<std::uint8_t>(SampleKind::kStateMeasurement));
-  writer.String(measurement.controller_id);
-  writer.U64(measurement.seq);
-  writer.Doubles(measurement.x);
-  return writer.bytes();
+  return WriteSample(SampleKind::kStateMeasurement, measurement);
 }
 
-std::string IdlInput(const TightenRequestValues& request) {
-  ByteWriter writer;
-  writer.U8(static_cast<std::uint8_t>(SampleKind::kTightenRequest));
-  writer.String(request.client_id);
-  writer.U64(request.request_id);
-  writer.String(request.constraint_kind);
-  writer.String(request.expression);
-  writer.Doubles(request.linear_a);
-  writer.Doubles(request.linear_g);
-  writer.Double(request.linear_b);
-  writer.U32(request.state_dimension);
-  writer.U32(request.uncertainty_dimension);
-  writer.Doubles(request.scenarios);
-  writer.String(request.method);
-  writer.Double(request.epsilon);
-  writer.Double(request.kernel_bandwidth);
-  writer.U32(request.grid_points_per_dim);
-  writer.Double(request.grid_margin);
-  writer.Doubles(request.points);
-  return writer.bytes();
-}
+std::string IdlInput(const TightenRequestValues& request) { return WriteSample(SampleKind::kTightenRequest, request); }
 
-std::string IdlInput(const ControlActionValues& action) {
-  ByteWriter writer;
-  writer.U8(static_cast<std::uint8_t>(SampleKind::kControlAction));
-  writer.String(action.controller_id);
-  writer.U64(action.seq);
-  writer.Doubles(action.u);
-  writer.String(action.status);
-  writer.Double(action.solve_time_ms);
-  writer.String(action.error_message);
-  writer.String(action.error_field);
-  writer.U64(action.step);
-  writer.Doubles(action.v);
-  writer.U8(action.fallback ? 1 : 0);
-  writer.U32(action.iterations);
-  return writer.bytes();
-}
+std::string IdlInput(const ControlActionValues& action) { return WriteSample(SampleKind::kControlAction, action); }
 
-std::string IdlInput(const TightenReplyValues& reply) {
-  ByteWriter writer;
-  writer.U8(static_cast<std::uint8_t>(SampleKind::kTightenReply));
-  writer.String(reply.client_id);
-  writer.U64(reply.request_id);
-  writer.String(reply.status);
-  writer.String(reply.error_message);
-  writer.String(reply.error_field);
-  writer.Double(reply.epsilon);
-  writer.U32(reply.scenario_count);
-  writer.Doubles(reply.scenario_values);
-  writer.Doubles(reply.regularizers);
-  writer.Doubles(reply.robust_values);
-  std::string flags;
-  for (bool satisfied : reply.satisfied) flags.push_back(satisfied ? '\1' : '\0');
-  writer.String(flags);
-  writer.U8(reply.has_linear ? 1 : 0);
-  writer.Double(reply.b_tightened);
-  return writer.bytes();
-}
+std::string IdlInput(const TightenReplyValues& reply) { return WriteSample(SampleKind::kTightenReply, reply); }
 
 }  // namespace drc::fuzz

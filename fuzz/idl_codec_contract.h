@@ -17,12 +17,12 @@
 #include <string_view>
 
 #include "api/dds/idl_codec.h"
-#include "fuzz/violation.h"
+#include "fuzz/contract_status.h"
 
 namespace drc::fuzz {
 
 /// Runs the checks on the sample encoded in `input`.
-Violation CheckIdlCodecContract(std::string_view input);
+Status CheckIdlCodecContract(std::string_view input);
 
 /// Fuzz inputs holding these samples (for seeds).
 std::string IdlInput(const api::dds::StateMeasurementValues& measurement);

@@ -3,7 +3,10 @@
 #include <cmath>
 #include <limits>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "fuzz/contract_matchers.h"
 
 namespace drc::fuzz {
 namespace {
@@ -15,13 +18,13 @@ TEST(IdlCodecContractTest, HoldsForMeasurementsAcceptedAndRefused) {
   measurement.controller_id = "c-1";
   measurement.seq = 3;
   measurement.x = {1.0, -2.0};
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(measurement)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(measurement)), HoldsContract());
   measurement.x[1] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(measurement)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(measurement)), HoldsContract());
   measurement.x.clear();
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(measurement)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(measurement)), HoldsContract());
   measurement.controller_id.clear();
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(measurement)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(measurement)), HoldsContract());
 }
 
 TEST(IdlCodecContractTest, HoldsForTighteningRequestsAcceptedAndRefused) {
@@ -37,11 +40,11 @@ TEST(IdlCodecContractTest, HoldsForTighteningRequestsAcceptedAndRefused) {
   request.method = "kernel";
   request.epsilon = 0.1;
   request.points = {0, 0};
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(request)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(request)), HoldsContract());
   request.scenarios.pop_back();  // not a multiple of m
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(request)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(request)), HoldsContract());
   request.constraint_kind = "svm";
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(request)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(request)), HoldsContract());
 }
 
 TEST(IdlCodecContractTest, HoldsForAnswersWithAnyNumbers) {
@@ -50,20 +53,20 @@ TEST(IdlCodecContractTest, HoldsForAnswersWithAnyNumbers) {
   action.u = {std::numeric_limits<double>::infinity(), -0.0};
   action.status = "optimal";
   action.iterations = 4000000000u;
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(action)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(action)), HoldsContract());
   TightenReplyValues reply;
   reply.client_id = "client";
   reply.robust_values = {std::numeric_limits<double>::quiet_NaN()};
   reply.satisfied = {true, false};
   reply.has_linear = true;
-  EXPECT_EQ(CheckIdlCodecContract(IdlInput(reply)), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(IdlInput(reply)), HoldsContract());
 }
 
 TEST(IdlCodecContractTest, HoldsForShortAndEmptyInputs) {
   for (int kind = 0; kind < 8; ++kind) {
-    EXPECT_EQ(CheckIdlCodecContract(std::string(1, static_cast<char>(kind))), std::nullopt);
+    EXPECT_THAT(CheckIdlCodecContract(std::string(1, static_cast<char>(kind))), HoldsContract());
   }
-  EXPECT_EQ(CheckIdlCodecContract(""), std::nullopt);
+  EXPECT_THAT(CheckIdlCodecContract(""), HoldsContract());
 }
 
 }  // namespace

@@ -1,11 +1,13 @@
 #include "fuzz/json_decoder_contract.h"
 
 #include <exception>
+#include <optional>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
-#include "api/controller_codec.h"
-#include "api/json_codec.h"
+#include "common/json_parse.h"
+#include "fuzz/json_codecs.h"
 #include "server/http/problem.h"
 
 namespace drc::fuzz {
@@ -33,18 +35,21 @@ bool NamesValueOrAbsentChild(const json& document, const std::string& pointer) {
   }
 }
 
-Violation CheckFailure(std::string_view what, const Status& status, const json* document) {
+Status CheckFailure(std::string_view what, const Status& status, const json* document) {
   if (!IsClientFailure(status.code())) {
-    return std::string(what) + " failed with " + status.ToString() + ": a client's input is a 4xx";
+    return ContractBroken(std::string(what) + " failed with " + status.ToString() + ": a client's input is a 4xx",
+                          status.field());
   }
   if (!http::IsJsonPointer(status.field())) {
-    return std::string(what) + " names '" + status.field() + "', which is not a JSON pointer";
+    return ContractBroken(std::string(what) + " names '" + status.field() + "', which is not a JSON pointer",
+                          status.field());
   }
   if (document != nullptr && !NamesValueOrAbsentChild(*document, status.field())) {
-    return std::string(what) + " names " + status.field() + ", which is neither in the document nor a member of it: " +
-           status.ToString();
+    return ContractBroken(std::string(what) + " names " + status.field() +
+                              ", which is neither in the document nor a member of it: " + status.ToString(),
+                          status.field());
   }
-  return std::nullopt;
+  return Status();
 }
 
 std::optional<std::string> Dump(const json& value) {
@@ -55,68 +60,47 @@ std::optional<std::string> Dump(const json& value) {
   }
 }
 
-template <typename T, typename Decoder>
-Violation CheckDecoder(std::string_view name, const json& document, Decoder decode,
-                       std::vector<std::string>* accepted) {
-  const StatusOr<T> decoded = decode(document);
-  if (!decoded.ok()) return CheckFailure(std::string(name) + " decoder", decoded.status(), &document);
-  if (accepted != nullptr) accepted->emplace_back(name);
+Status CheckCodec(const JsonCodec& codec, const json& document, std::vector<std::string>* accepted) {
+  const std::string name(codec.name);
+  const StatusOr<json> encoded = codec.decode_then_encode(document);
+  if (!encoded.ok()) return CheckFailure(name + " decoder", encoded.status(), &document);
+  if (accepted != nullptr) accepted->push_back(name);
 
-  const std::optional<std::string> text = Dump(api::Encode(*decoded));
-  if (!text) return std::string(name) + ": Encode produced a string that is not UTF-8";
+  const std::optional<std::string> text = Dump(*encoded);
+  if (!text) return ContractBroken(name + ": Encode produced a string that is not UTF-8");
   const StatusOr<json> reparsed = drc::ParseJson(*text, kReparseLimitBytes);
-  if (!reparsed.ok()) return std::string(name) + ": ParseJson refuses Encode's text: " + reparsed.status().ToString();
-  const StatusOr<T> again = decode(*reparsed);
+  if (!reparsed.ok()) {
+    return ContractBroken(name + ": ParseJson refuses Encode's text: " + reparsed.status().ToString(),
+                          reparsed.status().field());
+  }
+  const StatusOr<json> again = codec.decode_then_encode(*reparsed);
   if (!again.ok()) {
-    return std::string(name) + " decoder refuses what Encode wrote: " + again.status().ToString() + " in " +
-           text->substr(0, 300);
+    return ContractBroken(
+        name + " decoder refuses what Encode wrote: " + again.status().ToString() + " in " + text->substr(0, 300),
+        again.status().field());
   }
-  const std::optional<std::string> text_again = Dump(api::Encode(*again));
+  const std::optional<std::string> text_again = Dump(*again);
   if (text_again != text) {
-    return std::string(name) + ": decode(encode(x)) encodes differently:\n  " + text->substr(0, 300) + "\n  " +
-           text_again.value_or("<not UTF-8>").substr(0, 300);
+    return ContractBroken(name + ": decode(encode(x)) encodes differently:\n  " + text->substr(0, 300) + "\n  " +
+                          text_again.value_or("<not UTF-8>").substr(0, 300));
   }
-  return std::nullopt;
+  return Status();
 }
 
 }  // namespace
 
-Violation CheckJsonDecoderContract(std::string_view text, std::vector<std::string>* accepted) {
+Status CheckJsonDecoderContract(std::string_view text, std::vector<std::string>* accepted) {
   const StatusOr<json> parsed = drc::ParseJson(text);
   if (!parsed.ok()) return CheckFailure("ParseJson", parsed.status(), nullptr);
   const json& document = *parsed;
-  using namespace api;
-  // Every request and response type the codecs know, in the order of
-  // api/json_codec.h and api/controller_codec.h.
-  const Violation violations[] = {
-      CheckDecoder<TightenRequest>("tighten request", document, DecodeTightenRequest, accepted),
-      CheckDecoder<SolveRequest>("solve request", document, DecodeSolveRequest, accepted),
-      CheckDecoder<ScenarioCountRequest>("scenario-count request", document, DecodeScenarioCountRequest, accepted),
-      CheckDecoder<MmdRequest>("mmd request", document, DecodeMmdRequest, accepted),
-      CheckDecoder<RadiusRequest>("radius request", document, DecodeRadiusRequest, accepted),
-      CheckDecoder<TightenResponse>("tighten response", document, DecodeTightenResponse, accepted),
-      CheckDecoder<SolveResponse>("solve response", document, DecodeSolveResponse, accepted),
-      CheckDecoder<ScenarioCountResponse>("scenario-count response", document, DecodeScenarioCountResponse, accepted),
-      CheckDecoder<MmdResponse>("mmd response", document, DecodeMmdResponse, accepted),
-      CheckDecoder<RadiusResponse>("radius response", document, DecodeRadiusResponse, accepted),
-      CheckDecoder<ControllerCreateRequest>("controller create request", document, DecodeControllerCreateRequest,
-                                            accepted),
-      CheckDecoder<StepRequest>("step request", document, DecodeStepRequest, accepted),
-      CheckDecoder<ResetRequest>("reset request", document, DecodeResetRequest, accepted),
-      CheckDecoder<ExperimentCreateRequest>("experiment create request", document, DecodeExperimentCreateRequest,
-                                            accepted),
-      CheckDecoder<ControllerView>("controller view", document, DecodeControllerView, accepted),
-      CheckDecoder<ControllerList>("controller list", document, DecodeControllerList, accepted),
-      CheckDecoder<StepResponse>("step response", document, DecodeStepResponse, accepted),
-      CheckDecoder<ClosedLoopResultModel>("closed-loop result", document, DecodeClosedLoopResult, accepted),
-      CheckDecoder<ExperimentView>("experiment view", document, DecodeExperimentView, accepted),
-      CheckDecoder<ExperimentList>("experiment list", document, DecodeExperimentList, accepted),
-      CheckDecoder<ClosedLoopRunModel>("closed-loop run", document, DecodeClosedLoopRun, accepted),
-  };
-  for (const Violation& violation : violations) {
-    if (violation) return violation;
+  // Every codec sees the document, also after one broke its contract, so
+  // that `accepted` names every decoder that accepts it.
+  Status first_broken;
+  for (const JsonCodec& codec : JsonCodecs()) {
+    Status status = CheckCodec(codec, document, accepted);
+    if (first_broken.ok()) first_broken = std::move(status);
   }
-  return std::nullopt;
+  return first_broken;
 }
 
 }  // namespace drc::fuzz

@@ -14,13 +14,13 @@
 #include <string_view>
 #include <vector>
 
-#include "fuzz/violation.h"
+#include "fuzz/contract_status.h"
 
 namespace drc::fuzz {
 
 /// Runs the checks on `text`. When `accepted` is given it receives the
 /// names of the decoders that accepted the document ("tighten request",
 /// "controller view", ...).
-Violation CheckJsonDecoderContract(std::string_view text, std::vector<std::string>* accepted = nullptr);
+Status CheckJsonDecoderContract(std::string_view text, std::vector<std::string>* accepted = nullptr);
 
 }  // namespace drc::fuzz

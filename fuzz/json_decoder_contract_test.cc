@@ -9,6 +9,7 @@
 
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
+#include "fuzz/contract_matchers.h"
 
 namespace drc::fuzz {
 namespace {
@@ -19,7 +20,7 @@ using ::testing::Not;
 
 std::vector<std::string> Accepting(const std::string& text) {
   std::vector<std::string> accepted;
-  EXPECT_EQ(CheckJsonDecoderContract(text, &accepted), std::nullopt) << text;
+  EXPECT_THAT(CheckJsonDecoderContract(text, &accepted), HoldsContract()) << text;
   return accepted;
 }
 

@@ -1,7 +1,9 @@
 #include "fuzz/seed_corpus.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "fuzz/contract_matchers.h"
 #include "fuzz/expression_contract.h"
 #include "fuzz/frame_contract.h"
 #include "fuzz/http_contract.h"
@@ -11,7 +13,7 @@
 namespace drc::fuzz {
 namespace {
 
-Violation Check(std::string_view target, const std::string& input) {
+Status Check(std::string_view target, const std::string& input) {
   if (target == "expression") return CheckExpressionContract(input);
   if (target == "json_decoders") return CheckJsonDecoderContract(input);
   if (target == "idl_codec") return CheckIdlCodecContract(input);
@@ -26,7 +28,7 @@ TEST(SeedCorpusTest, EveryTargetHasSeedsThatKeepItsContract) {
     StatusOr<SeedCorpus> corpus = BuildSeedCorpus(target, DRC_SOURCE_DIR "/examples");
     ASSERT_TRUE(corpus.ok()) << target << ": " << corpus.status().ToString();
     EXPECT_GE(corpus->inputs.size(), 5u) << target;
-    for (const std::string& input : corpus->inputs) EXPECT_EQ(Check(target, input), std::nullopt) << target;
+    for (const std::string& input : corpus->inputs) EXPECT_THAT(Check(target, input), HoldsContract()) << target;
   }
 }
 

@@ -44,7 +44,7 @@ run_target() {
       "$build/fuzz-findings/$target.log" | grep -o '[0-9]*$') runs)"
   else
     echo "fuzz: $target: FINDING, input in $findings/ (log: $build/fuzz-findings/$target.log)"
-    grep -E 'ERROR|SUMMARY|contract violated|runtime error' "$build/fuzz-findings/$target.log" | head -5 | sed 's/^/  /'
+    grep -E 'ERROR|SUMMARY|contract broken|runtime error' "$build/fuzz-findings/$target.log" | head -5 | sed 's/^/  /'
     return 1
   fi
 }

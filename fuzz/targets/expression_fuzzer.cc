@@ -5,6 +5,6 @@
 #include "fuzz/expression_contract.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  drc::fuzz::AbortOnViolation(drc::fuzz::CheckExpressionContract({reinterpret_cast<const char*>(data), size}));
+  drc::fuzz::AbortIfBroken(drc::fuzz::CheckExpressionContract({reinterpret_cast<const char*>(data), size}));
   return 0;
 }
