@@ -26,8 +26,8 @@ struct JsonRoute {
 std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 void AddNonObjectCases(const std::vector<JsonRoute>& routes, std::vector<HostileCase>* cases) {
-  // Issue 10, item 1 (valid JSON that is not an object) and item 2 (nesting
-  // at the parser's bound of 128 levels and one past it).
+  // Valid JSON that is not an object, and nesting at the parser's bound of
+  // 128 levels and one past it.
   for (const JsonRoute& route : routes) {
     const std::vector<std::string> bodies = {"null", "42", "\"s\"", "[]", "true", "{}x", "", "[1,]", "\xff\xfe"};
     for (const std::string& body : bodies) {
@@ -78,11 +78,12 @@ void AddHeaderCases(const CaseContext& context, const std::string& radius, const
                     ExpectSuccess()});
   cases->push_back({"X-Request-Id of 1000 bytes", "header",
                     JsonPost("/v1/radius", radius, {"X-Request-Id: " + std::string(1000, 'a')}),
-                    [](const RawResponse& response) -> std::string {
-                      std::string failure = CheckSuccess(response);
-                      if (!failure.empty()) return failure;
-                      if (response.Header("X-Request-Id").value_or("").size() > 64) return "the long id was echoed";
-                      return "";
+                    [](const RawResponse& response) -> Status {
+                      DRC_RETURN_IF_ERROR(CheckSuccess(response));
+                      if (response.Header("X-Request-Id").value_or("").size() > 64) {
+                        return Broken("the long id was echoed");
+                      }
+                      return Status();
                     }});
 
   // Idempotency-Key on a step (defaults.md): bad keys, a replay, a conflict;
@@ -101,20 +102,20 @@ void AddHeaderCases(const CaseContext& context, const std::string& radius, const
   auto first_answer = std::make_shared<std::string>();
   const std::string key = "hostile-replay-1";
   cases->push_back({"Idempotency-Key first step", "header", JsonPost(step_route, x0, {"Idempotency-Key: " + key}),
-                    [first_answer](const RawResponse& response) -> std::string {
+                    [first_answer](const RawResponse& response) -> Status {
                       *first_answer = response.body;
                       return CheckSuccess(response);
                     }});
-  cases->push_back({"Idempotency-Key repeated step", "header",
-                    JsonPost(step_route, x0, {"Idempotency-Key: " + key}),
-                    [first_answer](const RawResponse& response) -> std::string {
-                      std::string failure = CheckSuccess(response);
-                      if (!failure.empty()) return failure;
+  cases->push_back({"Idempotency-Key repeated step", "header", JsonPost(step_route, x0, {"Idempotency-Key: " + key}),
+                    [first_answer](const RawResponse& response) -> Status {
+                      DRC_RETURN_IF_ERROR(CheckSuccess(response));
                       if (response.Header("Idempotent-Replayed").value_or("") != "true") {
-                        return "a repeat without Idempotent-Replayed: true";
+                        return Broken("a repeat without Idempotent-Replayed: true");
                       }
-                      if (response.body != *first_answer) return "the repeat's answer differs: " + response.body;
-                      return "";
+                      if (response.body != *first_answer) {
+                        return Broken("the repeat's answer differs: " + response.body);
+                      }
+                      return Status();
                     }});
   cases->push_back({"Idempotency-Key reused for another body", "header",
                     JsonPost(step_route, R"({"x": [9, 0]})", {"Idempotency-Key: " + key}),
@@ -130,7 +131,7 @@ void AddHttpCases(const CaseContext& context, const std::string& radius, std::ve
   };
   const std::string length = std::to_string(radius.size());
   const std::string json_type = "Content-Type: application/json";
-  // Item 6: methods.
+  // Methods a route does not take: 405 with Allow.
   raw("TRACE /v1/tighten", BuildRequest("TRACE", "/v1/tighten", {}, ""), problem({405}, {"Allow"}));
   raw("TRACE /healthz", BuildRequest("TRACE", "/healthz", {}, ""), problem({405}, {"Allow"}));
   raw("CONNECT /v1/tighten", BuildRequest("CONNECT", "/v1/tighten", {}, ""), problem({405}, {"Allow"}));
@@ -138,11 +139,11 @@ void AddHttpCases(const CaseContext& context, const std::string& radius, std::ve
   raw("method BREW", BuildRequest("BREW", "/healthz", {}, ""), problem({400, 405}));
   raw("method in lower case", BuildRequest("get", "/healthz", {}, ""), problem({400, 404, 405}));
   raw("DELETE /v1/tighten", BuildRequest("DELETE", "/v1/tighten", {}, ""), problem({405}, {"Allow"}));
-  // Item 6: 414 with a problem body.
+  // A request line over the limit: 414 with a problem body.
   const std::string long_path = std::string("/").append(9000, 'a');  // not "/" + string: GCC 12 -Wrestrict
   raw("path of 9000 bytes", BuildRequest("GET", long_path, {}, ""), problem({414}));
   raw("query of 9000 bytes", BuildRequest("GET", "/healthz?q=" + std::string(9000, 'a'), {}, ""), problem({414}));
-  // Item 6: framing that two parsers could read differently (smuggling).
+  // Framing that two parsers could read differently (request smuggling).
   raw("two conflicting Content-Length",
       "POST /v1/radius HTTP/1.1\r\nHost: 127.0.0.1\r\n" + json_type + "\r\nContent-Length: " + length +
           "\r\nContent-Length: " + std::to_string(radius.size() - 1) + "\r\nConnection: close\r\n\r\n" + radius,
@@ -177,7 +178,7 @@ void AddHttpCases(const CaseContext& context, const std::string& radius, std::ve
         BuildRequest("POST", "/v1/radius", {json_type, "Content-Length: " + value}, radius, false),
         problem({400, 413}));
   }
-  // Item 6: an oversized declared body is refused at once, before any of it.
+  // An oversized declared body is refused at once, before any of it.
   for (const std::string& value : {std::string("99999999999"), std::to_string(context.max_body_bytes + 1)}) {
     raw("Content-Length: " + value + " (no body sent)",
         "POST /v1/radius HTTP/1.1\r\nHost: 127.0.0.1\r\n" + json_type + "\r\nContent-Length: " + value + "\r\n\r\n",
@@ -214,7 +215,7 @@ void AddHttpCases(const CaseContext& context, const std::string& radius, std::ve
 
 }  // namespace
 
-std::vector<ExampleRequest> LoadExampleRequests(const CaseContext& context, std::string* error) {
+StatusOr<std::vector<ExampleRequest>> LoadExampleRequests(const CaseContext& context) {
   const std::vector<std::pair<std::string, std::string>> files = {
       {"tighten-kernel", "/v1/tighten"},   {"tighten-linear", "/v1/tighten"}, {"solve", "/v1/solve"},
       {"scenario-count", "/v1/scenario-count"}, {"mmd", "/v1/mmd"},         {"radius", "/v1/radius"},
@@ -227,10 +228,7 @@ std::vector<ExampleRequest> LoadExampleRequests(const CaseContext& context, std:
     std::ifstream file(path);
     json body = json::parse(file, nullptr, /*allow_exceptions=*/false);
     if (!file.good() && !file.eof()) body = json(json::value_t::discarded);
-    if (body.is_discarded()) {
-      *error = "cannot read " + path;
-      return {};
-    }
+    if (body.is_discarded()) return Status(StatusCode::kNotFound, "cannot read " + path + " as JSON");
     out.push_back({name, route, std::move(body)});
   }
   out.push_back({"step", "/v1/controllers/" + context.controller_id + "/step", json{{"x", {10, 0}}}});
@@ -238,9 +236,10 @@ std::vector<ExampleRequest> LoadExampleRequests(const CaseContext& context, std:
   return out;
 }
 
-std::vector<HostileCase> BuildHostileCases(const CaseContext& context, std::string* error) {
-  std::vector<ExampleRequest> examples = LoadExampleRequests(context, error);
-  if (examples.empty()) return {};
+StatusOr<std::vector<HostileCase>> BuildHostileCases(const CaseContext& context) {
+  StatusOr<std::vector<ExampleRequest>> loaded = LoadExampleRequests(context);
+  if (!loaded.ok()) return loaded.status();
+  const std::vector<ExampleRequest>& examples = *loaded;
   std::vector<HostileCase> cases;
   std::set<std::string> seen;
   for (const ExampleRequest& example : examples) AddMutationCases(example, &seen, &cases);

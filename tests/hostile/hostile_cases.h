@@ -1,6 +1,6 @@
 #pragma once
 
-// The table of the hostile-request suite (issue 10, "Hostile requests"):
+// The table of the hostile-request suite:
 // every case is the exact bytes of one HTTP request and the rule its answer
 // must obey. The rules are the project's contract for bad input:
 //   - a client's mistake is a 4xx application/problem+json whose `status`
@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/hostile/hostile_checks.h"
 #include "tests/hostile/raw_http.h"
 
 namespace drc::hostile {
@@ -35,8 +36,8 @@ struct HostileCase {
   std::string group;
   /// The exact bytes sent on a fresh connection.
   std::string request;
-  /// Empty when `response` obeys the rule, else why not (one line).
-  std::function<std::string(const RawResponse& response)> check;
+  /// Ok when `response` obeys the rule, else why not (one line).
+  Check check;
   /// How long the whole exchange may take before the case fails as a hang.
   std::chrono::milliseconds deadline{15000};
 };
@@ -54,9 +55,8 @@ struct CaseContext {
   long long max_deadline_ms = 60000;
 };
 
-/// Every case. Fails (empty result and `error` set) only when an example
-/// file cannot be read.
-std::vector<HostileCase> BuildHostileCases(const CaseContext& context, std::string* error);
+/// Every case. Fails with kNotFound only when an example file cannot be read.
+StatusOr<std::vector<HostileCase>> BuildHostileCases(const CaseContext& context);
 
 /// The JSON body of a POST to `route` built from an example: for the
 /// table's own use and for the warm-up, which must see each answered 2xx.
@@ -66,11 +66,7 @@ struct ExampleRequest {
   nlohmann::json body;
 };
 /// The nine examples and a step and a reset of `context.controller_id`.
-std::vector<ExampleRequest> LoadExampleRequests(const CaseContext& context, std::string* error);
-
-/// The rule for an answer that must be a success: 2xx, a JSON body (when
-/// there is one) with no null unless the answer reports a non-optimal solve
-/// status. Exposed for the warm-up.
-std::string CheckSuccess(const RawResponse& response);
+/// Fails with kNotFound when an example file cannot be read as JSON.
+StatusOr<std::vector<ExampleRequest>> LoadExampleRequests(const CaseContext& context);
 
 }  // namespace drc::hostile

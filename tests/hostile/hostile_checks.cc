@@ -2,8 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
-
-#include "tests/hostile/hostile_cases.h"
+#include <utility>
 
 namespace drc::hostile {
 namespace {
@@ -48,20 +47,25 @@ bool HasNull(const json& value) {
 
 }  // namespace
 
+Status Broken(std::string why, std::string field) {
+  return Status(StatusCode::kInternal, "contract broken: " + why, std::move(field));
+}
+
 json ParseBody(const RawResponse& response) { return json::parse(response.body, nullptr, false); }
 
-std::string CheckSuccess(const RawResponse& response) {
-  if (!response.error.empty()) return "no answer: " + response.error;
-  if (response.status < 200 || response.status > 299) return "expected a 2xx, got " + Describe(response);
-  if (response.body.empty()) return "";
+Status CheckSuccess(const RawResponse& response) {
+  if (!response.error.empty()) return Broken("no answer: " + response.error);
+  if (response.status < 200 || response.status > 299) return Broken("expected a 2xx, got " + Describe(response));
+  if (response.body.empty()) return Status();
   const json body = ParseBody(response);
-  if (body.is_discarded()) return "a 2xx whose body is not JSON: " + Describe(response);
+  if (body.is_discarded()) return Broken("a 2xx whose body is not JSON: " + Describe(response));
   // A solve that failed may report a NaN objective as null (its status says
-  // so); an answer claiming success may not (issue 10, item 4).
+  // so); an answer claiming success may not: a number it cannot give
+  // finitely (/v1/radius with alpha = 5e-324 once answered null) is a 422.
   const bool reports_failure =
       body.is_object() && body.contains("status") && body["status"].is_string() && body["status"] != "optimal";
-  if (!reports_failure && HasNull(body)) return "a 2xx with a null number: " + Describe(response);
-  return "";
+  if (!reports_failure && HasNull(body)) return Broken("a 2xx with a null number: " + Describe(response));
+  return Status();
 }
 
 Check ExpectSuccess() { return CheckSuccess; }
@@ -69,70 +73,73 @@ Check ExpectSuccess() { return CheckSuccess; }
 Check ExpectProblem(std::vector<int> statuses, FieldRule rule, std::string pointer, json document,
                     std::vector<std::string> headers) {
   return [statuses = std::move(statuses), rule, pointer = std::move(pointer), document = std::move(document),
-          headers = std::move(headers)](const RawResponse& response) -> std::string {
-    if (!response.error.empty()) return "no answer: " + response.error;
+          headers = std::move(headers)](const RawResponse& response) -> Status {
+    if (!response.error.empty()) return Broken("no answer: " + response.error);
     if (statuses.empty()) {
-      if (response.status < 400 || response.status > 499) return "expected a 4xx, got " + Describe(response);
+      if (response.status < 400 || response.status > 499) return Broken("expected a 4xx, got " + Describe(response));
     } else if (std::find(statuses.begin(), statuses.end(), response.status) == statuses.end()) {
       std::ostringstream wanted;
       for (int status : statuses) wanted << (wanted.tellp() > 0 ? "/" : "") << status;
-      return "expected " + wanted.str() + ", got " + Describe(response);
+      return Broken("expected " + wanted.str() + ", got " + Describe(response));
     }
     const std::string type = response.Header("Content-Type").value_or("");
     if (!StartsWith(type, "application/problem+json")) {
-      return "HTTP " + std::to_string(response.status) + " with Content-Type '" + type +
-             "', not application/problem+json: " + Abridged(response.body);
+      return Broken("HTTP " + std::to_string(response.status) + " with Content-Type '" + type +
+                    "', not application/problem+json: " + Abridged(response.body));
     }
     const json body = ParseBody(response);
     if (!body.is_object() || !body.contains("type") || !body.contains("title") ||
         body.value("status", 0) != response.status) {
-      return "not a problem document of status " + std::to_string(response.status) + ": " + Abridged(response.body);
+      return Broken("not a problem document of status " + std::to_string(response.status) + ": " +
+                    Abridged(response.body));
     }
     for (const std::string& header : headers) {
-      if (!response.Header(header)) return "HTTP " + std::to_string(response.status) + " without " + header;
+      if (!response.Header(header)) return Broken("HTTP " + std::to_string(response.status) + " without " + header);
     }
-    if (rule == FieldRule::kAny) return "";
+    if (rule == FieldRule::kAny) return Status();
     if (!body.contains("field") || !body["field"].is_string()) {
-      return "a problem without `field` (wanted " + (pointer.empty() ? "a field" : pointer) + "): " +
-             Describe(response);
+      return Broken("a problem without `field` (wanted " + (pointer.empty() ? "a field" : pointer) +
+                    "): " + Describe(response));
     }
     const std::string field = body["field"];
     switch (rule) {
       case FieldRule::kExact:
-        if (field != pointer) return "field " + field + ", expected " + pointer + ": " + Describe(response);
+        if (field != pointer) {
+          return Broken("field " + field + ", expected " + pointer + ": " + Describe(response), field);
+        }
         break;
       case FieldRule::kUnder:
         if (field != pointer && !StartsWith(field, pointer + "/")) {
-          return "field '" + field + "', expected " + pointer + " or inside it: " + Describe(response);
+          return Broken("field '" + field + "', expected " + pointer + " or inside it: " + Describe(response), field);
         }
         break;
       case FieldRule::kInDocument:
         if (!PointsInto(document, field)) {
-          return "field '" + field + "' does not name a field of the request: " + Describe(response);
+          return Broken("field '" + field + "' does not name a field of the request: " + Describe(response), field);
         }
         break;
       case FieldRule::kAny:
         break;
     }
-    return "";
+    return Status();
   };
 }
 
 Check SuccessOr(Check otherwise) {
-  return [otherwise = std::move(otherwise)](const RawResponse& response) -> std::string {
+  return [otherwise = std::move(otherwise)](const RawResponse& response) -> Status {
     if (response.error.empty() && response.status >= 200 && response.status <= 299) return CheckSuccess(response);
     return otherwise(response);
   };
 }
 
 Check Within(double seconds, Check check) {
-  return [seconds, check = std::move(check)](const RawResponse& response) -> std::string {
-    std::string failure = check(response);
-    if (!failure.empty()) return failure;
+  return [seconds, check = std::move(check)](const RawResponse& response) -> Status {
+    DRC_RETURN_IF_ERROR(check(response));
     if (response.seconds > seconds) {
-      return "answered after " + std::to_string(response.seconds) + " s, more than " + std::to_string(seconds) + " s";
+      return Broken("answered after " + std::to_string(response.seconds) + " s, more than " + std::to_string(seconds) +
+                    " s");
     }
-    return "";
+    return Status();
   };
 }
 

@@ -1,8 +1,8 @@
 #pragma once
 
 // The rules a hostile case's answer is held to (tests/hostile/hostile_cases.h).
-// Each returns a function that answers "" when the response obeys the rule
-// and one line saying why not otherwise.
+// Each returns a function that answers an ok Status when the response obeys
+// the rule and otherwise Broken's Status: one line saying why not.
 
 #include <functional>
 #include <string>
@@ -10,12 +10,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/status.h"
 #include "tests/hostile/raw_http.h"
 
 namespace drc::hostile {
 
-/// A check of one response: "" when it passes.
-using Check = std::function<std::string(const RawResponse& response)>;
+/// A check of one response: ok when it passes.
+using Check = std::function<Status(const RawResponse& response)>;
+
+/// An answer that breaks its rule: kInternal (drcd's fault, not the
+/// suite's), message "contract broken: `why`", and the problem's `field`
+/// when the rule broken is about it.
+Status Broken(std::string why, std::string field = "");
 
 /// How a problem's `field` must relate to the request.
 enum class FieldRule {
@@ -33,8 +39,12 @@ enum class FieldRule {
 Check ExpectProblem(std::vector<int> statuses, FieldRule rule, std::string pointer = "",
                     nlohmann::json document = nullptr, std::vector<std::string> headers = {});
 
-/// A success (CheckSuccess in hostile_cases.h) or, failing that, what
-/// `otherwise` accepts.
+/// The rule for an answer that must be a success: 2xx, a JSON body (when
+/// there is one) with no null unless the answer reports a non-optimal solve
+/// status. Also the warm-up's check of every example.
+Status CheckSuccess(const RawResponse& response);
+
+/// A success (CheckSuccess) or, failing that, what `otherwise` accepts.
 Check SuccessOr(Check otherwise);
 
 /// Exactly a success.

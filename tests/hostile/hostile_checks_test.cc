@@ -2,14 +2,19 @@
 // a rule that cannot fail would make the suite pass against any daemon.
 #include "tests/hostile/hostile_checks.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <set>
 
+#include "fuzz/contract_matchers.h"
 #include "tests/hostile/hostile_mutations.h"
 
 namespace drc::hostile {
 namespace {
+
+using ::drc::fuzz::HoldsContract;
+using ::testing::Not;
 
 RawResponse Answer(int status, std::string content_type, std::string body) {
   RawResponse response;
@@ -26,33 +31,39 @@ RawResponse Problem(int status, const std::string& field) {
 }
 
 TEST(HostileChecks, ProblemFieldRules) {
-  EXPECT_EQ(ExpectProblem({422}, FieldRule::kExact, "/a/b")(Problem(422, "/a/b")), "");
-  EXPECT_NE(ExpectProblem({422}, FieldRule::kExact, "/a/b")(Problem(422, "/a")), "");
-  EXPECT_EQ(ExpectProblem({422}, FieldRule::kUnder, "/a")(Problem(422, "/a/0")), "");
-  EXPECT_NE(ExpectProblem({422}, FieldRule::kUnder, "/a")(Problem(422, "/ab")), "");
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kExact, "/a/b")(Problem(422, "/a/b")), HoldsContract());
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kExact, "/a/b")(Problem(422, "/a")), Not(HoldsContract()));
+  const Status wrong_field = ExpectProblem({422}, FieldRule::kExact, "/a/b")(Problem(422, "/a"));
+  EXPECT_EQ(wrong_field.code(), StatusCode::kInternal);
+  EXPECT_EQ(wrong_field.field(), "/a");
+  EXPECT_EQ(wrong_field.message().rfind("contract broken: field /a, expected /a/b", 0), 0u) << wrong_field.message();
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kUnder, "/a")(Problem(422, "/a/0")), HoldsContract());
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kUnder, "/a")(Problem(422, "/ab")), Not(HoldsContract()));
   const nlohmann::json document = {{"x", {1, 2}}};
-  EXPECT_EQ(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/x/1")), "");
-  EXPECT_EQ(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/missing")), "");
-  EXPECT_NE(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/y/0")), "");
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/x/1")), HoldsContract());
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/missing")), HoldsContract());
+  EXPECT_THAT(ExpectProblem({422}, FieldRule::kInDocument, "", document)(Problem(422, "/y/0")), Not(HoldsContract()));
 }
 
 TEST(HostileChecks, ProblemStatusAndMediaType) {
-  EXPECT_NE(ExpectProblem({}, FieldRule::kAny)(Problem(500, "")), "");  // never a 5xx
-  EXPECT_NE(ExpectProblem({400}, FieldRule::kAny)(Problem(422, "")), "");
-  EXPECT_NE(ExpectProblem({414}, FieldRule::kAny)(Answer(414, "", "")), "");  // no problem body
+  EXPECT_THAT(ExpectProblem({}, FieldRule::kAny)(Problem(500, "")), Not(HoldsContract()));  // never a 5xx
+  EXPECT_THAT(ExpectProblem({400}, FieldRule::kAny)(Problem(422, "")), Not(HoldsContract()));
+  EXPECT_THAT(ExpectProblem({414}, FieldRule::kAny)(Answer(414, "", "")), Not(HoldsContract()));  // no problem body
   RawResponse mismatched = Problem(422, "");
   mismatched.status = 400;  // the body says 422
-  EXPECT_NE(ExpectProblem({}, FieldRule::kAny)(mismatched), "");
-  EXPECT_NE(ExpectProblem({405}, FieldRule::kAny, "", nullptr, {"Allow"})(Problem(405, "")), "");
+  EXPECT_THAT(ExpectProblem({}, FieldRule::kAny)(mismatched), Not(HoldsContract()));
+  EXPECT_THAT(ExpectProblem({405}, FieldRule::kAny, "", nullptr, {"Allow"})(Problem(405, "")), Not(HoldsContract()));
 }
 
 TEST(HostileChecks, SuccessHasNoNullUnlessASolveFailed) {
-  EXPECT_EQ(CheckSuccess(Answer(200, "application/json", R"({"epsilon": 1.5})")), "");
-  EXPECT_NE(CheckSuccess(Answer(200, "application/json", R"({"epsilon": null})")), "");
-  EXPECT_EQ(CheckSuccess(Answer(200, "application/json", R"({"status": "numerical_error", "objective": null})")), "");
-  EXPECT_NE(CheckSuccess(Answer(200, "application/json", R"({"status": "optimal", "objective": null})")), "");
-  EXPECT_NE(CheckSuccess(Answer(500, "application/json", "{}")), "");
-  EXPECT_NE(SuccessOr(ExpectProblem({422}, FieldRule::kAny))(Problem(500, "")), "");
+  EXPECT_THAT(CheckSuccess(Answer(200, "application/json", R"({"epsilon": 1.5})")), HoldsContract());
+  EXPECT_THAT(CheckSuccess(Answer(200, "application/json", R"({"epsilon": null})")), Not(HoldsContract()));
+  EXPECT_THAT(CheckSuccess(Answer(200, "application/json", R"({"status": "numerical_error", "objective": null})")),
+              HoldsContract());
+  EXPECT_THAT(CheckSuccess(Answer(200, "application/json", R"({"status": "optimal", "objective": null})")),
+              Not(HoldsContract()));
+  EXPECT_THAT(CheckSuccess(Answer(500, "application/json", "{}")), Not(HoldsContract()));
+  EXPECT_THAT(SuccessOr(ExpectProblem({422}, FieldRule::kAny))(Problem(500, "")), Not(HoldsContract()));
 }
 
 TEST(HostileMutations, EveryFieldGetsEveryWrongTypeOnce) {

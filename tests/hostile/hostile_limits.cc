@@ -31,17 +31,16 @@ json Identity(int size, double scale) {
 
 // `check`, and the problem's field must be one of `fields`.
 Check FieldOneOf(std::set<std::string> fields, Check check) {
-  return [fields = std::move(fields), check = std::move(check)](const RawResponse& response) -> std::string {
-    std::string failure = check(response);
-    if (!failure.empty()) return failure;
+  return [fields = std::move(fields), check = std::move(check)](const RawResponse& response) -> Status {
+    DRC_RETURN_IF_ERROR(check(response));
     const json body = ParseBody(response);
     if (!body.is_object() || !body.contains("field") || !body["field"].is_string() ||
         fields.count(body["field"].get<std::string>()) == 0) {
       std::string wanted;
       for (const std::string& field : fields) wanted += (wanted.empty() ? "" : ", ") + field;
-      return "expected the field to be one of " + wanted + ": " + response.body.substr(0, 300);
+      return Broken("expected the field to be one of " + wanted + ": " + response.body.substr(0, 300));
     }
-    return "";
+    return Status();
   };
 }
 
@@ -62,7 +61,7 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
   const json& experiment = Find(examples, "experiment-small");
   const json& radius = Find(examples, "radius");
 
-  // Item 2: nesting at the parser's bound (128 levels: the object and 127
+  // Nesting at the parser's bound (128 levels: the object and 127
   // arrays) is a type error at /x; one more level is refused by the parser.
   add("step x nested to depth 128", step, R"({"x": )" + std::string(127, '[') + std::string(127, ']') + "}",
       field_error("/x", {400, 422}));
@@ -96,7 +95,7 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
                       Within(10.0, ExpectProblem({413}, FieldRule::kAny))});
   }
 
-  // Item 9: a body just under the limit holding ~2 million one-column
+  // A body just under the limit holding ~2 million one-column
   // scenario rows for Kernel DRC (whose working set grows with N^2): refused
   // at /scenarios, quickly, or answered; never a 5xx (the RSS is checked by
   // the runner around this case).
@@ -130,7 +129,8 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
              SuccessOr(FieldOneOf({"/scenarios/count"}, ExpectProblem({422}, FieldRule::kAny))));
   controller("scenarios.count 100001", [](json& r) { r["scenarios"] = {{"count", 100001}}; },
              ExpectProblem({422}, FieldRule::kExact, "/scenarios/count"));
-  // Item 11: refused by the size estimate before it runs, naming the field.
+  // A problem too large for the solver: refused by the size estimate before
+  // it runs, naming the field.
   controller("scenarios.count 62000, horizon 200",
              [](json& r) {
                r["scenarios"] = {{"count", 62000}};
@@ -154,14 +154,15 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
              },
              Within(5.0, FieldOneOf({"/scenarios/count", "/horizon", "/system/A"},
                                     ExpectProblem({422}, FieldRule::kAny))));
-  // Item 5: an indefinite covariance is refused even when error samples are given.
+  // An indefinite covariance is refused even when error samples are given.
   controller("indefinite noise.covariance with error_samples",
              [](json& r) {
                r["noise"] = {{"covariance", {{1, 2}, {2, 1}}}};
                r["scenarios"] = {{"error_samples", {{0.1, 0.0}, {0.0, 0.1}, {-0.1, 0.05}}}};
              },
              field_error("/noise/covariance"));
-  // Item 7: B has one column, R and the input bounds two: B is wrong.
+  // Dimensions that disagree: B has one column, R and the input bounds two:
+  // B is wrong.
   controller("B with too few columns",
              [](json& r) {
                r["cost"]["R"] = {{1, 0}, {0, 1}};
@@ -172,7 +173,8 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
              [](json& r) { r["scenarios"] = {{"error_samples", {{0.1, 0.0, 0.0}, {0.0, 0.1, 0.0}}}}; },
              field_error("/scenarios/error_samples"));
 
-  // Experiments (item 12 quotas, item 5 submission-time validation).
+  // Experiments: the per-token quota of runs, and every field validated at
+  // submission (not when a run starts).
   auto experiment_case = [&](const std::string& name, auto edit, Check check) {
     json request = experiment;
     edit(request);
@@ -190,7 +192,8 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
   experiment_case("plant.noise indefinite", [](json& r) { r["plant"]["noise"] = {{"covariance", {{1, 2}, {2, 1}}}}; },
                   field_error("/plant/noise"));
 
-  // Items 3, 4 and 7 on the tightening and radius routes.
+  // Extreme kernel parameters, numbers that cannot be answered finitely and
+  // mismatched dimensions on the tightening and radius routes.
   auto tighten = [&](const std::string& name, const json& base, auto edit, Check check) {
     json request = base;
     edit(request);

@@ -2,7 +2,7 @@
 
 // The hand-written part of the hostile table: every limit at and past its
 // bound (body size, nesting, scenario counts, horizon, dimensions, runs) and
-// the extreme values issue 10 reproduced (items 2-5, 7, 9, 11, 12).
+// the extreme values that once got a 5xx, a hang or a crash from drcd.
 
 #include <vector>
 

@@ -1,4 +1,4 @@
-// The hostile-request suite (issue 10): a real drcd on 127.0.0.1:0 (a child
+// The hostile-request suite: a real drcd on 127.0.0.1:0 (a child
 // process, bench/drcd_process.h) gets every case of tests/hostile/hostile_cases.h,
 // one at a time, each on a fresh connection with a deadline; then eight
 // 8 MB bodies at once while /healthz is probed. Required: every case obeys
@@ -12,12 +12,13 @@
 //   - after everything, RSS <= baseline + 64 MiB: one body-sized buffer
 //     (8 MiB, --max-body-bytes) per HTTP thread (8) may stay cached in
 //     malloc's arenas; more than that is memory kept from finished requests
-//     (issue 10 item 9: 2.6 GB kept);
+//     (an earlier drcd kept 2.6 GB after eight 8 MB bodies);
 //   - while one case runs, RSS <= RSS before it + max(64 MiB, 32 x its size): a
 //     parsed JSON document is several times its text, 32x is a generous
-//     "small multiple" (item 9 measured 50x);
+//     "small multiple" (an earlier drcd took about 50x for 8 MB of
+//     one-column scenario rows);
 //   - during the eight concurrent 8 MB bodies, RSS <= baseline + 1 GiB
-//     (16 x the 64 MB in flight; item 9 measured 2.9 GB).
+//     (16 x the 64 MB in flight; an earlier drcd peaked at 2.9 GB).
 //
 //   ./build/tests/hostile_requests_test            (about a minute)
 //   HOSTILE_FILTER=wrong-type ./build/tests/hostile_requests_test   (one group)
@@ -131,21 +132,23 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
   // Warm-up: every example is valid and answered 2xx (twice, so that the
   // allocator, SQLite's cache and the workers reach their steady state
   // before the baseline is taken).
-  std::string error;
-  const std::vector<ExampleRequest> examples = LoadExampleRequests(context, &error);
-  ASSERT_FALSE(examples.empty()) << error;
+  const StatusOr<std::vector<ExampleRequest>> examples = LoadExampleRequests(context);
+  ASSERT_TRUE(examples.ok()) << examples.status().ToString();
   for (int round = 0; round < 2; ++round) {
-    for (const ExampleRequest& example : examples) {
+    for (const ExampleRequest& example : *examples) {
       RawResponse response = SendRaw(port, JsonPost(example.route, example.body.dump()), deadline);
-      ASSERT_EQ(CheckSuccess(response), "") << "the valid example " << example.name;
+      const Status success = CheckSuccess(response);
+      ASSERT_TRUE(success.ok()) << "the valid example " << example.name << ": " << success.ToString();
       DeleteCreated(port, response);
     }
   }
   const long long baseline = ResidentBytes(drcd.pid());
   ASSERT_GT(baseline, 0) << "cannot read /proc/" << drcd.pid() << "/status";
 
-  std::vector<HostileCase> cases = BuildHostileCases(context, &error);
-  ASSERT_FALSE(cases.empty()) << error;
+  StatusOr<std::vector<HostileCase>> built = BuildHostileCases(context);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  std::vector<HostileCase> cases = std::move(*built);
+  ASSERT_FALSE(cases.empty());
   const char* filter = std::getenv("HOSTILE_FILTER");
   if (filter != nullptr && *filter != '\0') {
     std::erase_if(cases, [filter](const HostileCase& c) {
@@ -179,16 +182,16 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
     } else if (response.status >= 200 && response.status < 300) {
       ++answered_2xx;
     }
-    std::string failure = hostile.check(response);
+    Status failure = hostile.check(response);
     const long long allowed_growth =
         std::max(kCaseRssFloorBytes, kCaseRssPerRequestByte * static_cast<long long>(hostile.request.size()));
-    if (failure.empty() && case_peak - before_case > allowed_growth) {
-      failure = "drcd's RSS rose from " + Mib(before_case) + " to " + Mib(case_peak) + " (allowed +" +
-                Mib(allowed_growth) + " for a request of " + std::to_string(hostile.request.size()) + " bytes)";
+    if (failure.ok() && case_peak - before_case > allowed_growth) {
+      failure = Broken("drcd's RSS rose from " + Mib(before_case) + " to " + Mib(case_peak) + " (allowed +" +
+                       Mib(allowed_growth) + " for a request of " + std::to_string(hostile.request.size()) + " bytes)");
     }
-    if (!failure.empty()) {
+    if (!failure.ok()) {
       ++failed;
-      ADD_FAILURE() << "[" << hostile.group << "] " << hostile.name << ": " << failure;
+      ADD_FAILURE() << "[" << hostile.group << "] " << hostile.name << ": " << failure.ToString();
     }
     DeleteCreated(port, response);
     if (!drcd.Running()) {
@@ -197,7 +200,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
     }
   }
 
-  // Item 9: eight 8 MB bodies at once, while /healthz must keep answering.
+  // Eight 8 MB bodies at once, while /healthz must keep answering.
   int concurrent_failed = 0, probes = 0, probes_answered = 0;
   long long concurrent_peak = baseline;
   if (filter == nullptr || *filter == '\0' || std::string("concurrent").find(filter) != std::string::npos) {
@@ -207,7 +210,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
     }
     if (big != nullptr) {
       sampler.Reset();
-      std::vector<std::string> failures(kConcurrentBodies);
+      std::vector<Status> failures(kConcurrentBodies);
       std::vector<std::thread> senders;
       std::atomic<int> running{kConcurrentBodies};
       for (int i = 0; i < kConcurrentBodies; ++i) {
@@ -226,9 +229,9 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
       for (std::thread& sender : senders) sender.join();
       concurrent_peak = sampler.Peak();
       for (int i = 0; i < kConcurrentBodies; ++i) {
-        if (failures[i].empty()) continue;
+        if (failures[i].ok()) continue;
         ++concurrent_failed;
-        ADD_FAILURE() << "[concurrent] body " << i << " of " << kConcurrentBodies << ": " << failures[i];
+        ADD_FAILURE() << "[concurrent] body " << i << " of " << kConcurrentBodies << ": " << failures[i].ToString();
       }
       EXPECT_EQ(probes_answered, probes) << "/healthz answered " << probes_answered << " of " << probes
                                          << " probes (2 s each) while " << kConcurrentBodies

@@ -1,4 +1,4 @@
-// slow_clients: the slow-client attack of issue 10 item 10, for
+// slow_clients: a slow-client (slowloris) attack, for
 // tests/soak_test.sh. Opens CONNECTIONS sockets to 127.0.0.1:PORT, spread
 // over the source addresses 127.0.0.2 .. 127.0.0.(1 + ADDRESSES) (so that a
 // per-address connection limit sees several clients, and the test's own
