@@ -105,7 +105,8 @@ dds plant "${one[@]}" --first-seq 0 > "$work/after-reset.json" 2>"$work/after-re
 [ "$(jq .steps "$work/after-reset.json")" = 1 ] || fail "after reset: $(cat "$work/after-reset.json")"
 echo "hostile seq 2^64-1: the plant was answered stale, and at seq 0 again after an HTTP reset"
 
-# 6. Oversized x from a peer whose IDL has no bounds (SPEC section 4's):
+# 6. Oversized x from a peer whose IDL has no bounds on x
+# (tests/dds/unbounded_state_measurement.idl):
 # dropped by Cyclone before drcd holds it, and drcd keeps answering.
 loopback='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
 rss_kb() { awk '/^VmRSS/ {print $2}' "/proc/$drcd_pid/status"; }

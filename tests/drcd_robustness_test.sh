@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Robustness of drcd on 127.0.0.1 (issues 4 and 10): a request deadline (504), a
+# Robustness of drcd on 127.0.0.1: a request deadline (504), a
 # full queue (503 + Retry-After), a worker killed mid-solve (503, restarted,
 # the controller unharmed), two bearer tokens that cannot see each other's
 # controllers and experiments, and an experiment interrupted by kill -9 of
@@ -349,7 +349,7 @@ else
 fi
 stop_drcd
 
-# ---- 7. Issue 10: a client's mistake is a 4xx before any worker; limits ----
+# ---- 7. A client's mistake is a 4xx before any worker; limits ----
 # Valid JSON that is not an object, on every JSON route; a body 128 levels
 # deep; a deadline over --max-deadline-ms; 2,000,000 one-column rows (8 MB),
 # eight at once, refused while parsing, and drcd's memory afterwards.

@@ -1,6 +1,5 @@
 #!/usr/bin/env bash
-# The store of drcd at its limits, on 127.0.0.1 (issue 10, items 8, 12, 13,
-# 15): a repeated step with an Idempotency-Key after kill -9 of drcd gets the
+# The store of drcd at its limits, on 127.0.0.1: a repeated step with an Idempotency-Key after kill -9 of drcd gets the
 # stored answer (same step number and u, no second step); per-token quotas
 # (429, 422 at /runs, /metrics); a full disk is 507 and loses nothing that
 # was acknowledged; deleting drcd.lock does not let a second drcd open the

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak of drcd on 127.0.0.1 (issue 10, "Soak"), each part bounded in time:
+# Soak of drcd on 127.0.0.1, each part bounded in time:
 #  a) kill -9 of drcd SOAK_KILLS times while SOAK_CONTROLLERS controllers
 #     step (each logical step sent with its own Idempotency-Key and retried
 #     until answered); then every acknowledged step must carry the step

@@ -1,6 +1,6 @@
 // A DDS peer for tests/drcd_dds_test.sh: publishes one StateMeasurement
 // with an x of COUNT numbers on drc_state, from a type without api/drc.idl's
-// bounds (spec_state_measurement.idl), so that drcd receives what its own
+// bounds (unbounded_state_measurement.idl), so that drcd receives what its own
 // clients could not send. Joins the domain with the configuration in
 // CYCLONEDDS_URI (the test pins it to loopback) and no sample size limit.
 //
@@ -18,7 +18,7 @@
 
 #include <dds/dds.h>
 
-#include "spec_state_measurement.h"
+#include "unbounded_state_measurement.h"
 
 namespace {
 
