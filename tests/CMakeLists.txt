@@ -80,9 +80,8 @@ set_tests_properties(hostile_requests PROPERTIES TIMEOUT 300)
 # ctest runs 50 kills bounded to 120 s, 30 s of overload and 20 s of slow
 # clients: about 3-4 minutes on 2 cores.
 add_executable(slow_clients hostile/slow_clients.cc)
-add_test(NAME drcd_soak
-         COMMAND ${PROJECT_SOURCE_DIR}/tests/soak_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(drcd_soak PROPERTIES TIMEOUT 600
+drcd_script_test(drcd_soak soak_test.sh)
+set_tests_properties(drcd_soak PROPERTIES
                      ENVIRONMENT "SOAK_KILLS=50;SOAK_KILL_SECONDS=120;SOAK_OVERLOAD_SECONDS=30;SOAK_SLOW_SECONDS=20")
 
 # The hostile suite's own rules and generator, on synthetic answers.
