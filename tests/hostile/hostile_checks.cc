@@ -54,7 +54,7 @@ Status Broken(std::string why, std::string field) {
 json ParseBody(const RawResponse& response) { return json::parse(response.body, nullptr, false); }
 
 Status CheckSuccess(const RawResponse& response) {
-  if (!response.error.empty()) return Broken("no answer: " + response.error);
+  if (!response.transport.ok()) return Broken("no answer: " + response.transport.ToString());
   if (response.status < 200 || response.status > 299) return Broken("expected a 2xx, got " + Describe(response));
   if (response.body.empty()) return Status();
   const json body = ParseBody(response);
@@ -74,7 +74,7 @@ Check ExpectProblem(std::vector<int> statuses, FieldRule rule, std::string point
                     std::vector<std::string> headers) {
   return [statuses = std::move(statuses), rule, pointer = std::move(pointer), document = std::move(document),
           headers = std::move(headers)](const RawResponse& response) -> Status {
-    if (!response.error.empty()) return Broken("no answer: " + response.error);
+    if (!response.transport.ok()) return Broken("no answer: " + response.transport.ToString());
     if (statuses.empty()) {
       if (response.status < 400 || response.status > 499) return Broken("expected a 4xx, got " + Describe(response));
     } else if (std::find(statuses.begin(), statuses.end(), response.status) == statuses.end()) {
@@ -127,7 +127,7 @@ Check ExpectProblem(std::vector<int> statuses, FieldRule rule, std::string point
 
 Check SuccessOr(Check otherwise) {
   return [otherwise = std::move(otherwise)](const RawResponse& response) -> Status {
-    if (response.error.empty() && response.status >= 200 && response.status <= 299) return CheckSuccess(response);
+    if (response.transport.ok() && response.status >= 200 && response.status <= 299) return CheckSuccess(response);
     return otherwise(response);
   };
 }

@@ -125,7 +125,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
   std::ifstream pexp_file(context.examples_dir + "/controller-pexp.json");
   const std::string pexp((std::istreambuf_iterator<char>(pexp_file)), std::istreambuf_iterator<char>());
   RawResponse created = SendRaw(port, JsonPost("/v1/controllers", pexp), deadline);
-  ASSERT_EQ(created.status, 201) << created.error << created.body;
+  ASSERT_EQ(created.status, 201) << created.transport.ToString() << created.body;
   context.controller_id = ParseBody(created).value("id", "");
   ASSERT_FALSE(context.controller_id.empty()) << created.body;
 
@@ -173,7 +173,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
     }
     per_group[hostile.group]++;
     seconds_per_group[hostile.group] += response.seconds;
-    if (!response.error.empty()) {
+    if (!response.transport.ok()) {
       ++unanswered;
     } else if (response.status >= 500) {
       ++answered_5xx;
@@ -223,7 +223,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
       while (running > 0) {
         ++probes;
         RawResponse health = SendRaw(port, BuildRequest("GET", "/healthz", {}, ""), std::chrono::seconds(2));
-        if (health.error.empty() && health.status == 200) ++probes_answered;
+        if (health.transport.ok() && health.status == 200) ++probes_answered;
         std::this_thread::sleep_for(std::chrono::milliseconds(250));
       }
       for (std::thread& sender : senders) sender.join();
@@ -247,7 +247,7 @@ TEST(HostileRequests, EveryCaseObeysItsRuleAndDrcdKeepsItsMemory) {
   const long long after = ResidentBytes(drcd.pid());
   RawResponse health = SendRaw(port, BuildRequest("GET", "/healthz", {}, ""), std::chrono::seconds(5));
   EXPECT_TRUE(drcd.Running()) << "drcd is not running at the end";
-  EXPECT_EQ(health.status, 200) << "/healthz at the end: " << health.error << health.body;
+  EXPECT_EQ(health.status, 200) << "/healthz at the end: " << health.transport.ToString() << health.body;
   EXPECT_LE(after - baseline, kFinalRssToleranceBytes)
       << "drcd's RSS is " << Mib(after) << " after the run, baseline " << Mib(baseline);
 

@@ -62,14 +62,14 @@ RawResponse SendRaw(int port, std::string_view request, std::chrono::millisecond
   RawResponse response;
   const Clock::time_point start = Clock::now();
   const Clock::time_point until = start + deadline;
-  auto finish = [&](std::string error) {
-    response.error = std::move(error);
+  auto finish = [&](Status transport) {
+    response.transport = std::move(transport);
     response.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     return response;
   };
 
   const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (fd < 0) return finish(std::string("socket: ") + std::strerror(errno));
+  if (fd < 0) return finish(Status(StatusCode::kUnavailable, std::string("socket: ") + std::strerror(errno)));
   struct Closer {
     int fd;
     ~Closer() { close(fd); }
@@ -79,7 +79,7 @@ RawResponse SendRaw(int port, std::string_view request, std::chrono::millisecond
   address.sin_port = htons(static_cast<uint16_t>(port));
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   if (connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 && errno != EINPROGRESS) {
-    return finish(std::string("connect: ") + std::strerror(errno));
+    return finish(Status(StatusCode::kUnavailable, std::string("connect: ") + std::strerror(errno)));
   }
 
   size_t written = 0;
@@ -91,15 +91,16 @@ RawResponse SendRaw(int port, std::string_view request, std::chrono::millisecond
     if (head_end != std::string::npos && content_length && received.size() >= head_end + 4 + *content_length) break;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
     if (left.count() <= 0) {
-      return finish("timed out after " + std::to_string(deadline.count()) + " ms (" +
-                    std::to_string(received.size()) + " bytes received, " + std::to_string(written) + " of " +
-                    std::to_string(request.size()) + " sent)");
+      const std::string why = "timed out after " + std::to_string(deadline.count()) + " ms (" +
+                              std::to_string(received.size()) + " bytes received, " + std::to_string(written) +
+                              " of " + std::to_string(request.size()) + " sent)";
+      return finish(Status(StatusCode::kDeadlineExceeded, why));
     }
     pollfd poller{fd, POLLIN, 0};
     if (!write_failed && written < request.size()) poller.events |= POLLOUT;
     const int ready = poll(&poller, 1, static_cast<int>(left.count()));
     if (ready < 0 && errno == EINTR) continue;
-    if (ready < 0) return finish(std::string("poll: ") + std::strerror(errno));
+    if (ready < 0) return finish(Status(StatusCode::kUnavailable, std::string("poll: ") + std::strerror(errno)));
     if (ready == 0) continue;
     if ((poller.revents & POLLOUT) != 0) {
       const ssize_t sent = send(fd, request.data() + written, request.size() - written, MSG_NOSIGNAL);
@@ -115,19 +116,20 @@ RawResponse SendRaw(int port, std::string_view request, std::chrono::millisecond
       if (got < 0 && (errno == EAGAIN || errno == EINTR)) continue;
       if (got < 0) {
         if (head_end != std::string::npos && !content_length) break;  // a body up to the close
-        return finish(std::string("recv: ") + std::strerror(errno) + " after " + std::to_string(received.size()) +
-                      " bytes");
+        return finish(Status(StatusCode::kUnavailable, std::string("recv: ") + std::strerror(errno) + " after " +
+                                                           std::to_string(received.size()) + " bytes"));
       }
       if (got == 0) {
         if (head_end != std::string::npos && !content_length) break;
-        return finish("connection closed after " + std::to_string(received.size()) + " bytes");
+        return finish(
+            Status(StatusCode::kUnavailable, "connection closed after " + std::to_string(received.size()) + " bytes"));
       }
       received.append(buffer, static_cast<size_t>(got));
       if (head_end == std::string::npos) {
         head_end = received.find("\r\n\r\n");
         if (head_end != std::string::npos) {
           if (!ParseHead(std::string_view(received).substr(0, head_end), &response)) {
-            return finish("malformed response head: " + received.substr(0, 200));
+            return finish(Status(StatusCode::kInternal, "malformed response head: " + received.substr(0, 200)));
           }
           if (std::optional<std::string> length = response.Header("Content-Length")) {
             content_length = std::strtoull(length->c_str(), nullptr, 10);
@@ -139,7 +141,7 @@ RawResponse SendRaw(int port, std::string_view request, std::chrono::millisecond
     }
   }
   response.body = received.substr(head_end + 4, content_length.value_or(std::string::npos));
-  return finish("");
+  return finish(Status());
 }
 
 std::string BuildRequest(std::string_view method, std::string_view target,

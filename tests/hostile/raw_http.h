@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "common/status.h"
+
 namespace drc::hostile {
 
 /// One HTTP response as read off the socket, or why there is none.
@@ -22,9 +24,11 @@ struct RawResponse {
   std::vector<std::pair<std::string, std::string>> headers;
   /// The body: Content-Length bytes, or everything up to the close.
   std::string body;
-  /// Empty when a complete response arrived; otherwise what went wrong
-  /// ("timed out after 15 s", "connection reset", ...).
-  std::string error;
+  /// Ok when a complete response arrived; otherwise what went wrong:
+  /// deadline-exceeded ("timed out after 15000 ms ..."), internal for a
+  /// response head that does not parse, unavailable for a socket failure
+  /// ("connect: Connection refused", "connection closed after 0 bytes").
+  Status transport;
   /// Wall time from connect to the end of the response (or the failure).
   double seconds = 0;
 
