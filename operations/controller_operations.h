@@ -1,7 +1,7 @@
 #pragma once
 
 // The controller and experiment operations of drcd, transport-free: they
-// run inside a single-threaded solver worker process (SPEC section 3), take
+// run inside a single-threaded solver worker process (drcd forks them; see worker_operations.h), take
 // the request model (api/controller_model.h) and the state the daemon
 // persists, and give back the response model plus the new state to persist.
 //

@@ -34,7 +34,8 @@ api::MethodSpec Method(const char* name, double epsilon) {
   return method;
 }
 
-// The paper's double integrator (SPEC section 2) as a create request.
+// The paper's double integrator (Nemmour, Schölkopf, Zhu, L4DC 2021) as a
+// create request.
 api::ControllerCreateRequest DoubleIntegrator(api::MethodSpec method) {
   api::ControllerCreateRequest request;
   api::ControllerBodySpec& body = request.controller;
@@ -140,7 +141,8 @@ TEST(BuildController, ErrorSamplesAreUsedAsGiven) {
   std::vector<double> flat;
   for (const api::Vector& row : samples) flat.insert(flat.end(), row.begin(), row.end());
   EXPECT_EQ(built->scenarios.values, flat);
-  // Stationary by construction: step 0 is P-exp (SPEC section 5).
+  // Stationary by construction (one stored step): step 0 is the benchmark
+  // problem P-exp (bench/data/p-exp-scenarios.json) without its input bounds.
   StatusOr<ControlStep> step = built->controller->Step(Eigen::Vector2d(10, 0));
   ASSERT_TRUE(step.ok());
   ASSERT_EQ(step->status, SolveStatus::kOptimal);

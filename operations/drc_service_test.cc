@@ -1,6 +1,6 @@
 // Tests of DrcService on the request model (no JSON). Every expected number
 // is computed here independently of the library: by hand, in closed form, or
-// by a direct loop over the definition in SPEC section 1.
+// by a direct loop over the definition of each robust counterpart g(x).
 #include "operations/drc_service.h"
 
 #include <algorithm>
@@ -260,7 +260,8 @@ TEST(DrcServiceTightenExpression, ExpConstraintGradientRegularizer) {
 
 // ---- tighten: kernel -------------------------------------------------------------
 
-// Re-checks a certificate from its numbers alone (SPEC section 1).
+// Re-checks a certificate from its numbers alone: alpha, scenarios and
+// support points give the majorant that bounds C from above.
 void CheckCertificate(const api::TightenPoint& point, const api::Matrix& scenarios, double eps,
                       double (*constraint)(const api::Vector&, const api::Vector&)) {
   ASSERT_TRUE(point.certificate.has_value());
@@ -772,7 +773,7 @@ TEST(DrcServiceErrors, DimensionMismatches) {
 }
 
 TEST(DrcServiceErrors, ScenarioColumnsTheExpressionDoesNotUse) {
-  // issue 10 item 7: xi3 of these scenarios would be ignored silently.
+  // xi3 of these scenarios would be ignored silently.
   DrcService service;
   const api::Matrix three_columns = {{0.1, 0.2, 0.3}, {0.4, 0.5, 0.6}};
   Status status =
@@ -794,7 +795,7 @@ TEST(DrcServiceErrors, ScenarioColumnsTheExpressionDoesNotUse) {
 
 TEST(DrcServiceErrors, ParametersWithoutAFiniteAnswerNameTheirField) {
   DrcService service;
-  // issue 10 item 3: a margin of 1e100 puts grid points where exp(0.1 z)
+  // A margin of 1e100 puts grid points where exp(0.1 z)
   // overflows.
   api::MethodSpec kernel = Method("kernel", 0.1);
   kernel.grid.points_per_dim = 5;
@@ -804,7 +805,7 @@ TEST(DrcServiceErrors, ParametersWithoutAFiniteAnswerNameTheirField) {
                                    {{10, 2}}))
                   .status(),
               StatusCode::kInvalidArgument, "/method/grid/margin");
-  // issue 10 item 4: g.xi - b overflows for a scenario, so no finite b_tightened.
+  // g.xi - b overflows for a scenario, so no finite b_tightened.
   ExpectError(
       service.Tighten(Tighten(api::LinearSpec{{1, 1}, {1e150, 1}, 0}, {{1e300, 0}}, Method("scenario"), {})).status(),
       StatusCode::kInvalidArgument, "/scenarios");

@@ -1,6 +1,7 @@
 #pragma once
 
-// The one entry point of a solver worker process (SPEC section 3): the
+// The one entry point of a solver worker process (drcd runs solves in a pool
+// of forked, single-threaded workers): the
 // daemon sends a job as JSON, the worker runs it with RunWorkerOperation
 // and sends back the reply. Transport-free; the framing between the
 // processes is the daemon's.

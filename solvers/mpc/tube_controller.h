@@ -72,8 +72,8 @@ struct TubeControllerState {
   NlpWarmStart plan;            ///< the previous solution (shifted at the next step)
 };
 
-/// Tube-based stochastic MPC with indirect feedback (Hewing et al.; SPEC
-/// section 2): LQR gain K and terminal weight P from the DARE, time-varying
+/// Tube-based stochastic MPC with indirect feedback (Hewing et al., as in
+/// the experiments of Nemmour, Schölkopf, Zhu, L4DC 2021): LQR gain K and terminal weight P from the DARE, time-varying
 /// tightening of the state constraints over the error scenarios, input bounds
 /// tightened with the scenarios of K e, cost on the expected state. The NLP
 /// is built once; each step updates its parameters and warm-starts Ipopt

@@ -60,7 +60,7 @@ TEST(TubeController, FirstStepIsPExp) {
   ASSERT_EQ(step->status, SolveStatus::kOptimal);
   EXPECT_LT(step->v.cwiseAbs().maxCoeff(), 10);
   EXPECT_NEAR(step->objective, 276.558784802708, 1e-6);
-  // The DARE's P of SPEC section 5.
+  // The DARE's P of the double integrator with Q = I, R = 1 (closed form).
   EXPECT_NEAR((*controller)->gains().P(0, 1), 1.118033988749895, 1e-9);
   // u = K (x - z) + v_0 with x = z.
   EXPECT_NEAR(step->u[0], step->v[0], 1e-12);

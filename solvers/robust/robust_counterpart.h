@@ -37,7 +37,8 @@ struct LinearTighteningResult {
 };
 
 /// The robust counterpart of one uncertain constraint over one scenario set
-/// (SPEC section 1 table). Immutable once created; Evaluate may be called
+/// (scenario, gradient, kernel or rkhs_norm; see RobustMethodKind for each
+/// g(x)). Immutable once created; Evaluate may be called
 /// from one thread at a time per IpoptSolver.
 class RobustCounterpart {
  public:

@@ -8,7 +8,7 @@
 
 namespace drc {
 
-/// Which robust counterpart g(x) replaces C(x, xi) <= 0 (SPEC section 1).
+/// Which robust counterpart g(x) replaces C(x, xi) <= 0.
 enum class RobustMethodKind {
   kScenario,  ///< max_j C(x, xi_j)
   kGradient,  ///< max_j C + eps * max_j ||grad_xi C||  (Wasserstein-1 motivated)
