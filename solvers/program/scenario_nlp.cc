@@ -2,16 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
+#include <iterator>
 
 #include "solvers/constraints/constraint_derivatives.h"
-#include "solvers/constraints/linear_constraint.h"
 #include "solvers/robust/smoothed_norm.h"
 
 namespace drc {
 namespace {
-
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 Eigen::VectorXd Gather(const Eigen::VectorXd& w, const std::vector<int>& indices) {
   Eigen::VectorXd out(indices.size());
@@ -51,181 +48,43 @@ ScenarioNlp::ScenarioNlp(const ScenarioProgram& program)
   for (int i = 0; i < n; ++i) objective_variables_[static_cast<size_t>(i)] = i;
   for (const ProgramConstraint& constraint : program.constraints()) {
     constraint_starts_.push_back({blocks_.size(), num_variables_});
-    if (constraint.robust) {
-      AddRobust(constraint);
-      continue;
-    }
-    RowBlock block;
-    const double upper = 0, lower = constraint.equality ? 0 : -kInfinity;
-    if (const LinearConstraint* linear = constraint.plain->AsLinear()) {
-      block.linear_variables = constraint.variables;
-      block.linear = linear->a().transpose();
-      block.lower = Eigen::VectorXd::Constant(1, lower + linear->b());
-      block.upper = Eigen::VectorXd::Constant(1, upper + linear->b());
-    } else {
-      block.function = RowBlock::Function::kValue;
-      block.constraint = constraint.plain.get();
-      block.variables = constraint.variables;
-      block.points = Eigen::MatrixXd(1, 0);
-      block.lower = Eigen::VectorXd::Constant(1, lower);
-      block.upper = Eigen::VectorXd::Constant(1, upper);
-    }
-    AddBlock(std::move(block));
+    // Only a robust constraint's auxiliaries start from its variables' start.
+    const Eigen::VectorXd start = constraint.robust ? Gather(InitialGuess(), constraint.variables) : Eigen::VectorXd();
+    ConstraintBlocks laid_out = LayOutConstraint(constraint, start, num_rows_, num_variables_);
+    for (const AuxiliaryVariables& auxiliaries : laid_out.auxiliaries) AppendAuxiliaries(auxiliaries);
+    num_rows_ += laid_out.num_rows();
+    std::move(laid_out.blocks.begin(), laid_out.blocks.end(), std::back_inserter(blocks_));
   }
 }
 
-void ScenarioNlp::AddRobust(const ProgramConstraint& constraint) {
-  const RobustCounterpart& robust = *constraint.robust;
-  const UncertainConstraint& c = robust.constraint();
-  const int num_scenarios = static_cast<int>(robust.scenarios().rows());
-  const Eigen::VectorXd x0 = Gather(InitialGuess(), constraint.variables);
-  auto value_block = [&](const Eigen::MatrixXd& points, double upper) {
-    RowBlock block;
-    block.function = RowBlock::Function::kValue;
-    block.constraint = &c;
-    block.variables = constraint.variables;
-    block.points = points;
-    block.lower = Eigen::VectorXd::Constant(points.rows(), -kInfinity);
-    block.upper = Eigen::VectorXd::Constant(points.rows(), upper);
-    return block;
-  };
-  if (const LinearTighteningResult* closed = robust.linear_closed_form()) {
-    RowBlock block;
-    block.linear_variables = constraint.variables;
-    block.linear = closed->a.transpose();
-    block.lower = Eigen::VectorXd::Constant(1, -kInfinity);
-    block.upper = Eigen::VectorXd::Constant(1, closed->b_tightened);
-    AddBlock(std::move(block));
-    return;
-  }
-  switch (robust.method().kind) {
-    case RobustMethodKind::kScenario:
-      AddBlock(value_block(robust.scenarios(), 0));
-      break;
-    case RobustMethodKind::kRkhsNorm:
-      AddBlock(value_block(robust.scenarios(), -robust.rkhs_tightening()));
-      break;
-    case RobustMethodKind::kGradient: {
-      // C(x, xi_j) + s <= 0 and eps ||grad_xi C(x, xi_l)|| - s <= 0.
-      double start = 0;
-      for (int l = 0; l < num_scenarios; ++l) {
-        start = std::max(start, EvalGradientNorm(c, x0, robust.scenarios().row(l).transpose(), false).norm);
-      }
-      const int s = AddAuxiliary(1, 0, kInfinity, robust.method().epsilon * start);
-      RowBlock values = value_block(robust.scenarios(), 0);
-      values.linear_variables = {s};
-      values.linear = Eigen::MatrixXd::Ones(num_scenarios, 1);
-      AddBlock(std::move(values));
-      RowBlock norms = value_block(robust.scenarios(), 0);
-      norms.function = RowBlock::Function::kGradientNorm;
-      norms.scale = robust.method().epsilon;
-      norms.linear_variables = {s};
-      norms.linear = -Eigen::MatrixXd::Ones(num_scenarios, 1);
-      AddBlock(std::move(norms));
-      break;
-    }
-    case RobustMethodKind::kKernel: {
-      const KernelBasis& basis = *robust.kernel_basis();
-      const int f0 = AddAuxiliary(1, -kInfinity, kInfinity, robust.ConstraintAtSupport(x0).maxCoeff() + 1e-3);
-      AddAuxiliary(num_scenarios, -kInfinity, kInfinity, 0);
-      const int tau = AddAuxiliary(1, 0, kInfinity, 1);
-      std::vector<int> f0_beta, beta;
-      for (int l = 0; l <= num_scenarios; ++l) f0_beta.push_back(f0 + l);
-      for (int l = 1; l <= num_scenarios; ++l) beta.push_back(f0 + l);
-      // h(xi_j) + eps tau <= 0, h = f0 + features . beta.
-      RowBlock majorant_at_scenarios;
-      majorant_at_scenarios.linear_variables = f0_beta;
-      majorant_at_scenarios.linear_variables.push_back(tau);
-      majorant_at_scenarios.linear.resize(num_scenarios, num_scenarios + 2);
-      majorant_at_scenarios.linear << Eigen::VectorXd::Ones(num_scenarios), basis.scenario_features(),
-          Eigen::VectorXd::Constant(num_scenarios, basis.epsilon);
-      majorant_at_scenarios.lower = Eigen::VectorXd::Constant(num_scenarios, -kInfinity);
-      majorant_at_scenarios.upper = Eigen::VectorXd::Zero(num_scenarios);
-      AddBlock(std::move(majorant_at_scenarios));
-      // C(x, z_s) - h(z_s) <= 0.
-      const Eigen::Index num_support = basis.support_points.rows();
-      RowBlock majorizes = value_block(basis.support_points, 0);
-      majorizes.linear_variables = f0_beta;
-      majorizes.linear.resize(num_support, num_scenarios + 1);
-      majorizes.linear << -Eigen::VectorXd::Ones(num_support), -basis.support_features;
-      AddBlock(std::move(majorizes));
-      // ||beta|| - tau <= 0 (smoothed), bounding ||h||_H.
-      RowBlock norm;
-      norm.function = RowBlock::Function::kNorm;
-      norm.variables = beta;
-      norm.linear_variables = {tau};
-      norm.linear = -Eigen::MatrixXd::Ones(1, 1);
-      norm.lower = Eigen::VectorXd::Constant(1, -kInfinity);
-      norm.upper = Eigen::VectorXd::Zero(1);
-      AddBlock(std::move(norm));
-      break;
-    }
-  }
-}
-
-int ScenarioNlp::AddAuxiliary(int count, double lower, double upper, double initial) {
-  if (updating_) {
-    // The same auxiliaries again: structure is fixed, only data may change.
-    const int first = update_next_auxiliary_;
-    update_next_auxiliary_ += count;
-    if (update_next_auxiliary_ > num_variables_) update_failed_ = true;
-    return first;
-  }
-  const int first = num_variables_;
+void ScenarioNlp::AppendAuxiliaries(const AuxiliaryVariables& auxiliaries) {
   const Eigen::Index old = aux_lower_.size();
+  const int count = auxiliaries.count;
   aux_lower_.conservativeResize(old + count);
   aux_upper_.conservativeResize(old + count);
   aux_initial_.conservativeResize(old + count);
-  aux_lower_.tail(count).setConstant(lower);
-  aux_upper_.tail(count).setConstant(upper);
-  aux_initial_.tail(count).setConstant(initial);
+  aux_lower_.tail(count).setConstant(auxiliaries.lower);
+  aux_upper_.tail(count).setConstant(auxiliaries.upper);
+  aux_initial_.tail(count).setConstant(auxiliaries.initial);
   num_variables_ += count;
-  return first;
-}
-
-void ScenarioNlp::AddBlock(RowBlock block) {
-  if (block.linear.rows() == 0) block.linear.resize(block.num_rows(), 0);
-  if (updating_) {
-    if (update_next_block_ >= blocks_.size()) {
-      update_failed_ = true;
-      return;
-    }
-    const RowBlock& old = blocks_[update_next_block_++];
-    if (old.function != block.function || old.variables != block.variables ||
-        old.linear_variables != block.linear_variables || old.num_rows() != block.num_rows() ||
-        old.points.cols() != block.points.cols()) {
-      update_failed_ = true;
-      return;
-    }
-    // Staged, so that a failed update leaves the program as it was.
-    block.first_row = old.first_row;
-    pending_blocks_.push_back(std::move(block));
-    return;
-  }
-  block.first_row = num_rows_;
-  num_rows_ += block.num_rows();
-  blocks_.push_back(std::move(block));
 }
 
 Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& constraint) {
   if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || !constraint.robust) {
     return Status(StatusCode::kInternal, "no robust constraint " + std::to_string(index) + " to update");
   }
-  updating_ = true;
-  update_failed_ = false;
-  update_next_block_ = constraint_starts_[static_cast<size_t>(index)].first;
-  update_next_auxiliary_ = constraint_starts_[static_cast<size_t>(index)].second;
-  pending_blocks_.clear();
-  AddRobust(constraint);
-  updating_ = false;
-  const size_t first = constraint_starts_[static_cast<size_t>(index)].first;
-  const size_t end = static_cast<size_t>(index) + 1 < constraint_starts_.size()
-                         ? constraint_starts_[static_cast<size_t>(index) + 1].first
-                         : blocks_.size();
-  if (update_failed_ || first + pending_blocks_.size() != end) {
-    return Status(StatusCode::kInternal, "the new constraint data changes the program's structure");
-  }
-  std::move(pending_blocks_.begin(), pending_blocks_.end(), blocks_.begin() + static_cast<std::ptrdiff_t>(first));
+  const size_t position = static_cast<size_t>(index);
+  const auto [first_block, first_auxiliary] = constraint_starts_[position];
+  const bool last = position + 1 == constraint_starts_.size();
+  const size_t end_block = last ? blocks_.size() : constraint_starts_[position + 1].first;
+  const int end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
+  ConstraintBlocks laid_out = LayOutConstraint(constraint, Gather(InitialGuess(), constraint.variables),
+                                               blocks_[first_block].first_row, first_auxiliary);
+  bool same = laid_out.blocks.size() == end_block - first_block &&
+              laid_out.num_auxiliaries() == end_auxiliary - first_auxiliary;
+  for (size_t k = 0; same && k < laid_out.blocks.size(); ++k) same = SameStructure(laid_out.blocks[k], blocks_[first_block + k]);
+  if (!same) return Status(StatusCode::kInternal, "the new constraint data changes the program's structure");
+  std::move(laid_out.blocks.begin(), laid_out.blocks.end(), blocks_.begin() + static_cast<std::ptrdiff_t>(first_block));
   return Status();
 }
 

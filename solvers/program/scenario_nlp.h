@@ -7,34 +7,16 @@
 
 #include "common/status.h"
 #include "solvers/nlp/nonlinear_program.h"
+#include "solvers/program/constraint_blocks.h"
 #include "solvers/program/scenario_program.h"
 
 namespace drc {
 
-/// A group of NLP rows sharing one shape:
-///   row r = F_r(x_V) + L_r . w_A   with  lower_r <= row r <= upper_r,
-/// where F_r is C(x_V, point_r) (kValue), scale * ||grad_xi C(x_V, point_r)||
-/// (kGradientNorm), the smoothed norm sqrt(x_V'x_V + delta^2) of the kernel
-/// method's beta (kNorm), or absent (kNone: a purely linear row).
-struct RowBlock {
-  enum class Function { kNone, kValue, kGradientNorm, kNorm };
-  Function function = Function::kNone;
-  const UncertainConstraint* constraint = nullptr;  ///< kValue, kGradientNorm
-  std::vector<int> variables;                       ///< V
-  Eigen::MatrixXd points;                           ///< rows x m (kValue, kGradientNorm)
-  double scale = 1;
-  std::vector<int> linear_variables;                ///< A, disjoint from V
-  Eigen::MatrixXd linear;                           ///< rows x |A|
-  Eigen::VectorXd lower, upper;                     ///< per row
-  int first_row = 0;
-
-  int num_rows() const { return static_cast<int>(lower.size()); }
-};
-
 /// The NLP of a ScenarioProgram. Variables w = [x (n) | auxiliaries]; the
 /// auxiliaries are one epigraph variable s per gradient constraint and
-/// (f0, beta, tau) per kernel constraint (beta = L' alpha, see KernelBasis). Keeps references into `program`,
-/// which must outlive it.
+/// (f0, beta, tau) per kernel constraint (beta = L' alpha, see KernelBasis);
+/// LayOutConstraint gives each constraint's rows and auxiliaries. Keeps
+/// references into `program`, which must outlive it.
 class ScenarioNlp final : public NonlinearProgram {
  public:
   explicit ScenarioNlp(const ScenarioProgram& program);
@@ -60,8 +42,10 @@ class ScenarioNlp final : public NonlinearProgram {
   // Failures are kInternal: they are the caller's programming errors.
 
   /// Replaces program constraint `index` (robust) by `constraint`, which must
-  /// produce the same rows and auxiliaries (same method, scenario and
-  /// support counts, variables). `constraint.robust` must outlive this.
+  /// lay out to the same structure (SameStructure for every block, as many
+  /// auxiliaries: same method, scenario and support counts, variables); the
+  /// auxiliaries keep their bounds and starts. `constraint.robust` must
+  /// outlive this. A failed update leaves the program as it was.
   Status UpdateRobustConstraint(int index, const ProgramConstraint& constraint);
   /// Sets the bounds of plain constraint `index` (one row; linear rows keep
   /// their coefficients, so this moves the right-hand side).
@@ -74,9 +58,7 @@ class ScenarioNlp final : public NonlinearProgram {
   Status SetInitialGuess(const Eigen::VectorXd& initial);
 
  private:
-  void AddBlock(RowBlock block);
-  void AddRobust(const ProgramConstraint& constraint);
-  int AddAuxiliary(int count, double lower, double upper, double initial);
+  void AppendAuxiliaries(const AuxiliaryVariables& auxiliaries);
 
   const ScenarioProgram& program_;
   Eigen::VectorXd lower_, upper_, initial_, linear_;
@@ -84,11 +66,6 @@ class ScenarioNlp final : public NonlinearProgram {
   std::vector<RowBlock> blocks_;
   // Per program constraint: its first block and first auxiliary variable.
   std::vector<std::pair<size_t, int>> constraint_starts_;
-  bool updating_ = false;
-  bool update_failed_ = false;
-  size_t update_next_block_ = 0;
-  std::vector<RowBlock> pending_blocks_;  // an update's new blocks, reused
-  int update_next_auxiliary_ = 0;
   std::vector<int> objective_variables_;  // all of x, for an expression objective
   Eigen::VectorXd aux_lower_, aux_upper_, aux_initial_;
   int num_variables_ = 0;
