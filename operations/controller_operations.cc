@@ -10,6 +10,7 @@
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 #include "operations/request_builder.h"
+#include "operations/request_fields.h"
 #include "solvers/mpc/dare.h"
 #include "solvers/nlp/solve_status.h"
 
@@ -17,19 +18,6 @@ namespace drc::operations {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// ErrorScenarios names its own fields; the contract spells two of them
-// differently: supplied scenarios are "error_samples", and the sampled
-// length follows from the horizon (there is no "steps" field).
-Status InRequestTerms(Status status) {
-  const std::string& field = status.field();
-  auto renamed = [&](const std::string& from, const std::string& to) {
-    return Status(status.code(), status.message(), to + field.substr(from.size()));
-  };
-  if (field.rfind("/scenarios/samples", 0) == 0) return renamed("/scenarios/samples", "/scenarios/error_samples");
-  if (field.rfind("/scenarios/steps", 0) == 0) return renamed("/scenarios/steps", "/horizon");
-  return status;
-}
 
 bool SameBits(const std::vector<double>& left, const std::vector<double>& right) {
   return left.size() == right.size() &&
@@ -89,7 +77,11 @@ StatusOr<ErrorScenarios> UnflattenScenarios(const ScenarioMatrix& matrix, int st
                                              " scenario matrix does not hold error vectors of " +
                                              std::to_string(state_dimension) + " states");
   }
-  return ErrorScenarios::Unflatten(matrix.cols / state_dimension, matrix.rows - 1, state_dimension, matrix.values);
+  StatusOr<ErrorScenarios> scenarios =
+      ErrorScenarios::Unflatten(matrix.cols / state_dimension, matrix.rows - 1, state_dimension, matrix.values);
+  // Unflatten's "values" are the stored scenario matrix as a whole.
+  if (!scenarios.ok()) return Status(scenarios.status().code(), scenarios.status().message(), "/scenarios");
+  return scenarios;
 }
 
 ControllerStateSnapshot SnapshotState(const TubeControllerState& state) {
@@ -314,7 +306,8 @@ StatusOr<ControllerCache::Entry*> ControllerCache::Acquire(const std::string& co
     StatusOr<TubeControllerState> restored = ParseSnapshot(*state);
     Status status = restored.ok() ? (*controller)->RestoreState(std::move(*restored)) : restored.status();
     if (!status.ok()) {
-      return Status(StatusCode::kInternal, "the stored state does not fit the controller: " + status.ToString());
+      return Status(StatusCode::kInternal,
+                    "the stored state does not fit the controller: " + InRequestTerms(status).ToString());
     }
   }
   *rebuilt = true;
@@ -340,7 +333,7 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
     // A rejected measurement leaves the controller as it was; its state is
     // still the stored one at `revision`.
     (*entry)->next_revision = revision;
-    return step.status();
+    return InRequestTerms(step.status());
   }
   (*entry)->next_revision = revision + 1;
   outcome.response = ToStepResponse(*step);
@@ -361,7 +354,7 @@ StatusOr<ResetOutcome> ControllerCache::Reset(const std::string& controller_id, 
     // cached one keeps its state (the next step's state check restores the
     // stored one if it differs).
     if (rebuilt) Forget(controller_id);
-    return status;
+    return InRequestTerms(status);
   }
   (*entry)->next_revision = revision + 1;
   return ResetOutcome{DescribeController(controller, controller_id), SnapshotState(controller.state())};

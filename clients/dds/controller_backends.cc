@@ -3,6 +3,7 @@
 #include "clients/http/server_client.h"
 #include "operations/controller_operations.h"
 #include "operations/request_builder.h"
+#include "operations/request_fields.h"
 #include "solvers/nlp/solve_status.h"
 
 namespace drc::dds_client {
@@ -60,10 +61,12 @@ StatusOr<std::unique_ptr<InProcessController>> InProcessController::Build(const 
 
 StatusOr<ControllerAnswer> InProcessController::Step(const Eigen::VectorXd& x) {
   StatusOr<ControlStep> step = controller_->Step(x);
-  if (!step.ok()) return step.status();
+  if (!step.ok()) return operations::InRequestTerms(step.status());
   return ControllerAnswer{step->u, SolveStatusName(step->status), step->solve_time_ms, 0, 1};
 }
 
-Status InProcessController::Reset(const Eigen::VectorXd& initial_state) { return controller_->Reset(initial_state); }
+Status InProcessController::Reset(const Eigen::VectorXd& initial_state) {
+  return operations::InRequestTerms(controller_->Reset(initial_state));
+}
 
 }  // namespace drc::dds_client

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "solvers/mpc/argument_path.h"
 #include "solvers/mpc/lti_system.h"
 
 namespace drc {
@@ -150,13 +151,14 @@ StatusOr<ErrorScenarios> ErrorScenarios::Sample(const Eigen::MatrixXd& closed_lo
                                                 const ErrorScenarioOptions& options) {
   const Eigen::Index n = closed_loop.rows();
   if (n < 1 || closed_loop.cols() != n || n > kMaxLtiDimension) {
-    return Status::Invalid("/system", "the closed loop must be square with 1 to " +
+    return Status::Invalid("closed_loop", "the closed loop must be square with 1 to " +
                                           std::to_string(kMaxLtiDimension) + " states, got " +
                                           MatrixShape(closed_loop));
   }
-  if (!closed_loop.allFinite()) return Status::Invalid("/system", "the closed loop must be finite");
-  DRC_RETURN_IF_ERROR(ValidateSizes(options.count, options.steps, n, "/scenarios/count", "/scenarios/steps"));
-  DRC_RETURN_IF_ERROR(noise.Validate(static_cast<int>(n)));
+  if (!closed_loop.allFinite()) return Status::Invalid("closed_loop", "the closed loop must be finite");
+  DRC_RETURN_IF_ERROR(ValidateSizes(options.count, options.steps, n, "options.count", "options.steps"));
+  // The noise check names "/noise/covariance", "/noise/samples": noise.covariance, noise.samples.
+  DRC_RETURN_IF_ERROR(NestedArgument(noise.Validate(static_cast<int>(n)), ""));
 
   const Eigen::Index count = options.count;
   std::mt19937_64 engine(options.seed);
@@ -186,7 +188,7 @@ StatusOr<ErrorScenarios> ErrorScenarios::Sample(const Eigen::MatrixXd& closed_lo
     Eigen::MatrixXd next = by_step.back() * closed_loop_transpose;
     next += disturbance;
     if (!next.allFinite()) {
-      return Status::Invalid("/system", "the error trajectories overflowed at step " + std::to_string(t + 1) +
+      return Status::Invalid("closed_loop", "the error trajectories overflowed at step " + std::to_string(t + 1) +
                                             "; the closed loop is unstable");
     }
     by_step.push_back(std::move(next));
@@ -197,12 +199,11 @@ StatusOr<ErrorScenarios> ErrorScenarios::Sample(const Eigen::MatrixXd& closed_lo
 StatusOr<ErrorScenarios> ErrorScenarios::FromSamples(const Eigen::MatrixXd& samples) {
   if (samples.rows() < 1 || samples.rows() > kMaxErrorScenarioCount || samples.cols() < 1 ||
       samples.cols() > kMaxLtiDimension) {
-    return Status::Invalid("/scenarios/samples", "the error scenarios must have 1 to " +
-                                                     std::to_string(kMaxErrorScenarioCount) + " rows and 1 to " +
-                                                     std::to_string(kMaxLtiDimension) + " columns, got " +
-                                                     MatrixShape(samples));
+    return Status::Invalid("samples", "the error scenarios must have 1 to " + std::to_string(kMaxErrorScenarioCount) +
+                                          " rows and 1 to " + std::to_string(kMaxLtiDimension) + " columns, got " +
+                                          MatrixShape(samples));
   }
-  if (!samples.allFinite()) return Status::Invalid("/scenarios/samples", "the error scenarios must be finite");
+  if (!samples.allFinite()) return Status::Invalid("samples", "the error scenarios must be finite");
   return ErrorScenarios(std::vector<Eigen::MatrixXd>{samples});
 }
 
@@ -220,16 +221,15 @@ std::vector<double> ErrorScenarios::Flatten() const {
 StatusOr<ErrorScenarios> ErrorScenarios::Unflatten(int count, int steps, int dimension,
                                                    const std::vector<double>& values) {
   if (dimension < 1 || dimension > kMaxLtiDimension) {
-    return Status::Invalid("/scenarios", "the stored dimension must be in [1, " +
-                                             std::to_string(kMaxLtiDimension) + "], got " +
-                                             std::to_string(dimension));
+    return Status::Invalid("values", "the stored dimension must be in [1, " + std::to_string(kMaxLtiDimension) +
+                                         "], got " + std::to_string(dimension));
   }
-  const Status sizes = ValidateSizes(count, steps, dimension, "/scenarios", "/scenarios");
-  if (!sizes.ok()) return Status::Invalid("/scenarios", "stored scenarios: " + sizes.message());
+  const Status sizes = ValidateSizes(count, steps, dimension, "values", "values");
+  if (!sizes.ok()) return Status::Invalid("values", "stored scenarios: " + sizes.message());
   const long long expected = static_cast<long long>(count) * (steps + 1LL) * dimension;
   if (static_cast<long long>(values.size()) != expected) {
-    return Status::Invalid("/scenarios", "expected " + std::to_string(expected) + " stored numbers, got " +
-                                             std::to_string(values.size()));
+    return Status::Invalid("values", "expected " + std::to_string(expected) + " stored numbers, got " +
+                                         std::to_string(values.size()));
   }
   std::vector<Eigen::MatrixXd> by_step;
   by_step.reserve(static_cast<std::size_t>(steps) + 1);
@@ -239,7 +239,7 @@ StatusOr<ErrorScenarios> ErrorScenarios::Unflatten(int count, int steps, int dim
     for (int j = 0; j < count; ++j) {
       for (int i = 0; i < dimension; ++i) {
         const double value = values[next++];
-        if (!std::isfinite(value)) return Status::Invalid("/scenarios", "the stored scenarios must be finite");
+        if (!std::isfinite(value)) return Status::Invalid("values", "the stored scenarios must be finite");
         step(j, i) = value;
       }
     }

@@ -89,15 +89,17 @@ class ErrorScenarios {
   /// eigen-decomposition (eigenvalues within 1e-12 of the largest treated as
   /// zero) and z standard normal by the Marsaglia polar method on the
   /// engine's raw output, so no standard-library distribution is involved.
-  /// Fails with kInvalidArgument at "/system" (closed loop), the NoiseModel
-  /// fields, "/scenarios/count" or "/scenarios/steps", and with
-  /// kResourceExhausted at "/scenarios/count" beyond 5e7 stored numbers.
+  /// Fails with kInvalidArgument naming its argument (argument_path.h):
+  /// "closed_loop" (shape, finiteness, overflowing trajectories),
+  /// "noise.covariance" or "noise.samples", "options.count" or
+  /// "options.steps"; with kResourceExhausted at "options.count" beyond 5e7
+  /// stored numbers.
   static StatusOr<ErrorScenarios> Sample(const Eigen::MatrixXd& closed_loop, const NoiseModel& noise,
                                          const ErrorScenarioOptions& options);
 
   /// User-supplied error scenarios (one per row, 1 to 64 columns, 1 to 100000 rows,
   /// finite) used for every step: steps() == 0. Fails with kInvalidArgument
-  /// at "/scenarios/samples".
+  /// at "samples".
   static StatusOr<ErrorScenarios> FromSamples(const Eigen::MatrixXd& samples);
 
   /// The numbers in row-major order by step, then scenario, then coordinate:
@@ -106,7 +108,7 @@ class ErrorScenarios {
   std::vector<double> Flatten() const;
 
   /// Inverse of Flatten; bit-exact. Fails with kInvalidArgument at
-  /// "/scenarios" when the sizes are out of range, `values` has the wrong
+  /// "values" when the sizes are out of range, `values` has the wrong
   /// length or holds a non-finite number.
   static StatusOr<ErrorScenarios> Unflatten(int count, int steps, int dimension, const std::vector<double>& values);
 

@@ -184,20 +184,20 @@ TEST(ErrorScenarios, RejectsBadInput) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const NoiseModel noise = NoiseModel::Gaussian(kCovariance);
   const auto invalid = StatusCode::kInvalidArgument;
-  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {0, 5, 1}), invalid, "/scenarios/count");
-  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {100001, 0, 1}), invalid, "/scenarios/count");
-  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {10, -1, 1}), invalid, "/scenarios/steps");
-  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {10, 100001, 1}), invalid, "/scenarios/steps");
+  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {0, 5, 1}), invalid, "options.count");
+  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {100001, 0, 1}), invalid, "options.count");
+  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {10, -1, 1}), invalid, "options.steps");
+  ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {10, 100001, 1}), invalid, "options.steps");
   ExpectError(ErrorScenarios::Sample(kClosedLoop, noise, {100000, 250, 1}), StatusCode::kResourceExhausted,
-              "/scenarios/count");
-  ExpectError(ErrorScenarios::Sample(Matrix(2, 3, {1, 2, 3, 4, 5, 6}), noise, {10, 5, 1}), invalid, "/system");
-  ExpectError(ErrorScenarios::Sample(Matrix(2, 2, {nan, 0, 0, 0}), noise, {10, 5, 1}), invalid, "/system");
+              "options.count");
+  ExpectError(ErrorScenarios::Sample(Matrix(2, 3, {1, 2, 3, 4, 5, 6}), noise, {10, 5, 1}), invalid, "closed_loop");
+  ExpectError(ErrorScenarios::Sample(Matrix(2, 2, {nan, 0, 0, 0}), noise, {10, 5, 1}), invalid, "closed_loop");
 
   for (const Eigen::MatrixXd& covariance :
        {Eigen::MatrixXd(Eigen::MatrixXd::Identity(3, 3)), Matrix(2, 2, {1, 0.5, 0, 1}),
         Matrix(2, 2, {1, 0, 0, -1e-6}), Matrix(2, 2, {1, nan, nan, 1})}) {
     ExpectError(ErrorScenarios::Sample(kClosedLoop, NoiseModel::Gaussian(covariance), {10, 5, 1}), invalid,
-                "/noise/covariance");
+                "noise.covariance");
   }
   // A negative eigenvalue at rounding level is still PSD.
   EXPECT_TRUE(
@@ -206,16 +206,16 @@ TEST(ErrorScenarios, RejectsBadInput) {
   for (const Eigen::MatrixXd& samples : {Eigen::MatrixXd(0, 2), Matrix(2, 3, {1, 2, 3, 4, 5, 6}),
                                          Matrix(2, 2, {1, 2, nan, 4})}) {
     ExpectError(ErrorScenarios::Sample(kClosedLoop, NoiseModel::Bootstrap(samples), {10, 5, 1}), invalid,
-                "/noise/samples");
+                "noise.samples");
   }
 
-  ExpectError(ErrorScenarios::FromSamples(Eigen::MatrixXd(0, 2)), invalid, "/scenarios/samples");
-  ExpectError(ErrorScenarios::FromSamples(Matrix(1, 2, {1, nan})), invalid, "/scenarios/samples");
+  ExpectError(ErrorScenarios::FromSamples(Eigen::MatrixXd(0, 2)), invalid, "samples");
+  ExpectError(ErrorScenarios::FromSamples(Matrix(1, 2, {1, nan})), invalid, "samples");
 
-  ExpectError(ErrorScenarios::Unflatten(2, 1, 2, std::vector<double>(7, 0.0)), invalid, "/scenarios");
-  ExpectError(ErrorScenarios::Unflatten(0, 1, 2, {}), invalid, "/scenarios");
-  ExpectError(ErrorScenarios::Unflatten(1, 0, 0, {}), invalid, "/scenarios");
-  ExpectError(ErrorScenarios::Unflatten(1, 0, 2, {1.0, nan}), invalid, "/scenarios");
+  ExpectError(ErrorScenarios::Unflatten(2, 1, 2, std::vector<double>(7, 0.0)), invalid, "values");
+  ExpectError(ErrorScenarios::Unflatten(0, 1, 2, {}), invalid, "values");
+  ExpectError(ErrorScenarios::Unflatten(1, 0, 0, {}), invalid, "values");
+  ExpectError(ErrorScenarios::Unflatten(1, 0, 2, {1.0, nan}), invalid, "values");
 }
 
 }  // namespace

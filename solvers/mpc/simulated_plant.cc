@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "solvers/mpc/argument_path.h"
+
 namespace drc {
 
 std::uint64_t ClosedLoopStreamSeed(std::uint64_t seed, int run, int purpose) {
@@ -22,7 +24,14 @@ StatusOr<SimulatedPlant> SimulatedPlant::Create(const ClosedLoopSpec& spec, int 
   const NoiseModel& noise = spec.plant_noise.has_value() ? *spec.plant_noise : spec.noise;
   StatusOr<ErrorScenarios> draws = ErrorScenarios::Sample(
       Eigen::MatrixXd::Zero(n, n), noise, ErrorScenarioOptions{1, spec.steps, ClosedLoopStreamSeed(spec.seed, run, 1)});
-  if (!draws.ok()) return spec.plant_noise.has_value() ? draws.status().WithFieldPrefix("/plant") : draws.status();
+  if (!draws.ok()) {
+    // Sample names its own arguments; a plant's are its spec's fields: the
+    // steps, and the plant's own noise or else the model's.
+    const Status& failed = draws.status();
+    const bool steps = failed.field().rfind("options.steps", 0) == 0;
+    const std::string noise_prefix = spec.plant_noise.has_value() ? "/plant" : "";
+    return Status(failed.code(), failed.message(), steps ? "/steps" : noise_prefix + ArgumentPointer(failed.field()));
+  }
   plant.noise_ = std::move(*draws);
   const Eigen::MatrixXd pattern =
       spec.mismatch_pattern.size() == 0 ? Eigen::MatrixXd::Identity(n, n) : spec.mismatch_pattern;

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "solvers/constraints/linear_constraint.h"
+#include "solvers/mpc/argument_path.h"
 #include "solvers/robust/robust_counterpart.h"
 
 namespace drc {
@@ -12,50 +13,53 @@ namespace {
 constexpr int kMaxHorizon = 200;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-std::string Field(const char* prefix, size_t index, const char* suffix = "") {
-  return std::string(prefix) + std::to_string(index) + suffix;
+// spec.constraints[c] and one of its members.
+std::string ConstraintArgument(size_t c, const char* member = "") {
+  const std::string element = ArgumentElement("constraints", c);
+  return *member == '\0' ? element : ArgumentMember(element, member);
 }
 
 }  // namespace
 
 StatusOr<std::unique_ptr<TubeController>> TubeController::Create(TubeControllerSpec spec,
                                                                  ErrorScenarios scenarios) {
-  DRC_RETURN_IF_ERROR(ValidateLtiSystem(spec.system));
+  // The system and cost checks name "/system/A", "/cost/Q": spec.system.A, spec.cost.Q.
+  DRC_RETURN_IF_ERROR(NestedArgument(ValidateLtiSystem(spec.system), ""));
   const int n = static_cast<int>(spec.system.A.rows()), m = static_cast<int>(spec.system.B.cols());
-  DRC_RETURN_IF_ERROR(ValidateCost(spec.cost, n, m));
+  DRC_RETURN_IF_ERROR(NestedArgument(ValidateCost(spec.cost, n, m), ""));
   if (spec.horizon < 1 || spec.horizon > kMaxHorizon) {
-    return Status::Invalid("/horizon", "must be between 1 and " + std::to_string(kMaxHorizon));
+    return Status::Invalid("horizon", "must be between 1 and " + std::to_string(kMaxHorizon));
   }
   for (size_t c = 0; c < spec.constraints.size(); ++c) {
     const StateConstraint& state_constraint = spec.constraints[c];
     if (state_constraint.constraint == nullptr) return Status(StatusCode::kInternal, "no constraint");
     if (state_constraint.constraint->num_decision() != n || state_constraint.constraint->num_uncertain() != n) {
-      return Status::Invalid(Field("/constraints/", c, "/constraint"),
+      return Status::Invalid(ConstraintArgument(c, "constraint"),
                              "must be over the " + std::to_string(n) + " states and their errors");
     }
-    DRC_RETURN_IF_ERROR(state_constraint.method.Validate(n).WithFieldPrefix(Field("/constraints/", c, "/method")));
+    DRC_RETURN_IF_ERROR(NestedArgument(state_constraint.method.Validate(n), ConstraintArgument(c, "method")));
   }
   if (spec.input_lower.size() == 0) spec.input_lower = Eigen::VectorXd::Constant(m, -kInfinity);
   if (spec.input_upper.size() == 0) spec.input_upper = Eigen::VectorXd::Constant(m, kInfinity);
-  if (spec.input_lower.size() != m) return Status::Invalid("/input_bounds/lower", "must have one entry per input");
-  if (spec.input_upper.size() != m) return Status::Invalid("/input_bounds/upper", "must have one entry per input");
+  if (spec.input_lower.size() != m) return Status::Invalid("input_lower", "must have one entry per input");
+  if (spec.input_upper.size() != m) return Status::Invalid("input_upper", "must have one entry per input");
   for (int i = 0; i < m; ++i) {
     if (std::isnan(spec.input_lower[i]) || std::isnan(spec.input_upper[i]) ||
         spec.input_lower[i] > spec.input_upper[i]) {
-      return Status::Invalid("/input_bounds/upper/" + std::to_string(i), "must be at least the lower bound");
+      return Status::Invalid(ArgumentElement("input_upper", static_cast<size_t>(i)), "must be at least the lower bound");
     }
   }
   if (spec.initial_state.size() != n || !spec.initial_state.allFinite()) {
-    return Status::Invalid("/initial_state", "must be " + std::to_string(n) + " finite numbers");
+    return Status::Invalid("initial_state", "must be " + std::to_string(n) + " finite numbers");
   }
   if (scenarios.count() < 1 || scenarios.dimension() != n) {
-    return Status::Invalid("/scenarios", "the error scenarios must have the state dimension " + std::to_string(n));
+    return Status::Invalid("scenarios", "the error scenarios must have the state dimension " + std::to_string(n));
   }
   std::string why;
-  if (!spec.options.IsValid(&why)) return Status::Invalid("/options", why);
+  if (!spec.options.IsValid(&why)) return Status::Invalid("options", why);
 
   StatusOr<DareSolution> gains = SolveDare(spec.system, spec.cost);
-  if (!gains.ok()) return gains.status();
+  if (!gains.ok()) return NestedArgument(gains.status(), "");
   std::unique_ptr<TubeController> controller(new TubeController());
   controller->spec_ = std::move(spec);
   controller->scenarios_ = std::move(scenarios);
@@ -85,7 +89,7 @@ StatusOr<const std::vector<std::shared_ptr<const RobustCounterpart>>*> TubeContr
   for (size_t c = 0; c < spec_.constraints.size(); ++c) {
     StatusOr<RobustCounterpart> counterpart = RobustCounterpart::Create(
         spec_.constraints[c].constraint, scenarios_.At(t), spec_.constraints[c].method);
-    if (!counterpart.ok()) return counterpart.status().WithFieldPrefix(Field("/constraints/", c));
+    if (!counterpart.ok()) return NestedArgument(counterpart.status(), ConstraintArgument(c));
     built.push_back(std::make_shared<const RobustCounterpart>(std::move(*counterpart)));
   }
   return &counterparts_.emplace(t, std::move(built)).first->second;
@@ -173,7 +177,7 @@ Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
       Eigen::VectorXd input_lower, input_upper;
       InputBoundsAt(ScenarioTime(i), &input_lower, &input_upper);
       if ((input_lower.array() > input_upper.array()).any()) {
-        return Status::Invalid("/input_bounds", "the input bounds are narrower than the tube's feedback K e at step " +
+        return Status::Invalid("input_bounds", "the input bounds are narrower than the tube's feedback K e at step " +
                                                     std::to_string(ScenarioTime(i)));
       }
       lower.segment(VIndex(i), m) = input_lower;
@@ -229,8 +233,8 @@ NlpWarmStart TubeController::ShiftedPlan(const NlpWarmStart& plan) const {
 
 StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
   const int n = num_states_, m = num_inputs_, horizon = spec_.horizon;
-  if (x.size() != n) return Status::Invalid("/x", "must have " + std::to_string(n) + " entries");
-  if (!x.allFinite()) return Status::Invalid("/x", "must be finite");
+  if (x.size() != n) return Status::Invalid("x", "must have " + std::to_string(n) + " entries");
+  if (!x.allFinite()) return Status::Invalid("x", "must be finite");
   const Eigen::VectorXd e0 = x - state_.nominal;
   DRC_RETURN_IF_ERROR(UpdateParameters(e0));
 
@@ -288,7 +292,7 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
 
 Status TubeController::Reset(const Eigen::VectorXd& x0) {
   if (x0.size() != num_states_ || !x0.allFinite()) {
-    return Status::Invalid("/initial_state", "must be " + std::to_string(num_states_) + " finite numbers");
+    return Status::Invalid("x0", "must be " + std::to_string(num_states_) + " finite numbers");
   }
   state_ = TubeControllerState{};
   state_.nominal = x0;
@@ -297,10 +301,10 @@ Status TubeController::Reset(const Eigen::VectorXd& x0) {
 
 Status TubeController::RestoreState(TubeControllerState state) {
   if (state.nominal.size() != num_states_ || state.step < 0) {
-    return Status::Invalid("/state", "does not belong to this controller");
+    return Status::Invalid("state", "does not belong to this controller");
   }
   if (state.has_plan && state.plan.w.size() != nlp_->num_variables()) {
-    return Status::Invalid("/state/plan", "does not match this controller's program");
+    return Status::Invalid("state.plan", "does not match this controller's program");
   }
   state_ = std::move(state);
   return Status();

@@ -82,14 +82,23 @@ class TubeController {
  public:
   /// Validates the spec, solves the DARE, precomputes the robust
   /// counterparts and builds the NLP. `scenarios` must have dimension n.
-  /// Fails with the field of the bad input ("/system/A", "/horizon", ...).
+  /// A bad input fails with kInvalidArgument naming the spec's member by its
+  /// path (argument_path.h): "system.A", "cost.R", "horizon",
+  /// "constraints[c].constraint", "constraints[c].method.epsilon" (and the
+  /// counterpart's "constraints[c].scenarios", "constraints[c].method..."),
+  /// "input_lower", "input_upper", "input_upper[i]" (below the lower bound),
+  /// "initial_state", "scenarios" (wrong dimension), "options", or "system"
+  /// when the DARE has no stabilizing solution; a step fails at
+  /// "input_bounds" when the tube's feedback leaves no input.
   static StatusOr<std::unique_ptr<TubeController>> Create(TubeControllerSpec spec, ErrorScenarios scenarios);
 
   /// One control step at measurement `x` (length n). A failed solve is a
   /// status in the answer with the documented fallback, never an error;
-  /// errors are for bad input (wrong length, non-finite).
+  /// errors are for bad input: "x" (wrong length, non-finite), or
+  /// "input_bounds" (the bounds minus the tube's feedback K e are empty).
   StatusOr<ControlStep> Step(const Eigen::VectorXd& x);
-  /// Starts again from x0: z(0) = x0, k = 0; the scenarios stay.
+  /// Starts again from x0: z(0) = x0, k = 0; the scenarios stay. Fails at
+  /// "x0" unless it has n finite entries.
   Status Reset(const Eigen::VectorXd& x0);
 
   const DareSolution& gains() const { return gains_; }
@@ -97,7 +106,8 @@ class TubeController {
   const TubeControllerSpec& spec() const { return spec_; }
   /// The current step state (for persistence).
   const TubeControllerState& state() const { return state_; }
-  /// Restores a state saved from a controller of the same spec and scenarios.
+  /// Restores a state saved from a controller of the same spec and scenarios;
+  /// fails at "state" or "state.plan" when it does not fit.
   Status RestoreState(TubeControllerState state);
   /// The wall-clock limit of the following steps' solves, in seconds (> 0),
   /// e.g. a request's remaining deadline. Only ends solves that would run

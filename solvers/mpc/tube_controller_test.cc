@@ -159,17 +159,43 @@ TEST(TubeController, FailuresInARowWalkTheLastOptimalPlan) {
 TEST(TubeController, RejectsBadInput) {
   TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
   spec.horizon = 0;
-  EXPECT_EQ(TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios())).status().field(),
-            "/horizon");
+  // Failures name the spec's own members (argument_path.h), not a request's fields.
+  auto field_of = [](const TubeControllerSpec& bad) {
+    return TubeController::Create(bad, *ErrorScenarios::FromSamples(SharedScenarios())).status().field();
+  };
+  EXPECT_EQ(field_of(spec), "horizon");
   spec = DoubleIntegrator(RobustMethod{});
   spec.system.A = Eigen::Matrix2d::Identity() * 2;
   spec.system.B = Eigen::Vector2d(0, 0);
-  EXPECT_FALSE(TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios())).ok());
+  EXPECT_EQ(field_of(spec), "system");
+  spec = DoubleIntegrator(RobustMethod{});
+  spec.system.A(0, 0) = NAN;
+  EXPECT_EQ(field_of(spec), "system.A");
+  spec = DoubleIntegrator(RobustMethod{});
+  spec.constraints[0].method.epsilon = -1;
+  EXPECT_EQ(field_of(spec), "constraints[0].method.epsilon");
+  spec = DoubleIntegrator(RobustMethod{});
+  spec.input_lower = Eigen::VectorXd::Constant(1, 1);
+  spec.input_upper = Eigen::VectorXd::Constant(1, 0);
+  EXPECT_EQ(field_of(spec), "input_upper[0]");
+  spec.input_upper = Eigen::Vector2d(1, 2);
+  EXPECT_EQ(field_of(spec), "input_upper");
+  spec = DoubleIntegrator(RobustMethod{});
+  spec.initial_state = Eigen::Vector3d::Zero();
+  EXPECT_EQ(field_of(spec), "initial_state");
   spec = DoubleIntegrator(RobustMethod{});
   auto controller = TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios()));
   ASSERT_TRUE(controller.ok());
-  EXPECT_EQ((*controller)->Step(Eigen::Vector3d(1, 2, 3)).status().field(), "/x");
-  EXPECT_EQ((*controller)->Step(Eigen::Vector2d(NAN, 0)).status().field(), "/x");
+  EXPECT_EQ((*controller)->Step(Eigen::Vector3d(1, 2, 3)).status().field(), "x");
+  EXPECT_EQ((*controller)->Step(Eigen::Vector2d(NAN, 0)).status().field(), "x");
+  EXPECT_EQ((*controller)->Reset(Eigen::Vector3d(1, 2, 3)).field(), "x0");
+  TubeControllerState foreign;
+  foreign.nominal = Eigen::Vector3d::Zero();
+  EXPECT_EQ((*controller)->RestoreState(foreign).field(), "state");
+  foreign.nominal = Eigen::Vector2d::Zero();
+  foreign.has_plan = true;
+  foreign.plan.w = Eigen::VectorXd::Zero(1);
+  EXPECT_EQ((*controller)->RestoreState(foreign).field(), "state.plan");
 }
 
 }  // namespace
