@@ -25,6 +25,7 @@ std::string ArgumentElement(std::string_view path, std::size_t index) {
 }
 
 Status NestedArgument(const Status& status, std::string_view path) {
+  if (status.ok()) return status;
   const std::string& field = status.field();
   std::string nested(path);
   if (!field.empty() && field[0] != '/') {

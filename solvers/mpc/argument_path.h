@@ -32,6 +32,7 @@ std::string ArgumentElement(std::string_view path, std::size_t index);
 /// `path` ("constraints[0].method.grid.margin", "constraint.layers[0].weights",
 /// "constraints[0].method"). An all-digit segment becomes an element index.
 /// A field that is already a path (no leading '/') is put under `path` as it is.
+/// An ok `status` is returned as it is.
 Status NestedArgument(const Status& status, std::string_view path);
 
 /// The pointer-style spelling of `path` ("constraints[0].method.epsilon" ->

@@ -26,6 +26,9 @@ TEST(ArgumentPath, NestedArgumentTurnsALowerLayersFieldIntoAPath) {
   EXPECT_EQ(NestedArgument(Status::Invalid("method.epsilon", "m"), "constraints[2]").field(),
             "constraints[2].method.epsilon");
   EXPECT_EQ(NestedArgument(Status::Invalid("[3]", "m"), "samples").field(), "samples[3]");
+  // An ok status stays ok, with no field.
+  EXPECT_TRUE(NestedArgument(Status(), "constraints[0].method").ok());
+  EXPECT_EQ(NestedArgument(Status(), "constraints[0].method").field(), "");
   // Other codes keep their code.
   EXPECT_EQ(NestedArgument(Status(StatusCode::kResourceExhausted, "m", "/count"), "options").code(),
             StatusCode::kResourceExhausted);
