@@ -454,8 +454,6 @@ TEST(JsonCodecBadInput, ResponsesAcceptNullNumbersButRequestsDoNot) {
 
 // ---- ParseJson -------------------------------------------------------------
 
-Status ParseStatus(const std::string& text) { return ParseJson(text).status(); }
-
 TEST(JsonCodecParse, MatchesNlohmannOnValidInput) {
   std::string text = std::string(kTighten) + "\n";
   EXPECT_EQ(Parse(text), json::parse(text));
