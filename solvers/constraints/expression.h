@@ -3,11 +3,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
-#include <vector>
+#include <utility>
 
 #include "solvers/common/autodiff.h"
 #include "common/status.h"
 #include "solvers/constraints/derivative_results.h"
+#include "solvers/constraints/expression_program_internal.h"
 
 namespace drc {
 
@@ -76,69 +77,21 @@ class CompiledExpression {
   ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
 
   /// Largest 1-based x index the formula reads; 0 when it reads none.
-  int max_x_index() const { return max_x_index_; }
+  int max_x_index() const { return program_.max_x_index; }
   /// Largest 1-based xi index the formula reads; 0 when it reads none.
-  int max_xi_index() const { return max_xi_index_; }
+  int max_xi_index() const { return program_.max_xi_index; }
   /// Length of the compiled program after constant folding (a measure of
   /// evaluation cost, not of the text: `x1 * (2 + 3)` has 3).
-  size_t num_nodes() const { return program_.size(); }
+  size_t num_nodes() const { return program_.instructions.size(); }
 
  private:
-  enum class Opcode : uint8_t {
-    kConstant,       // push constants_[operand]
-    kX,              // push x[operand]
-    kXi,             // push xi[operand]
-    kAdd,
-    kSubtract,
-    kMultiply,
-    kDivide,
-    kNegate,
-    kPow,            // a^b, both from the stack
-    kPowConstant,    // a^constants_[operand]
-    kExp,
-    kLog,
-    kSqrt,
-    kAbs,
-    kSin,
-    kCos,
-    kTan,
-    kTanh,
-    kSinh,
-    kCosh,
-    kAtan,
-    kMin,
-    kMax,
-  };
-  struct Instruction {
-    Opcode opcode;
-    int32_t operand;
-  };
-  class Compiler;
+  explicit CompiledExpression(internal::ExpressionProgram program) : program_(std::move(program)) {}
 
-  CompiledExpression() = default;
-
-  // Runs the program on `stack`, which has room for max_stack_ values.
+  // Runs the program on `stack`, which has room for program_.max_stack values.
   template <typename T>
   T Run(const VectorX<T>& x, const VectorX<T>& xi, T* stack) const;
 
-  // Forward propagation of (value, gradient, packed lower Hessian) in x
-  // through the program; kFixedSize > 0 fixes n at compile time so that the
-  // per-instruction loops unroll, 0 reads it from x.size(). Writes n
-  // gradient entries and, with kWithHessian, n(n+1)/2 packed Hessian
-  // entries (row-major lower triangle) and returns the value.
-  // Picks RunJets' fixed size for x.size() (1..4, else run-time sized).
-  template <bool kWithHessian>
-  double DispatchJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
-                      double* hessian) const;
-  template <int kFixedSize, bool kWithHessian>
-  double RunJets(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, double* gradient,
-                 double* packed_hessian) const;
-
-  std::vector<Instruction> program_;
-  std::vector<double> constants_;
-  int max_stack_ = 0;
-  int max_x_index_ = 0;
-  int max_xi_index_ = 0;
+  internal::ExpressionProgram program_;
 };
 
 extern template double CompiledExpression::Evaluate<double>(const VectorX<double>&,

@@ -1,0 +1,31 @@
+#pragma once
+
+// The forward second-order pass behind CompiledExpression::HessianInX and
+// GradientInX: value, gradient and Hessian in x propagated together through
+// the compiled program as flat "jets", with no allocation per operation.
+// Not part of drc's public API.
+
+#include <Eigen/Dense>
+
+#include "solvers/constraints/expression_program_internal.h"
+
+namespace drc::internal {
+
+/// Runs `program` at (x, xi) with xi held fixed, differentiating in all
+/// x.size() entries, and returns the value. Writes x.size() entries of
+/// `gradient` and, with kWithHessian, the full symmetric x.size() by
+/// x.size() Hessian, column-major, into `hessian` (which may be null
+/// otherwise). `x` needs at least program.max_x_index entries and `xi` at
+/// least program.max_xi_index. A constant result has zero derivatives.
+/// Fixed-size code serves n = 1..4; larger n runs the run-time-sized loop,
+/// and a program deeper than the inline buffer uses the heap.
+template <bool kWithHessian>
+double EvaluateJets(const ExpressionProgram& program, const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                    double* gradient, double* hessian);
+
+extern template double EvaluateJets<true>(const ExpressionProgram&, const Eigen::VectorXd&,
+                                          const Eigen::VectorXd&, double*, double*);
+extern template double EvaluateJets<false>(const ExpressionProgram&, const Eigen::VectorXd&,
+                                           const Eigen::VectorXd&, double*, double*);
+
+}  // namespace drc::internal
