@@ -51,8 +51,7 @@ StatusOr<std::unique_ptr<TubeController>> TubeController::Create(TubeControllerS
   if (scenarios.count() < 1 || scenarios.dimension() != n) {
     return Status::Invalid("/scenarios", "the error scenarios must have the state dimension " + std::to_string(n));
   }
-  std::string why;
-  if (!spec.options.IsValid(&why)) return Status::Invalid("/options", why);
+  if (Status valid = spec.options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
 
   StatusOr<DareSolution> gains = SolveDare(spec.system, spec.cost);
   if (!gains.ok()) return gains.status();

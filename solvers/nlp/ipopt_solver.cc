@@ -59,11 +59,8 @@ double ConstraintViolation(const NonlinearProgram& program, const NlpSolution& s
 
 }  // namespace
 
-bool IpoptOptions::IsValid(std::string* why) const {
-  auto fail = [why](const char* text) {
-    if (why != nullptr) *why = text;
-    return false;
-  };
+Status IpoptOptions::Validate() const {
+  const auto fail = [](const char* message) { return Status::Invalid("", message); };
   if (!(tolerance > 0) || !std::isfinite(tolerance)) return fail("tolerance must be a positive number");
   if (max_iterations < 0) return fail("max_iterations must not be negative");
   if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) return fail("time_limit_s must be positive");
@@ -71,7 +68,7 @@ bool IpoptOptions::IsValid(std::string* why) const {
   if (!(bound_relax_factor >= 0) || !std::isfinite(bound_relax_factor)) {
     return fail("bound_relax_factor must not be negative");
   }
-  return true;
+  return Status();
 }
 
 NlpWarmStart NlpSolution::AsWarmStart() const {
@@ -104,13 +101,8 @@ IpoptApplicationHolder::IpoptApplicationHolder()
     : application(new Ipopt::IpoptApplication(/*create_console_out=*/false)) {}
 
 ProgramAdapter::ProgramAdapter(const NonlinearProgram& program, const NlpWarmStart* warm_start,
-                               Clock::time_point deadline, const std::function<bool()>& should_stop,
-                               NlpSolution* solution)
-    : program_(program),
-      warm_start_(warm_start),
-      deadline_(deadline),
-      should_stop_(should_stop),
-      solution_(solution) {}
+                               Clock::time_point deadline, NlpSolution* solution)
+    : program_(program), warm_start_(warm_start), deadline_(deadline), solution_(solution) {}
 
 bool ProgramAdapter::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                                   Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) {
@@ -227,26 +219,16 @@ bool ProgramAdapter::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index it
                                            Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
                                            const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
   solution_->iterations = iter;
-  if (Clock::now() >= deadline_) {
-    deadline_passed_ = true;
-    return false;
-  }
-  if (should_stop_ && should_stop_()) {
-    cancelled_ = true;
-    return false;
-  }
-  return true;
+  return Clock::now() < deadline_;
 }
 
 IpoptSolver::IpoptSolver() : application_(std::make_unique<IpoptApplicationHolder>()) {}
 IpoptSolver::~IpoptSolver() = default;
 
 Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& options,
-                          const NlpWarmStart* warm_start, NlpSolution* solution,
-                          const std::function<bool()>& should_stop) {
+                          const NlpWarmStart* warm_start, NlpSolution* solution) {
   const Clock::time_point start = Clock::now();
-  std::string why;
-  if (!options.IsValid(&why)) return Status::Invalid("/options", why);
+  if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
   const int n = program.num_variables(), m = program.num_constraints();
   if (n <= 0) return Status::Invalid("", "the program has no variables");
   if (warm_start != nullptr &&
@@ -297,7 +279,7 @@ Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& o
   const auto deadline = start + std::chrono::duration_cast<Clock::duration>(
                                     std::chrono::duration<double>(options.time_limit_s));
   Ipopt::SmartPtr<ProgramAdapter> adapter =
-      new ProgramAdapter(program, warm_start, deadline, should_stop, solution);
+      new ProgramAdapter(program, warm_start, deadline, solution);
   Ipopt::ApplicationReturnStatus status;
   try {
     status = app.OptimizeTNLP(Ipopt::GetRawPtr(adapter));
@@ -339,7 +321,8 @@ Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& o
       solution->status = SolveStatus::kTimeLimit;
       break;
     case Ipopt::User_Requested_Stop:
-      solution->status = adapter->cancelled() ? SolveStatus::kCancelled : SolveStatus::kTimeLimit;
+      // Only the deadline (intermediate_callback) requests a stop.
+      solution->status = SolveStatus::kTimeLimit;
       break;
     case Ipopt::Restoration_Failed:
       // Ipopt's restoration phase fails on most infeasible programs.

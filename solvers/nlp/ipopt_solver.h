@@ -1,6 +1,5 @@
 #pragma once
 
-#include <functional>
 #include <memory>
 #include <string>
 
@@ -13,7 +12,7 @@
 namespace drc {
 
 /// Settings of one Ipopt solve. Defaults suit the small, well-scaled
-/// programs drc builds; IsValid explains any value out of range.
+/// programs drc builds; Validate explains any value out of range.
 struct IpoptOptions {
   double tolerance = 1e-8;         ///< Ipopt `tol` (scaled NLP error).
   int max_iterations = 3000;       ///< Ipopt `max_iter`.
@@ -26,9 +25,10 @@ struct IpoptOptions {
   /// Ipopt's default bounds relaxed by 1e-8.
   double bound_relax_factor = 0;
 
-  /// True when every field is in range; otherwise false with `why` naming
-  /// the field ("time_limit_s must be positive").
-  bool IsValid(std::string* why) const;
+  /// OK when every field is in range; otherwise invalid argument with an
+  /// empty field and a message naming the field ("time_limit_s must be
+  /// positive"); the caller prefixes the field's JSON pointer.
+  Status Validate() const;
 };
 
 /// Primal-dual point to start from (a previous solution of the same
@@ -74,13 +74,13 @@ class IpoptSolver {
   IpoptSolver& operator=(const IpoptSolver&) = delete;
 
   /// Solves `program` from its initial guess, or from `warm_start` if not
-  /// null. `should_stop`, if set, is polled every iteration; returning true
-  /// ends the solve with kCancelled. Returns a failed Status only when the
-  /// problem could not be attempted (bad options, inconsistent sizes,
-  /// Ipopt internal failure); the verdict on the problem is solution->status.
+  /// null. The wall clock is checked every iteration: past
+  /// options.time_limit_s from the call the solve ends with kTimeLimit.
+  /// Returns a failed Status only when the problem could not be attempted
+  /// (bad options at "/options", inconsistent sizes, Ipopt internal
+  /// failure); the verdict on the problem is solution->status.
   Status Solve(const NonlinearProgram& program, const IpoptOptions& options,
-               const NlpWarmStart* warm_start, NlpSolution* solution,
-               const std::function<bool()>& should_stop = {});
+               const NlpWarmStart* warm_start, NlpSolution* solution);
 
  private:
   std::unique_ptr<IpoptApplicationHolder> application_;

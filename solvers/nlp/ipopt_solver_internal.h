@@ -4,7 +4,6 @@
 // sees them.
 
 #include <chrono>
-#include <functional>
 #include <string>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -31,11 +30,7 @@ class StringJournal : public Ipopt::Journal {
 class ProgramAdapter : public Ipopt::TNLP {
  public:
   ProgramAdapter(const NonlinearProgram& program, const NlpWarmStart* warm_start,
-                 std::chrono::steady_clock::time_point deadline, const std::function<bool()>& should_stop,
-                 NlpSolution* solution);
-
-  bool deadline_passed() const { return deadline_passed_; }
-  bool cancelled() const { return cancelled_; }
+                 std::chrono::steady_clock::time_point deadline, NlpSolution* solution);
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -69,11 +64,8 @@ class ProgramAdapter : public Ipopt::TNLP {
   const NonlinearProgram& program_;
   const NlpWarmStart* warm_start_;
   std::chrono::steady_clock::time_point deadline_;
-  const std::function<bool()>& should_stop_;
   NlpSolution* solution_;
   Eigen::VectorXd point_;  // reused copy of Ipopt's x
-  bool deadline_passed_ = false;
-  bool cancelled_ = false;
 };
 
 /// Owns the Ipopt application and the journal reused across solves.
