@@ -257,9 +257,8 @@ std::string OptionsProblem(const FiguresOptions& options) {
     return "small_sample_noise_variance must be > 0";
   }
   if (!std::isfinite(options.trajectory_lambda)) return "trajectory_lambda must be finite";
-  std::string why;
-  if (!options.svm_training.IsValid(&why)) return "svm_training: " + why;
-  if (!options.svm_dataset.IsValid(&why)) return "svm_dataset: " + why;
+  if (Status valid = options.svm_training.Validate(); !valid.ok()) return "svm_training: " + valid.message();
+  if (Status valid = options.svm_dataset.Validate(); !valid.ok()) return "svm_dataset: " + valid.message();
   return "";
 }
 

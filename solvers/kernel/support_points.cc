@@ -25,11 +25,8 @@ int SupportGridPointCount(const SupportGridOptions& options, int dimension) {
   return static_cast<int>(count);
 }
 
-bool SupportGridOptions::IsValid(std::string* why, int dimension) const {
-  auto fail = [why](std::string reason) {
-    if (why != nullptr) *why = std::move(reason);
-    return false;
-  };
+Status SupportGridOptions::Validate(int dimension) const {
+  const auto fail = [](const std::string& reason) { return Status::Invalid("", reason); };
   if (points_per_dim < kMinPointsPerDim || points_per_dim > kMaxPointsPerDim) {
     return fail("points_per_dim must be in [" + std::to_string(kMinPointsPerDim) + ", " +
                 std::to_string(kMaxPointsPerDim) + "], got " + std::to_string(points_per_dim));
@@ -41,13 +38,13 @@ bool SupportGridOptions::IsValid(std::string* why, int dimension) const {
     return fail("grid of " + std::to_string(count) + " points exceeds the limit of " +
                 std::to_string(kMaxSupportGridPoints) + "; lower points_per_dim");
   }
-  return true;
+  return Status();
 }
 
 Eigen::MatrixXd SupportPoints(const Eigen::MatrixXd& scenarios, const SupportGridOptions& options) {
   const Eigen::Index dimension = scenarios.cols();
   if (scenarios.rows() == 0 || !scenarios.allFinite() ||
-      !options.IsValid(nullptr, static_cast<int>(dimension))) {
+      !options.Validate(static_cast<int>(dimension)).ok()) {
     return scenarios;
   }
   const Eigen::RowVectorXd low = scenarios.colwise().minCoeff().array() - options.margin;

@@ -5,6 +5,8 @@
 // grid over the scenarios' bounding box grown by a margin.
 
 #include <Eigen/Dense>
+
+#include "common/status.h"
 #include <cstdint>
 #include <string>
 
@@ -27,12 +29,13 @@ struct SupportGridOptions {
   /// that a request gives the same support points every time.
   uint64_t seed = 1;
 
-  /// True when the options are usable for uncertainty of `dimension` m >= 1
-  /// coordinates; otherwise false with the reason in `*why` (when not null).
-  /// Besides the ranges above it requires points_per_dim^min(m, 3) <=
-  /// kMaxSupportGridPoints. The default dimension 3 is the worst case, so a
-  /// caller that does not know m yet gets a check valid for every m.
-  bool IsValid(std::string* why, int dimension = 3) const;
+  /// OK when the options are usable for uncertainty of `dimension` m >= 1
+  /// coordinates; otherwise invalid argument with an empty field and the
+  /// reason as message. Besides the ranges above it requires
+  /// points_per_dim^min(m, 3) <= kMaxSupportGridPoints. The default
+  /// dimension 3 is the worst case, so a caller that does not know m yet
+  /// gets a check valid for every m.
+  Status Validate(int dimension = 3) const;
 };
 
 /// The number of grid points SupportPoints adds for `dimension` m:
@@ -52,7 +55,7 @@ int SupportGridPointCount(const SupportGridOptions& options, int dimension);
 /// libraries). A coordinate where all scenarios agree and margin = 0 yields
 /// repeated points, which are harmless as constraints.
 /// Returns the scenarios alone when there are none (no box), when an entry is
-/// not finite, or when options.IsValid(nullptr, m) fails; callers validate
+/// not finite, or when options.Validate(m) fails; callers validate
 /// first.
 Eigen::MatrixXd SupportPoints(const Eigen::MatrixXd& scenarios, const SupportGridOptions& options);
 

@@ -8,49 +8,49 @@ namespace drc {
 namespace {
 
 TEST(SupportGridOptions, DefaultsAreValid) {
-  std::string why = "untouched";
-  EXPECT_TRUE(SupportGridOptions{}.IsValid(&why));
-  EXPECT_EQ(why, "untouched");
-  EXPECT_TRUE(SupportGridOptions{}.IsValid(nullptr, 1));
-  EXPECT_TRUE(SupportGridOptions{}.IsValid(nullptr, 10));
+  EXPECT_TRUE(SupportGridOptions{}.Validate().ok());
+  EXPECT_TRUE(SupportGridOptions{}.Validate(1).ok());
+  EXPECT_TRUE(SupportGridOptions{}.Validate(10).ok());
 }
 
 TEST(SupportGridOptions, RejectsBadValues) {
-  std::string why;
   SupportGridOptions options;
   options.points_per_dim = 1;
-  EXPECT_FALSE(options.IsValid(&why));
-  EXPECT_NE(why.find("points_per_dim"), std::string::npos);
+  Status status = options.Validate();
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(status.field(), "");
+  EXPECT_EQ(status.message(), "points_per_dim must be in [2, 64], got 1");
   options.points_per_dim = 65;
-  EXPECT_FALSE(options.IsValid(&why, 1));
+  EXPECT_FALSE(options.Validate(1).ok());
   options.points_per_dim = 7;
   for (double bad :
        {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     options.margin = bad;
-    why.clear();
-    EXPECT_FALSE(options.IsValid(&why));
-    EXPECT_NE(why.find("margin"), std::string::npos);
+    status = options.Validate();
+    EXPECT_FALSE(status.ok());
+    EXPECT_NE(status.message().find("margin"), std::string::npos);
   }
   options.margin = 0.0;
-  EXPECT_TRUE(options.IsValid(&why));
-  EXPECT_FALSE(options.IsValid(&why, 0));
-  EXPECT_FALSE(options.IsValid(nullptr, 0));  // a null `why` is allowed
+  EXPECT_TRUE(options.Validate().ok());
+  status = options.Validate(0);
+  EXPECT_FALSE(status.ok());
+  EXPECT_EQ(status.message(), "dimension must be >= 1");
 }
 
 TEST(SupportGridOptions, PointLimitDependsOnDimension) {
   SupportGridOptions options;
   options.points_per_dim = 64;
-  EXPECT_TRUE(options.IsValid(nullptr, 1));   // 64
-  EXPECT_TRUE(options.IsValid(nullptr, 2));   // 4096
-  EXPECT_FALSE(options.IsValid(nullptr, 3));  // 262144
-  EXPECT_FALSE(options.IsValid(nullptr));     // worst case is m = 3
-  EXPECT_FALSE(options.IsValid(nullptr, 8));  // sampled, also 64^3
-  options.points_per_dim = 36;                // 46656 <= 50000
-  EXPECT_TRUE(options.IsValid(nullptr, 3));
+  EXPECT_TRUE(options.Validate(1).ok());   // 64
+  EXPECT_TRUE(options.Validate(2).ok());   // 4096
+  EXPECT_FALSE(options.Validate(3).ok());  // 262144
+  EXPECT_FALSE(options.Validate().ok());   // worst case is m = 3
+  EXPECT_FALSE(options.Validate(8).ok());  // sampled, also 64^3
+  options.points_per_dim = 36;             // 46656 <= 50000
+  EXPECT_TRUE(options.Validate(3).ok());
   options.points_per_dim = 37;  // 50653 > 50000
-  std::string why;
-  EXPECT_FALSE(options.IsValid(&why, 3));
-  EXPECT_NE(why.find("50000"), std::string::npos);
+  const Status status = options.Validate(3);
+  EXPECT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("50000"), std::string::npos);
 }
 
 TEST(SupportGridPointCount, PowersCappedAtThree) {

@@ -20,42 +20,6 @@ std::mutex& LibsvmMutex() {
   return mutex;
 }
 
-// The first out-of-range field of `options`, or false when all are valid.
-bool TrainingOptionsProblem(const SvmTrainingOptions& options, std::string* field, std::string* message) {
-  auto positive = [&](const char* name, double value) {
-    if (std::isfinite(value) && value > 0) return false;
-    *field = name;
-    *message = std::string(name) + " must be finite and > 0";
-    return true;
-  };
-  return positive("gamma", options.gamma) || positive("cost", options.cost) ||
-         positive("tolerance", options.tolerance) || positive("cache_megabytes", options.cache_megabytes);
-}
-
-bool DatasetOptionsProblem(const ArtificialSvmDatasetOptions& options, std::string* field, std::string* message) {
-  if (options.count < 2 || options.count > kMaxSvmTrainingSamples) {
-    *field = "count";
-    *message = "count must be in [2, " + std::to_string(kMaxSvmTrainingSamples) + "], got " +
-               std::to_string(options.count);
-    return true;
-  }
-  auto interval = [&](const char* lower_name, double lower, const char* upper_name, double upper) {
-    if (!std::isfinite(lower)) {
-      *field = lower_name;
-      *message = std::string(lower_name) + " must be finite";
-      return true;
-    }
-    if (!std::isfinite(upper) || !(upper > lower)) {
-      *field = upper_name;
-      *message = std::string(upper_name) + " must be finite and greater than " + lower_name;
-      return true;
-    }
-    return false;
-  };
-  return interval("x1_lower", options.x1_lower, "x1_upper", options.x1_upper) ||
-         interval("x2_lower", options.x2_lower, "x2_upper", options.x2_upper);
-}
-
 // Owns the libsvm model and, because a trained model's SV pointers point
 // into the problem's node arrays, the nodes too, in the order that frees
 // the model first.
@@ -75,11 +39,15 @@ struct TrainedModel {
 
 }  // namespace
 
-bool SvmTrainingOptions::IsValid(std::string* why) const {
-  std::string field, message;
-  if (!TrainingOptionsProblem(*this, &field, &message)) return true;
-  if (why != nullptr) *why = message;
-  return false;
+Status SvmTrainingOptions::Validate() const {
+  const auto positive = [](const char* name, double value) {
+    if (std::isfinite(value) && value > 0) return Status();
+    return Status::Invalid(std::string("/") + name, std::string(name) + " must be finite and > 0");
+  };
+  DRC_RETURN_IF_ERROR(positive("gamma", gamma));
+  DRC_RETURN_IF_ERROR(positive("cost", cost));
+  DRC_RETURN_IF_ERROR(positive("tolerance", tolerance));
+  return positive("cache_megabytes", cache_megabytes);
 }
 
 StatusOr<std::unique_ptr<SvmConstraint>> TrainSvmConstraint(const Eigen::MatrixXd& samples,
@@ -116,10 +84,7 @@ StatusOr<std::unique_ptr<SvmConstraint>> TrainSvmConstraint(const Eigen::MatrixX
     return Status::Invalid("/labels", std::string("all samples are ") + (has_safe ? "safe" : "unsafe") +
                                           "; a classifier needs both labels");
   }
-  {
-    std::string field, message;
-    if (TrainingOptionsProblem(options, &field, &message)) return Status::Invalid("/options/" + field, message);
-  }
+  if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
 
   const std::lock_guard<std::mutex> lock(LibsvmMutex());
   svm_set_print_string_function(&DiscardLibsvmOutput);
@@ -189,18 +154,27 @@ double ArtificialSvmBoundary(double x1) { return -2.5 + 0.75 * std::sin(0.5 * x1
 
 int ArtificialSvmLabel(double x1, double x2) { return x2 >= ArtificialSvmBoundary(x1) ? 1 : -1; }
 
-bool ArtificialSvmDatasetOptions::IsValid(std::string* why) const {
-  std::string field, message;
-  if (!DatasetOptionsProblem(*this, &field, &message)) return true;
-  if (why != nullptr) *why = message;
-  return false;
+Status ArtificialSvmDatasetOptions::Validate() const {
+  if (count < 2 || count > kMaxSvmTrainingSamples) {
+    return Status::Invalid("/count", "count must be in [2, " + std::to_string(kMaxSvmTrainingSamples) +
+                                         "], got " + std::to_string(count));
+  }
+  const auto interval = [](const char* lower_name, double lower, const char* upper_name, double upper) {
+    if (!std::isfinite(lower)) {
+      return Status::Invalid(std::string("/") + lower_name, std::string(lower_name) + " must be finite");
+    }
+    if (!std::isfinite(upper) || !(upper > lower)) {
+      return Status::Invalid(std::string("/") + upper_name,
+                             std::string(upper_name) + " must be finite and greater than " + lower_name);
+    }
+    return Status();
+  };
+  DRC_RETURN_IF_ERROR(interval("x1_lower", x1_lower, "x1_upper", x1_upper));
+  return interval("x2_lower", x2_lower, "x2_upper", x2_upper);
 }
 
 StatusOr<SvmDataset> ArtificialSvmDataset(const ArtificialSvmDatasetOptions& options) {
-  {
-    std::string field, message;
-    if (DatasetOptionsProblem(options, &field, &message)) return Status::Invalid("/" + field, message);
-  }
+  DRC_RETURN_IF_ERROR(options.Validate());
   std::mt19937_64 engine(options.seed);
   auto uniform = [&engine](double lower, double upper) {
     const double unit = static_cast<double>(engine() >> 11) * 0x1.0p-53;

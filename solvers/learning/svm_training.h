@@ -42,10 +42,10 @@ struct SvmTrainingOptions {
   /// libsvm's shrinking heuristic; only speed depends on it.
   bool shrinking = true;
 
-  /// True when every field is in range; otherwise false with the reason,
-  /// starting with the field's name ("gamma must be ..."), in `*why` when
-  /// not null.
-  bool IsValid(std::string* why) const;
+  /// OK when every field is in range; otherwise invalid argument at
+  /// "/<field>" with a message starting with the field's name ("gamma must
+  /// be ..."), the first such field in declaration order.
+  Status Validate() const;
 };
 
 /// Trains a C-SVC with the RBF kernel on `samples` (N x d, one sample per
@@ -61,7 +61,7 @@ struct SvmTrainingOptions {
 /// time, because they share that hook. Fails with kInvalidArgument at
 /// "/samples" (no rows or no columns), "/samples/i/k" (non-finite),
 /// "/labels" (length differs from N, or only one class present),
-/// "/labels/i" (not +1 or -1) or "/options/<field>" (IsValid fails); with
+/// "/labels/i" (not +1 or -1) or "/options/<field>" (Validate fails); with
 /// kResourceExhausted at "/samples" above kMaxSvmTrainingSamples rows; with
 /// kInternal if libsvm rejects the problem or returns a model without
 /// support vectors.
@@ -102,9 +102,9 @@ struct ArtificialSvmDatasetOptions {
   double x2_lower = -14;
   double x2_upper = 3;
 
-  /// True when the fields are in range; otherwise false with the reason,
-  /// starting with the field's name, in `*why` when not null.
-  bool IsValid(std::string* why) const;
+  /// OK when the fields are in range; otherwise invalid argument at
+  /// "/<field>" with a message starting with the field's name.
+  Status Validate() const;
 };
 
 /// Labeled states for TrainSvmConstraint.
@@ -120,7 +120,7 @@ struct SvmDataset {
 /// [0, 1), no standard-library distribution, x1 before x2 for each sample.
 /// A box too small to contain both labels is not rejected here;
 /// TrainSvmConstraint rejects the one-class set it gives. Fails with
-/// kInvalidArgument at "/<field>" when IsValid fails.
+/// kInvalidArgument at "/<field>" when options.Validate() fails.
 StatusOr<SvmDataset> ArtificialSvmDataset(const ArtificialSvmDatasetOptions& options);
 
 }  // namespace drc

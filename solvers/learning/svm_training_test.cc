@@ -226,14 +226,13 @@ TEST(SvmTraining, InvalidInputsNameTheirField) {
   for (const OptionCase& option_case : cases) {
     SvmTrainingOptions spoiled;
     option_case.spoil(&spoiled);
-    std::string why;
-    EXPECT_FALSE(spoiled.IsValid(&why));
-    EXPECT_THAT(why, HasSubstr(std::string(option_case.field).substr(9)));
+    const Status valid = spoiled.Validate();
+    EXPECT_FALSE(valid.ok());
+    EXPECT_EQ(valid.field(), std::string(option_case.field).substr(8));
+    EXPECT_THAT(valid.message(), HasSubstr(std::string(option_case.field).substr(9)));
     EXPECT_EQ(field_of(TrainSvmConstraint(dataset.samples, dataset.labels, spoiled)), option_case.field);
   }
-  std::string why;
-  EXPECT_TRUE(options.IsValid(&why));
-  EXPECT_TRUE(options.IsValid(nullptr));
+  EXPECT_TRUE(options.Validate().ok());
 }
 
 TEST(SvmTraining, TooManySamplesIsResourceExhausted) {
@@ -294,12 +293,12 @@ TEST(ArtificialSvmDataset, InvalidOptionsNameTheirField) {
   for (const Case& spoiled_case : cases) {
     ArtificialSvmDatasetOptions options;
     spoiled_case.spoil(&options);
-    EXPECT_FALSE(options.IsValid(nullptr));
+    EXPECT_EQ(options.Validate().field(), spoiled_case.field);
     const StatusOr<SvmDataset> dataset = ArtificialSvmDataset(options);
     ASSERT_FALSE(dataset.ok());
     EXPECT_EQ(dataset.status().field(), spoiled_case.field);
   }
-  EXPECT_TRUE(ArtificialSvmDatasetOptions{}.IsValid(nullptr));
+  EXPECT_TRUE(ArtificialSvmDatasetOptions{}.Validate().ok());
 }
 
 }  // namespace

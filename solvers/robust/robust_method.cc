@@ -29,8 +29,7 @@ Status RobustMethod::Validate(int dimension) const {
     if (bandwidth && !(*bandwidth > 0 && std::isfinite(*bandwidth))) {
       return Status::Invalid("/bandwidth", "must be a finite number > 0");
     }
-    std::string why;
-    if (!grid.IsValid(&why, dimension)) return Status::Invalid("/grid", why);
+    if (Status valid = grid.Validate(dimension); !valid.ok()) return valid.WithFieldPrefix("/grid");
   }
   return Status();
 }
