@@ -44,7 +44,8 @@ class SvmConstraint final : public UncertainConstraintImpl<SvmConstraint> {
   /// gamma in k(a, b) = exp(-gamma ||a - b||^2); always > 0.
   double gamma() const { return gamma_; }
   /// The same kernel's width sigma in exp(-||a - b||^2 / (2 sigma^2)), the
-  /// parameterization the kernel method and the SPEC use: 1 / sqrt(2 gamma).
+  /// parameterization of the kernel method's Gaussian kernel
+  /// (solvers/kernel/gaussian_kernel.h): 1 / sqrt(2 gamma).
   double bandwidth() const { return 1.0 / std::sqrt(2.0 * gamma_); }
   /// sqrt(c' K c) with K_ij = exp(-gamma ||s_i - s_j||^2): the norm of
   /// C - b in the kernel's RKHS. K is positive semidefinite, so a negative

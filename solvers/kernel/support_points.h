@@ -1,14 +1,16 @@
 #pragma once
 
-// Support points of the kernel method (SPEC section 1): the points z where
-// the majorant h(z) >= C(x, z) is enforced. They are the scenarios plus a
+// Support points of the kernel method (the kernel DRO of Nemmour, Schölkopf,
+// Zhu, L4DC 2021): the finitely many points z where the majorant
+// h(z) >= C(x, z) is enforced in place of every z of the uncertainty set. They are the scenarios plus a
 // grid over the scenarios' bounding box grown by a margin.
+
+#include <cstdint>
+#include <string>
 
 #include <Eigen/Dense>
 
 #include "common/status.h"
-#include <cstdint>
-#include <string>
 
 namespace drc {
 
