@@ -266,9 +266,10 @@ Status FiguresOptions::Validate() const {
     return bad("/small_sample_noise_variance", "small_sample_noise_variance must be > 0");
   }
   if (!std::isfinite(trajectory_lambda)) return bad("/trajectory_lambda", "trajectory_lambda must be finite");
-  std::string why;
-  if (!svm_training.IsValid(&why)) return bad("/svm_training", "svm_training: " + why);
-  if (!svm_dataset.IsValid(&why)) return bad("/svm_dataset", "svm_dataset: " + why);
+  if (Status valid = svm_training.Validate(); !valid.ok()) {
+    return bad("/svm_training", "svm_training: " + valid.message());
+  }
+  if (Status valid = svm_dataset.Validate(); !valid.ok()) return bad("/svm_dataset", "svm_dataset: " + valid.message());
   return Status();
 }
 
