@@ -7,7 +7,10 @@ cd "$(dirname "$0")/.."
 
 marker=node_modules/.package-lock.json  # written by npm ci / npm install
 if [[ ! -x node_modules/.bin/spectral || ! -f "$marker" || package-lock.json -nt "$marker" ]]; then
-  npm ci --no-audit --no-fund
+  # --engine-strict: refuse a Node.js outside the engines of package.json
+  # and of every pinned package, with npm's message naming both, instead of
+  # a tool failing later in some other way.
+  npm ci --no-audit --no-fund --engine-strict
 fi
 
 node_modules/.bin/spectral lint --fail-severity=warn --ruleset .spectral.yaml api/openapi.yaml

@@ -15,6 +15,13 @@ on_cleanup() { [ -z "$prism_pid" ] || kill "$prism_pid" 2>/dev/null || true; }
 on_fail() { tail -5 "$work/prism.log" 2>/dev/null || true; }
 request_max_time=120
 
+# Spectral and Prism are Node.js programs, pinned in package-lock.json to
+# versions whose engines allow package.json's range (Debian bookworm's
+# nodejs 18.20 among them); scripts/setup.sh installs Debian's nodejs and npm
+# where they are missing.
+for tool in node npm; do
+  command -v "$tool" >/dev/null || fail "$tool is not installed: scripts/setup.sh installs Debian's nodejs and npm"
+done
 "$source/scripts/lint-openapi.sh" >/dev/null  # installs the pinned Prism too
 printf '# the contract test token\ncontract-test-token\n' > "$work/tokens"
 start_drcd data --workers 1 --tokens "$work/tokens"
