@@ -6,13 +6,24 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Everything a minimal Debian bookworm (debootstrap's minbase variant) lacks:
+# Ipopt's pkg-config file links -llapack -lblas, which coinor-libipopt-dev
+# does not pull in; the tests' drcd harness finds worker processes with
+# pgrep (procps); npm fetches the pinned API tools (package-lock.json) over
+# HTTPS (ca-certificates).
 packages=(
   build-essential cmake ninja-build pkg-config
-  libeigen3-dev coinor-libipopt-dev nlohmann-json3-dev
+  libeigen3-dev coinor-libipopt-dev liblapack-dev libblas-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev
-  gnuplot-nox curl jq sqlite3
+  gnuplot-nox curl jq sqlite3 procps ca-certificates
 )
+# Node.js and npm run Spectral and Prism for the contract test. A machine
+# that already has a `node` and an `npm` (from any source) keeps them;
+# otherwise Debian's are installed (bookworm: nodejs 18.20, npm a separate
+# package), which package.json's engines allow.
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 if [ "${1:-}" = --sanitize ]; then packages+=(clang-14 libclang-rt-14-dev); fi
 missing=()
 for package in "${packages[@]}"; do
@@ -21,9 +32,12 @@ done
 if ((${#missing[@]})); then
   echo "setup: installing ${missing[*]}"
   sudo_cmd=()
-  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "setup: run as root, or install sudo, to install ${missing[*]}" >&2; exit 1; }
+    sudo_cmd=(sudo)
+  fi
   "${sudo_cmd[@]}" apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
 werror=OFF
