@@ -27,7 +27,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 
-default_tests='^(drcd_contract|drcd_end_to_end|readme_curl|ScenarioNlp|IpoptSolver|TubeController)'
+default_tests='^(drcd_contract|drcd_end_to_end|drcd_store|drcd_dds|readme_curl|ScenarioProgram\.|TubeController\.|DrcServiceSolve\.)'
 tests=${1:-$default_tests}
 work=${DRC_BARE_WORK:-/var/tmp/drc-bare-bookworm}
 image=localhost/drc-bare-bookworm:minbase
@@ -77,12 +77,15 @@ mounts=(-v "$work/clone/drc:/mnt/clone:ro")
 ccache_setup=""
 if [ -n "${DRC_BARE_CCACHE:-}" ]; then
   mounts+=(-v "$DRC_BARE_CCACHE:/ccache")
+  # The host's size limit, so that the container's ccache does not evict a
+  # shared cache down to its own default.
+  max_size=$(ccache -k max_size 2>/dev/null || echo 20G)
   # The cache keys hold paths relative to /work (CCACHE_BASEDIR), so a clone
   # at /work/drc shares the entries of any tree under /work with the flags
   # of CI=true (warnings as errors).
-  ccache_setup='apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ccache >/dev/null
-export CCACHE_DIR=/ccache CCACHE_BASEDIR=/work CCACHE_NOHASHDIR=1
-export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache'
+  ccache_setup="apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ccache >/dev/null
+export CCACHE_DIR=/ccache CCACHE_BASEDIR=/work CCACHE_NOHASHDIR=1 CCACHE_MAXSIZE=$max_size
+export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache"
 fi
 if [ "$tests" = --all ]; then test_filter=(); else test_filter=(-R "$tests"); fi
 
