@@ -22,7 +22,15 @@
 #   DRC_BARE_CCACHE=DIR   a ccache directory mounted into the container to
 #                         save compile time; ccache is then installed in the
 #                         container before setup.sh (it brings no compiler
-#                         and no library the build uses). Default: none.
+#                         and no library the build uses); entries are
+#                         shared only where the container's headers equal
+#                         the host's (the same bookworm point release).
+#                         Default: none.
+#   DRC_BARE_EXTRA_CA=FILE  a CA certificate (PEM) that the network between
+#                         here and npm's registry re-signs HTTPS with (a
+#                         TLS-inspecting proxy); added to the container's
+#                         trust store after setup.sh, before the tests.
+#                         Default: $NODE_EXTRA_CA_CERTS when that is set.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
@@ -87,6 +95,12 @@ if [ -n "${DRC_BARE_CCACHE:-}" ]; then
 export CCACHE_DIR=/ccache CCACHE_BASEDIR=/work CCACHE_NOHASHDIR=1 CCACHE_MAXSIZE=$max_size
 export CMAKE_C_COMPILER_LAUNCHER=ccache CMAKE_CXX_COMPILER_LAUNCHER=ccache"
 fi
+extra_ca=${DRC_BARE_EXTRA_CA:-${NODE_EXTRA_CA_CERTS:-}}
+trust_extra_ca=""
+if [ -n "$extra_ca" ]; then
+  mounts+=(-v "$extra_ca:/mnt/extra-ca.crt:ro")
+  trust_extra_ca="cp /mnt/extra-ca.crt /usr/local/share/ca-certificates/drc-bare-extra-ca.crt && update-ca-certificates >/dev/null"
+fi
 if [ "$tests" = --all ]; then test_filter=(); else test_filter=(-R "$tests"); fi
 
 # In the container: the clone copied to /work/drc (nothing beside it), then
@@ -100,6 +114,7 @@ echo \"bare-bookworm-check: node \$(command -v node || echo none), npm \$(comman
 start=\$(date +%s)
 scripts/setup.sh
 echo \"bare-bookworm-check: scripts/setup.sh took \$((\$(date +%s) - start)) s; node \$(node --version), npm \$(npm --version)\"
+$trust_extra_ca
 start=\$(date +%s)
 ctest --test-dir build --output-on-failure -j 2 --timeout 600 ${test_filter[*]@Q}
 echo \"bare-bookworm-check: ctest took \$((\$(date +%s) - start)) s\"
