@@ -3,7 +3,7 @@
 extends:
   - spectral:oas
 rules:
-  # Clients (drcctl, generated SDKs, contract tests) and Prism's logs name
+  # Clients (drc, generated SDKs, contract tests) and Prism's logs name
   # operations by operationId; a missing or duplicated one is a real defect.
   operation-operationId: error
   operation-operationId-unique: error
