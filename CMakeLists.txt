@@ -52,7 +52,7 @@ find_package(Threads REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(OpenSSL REQUIRED)
 find_package(CycloneDDS REQUIRED)
-# Command-line flags of drcd, drc and drc-dds (header-only).
+# Command-line flags of drcd, drc and drc-dds (header-only; common/command_line.h).
 find_package(CLI11 2.1 REQUIRED)
 # libsvm (Debian libsvm-dev) ships neither a CMake config nor a .pc file.
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h REQUIRED)
@@ -93,7 +93,7 @@ function(drc_add_layer name dir)
 endfunction()
 
 # Bottom to top; each line is one folder and the layers it may use.
-drc_add_layer(drc_common common nlohmann_json::nlohmann_json)
+drc_add_layer(drc_common common nlohmann_json::nlohmann_json CLI11::CLI11)
 drc_add_layer(drc_solvers_common solvers/common drc_common Eigen3::Eigen)
 drc_add_layer(drc_solvers_kernel solvers/kernel drc_solvers_common)
 drc_add_layer(drc_solvers_nlp solvers/nlp drc_solvers_common PkgConfig::IPOPT)
