@@ -60,9 +60,9 @@ struct DaemonOptions {
   bool show_version = false;              ///< --version
   bool show_help = false;                 ///< --help
 
-  /// True when every value is in range; otherwise false with the reason in
-  /// `why` (naming the flag), if given.
-  bool IsValid(std::string* why) const;
+  /// Ok when every value is in range; otherwise kInvalidArgument whose
+  /// field is the flag ("--workers") and whose message says what is wrong.
+  Status Validate() const;
 };
 
 /// Looks up an environment variable; nullopt when unset. Injected so that
@@ -78,7 +78,8 @@ EnvironmentLookup ProcessEnvironment();
 StatusOr<DaemonOptions> ParseDaemonOptions(const std::vector<std::string>& arguments,
                                            const EnvironmentLookup& environment);
 
-/// The --help text: every flag with its variable and default.
+/// The --help text: every flag with its variable and default (the help of
+/// the same command line ParseDaemonOptions reads).
 std::string DaemonUsage();
 
 }  // namespace drc::daemon

@@ -1,5 +1,9 @@
 #include "server/daemon/daemon_options.h"
 
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -127,7 +131,7 @@ TEST(DaemonOptions, UsageNamesEveryVariable) {
   }
 }
 
-// Store quotas per token: defaults from defaults.md, flag over environment,
+// Store quotas per token: the defaults above, flag over environment,
 // 0 is "no limit", a negative value names the flag.
 TEST(DaemonOptions, StoreQuotasHaveDefaultsFlagsAndVariables) {
   StatusOr<DaemonOptions> defaults = ParseDaemonOptions({}, Environment({}));
@@ -145,6 +149,46 @@ TEST(DaemonOptions, StoreQuotasHaveDefaultsFlagsAndVariables) {
   const std::string usage = DaemonUsage();
   EXPECT_NE(usage.find("DRCD_MAX_CONTROLLERS"), std::string::npos);
   EXPECT_NE(usage.find("DRCD_MAX_EXPERIMENT_RUNS"), std::string::npos);
+}
+
+TEST(DaemonOptions, ValidateNamesTheFlag) {
+  EXPECT_TRUE(DaemonOptions{}.Validate().ok());
+  DaemonOptions options;
+  options.workers = 3;
+  EXPECT_EQ(options.Validate().field(), "--workers");
+  EXPECT_EQ(options.Validate().code(), StatusCode::kInvalidArgument);
+  options = DaemonOptions{};
+  options.max_deadline = std::chrono::milliseconds(5);
+  EXPECT_EQ(options.Validate().field(), "--max-deadline-ms");
+}
+
+TEST(DaemonOptions, UsageListsEveryFlag) {
+  const std::string usage = DaemonUsage();
+  EXPECT_NE(usage.find("usage: drcd [OPTIONS]"), std::string::npos) << usage;
+  for (const char* flag : {"--listen HOST:PORT", "--data-dir DIR", "--workers 1|2", "--queue N", "--tokens FILE",
+                           "--deadline-ms MS", "--max-deadline-ms MS", "--worker-memory-mb MB", "--max-body-bytes B",
+                           "--shutdown-grace-ms MS", "--http-threads N", "--max-connections N",
+                           "--max-connections-per-client N", "--dds on|off", "--dds-domain N", "--dds-config CONFIG",
+                           "--max-controllers N", "--max-experiment-runs N", "--version", "-h,--help"}) {
+    EXPECT_NE(usage.find(flag), std::string::npos) << flag;
+  }
+}
+
+// The program itself: drcd --help prints the usage on stdout and exits 0; a
+// bad flag exits 2.
+TEST(DaemonOptions, DrcdHelpExitsZeroWithTheUsageOnStdout) {
+  FILE* pipe = popen(DRC_DRCD " --help 2>/dev/null", "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof buffer, pipe)) out.append(buffer, n);
+  const int status = pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(out, DaemonUsage());
+  const int bad = std::system(DRC_DRCD " --workers 3 >/dev/null 2>&1");
+  ASSERT_TRUE(WIFEXITED(bad));
+  EXPECT_EQ(WEXITSTATUS(bad), 2);
 }
 
 }  // namespace
