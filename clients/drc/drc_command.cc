@@ -4,26 +4,58 @@
 #include <functional>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <sstream>
 
 #include "api/json_codec.h"
 #include "clients/drc/experiment_command.h"
 #include "clients/http/server_client.h"
+#include "common/command_line.h"
 #include "operations/json_operations.h"
 
 namespace drc::cli {
 namespace {
 
-constexpr const char* kUsage =
-    "usage: drc [--server http://HOST:PORT] tighten|solve|scenario-count|mmd|radius [FILE]\n"
-    "  Reads a request as JSON from FILE (or standard input) and prints the response JSON;\n"
-    "  with --server a drcd computes it (bearer token from DRC_TOKEN).\n"
-    "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
-    "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n"
-    "       drc experiment small-samples [--json] [--count N]... ...\n"
-    "  Scenario method against Kernel DRC with the Lemma 1 radius for small scenario counts.\n"
-    "       drc experiment figures --out DIR ...\n"
-    "  Writes the paper's Figure 2 and the appendix grids as CSV and PNG (gnuplot).\n";
+// The operations `drc OPERATION [FILE]` runs, as drcd's routes name them.
+struct OperationCommand {
+  const char* name;
+  const char* help;
+};
+constexpr OperationCommand kOperations[] = {
+    {"tighten", "tighten a constraint over scenarios (scenario, gradient, kernel or rkhs_norm)"},
+    {"solve", "solve a robust program under tightened constraints"},
+    {"scenario-count", "the scenario count for a level and confidence"},
+    {"mmd", "the maximum mean discrepancy of two samples"},
+    {"radius", "the MMD ball radius of Lemma 1 for n samples"},
+};
+
+// drc's command line (CLI11, see common/command_line.h): --server, and one
+// subcommand per operation taking [FILE]. `experiment` is listed here for
+// --help; its words go to RunExperimentCommand, which parses them.
+struct DrcCommandLine {
+  std::unique_ptr<CLI::App> app;
+  std::string server;
+  std::string file;
+};
+
+std::unique_ptr<DrcCommandLine> MakeDrcCommandLine() {
+  auto line = std::make_unique<DrcCommandLine>();
+  line->app = MakeCommandLine("drc", "");
+  line->app->fallthrough();  // --server also after the operation
+  line->app->require_subcommand(0, 1);
+  line->app->add_option("--server", line->server, "send the request to the drcd at this address instead of solving it here")
+      ->type_name("http://HOST:PORT");
+  for (const OperationCommand& operation : kOperations) {
+    line->app->add_subcommand(operation.name, operation.help)
+        ->add_option("FILE", line->file, "the request JSON; default (or -): standard input");
+  }
+  line->app->add_subcommand("experiment", "the paper's experiments: table1, small-samples, figures (see drc experiment --help)")
+      ->prefix_command();
+  line->app->footer(
+      "An operation reads its request as JSON from FILE (or standard input) and prints the response JSON;\n"
+      "with --server a drcd computes it (bearer token from DRC_TOKEN). drc OPERATION --help for one.");
+  return line;
+}
 
 int Fail(std::ostream& error, const Status& status) {
   error << "drc: " << status.ToString() << "\n";
@@ -39,25 +71,16 @@ using OperationRunner = std::function<StatusOr<nlohmann::json>(const std::string
                                                                 const nlohmann::json& request)>;
 
 // `operation [FILE]`: reads the request, runs it with `run`, prints the answer.
-int RunJsonCommand(const std::vector<std::string>& arguments, std::istream& input, std::ostream& output,
+int RunJsonCommand(const std::string& operation, const std::string& file, std::istream& input, std::ostream& output,
                    std::ostream& error, const OperationRunner& run) {
-  const std::string& operation = arguments[0];
-  if (!operations::IsJsonOperation(operation)) {
-    error << "drc: unknown command '" << operation << "'\n" << kUsage;
-    return kExitBadInput;
-  }
-  if (arguments.size() > 2) {
-    error << "drc: too many arguments\n" << kUsage;
-    return kExitBadInput;
-  }
   std::string text;
-  if (arguments.size() == 2 && arguments[1] != "-") {
-    std::ifstream file(arguments[1], std::ios::binary);
-    if (!file) {
-      error << "drc: cannot read " << arguments[1] << "\n";
+  if (!file.empty() && file != "-") {
+    std::ifstream stream(file, std::ios::binary);
+    if (!stream) {
+      error << "drc: cannot read " << file << "\n";
       return kExitBadInput;
     }
-    text.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+    text.assign(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
   } else {
     text.assign(std::istreambuf_iterator<char>(input), std::istreambuf_iterator<char>());
   }
@@ -73,26 +96,42 @@ int RunJsonCommand(const std::vector<std::string>& arguments, std::istream& inpu
 
 int RunDrcCommand(const std::vector<std::string>& arguments, std::istream& input, std::ostream& output,
                   std::ostream& error) {
-  if (arguments.empty() || arguments[0] == "--help" || arguments[0] == "-h") {
-    (arguments.empty() ? error : output) << kUsage;
-    return arguments.empty() ? kExitBadInput : kExitOk;
-  }
-  if (arguments[0] == "--server") {
-    if (arguments.size() < 3) {
-      error << "drc: --server needs a URL and an operation\n" << kUsage;
-      return kExitBadInput;
-    }
-    const std::string& url = arguments[1];
-    return RunJsonCommand(std::vector<std::string>(arguments.begin() + 2, arguments.end()), input, output, error,
-                          [&url](const std::string& operation, const nlohmann::json& request) {
-                            return http_client::PostToServer(url, operation, request);
-                          });
-  }
-  const std::string& operation = arguments[0];
-  if (operation == "experiment") {
+  if (!arguments.empty() && arguments[0] == "experiment") {
     return RunExperimentCommand(std::vector<std::string>(arguments.begin() + 1, arguments.end()), output, error);
   }
-  return RunJsonCommand(arguments, input, output, error,
+  std::unique_ptr<DrcCommandLine> line = MakeDrcCommandLine();
+  if (arguments.empty()) {
+    error << line->app->help();
+    return kExitBadInput;
+  }
+  StatusOr<CommandLineOutcome> parsed = ParseCommandLine(*line->app, arguments);
+  const std::vector<CLI::App*> chosen = line->app->get_subcommands();
+  if (!parsed.ok()) {
+    const std::string& word = parsed.status().field();
+    if (chosen.empty() && !word.empty() && word[0] != '-' && word != "command") {
+      error << "drc: unknown command '" << word << "'\n" << line->app->help();
+    } else {
+      error << "drc: " << parsed.status().message() << "\n" << line->app->help();
+    }
+    return kExitBadInput;
+  }
+  if (*parsed == CommandLineOutcome::kShowHelp) {
+    output << line->app->help();
+    return kExitOk;
+  }
+  if (chosen.empty() || chosen[0]->get_name() == "experiment") {
+    error << "drc: an operation is required\n" << line->app->help();
+    return kExitBadInput;
+  }
+  const std::string operation = chosen[0]->get_name();
+  if (!line->server.empty()) {
+    const std::string url = line->server;
+    return RunJsonCommand(operation, line->file, input, output, error,
+                          [&url](const std::string& name, const nlohmann::json& request) {
+                            return http_client::PostToServer(url, name, request);
+                          });
+  }
+  return RunJsonCommand(operation, line->file, input, output, error,
                         [](const std::string& name, const nlohmann::json& request) {
                           operations::DrcService service;
                           return operations::RunJsonOperation(service, name, request);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -21,7 +22,7 @@ using ::testing::HasSubstr;
 using ::testing::StartsWith;
 using nlohmann::json;
 
-constexpr const char* kUsageLine = "usage: drc [--server http://HOST:PORT] tighten|solve|scenario-count|mmd|radius [FILE]";
+constexpr const char* kUsageLine = "usage: drc [OPTIONS] [COMMAND]";
 
 struct CommandRun {
   int code = -1;
@@ -240,9 +241,39 @@ TEST(DrcCommand, HelpGoesToStdoutAndSucceeds) {
   EXPECT_EQ(run.code, kExitOk);
   EXPECT_THAT(run.out, StartsWith(kUsageLine));
   EXPECT_EQ(run.err, "");
+  for (const char* line : {"  --server http://HOST:PORT", "  tighten ", "  solve ", "  scenario-count ", "  mmd ",
+                           "  radius ", "  experiment ", "DRC_TOKEN"}) {
+    EXPECT_THAT(run.out, HasSubstr(line));
+  }
+  const std::string help = run.out;
   run = RunCommand({"-h"});
   EXPECT_EQ(run.code, kExitOk);
-  EXPECT_THAT(run.out, StartsWith(kUsageLine));
+  EXPECT_EQ(run.out, help);
+}
+
+// Every command and experiment answers --help with its own description and
+// usage on stdout, exit 0, and runs nothing.
+TEST(DrcCommand, EveryCommandHasHelp) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"tighten", "--help"}, "usage: drc tighten [OPTIONS] [FILE]"},
+      {{"solve", "--help"}, "usage: drc solve [OPTIONS] [FILE]"},
+      {{"scenario-count", "--help"}, "usage: drc scenario-count [OPTIONS] [FILE]"},
+      {{"mmd", "-h"}, "usage: drc mmd [OPTIONS] [FILE]"},
+      {{"radius", "--help"}, "usage: drc radius [OPTIONS] [FILE]"},
+      {{"experiment", "--help"}, "usage: drc experiment [OPTIONS] [COMMAND]"},
+      {{"experiment", "table1", "--help"}, "usage: drc experiment table1 [OPTIONS]"},
+      {{"experiment", "small-samples", "--help"}, "usage: drc experiment small-samples [OPTIONS]"},
+      {{"experiment", "figures", "--help"}, "usage: drc experiment figures [OPTIONS]"},
+  };
+  for (const auto& [arguments, usage] : cases) {
+    CommandRun run = RunCommand(arguments, "not json");
+    EXPECT_EQ(run.code, kExitOk) << usage << run.err;
+    EXPECT_EQ(run.err, "") << usage;
+    EXPECT_THAT(run.out, HasSubstr(usage + "\n"));
+  }
+  EXPECT_THAT(RunCommand({"experiment", "table1", "--help"}).out, HasSubstr("--gradient-epsilon E"));
+  EXPECT_THAT(RunCommand({"experiment", "small-samples", "--help"}).out, HasSubstr("--count N"));
+  EXPECT_THAT(RunCommand({"experiment", "figures", "--help"}).out, HasSubstr("--out DIR"));
 }
 
 // ---- bad requests --------------------------------------------------------------------
@@ -331,15 +362,24 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(DrcCommand, UnknownCommandPrintsUsage) {
   CommandRun run = RunCommand({"frobnicate"}, "{}");
   EXPECT_EQ(run.code, kExitBadInput);
-  EXPECT_EQ(run.err, std::string("drc: unknown command 'frobnicate'\n") + kUsageLine +
-                         "\n  Reads a request as JSON from FILE (or standard input) and prints the response JSON;\n"
-                         "  with --server a drcd computes it (bearer token from DRC_TOKEN).\n"
-                         "       drc experiment table1 [--json] [--seed S] [--lambda L]... [--runs R] [--steps T] ...\n"
-                         "  Runs the paper's closed-loop Table 1 and prints it beside the paper's numbers.\n"
-                         "       drc experiment small-samples [--json] [--count N]... ...\n"
-                         "  Scenario method against Kernel DRC with the Lemma 1 radius for small scenario counts.\n"
-                         "       drc experiment figures --out DIR ...\n"
-                         "  Writes the paper's Figure 2 and the appendix grids as CSV and PNG (gnuplot).\n");
+  EXPECT_EQ(run.err, "drc: unknown command 'frobnicate'\n" + RunCommand({"--help"}).out);
+}
+
+TEST(DrcCommand, BadCommandLinesNameTheFlagOrWord) {
+  struct Case {
+    std::vector<std::string> arguments;
+    std::string first_line;
+  };
+  for (const Case& c : std::vector<Case>{{{"radius", "a.json", "b.json"}, "drc: unexpected argument b.json"},
+                                         {{"--server"}, "drc: --server needs a value"},
+                                         {{"radius", "--bogus"}, "drc: unknown option --bogus (see --help)"},
+                                         {{"--server", "http://127.0.0.1:9"}, "drc: an operation is required"}}) {
+    CommandRun run = RunCommand(c.arguments, "{}");
+    EXPECT_EQ(run.code, kExitBadInput) << c.first_line;
+    EXPECT_EQ(run.out, "");
+    EXPECT_EQ(run.err.substr(0, run.err.find('\n')), c.first_line);
+    EXPECT_THAT(run.err, HasSubstr("\nusage: drc "));  // the usage of the command named, if any
+  }
 }
 
 TEST(DrcCommand, OversizedInputIsResourceExhaustedExitTwo) {

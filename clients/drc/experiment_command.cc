@@ -3,25 +3,20 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
 #include "clients/drc/drc_command.h"
 #include "clients/drc/figures_command.h"
+#include "common/command_line.h"
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::cli {
 namespace {
-
-constexpr const char* kUsage =
-    "usage: drc experiment table1 [--json] [--seed S] [--lambda L]... [--method M]... [--runs R]\n"
-    "                             [--steps T] [--gradient-epsilon E]... [--kernel-epsilon E]... [--noise V]\n"
-    "                             [--mismatch diagonal|every-entry]\n"
-    "       drc experiment small-samples [--json] [--count N]... [--alpha A] [--lambda L]... [--method M]...\n"
-    "                             [--seed S] [--runs R] [--steps T] [--noise V]\n"
-    "       drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
 // What both tables take from the command line; which flags a table accepts
 // is decided by the table (`gradient_epsilons` etc. stay empty otherwise).
@@ -48,59 +43,128 @@ bool IsInteger(double value, double low, double high) {
   return value >= low && value <= high && value == std::floor(value);
 }
 
-// Returns an error message, empty on success.
-std::string ParseTableOptions(Table table, const std::vector<std::string>& arguments, TableOptions* options) {
-  for (size_t i = 1; i < arguments.size(); ++i) {
-    const std::string& flag = arguments[i];
-    if (flag == "--json") {
-      options->json = true;
-      continue;
+// The words of `drc experiment table1|small-samples ...` as the command
+// line gave them (CLI11 binds them as text; ConvertTableFlags checks them).
+struct TableFlags {
+  bool json = false;
+  std::vector<std::string> lambdas, methods, gradient_epsilons, kernel_epsilons, counts;
+  std::string seed, runs, steps, noise, mismatch, alpha;
+};
+
+// `drc experiment`'s command line (CLI11, see common/command_line.h): one
+// subcommand per table, each with only the flags that table takes; figures
+// is listed for --help, and RunFiguresCommand parses its words.
+struct ExperimentCommandLine {
+  std::unique_ptr<CLI::App> app;
+  CLI::App* table_one = nullptr;
+  CLI::App* small_samples = nullptr;
+  TableFlags flags;
+};
+
+std::unique_ptr<ExperimentCommandLine> MakeExperimentCommandLine() {
+  auto line = std::make_unique<ExperimentCommandLine>();
+  line->app = MakeCommandLine("drc experiment", "");
+  line->app->require_subcommand(0, 1);
+  TableFlags& flags = line->flags;
+  auto common_flags = [&flags](CLI::App* table) {
+    table->add_flag("--json", flags.json, "print the rows as JSON instead of the table");
+    table->add_option("--seed", flags.seed, "the seed of every run's noise; default 1")->type_name("S");
+    table->add_option("--lambda", flags.lambdas, "model mismatch A + lambda, repeatable")->type_name("L");
+    table->add_option("--runs", flags.runs, "closed-loop runs per row, 1..100000")->type_name("R");
+    table->add_option("--steps", flags.steps, "steps per run, 1..100000")->type_name("T");
+    table->add_option("--noise", flags.noise, "noise variance V (V I), > 0")->type_name("V");
+  };
+  line->table_one = line->app->add_subcommand(
+      "table1", "the paper's closed-loop Table 1 beside the paper's numbers (default lambda 0.075 and 0.1)");
+  common_flags(line->table_one);
+  line->table_one->add_option("--method", flags.methods, "scenario, gradient or kernel, repeatable; default all")
+      ->type_name("M");
+  line->table_one->add_option("--gradient-epsilon", flags.gradient_epsilons, "gradient radius, repeatable; default 0.1")
+      ->type_name("E");
+  line->table_one->add_option("--kernel-epsilon", flags.kernel_epsilons, "Kernel DRC radius, repeatable; default 0.1")
+      ->type_name("E");
+  line->table_one->add_option("--mismatch", flags.mismatch, "lambda on the diagonal (default) or on every entry of A")
+      ->type_name("diagonal|every-entry");
+  line->small_samples = line->app->add_subcommand(
+      "small-samples",
+      "the scenario method against Kernel DRC with the Lemma 1 radius for small scenario counts (noise 0.2 I)");
+  common_flags(line->small_samples);
+  line->small_samples->add_option("--method", flags.methods, "scenario or kernel, repeatable; default both")
+      ->type_name("M");
+  line->small_samples->add_option("--count", flags.counts, "scenario count N, repeatable; default 5 10 20 34")
+      ->type_name("N");
+  line->small_samples->add_option("--alpha", flags.alpha, "the Lemma 1 confidence, in (0, 1); default 0.15")
+      ->type_name("A");
+  line->app->add_subcommand("figures", "the paper's Figure 2 and the appendix grids as CSV and PNG (gnuplot)");
+  return line;
+}
+
+Status NumberFlag(const std::string& flag, const std::string& text, double* value) {
+  if (!ParseNumber(text, value)) return Status::Invalid(flag, flag + " needs a number, got '" + text + "'");
+  return Status();
+}
+
+// Checks and converts the table's flags into `options`, then fills the
+// table's defaults for what was not given.
+Status ConvertTableFlags(Table table, const TableFlags& flags, TableOptions* options) {
+  options->json = flags.json;
+  if (!flags.mismatch.empty()) {
+    if (flags.mismatch != "diagonal" && flags.mismatch != "every-entry") {
+      return Status::Invalid("--mismatch", "--mismatch must be diagonal or every-entry, got '" + flags.mismatch + "'");
     }
-    if (i + 1 >= arguments.size()) return flag + " needs a value";
-    if (flag == "--mismatch" && table == Table::kTableOne) {
-      const std::string& pattern = arguments[++i];
-      if (pattern != "diagonal" && pattern != "every-entry") {
-        return "--mismatch must be diagonal or every-entry, got '" + pattern + "'";
-      }
-      options->base.lambda_on_every_entry = pattern == "every-entry";
-      continue;
+    options->base.lambda_on_every_entry = flags.mismatch == "every-entry";
+  }
+  for (const std::string& name : flags.methods) {
+    StatusOr<RobustMethodKind> method = ParseRobustMethodName(name);
+    const bool allowed = method.ok() && *method != RobustMethodKind::kRkhsNorm &&
+                         (table == Table::kTableOne || *method != RobustMethodKind::kGradient);
+    if (!allowed) {
+      return Status::Invalid("--method", std::string("--method must be scenario") +
+                                             (table == Table::kTableOne ? ", gradient" : "") + " or kernel, got '" +
+                                             name + "'");
     }
-    if (flag == "--method") {
-      StatusOr<RobustMethodKind> method = ParseRobustMethodName(arguments[++i]);
-      const bool allowed = method.ok() && *method != RobustMethodKind::kRkhsNorm &&
-                           (table == Table::kTableOne || *method != RobustMethodKind::kGradient);
-      if (!allowed) {
-        return std::string("--method must be scenario") + (table == Table::kTableOne ? ", gradient" : "") +
-               " or kernel, got '" + arguments[i] + "'";
-      }
-      options->methods.push_back(*method);
-      continue;
+    options->methods.push_back(*method);
+  }
+  double value = 0;
+  for (const std::string& text : flags.lambdas) {
+    DRC_RETURN_IF_ERROR(NumberFlag("--lambda", text, &value));
+    options->lambdas.push_back(value);
+  }
+  if (!flags.seed.empty()) {
+    DRC_RETURN_IF_ERROR(NumberFlag("--seed", flags.seed, &value));
+    if (value < 0 || value != std::floor(value)) return Status::Invalid("--seed", "--seed needs a non-negative integer");
+    options->base.seed = static_cast<std::uint64_t>(value);
+  }
+  for (const auto& [flag, text, target] : {std::tuple{"--runs", &flags.runs, &options->base.runs},
+                                            std::tuple{"--steps", &flags.steps, &options->base.steps}}) {
+    if (text->empty()) continue;
+    DRC_RETURN_IF_ERROR(NumberFlag(flag, *text, &value));
+    if (!IsInteger(value, 1, 100000)) return Status::Invalid(flag, std::string(flag) + " needs an integer from 1 to 100000");
+    *target = static_cast<int>(value);
+  }
+  for (const auto& [flag, texts, target] :
+       {std::tuple{"--gradient-epsilon", &flags.gradient_epsilons, &options->gradient_epsilons},
+        std::tuple{"--kernel-epsilon", &flags.kernel_epsilons, &options->kernel_epsilons}}) {
+    for (const std::string& text : *texts) {
+      DRC_RETURN_IF_ERROR(NumberFlag(flag, text, &value));
+      if (value < 0) return Status::Invalid(flag, std::string(flag) + " must not be negative");
+      target->push_back(value);
     }
-    double value = 0;
-    if (!ParseNumber(arguments[++i], &value)) return flag + " needs a number, got '" + arguments[i] + "'";
-    if (flag == "--lambda") {
-      options->lambdas.push_back(value);
-    } else if (flag == "--seed") {
-      if (value < 0 || value != std::floor(value)) return "--seed needs a non-negative integer";
-      options->base.seed = static_cast<std::uint64_t>(value);
-    } else if (flag == "--runs" || flag == "--steps") {
-      if (!IsInteger(value, 1, 100000)) return flag + " needs an integer from 1 to 100000";
-      (flag == "--runs" ? options->base.runs : options->base.steps) = static_cast<int>(value);
-    } else if ((flag == "--gradient-epsilon" || flag == "--kernel-epsilon") && table == Table::kTableOne) {
-      if (value < 0) return flag + " must not be negative";
-      (flag == "--gradient-epsilon" ? options->gradient_epsilons : options->kernel_epsilons).push_back(value);
-    } else if (flag == "--noise") {
-      if (!(value > 0)) return "--noise must be positive";
-      options->base.noise_variance = value;
-    } else if (flag == "--count" && table == Table::kSmallSamples) {
-      if (!IsInteger(value, 1, 10000)) return "--count needs an integer from 1 to 10000";
-      options->counts.push_back(static_cast<int>(value));
-    } else if (flag == "--alpha" && table == Table::kSmallSamples) {
-      if (!(value > 0 && value < 1)) return "--alpha must be in (0, 1)";
-      options->alpha = value;
-    } else {
-      return "unknown option " + flag;
-    }
+  }
+  if (!flags.noise.empty()) {
+    DRC_RETURN_IF_ERROR(NumberFlag("--noise", flags.noise, &value));
+    if (!(value > 0)) return Status::Invalid("--noise", "--noise must be positive");
+    options->base.noise_variance = value;
+  }
+  for (const std::string& text : flags.counts) {
+    DRC_RETURN_IF_ERROR(NumberFlag("--count", text, &value));
+    if (!IsInteger(value, 1, 10000)) return Status::Invalid("--count", "--count needs an integer from 1 to 10000");
+    options->counts.push_back(static_cast<int>(value));
+  }
+  if (!flags.alpha.empty()) {
+    DRC_RETURN_IF_ERROR(NumberFlag("--alpha", flags.alpha, &value));
+    if (!(value > 0 && value < 1)) return Status::Invalid("--alpha", "--alpha must be in (0, 1)");
+    options->alpha = value;
   }
   if (table == Table::kTableOne) {
     if (options->lambdas.empty()) options->lambdas = {0.075, 0.1};
@@ -114,7 +178,7 @@ std::string ParseTableOptions(Table table, const std::vector<std::string>& argum
     if (options->methods.empty()) options->methods = {RobustMethodKind::kScenario, RobustMethodKind::kKernel};
     if (options->counts.empty()) options->counts = {5, 10, 20, 34};
   }
-  return "";
+  return Status();
 }
 
 // Runs one row's closed loop; the row's JSON, or an error already reported.
@@ -222,11 +286,26 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
   if (!arguments.empty() && arguments[0] == "figures") {
     return RunFiguresCommand({arguments.begin() + 1, arguments.end()}, output, error);
   }
-  if (arguments.empty() || (arguments[0] != "table1" && arguments[0] != "small-samples")) {
-    error << "drc: unknown experiment" << (arguments.empty() ? "" : " '" + arguments[0] + "'") << "\n" << kUsage;
+  std::unique_ptr<ExperimentCommandLine> line = MakeExperimentCommandLine();
+  if (!arguments.empty() && arguments[0].rfind("-", 0) != 0 && arguments[0] != "table1" &&
+      arguments[0] != "small-samples") {
+    error << "drc: unknown experiment '" << arguments[0] << "'\n" << line->app->help();
     return kExitBadInput;
   }
-  const Table table = arguments[0] == "table1" ? Table::kTableOne : Table::kSmallSamples;
+  StatusOr<CommandLineOutcome> parsed = ParseCommandLine(*line->app, arguments);
+  if (!parsed.ok()) {
+    error << "drc: " << parsed.status().message() << "\n" << line->app->help();
+    return kExitBadInput;
+  }
+  if (*parsed == CommandLineOutcome::kShowHelp) {
+    output << line->app->help();
+    return kExitOk;
+  }
+  if (!line->table_one->parsed() && !line->small_samples->parsed()) {
+    error << "drc: an experiment is required\n" << line->app->help();
+    return kExitBadInput;
+  }
+  const Table table = line->table_one->parsed() ? Table::kTableOne : Table::kSmallSamples;
   TableOptions options;
   if (table == Table::kSmallSamples) {
     options.base.noise_variance = 0.2;  // the paper's Figure 2(c)
@@ -234,9 +313,8 @@ int RunExperimentCommand(const std::vector<std::string>& arguments, std::ostream
     // phase would spend thousands of iterations proving each of them.
     options.base.max_iterations = 300;
   }
-  const std::string problem = ParseTableOptions(table, arguments, &options);
-  if (!problem.empty()) {
-    error << "drc: " << problem << "\n" << kUsage;
+  if (Status converted = ConvertTableFlags(table, line->flags, &options); !converted.ok()) {
+    error << "drc: " << converted.message() << "\n" << line->app->help();
     return kExitBadInput;
   }
   StatusOr<std::vector<PaperExperiment>> experiments = TableRows(table, options);

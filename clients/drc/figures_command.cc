@@ -21,6 +21,7 @@
 #include <utility>
 
 #include "clients/drc/drc_command.h"
+#include "common/command_line.h"
 #include "solvers/constraints/linear_constraint.h"
 #include "solvers/constraints/svm_constraint.h"
 #include "solvers/kernel/gaussian_kernel.h"
@@ -37,8 +38,6 @@ namespace drc::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr const char* kUsage = "usage: drc experiment figures --out DIR [--runs R] [--seed S] [--steps T]\n";
 
 // One evaluated (method, epsilon, lambda); kept so the trajectory figure and
 // the grid share the Kernel DRC cells they have in common instead of paying
@@ -716,31 +715,39 @@ int WriteFigures(const FiguresOptions& options, std::ostream& output, std::ostre
 }
 
 int RunFiguresCommand(const std::vector<std::string>& arguments, std::ostream& output, std::ostream& error) {
+  // The command line (CLI11, see common/command_line.h), its values bound
+  // as text and checked here, so that each message names its flag.
   FiguresOptions options;
+  std::string runs, seed, steps;
+  std::unique_ptr<CLI::App> app = MakeCommandLine("drc experiment figures", "");
+  app->add_option("--out", options.out_dir, "the directory the CSVs and PNGs go to (created if missing)")
+      ->type_name("DIR");
+  app->add_option("--runs", runs, "closed-loop runs per method and setting; default 5")->type_name("R");
+  app->add_option("--seed", seed, "the seed all methods share; default 1")->type_name("S");
+  app->add_option("--steps", steps, "steps per run; default 20")->type_name("T");
   auto bad = [&](const std::string& problem) {
-    error << "drc: " << problem << "\n" << kUsage;
+    error << "drc: " << problem << "\n" << app->help();
     return kExitBadInput;
   };
-  for (size_t i = 0; i < arguments.size(); ++i) {
-    const std::string& flag = arguments[i];
-    if (flag != "--out" && flag != "--runs" && flag != "--seed" && flag != "--steps") return bad("unknown option " + flag);
-    if (i + 1 >= arguments.size()) return bad(flag + " needs a value");
-    const std::string& text = arguments[++i];
-    if (flag == "--out") {
-      options.out_dir = text;
-      continue;
-    }
-    std::istringstream stream(text);
+  StatusOr<CommandLineOutcome> parsed = ParseCommandLine(*app, arguments);
+  if (!parsed.ok()) return bad(parsed.status().message());
+  if (*parsed == CommandLineOutcome::kShowHelp) {
+    output << app->help();
+    return kExitOk;
+  }
+  for (const auto& [flag, text] : {std::pair{"--runs", &runs}, std::pair{"--seed", &seed}, std::pair{"--steps", &steps}}) {
+    if (app->count(flag) == 0) continue;
+    std::istringstream stream(*text);
     double value = 0;
     stream >> value;
     if (!stream || stream.peek() != EOF || !std::isfinite(value) || value < 0 || value != std::floor(value)) {
-      return bad(flag + " needs a non-negative integer, got '" + text + "'");
+      return bad(std::string(flag) + " needs a non-negative integer, got '" + *text + "'");
     }
-    if (flag == "--seed") {
+    if (std::string(flag) == "--seed") {
       options.seed = static_cast<std::uint64_t>(value);
     } else {
-      if (value < 1 || value > 100000) return bad(flag + " needs an integer from 1 to 100000");
-      (flag == "--runs" ? options.runs : options.steps) = static_cast<int>(value);
+      if (value < 1 || value > 100000) return bad(std::string(flag) + " needs an integer from 1 to 100000");
+      (std::string(flag) == "--runs" ? options.runs : options.steps) = static_cast<int>(value);
     }
   }
   if (options.out_dir.empty()) return bad("--out DIR is required");
