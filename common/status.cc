@@ -15,6 +15,7 @@ const char* StatusCodeName(StatusCode code) {
     case StatusCode::kAborted: return "aborted";
     case StatusCode::kInsufficientStorage: return "insufficient_storage";
     case StatusCode::kQuotaExceeded: return "quota_exceeded";
+    case StatusCode::kUnauthenticated: return "unauthenticated";
   }
   return "unknown";
 }

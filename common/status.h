@@ -20,6 +20,7 @@ enum class StatusCode {
   kAborted,            ///< A concurrent change won (e.g. a stale revision); retry.
   kInsufficientStorage,  ///< The server's disk (or database) is full: not the caller's fault.
   kQuotaExceeded,        ///< The caller owns as many objects as its quota allows; `field` may name one.
+  kUnauthenticated,      ///< The caller sent no valid credentials (HTTP 401).
 };
 
 /// Returns the stable lower-case name of `code` ("invalid_argument", ...).

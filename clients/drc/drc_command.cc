@@ -60,7 +60,7 @@ std::unique_ptr<DrcCommandLine> MakeDrcCommandLine() {
 int Fail(std::ostream& error, const Status& status) {
   error << "drc: " << status.ToString() << "\n";
   return status.code() == StatusCode::kInvalidArgument || status.code() == StatusCode::kResourceExhausted ||
-                 status.code() == StatusCode::kNotFound
+                 status.code() == StatusCode::kNotFound || status.code() == StatusCode::kUnauthenticated
              ? kExitBadInput
              : kExitFailure;
 }

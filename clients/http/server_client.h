@@ -17,8 +17,10 @@ namespace drc::http_client {
 /// resource-limit and payload-too-large: kResourceExhausted, not-found:
 /// kNotFound, overloaded and unavailable: kUnavailable, deadline-exceeded:
 /// kDeadlineExceeded, anything else kInternal), `detail` the message and
-/// `field` the field. A body that is not a problem gives kInternal naming
-/// the HTTP status.
+/// `field` the field. A 401 (unauthorized) is kUnauthenticated with the
+/// message "set DRC_TOKEN to a token of the daemon's --tokens file", the
+/// one thing a client can do about it. A body that is not a problem gives
+/// kInternal naming the HTTP status.
 Status StatusFromProblem(int http_status, const std::string& body);
 
 /// POSTs `request` to `base_url` + "/v1/" + `operation` (`base_url` like
@@ -29,5 +31,9 @@ Status StatusFromProblem(int http_status, const std::string& body);
 /// cannot be reached. Waits at most `timeout_s` seconds.
 StatusOr<nlohmann::json> PostToServer(const std::string& base_url, const std::string& operation,
                                       const nlohmann::json& request, int timeout_s = 600);
+
+/// DELETEs `base_url` + "/v1/" + `resource` ("controllers/c-7f3a9e") with the
+/// same token, URL check and failures as PostToServer; ok on a 2xx.
+Status DeleteOnServer(const std::string& base_url, const std::string& resource, int timeout_s = 60);
 
 }  // namespace drc::http_client

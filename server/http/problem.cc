@@ -188,6 +188,11 @@ HttpResponse ProblemFromStatus(const Status& status, ResourceExhaustedMeaning re
       return MakeProblemResponse({ProblemType::kInsufficientStorage, status.message(), field, {}});
     case StatusCode::kInternal:
       return MakeProblemResponse({ProblemType::kInternal, status.message(), field, {}});
+    case StatusCode::kUnauthenticated: {
+      HttpResponse response = MakeProblemResponse({ProblemType::kUnauthorized, status.message(), field, {}});
+      response.headers.emplace_back("WWW-Authenticate", R"(Bearer realm="drcd")");
+      return response;
+    }
     case StatusCode::kOk:
       break;
   }

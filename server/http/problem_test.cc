@@ -196,6 +196,7 @@ TEST(ProblemFromStatusTest, RemainingCodes) {
       {StatusCode::kInternal, 500, "urn:drc:problem:internal", false},
       {StatusCode::kQuotaExceeded, 429, "urn:drc:problem:quota-exceeded", false},
       {StatusCode::kInsufficientStorage, 507, "urn:drc:problem:insufficient-storage", false},
+      {StatusCode::kUnauthenticated, 401, "urn:drc:problem:unauthorized", false},
   };
   for (const Case& c : cases) {
     HttpResponse response = ProblemFromStatus(Status(c.code, "message of " + std::string(c.type)));
