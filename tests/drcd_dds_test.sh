@@ -23,7 +23,19 @@ work=$(mktemp -d)
 domain=$((60 + $$ % 40))
 dds_flags=(--dds-domain "$domain")
 source "$(dirname "$0")/lib/drcd_harness.sh"
-dds() { timeout 300 "$build/drc-dds" "$@" --domain "$domain"; }
+dds() { timeout 300 "$build/drc-dds" "$@" --dds-domain "$domain"; }
+
+# --help everywhere (stdout, exit 0); the old --domain is refused, naming its new name.
+for command in "" plant tighten; do
+  # shellcheck disable=SC2086
+  "$build/drc-dds" $command --help > "$work/help.txt" || fail "drc-dds $command --help failed"
+  grep -q "^usage: drc-dds${command:+ $command}" "$work/help.txt" || fail "drc-dds $command --help: $(cat "$work/help.txt")"
+done
+grep -q -- "--keep-controllers" <("$build/drc-dds" plant --help) || fail "plant --help lacks --keep-controllers"
+if "$build/drc-dds" tighten "$source/examples/tighten-linear.json" --domain 3 2>"$work/domain.err"; then
+  fail "--domain was accepted"
+fi
+grep -q -- "--domain is now --dds-domain" "$work/domain.err" || fail "--domain: $(cat "$work/domain.err")"
 
 start_drcd data
 grep -q "DDS domain $domain (loopback only)" "$log" || fail "drcd does not say it pins DDS to loopback"
@@ -54,6 +66,26 @@ if [ "$(jq .republished "$work/dds.json")" = 0 ]; then
 else
   [ "${received:-0}" -ge 40 ] && [ "${answered:-0}" -ge 40 ] || fail "metrics: received $received, answered $answered"
 fi
+
+# 1b. The plant deletes the controller it created when it ends: after a
+# good run (above) and after a failure once the controller exists (a DDS
+# configuration Cyclone refuses); --keep-controllers keeps it.
+request GET "/v1/controllers/$(jq -r .controller_id "$work/dds.json")"
+expect_code 404 "the controller of a finished plant"
+request GET /metrics; expect_code 200 metrics
+controllers_before=$(metric drcd_controllers)
+if dds plant "${loop[@]}" --server "http://127.0.0.1:$port" --dds-config '<not-xml' > /dev/null 2>"$work/bad-config.err"; then
+  fail "a plant with a refused DDS configuration succeeded"
+fi
+request GET /metrics; expect_code 200 metrics
+[ "$(metric drcd_controllers)" = "$controllers_before" ] ||
+  fail "a failed plant left its controller ($controllers_before -> $(metric drcd_controllers)): $(cat "$work/bad-config.err")"
+dds plant --controller "$controller" --steps 1 --keep-controllers --server "http://127.0.0.1:$port" > "$work/kept.json" ||
+  fail "drc-dds plant --keep-controllers"
+kept=$(jq -r .controller_id "$work/kept.json")
+request GET "/v1/controllers/$kept"; expect_code 200 "a kept controller"
+request DELETE "/v1/controllers/$kept"; expect_code 204 "delete the kept controller"
+echo "the plant deletes its controller (after success and failure), --keep-controllers keeps it"
 
 # 2. A tightening over DDS equals the same over HTTP.
 for example in tighten-kernel tighten-linear; do

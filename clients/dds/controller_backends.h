@@ -1,8 +1,8 @@
 #pragma once
 
 // The two controllers the plant loop can drive: drcd's over DDS, and the
-// same controller request built in this process (server/core's
-// BuildController, the code drcd's workers run), for comparison.
+// same controller request built in this process (operations::BuildController,
+// the code drcd's workers run), for comparison.
 
 #include <cstdint>
 #include <memory>

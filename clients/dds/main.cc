@@ -4,13 +4,19 @@
 // drc_control (api/drc.idl), with a deadline per step.
 //
 //   drc-dds plant --controller FILE --server http://127.0.0.1:8080 [--steps 30] [--runs 1]
-//                 [--lambda 0.1] [--seed 1] [--domain 0] [--dds-config XML|file://PATH]
+//                 [--lambda 0.1] [--seed 1] [--dds-domain 0] [--dds-config XML|file://PATH]
 //                 [--deadline-ms 10000] [--retry-ms 500] [--controller-id ID] [--first-seq 1]
-//                 [--in-process]
-//   drc-dds tighten FILE [--domain 0] [--dds-config ..] [--deadline-ms 10000]
+//                 [--in-process] [--keep-controllers]
+//   drc-dds tighten FILE [--dds-domain 0] [--dds-config ..] [--deadline-ms 10000]
+//   drc-dds --help, drc-dds plant --help, drc-dds tighten --help
+//
+// The DDS flags are drcd's names for the same settings (--dds-domain,
+// --dds-config), so one domain number is spelled the same on both sides.
 //
 // `plant` creates the controller of FILE (the body of POST /v1/controllers)
-// over HTTP, or takes --controller-id, then runs the closed loop against a
+// over HTTP and deletes it again when it ends, however it ends, unless
+// --keep-controllers; or it takes --controller-id (which it never deletes),
+// then runs the closed loop against a
 // plant x+ = (A + lambda I) x + B u + w, w drawn from the controller's noise
 // law with --seed, and prints satisfaction, cost and the round-trip
 // latency percentiles as JSON. --in-process runs the same loop against the
@@ -29,7 +35,10 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <optional>
 #include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -39,8 +48,9 @@
 #include "clients/dds/dds_control_client.h"
 #include "clients/dds/plant_loop.h"
 #include "clients/http/server_client.h"
-#include "operations/controller_operations.h"
+#include "common/command_line.h"
 #include "common/percentile.h"
+#include "operations/controller_operations.h"
 
 namespace {
 
@@ -49,8 +59,9 @@ using namespace drc;
 struct Arguments {
   std::string command;
   std::string file;
-  std::map<std::string, std::string> options;
+  std::map<std::string, std::string> options;  ///< the value flags given, by name
   bool in_process = false;
+  bool keep_controllers = false;
 };
 
 int Fail(const Status& status) {
@@ -58,22 +69,80 @@ int Fail(const Status& status) {
   return status.code() == StatusCode::kInvalidArgument ? 2 : 1;
 }
 
-StatusOr<Arguments> Parse(int argc, char** argv) {
+// drc-dds's command line (CLI11, see common/command_line.h). The value
+// flags are bound as text, by name; Number and Seq convert them.
+struct CommandLine {
+  std::unique_ptr<CLI::App> app;
+  CLI::App* plant = nullptr;
+  CLI::App* tighten = nullptr;
+  std::map<std::string, std::string> texts;
   Arguments arguments;
-  if (argc < 2) return Status::Invalid("command", "usage: drc-dds plant --controller FILE ... | drc-dds tighten FILE");
-  arguments.command = argv[1];
-  for (int i = 2; i < argc; ++i) {
-    const std::string word = argv[i];
-    if (word == "--in-process") {
-      arguments.in_process = true;
-    } else if (word.rfind("--", 0) == 0) {
-      if (i + 1 >= argc) return Status::Invalid(word, word + " needs a value");
-      arguments.options[word] = argv[++i];
-    } else if (arguments.file.empty()) {
-      arguments.file = word;
-    } else {
-      return Status::Invalid(word, "unexpected argument " + word);
-    }
+};
+
+void AddValueFlag(CommandLine& line, CLI::App* command, const std::string& flag, const std::string& value_name,
+                  const std::string& help) {
+  command->add_option(flag, line.texts[flag], help)->type_name(value_name);
+}
+
+// The DDS settings both commands take, named as drcd names them; the old
+// --domain is kept only to say so.
+void AddDdsFlags(CommandLine& line, CLI::App* command) {
+  AddValueFlag(line, command, "--dds-domain", "N", "DDS domain of the drcd (its --dds-domain), 0..230; default 0");
+  AddValueFlag(line, command, "--dds-config", "CONFIG",
+               "Cyclone XML or file:// URIs (drcd's --dds-config); default: loopback only");
+  AddValueFlag(line, command, "--deadline-ms", "MS", "how long to wait for each answer; default 10000");
+  command->add_option("--domain", line.texts["--domain"], "renamed --dds-domain")->group("");
+}
+
+std::unique_ptr<CommandLine> MakeDdsCommandLine() {
+  auto line = std::make_unique<CommandLine>();
+  line->app = MakeCommandLine("drc-dds", "drc-dds: a plant and a tightening client of drcd's DDS endpoint.");
+  line->app->require_subcommand(0, 1);
+  CLI::App* plant = line->plant = line->app->add_subcommand(
+      "plant", "Runs the closed loop of a controller on drcd over DDS (or in this process) and prints its report.");
+  AddValueFlag(*line, plant, "--controller", "FILE", "the controller, a POST /v1/controllers body (required)");
+  AddValueFlag(*line, plant, "--server", "URL", "drcd's HTTP address; default http://127.0.0.1:8080");
+  AddValueFlag(*line, plant, "--steps", "T", "closed-loop steps per run; default 30");
+  AddValueFlag(*line, plant, "--runs", "R", "closed-loop runs; default 1");
+  AddValueFlag(*line, plant, "--lambda", "L", "the plant's model mismatch A + lambda I; default 0.1");
+  AddValueFlag(*line, plant, "--seed", "S", "the seed of the plant's noise; default 1");
+  AddValueFlag(*line, plant, "--retry-ms", "MS", "republish a measurement unanswered this long; default 500");
+  AddValueFlag(*line, plant, "--controller-id", "ID", "step this existing controller instead of creating one");
+  AddValueFlag(*line, plant, "--first-seq", "SEQ", "the seq of each run's first measurement; default 1");
+  AddDdsFlags(*line, plant);
+  plant->add_flag("--in-process", line->arguments.in_process,
+                  "run the same controller in this process instead of on drcd");
+  plant->add_flag("--keep-controllers", line->arguments.keep_controllers,
+                  "leave the controller this run created on drcd (default: delete it at the end)");
+  CLI::App* tighten = line->tighten = line->app->add_subcommand(
+      "tighten", "Sends a POST /v1/tighten body as a DDS TightenRequest and prints the reply as JSON.");
+  tighten->add_option("FILE", line->arguments.file, "the request, a POST /v1/tighten body")->required();
+  AddDdsFlags(*line, tighten);
+  return line;
+}
+
+StatusOr<Arguments> Parse(CommandLine& line, const std::vector<std::string>& words) {
+  if (!words.empty() && words[0] != "plant" && words[0] != "tighten" && words[0].rfind("-", 0) != 0) {
+    return Status::Invalid("command", "unknown command " + words[0] + " (plant | tighten; see --help)");
+  }
+  StatusOr<CommandLineOutcome> parsed = ParseCommandLine(*line.app, words);
+  if (!parsed.ok()) return parsed.status();
+  Arguments arguments = line.arguments;
+  if (*parsed == CommandLineOutcome::kShowHelp) {
+    arguments.command = "--help";
+    return arguments;
+  }
+  CLI::App* command = line.plant->parsed() ? line.plant : line.tighten->parsed() ? line.tighten : nullptr;
+  if (command == nullptr) return Status::Invalid("command", "a command is required: plant or tighten (see --help)");
+  arguments.command = command->get_name();
+  if (command->count("--domain") > 0) {
+    return Status::Invalid("--domain", "--domain is now --dds-domain, the name drcd gives the same setting");
+  }
+  for (const auto& [flag, text] : line.texts) {
+    if (command->get_option_no_throw(flag) != nullptr && command->count(flag) > 0) arguments.options[flag] = text;
+  }
+  if (arguments.command == "plant" && arguments.options.count("--controller") == 0) {
+    return Status::Invalid("--controller", "--controller FILE is required");
   }
   return arguments;
 }
@@ -109,7 +178,7 @@ StatusOr<std::uint64_t> Seq(const Arguments& arguments, const std::string& name,
 // flood the domain.
 Status CheckRanges(double domain, double deadline_ms, double retry_ms) {
   if (domain < 0 || domain > 230 || domain != std::floor(domain)) {
-    return Status::Invalid("--domain", "--domain must be an integer from 0 to 230");
+    return Status::Invalid("--dds-domain", "--dds-domain must be an integer from 0 to 230");
   }
   if (deadline_ms < 1) return Status::Invalid("--deadline-ms", "--deadline-ms must be at least 1");
   if (retry_ms < 10) return Status::Invalid("--retry-ms", "--retry-ms must be at least 10");
@@ -149,6 +218,24 @@ nlohmann::json Report(const dds_client::PlantLoopReport& report, const std::stri
   return out;
 }
 
+// A controller this run created on drcd, deleted there when the run ends,
+// on success or failure, so that a plant leaves nothing in drcd's store or
+// in its token's controller quota. A failed delete is reported, not fatal.
+class CreatedController {
+ public:
+  CreatedController(std::string server, std::string id) : server_(std::move(server)), id_(std::move(id)) {}
+  CreatedController(const CreatedController&) = delete;
+  CreatedController& operator=(const CreatedController&) = delete;
+  ~CreatedController() {
+    const Status deleted = http_client::DeleteOnServer(server_, "controllers/" + id_);
+    if (!deleted.ok()) std::cerr << "drc-dds: controller " << id_ << " not deleted: " << deleted.ToString() << "\n";
+  }
+
+ private:
+  std::string server_;
+  std::string id_;
+};
+
 int RunPlant(const Arguments& arguments) {
   // 1. The controller request, and from it the plant (same model, noise).
   StatusOr<nlohmann::json> body = ReadJson(Option(arguments, "--controller", ""), "--controller");
@@ -159,7 +246,7 @@ int RunPlant(const Arguments& arguments) {
   StatusOr<double> steps = Number(arguments, "--steps", 30);
   StatusOr<double> runs = Number(arguments, "--runs", 1);
   StatusOr<double> seed = Number(arguments, "--seed", 1);
-  StatusOr<double> domain = Number(arguments, "--domain", 0);
+  StatusOr<double> domain = Number(arguments, "--dds-domain", 0);
   StatusOr<double> deadline_ms = Number(arguments, "--deadline-ms", 10000);
   StatusOr<double> retry_ms = Number(arguments, "--retry-ms", 500);
   for (const StatusOr<double>* value : {&lambda, &steps, &runs, &seed, &domain, &deadline_ms, &retry_ms}) {
@@ -192,6 +279,7 @@ int RunPlant(const Arguments& arguments) {
   // the domain, wait for drcd's subscription, then run the loop.
   const std::string server = Option(arguments, "--server", "http://127.0.0.1:8080");
   std::string id = Option(arguments, "--controller-id", "");
+  std::optional<CreatedController> created_here;
   if (id.empty()) {
     StatusOr<nlohmann::json> created = http_client::PostToServer(server, "controllers", *body, 120);
     if (!created.ok()) return Fail(created.status());
@@ -199,6 +287,7 @@ int RunPlant(const Arguments& arguments) {
       return Fail(Status(StatusCode::kInternal, "drcd's answer to POST /v1/controllers has no id"));
     }
     id = (*created)["id"].get<std::string>();
+    if (!arguments.keep_controllers) created_here.emplace(server, id);
   }
   StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client =
       dds_client::DdsControlClient::Connect(static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""));
@@ -221,7 +310,7 @@ int RunTighten(const Arguments& arguments) {
   if (!body.ok()) return Fail(body.status());
   StatusOr<api::TightenRequest> request = api::DecodeTightenRequest(*body);
   if (!request.ok()) return Fail(request.status());
-  StatusOr<double> domain = Number(arguments, "--domain", 0);
+  StatusOr<double> domain = Number(arguments, "--dds-domain", 0);
   StatusOr<double> deadline_ms = Number(arguments, "--deadline-ms", 10000);
   if (!domain.ok()) return Fail(domain.status());
   if (!deadline_ms.ok()) return Fail(deadline_ms.status());
@@ -251,9 +340,13 @@ int RunTighten(const Arguments& arguments) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  StatusOr<Arguments> arguments = Parse(argc, argv);
+  std::unique_ptr<CommandLine> line = MakeDdsCommandLine();
+  StatusOr<Arguments> arguments = Parse(*line, std::vector<std::string>(argv + 1, argv + argc));
   if (!arguments.ok()) return Fail(arguments.status());
+  if (arguments->command == "--help") {
+    std::cout << line->app->help();
+    return 0;
+  }
   if (arguments->command == "plant") return RunPlant(*arguments);
-  if (arguments->command == "tighten") return RunTighten(*arguments);
-  return Fail(Status::Invalid("command", "unknown command " + arguments->command + " (plant | tighten)"));
+  return RunTighten(*arguments);
 }
