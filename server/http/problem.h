@@ -23,6 +23,7 @@
 //   kQuotaExceeded     -> 429 quota-exceeded (field when the Status names one)
 //   kInsufficientStorage -> 507 insufficient-storage (the server's disk is
 //                         full: never the client's fault, never a 422)
+//   kUnauthenticated   -> 401 unauthorized + WWW-Authenticate: Bearer
 //   kInternal          -> 500 internal, detail = the Status message
 //   kOk                -> 500 internal (a caller bug; never a 2xx problem)
 //
