@@ -12,9 +12,11 @@ build=${DRC_SANITIZE_BUILD:-build-sanitize}
 if [ ! -f "$build/build.ninja" ]; then
   # Warnings are the plain build's (gcc, -Werror in CI); clang's own set
   # must not fail the sanitizer suite.
+  # ccache keyed by paths relative to the clone (see scripts/setup.sh).
   launcher=()
   if command -v ccache >/dev/null; then
-    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+    cache="env;CCACHE_BASEDIR=$PWD;CCACHE_NOHASHDIR=1;ccache"
+    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER="$cache" -DCMAKE_C_COMPILER_LAUNCHER="$cache")
   fi
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DDRC_WERROR=OFF \
     -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DDRC_FUZZ=ON ${launcher[@]+"${launcher[@]}"} >/dev/null

@@ -16,7 +16,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev liblapack-dev libblas-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev
-  gnuplot-nox curl jq sqlite3 procps ca-certificates
+  gnuplot-nox curl jq sqlite3 procps ca-certificates ccache
 )
 # Node.js and npm run Spectral and Prism for the contract test. A machine
 # that already has a `node` and an `npm` (from any source) keeps them;
@@ -42,6 +42,12 @@ fi
 
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRC_WERROR="$werror" >/dev/null
+# ccache with the clone's root as its base directory keys the cache by
+# paths relative to the build directory, so a fresh clone on a machine that
+# built drc before (CI's, a developer's second checkout) recompiles only the
+# files that changed; the directory of the compile is not hashed either.
+launcher="env;CCACHE_BASEDIR=$PWD;CCACHE_NOHASHDIR=1;ccache"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRC_WERROR="$werror" \
+  -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_C_COMPILER_LAUNCHER="$launcher" >/dev/null
 # Two cores: Eigen's nested AutoDiff templates are memory-hungry to compile.
 cmake --build build -j 2

@@ -32,6 +32,10 @@ excluded=(
   # Whole figure sets of closed-loop runs rendered by gnuplot, likewise over
   # 300 s instrumented; the figures' code paths are the closed loop's.
   '^FiguresCommand\.'
+  # Tables of many closed-loop runs each (over 100 s instrumented), for the
+  # same reason; the experiment command's parsing and output run under ASan
+  # in its other tests.
+  '^ExperimentCommand\.(SmallSamplesUseTheLemmaOneRadius|TableOneJsonMatchesTheLibrary)$'
 )
 exclude_regex=$(IFS='|'; echo "${excluded[*]:-^$}")
 ctest --test-dir build-sanitize --output-on-failure -j 2 --timeout 1200 -E "$exclude_regex"
