@@ -33,6 +33,31 @@ StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos)
   return topics;
 }
 
+StatusOr<DrcEndpoints> CreateEndpoints(dds_entity_t participant, DrcSide side) {
+  dds_qos_t* qos = CreateControlQos();
+  StatusOr<DrcTopics> topics = CreateTopics(participant, qos);
+  if (!topics.ok()) {
+    dds_delete_qos(qos);
+    return topics.status();
+  }
+  const bool daemon = side == DrcSide::kDaemon;
+  // A reader where this side takes samples, a writer where it sends them.
+  auto endpoint = [&](dds_entity_t topic, bool reads) {
+    return reads ? dds_create_reader(participant, topic, qos, nullptr) : dds_create_writer(participant, topic, qos, nullptr);
+  };
+  DrcEndpoints endpoints;
+  endpoints.state = endpoint(topics->state, daemon);
+  endpoints.control = endpoint(topics->control, !daemon);
+  endpoints.tighten_request = endpoint(topics->tighten_request, daemon);
+  endpoints.tighten_reply = endpoint(topics->tighten_reply, !daemon);
+  dds_delete_qos(qos);
+  for (dds_entity_t entity :
+       {endpoints.state, endpoints.control, endpoints.tighten_request, endpoints.tighten_reply}) {
+    if (entity < 0) return DdsError("dds_create_reader/writer", entity);
+  }
+  return endpoints;
+}
+
 std::string SampleSizeLimitXml() {
   return "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><Internal><MaxSampleSize>" +
          std::to_string(kMaxSampleBytes) + "B</MaxSampleSize></Internal></Domain></CycloneDDS>";

@@ -37,6 +37,26 @@ struct DrcTopics {
 /// topic on failure.
 StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos);
 
+/// Which end of the drc topics a participant is: the daemon reads states and
+/// tightening requests and writes controls and replies; a plant the reverse.
+enum class DrcSide { kDaemon, kPlant };
+
+/// One participant's reader or writer of each of the four topics, by its
+/// side: for kDaemon `state` and `tighten_request` are readers and `control`
+/// and `tighten_reply` writers; for kPlant the other way round.
+struct DrcEndpoints {
+  dds_entity_t state = 0;            ///< drc_state
+  dds_entity_t control = 0;          ///< drc_control
+  dds_entity_t tighten_request = 0;  ///< drc_tighten_request
+  dds_entity_t tighten_reply = 0;    ///< drc_tighten_reply
+};
+
+/// Creates the topics (CreateTopics) and `side`'s four readers and writers
+/// in `participant`, all with CreateControlQos() (drcd and every client must
+/// use the same QoS: a mismatch leaves reader and writer unmatched without
+/// an error). The participant owns them. kUnavailable naming the failed call.
+StatusOr<DrcEndpoints> CreateEndpoints(dds_entity_t participant, DrcSide side);
+
 /// The largest sample (its CDR form) a drc participant sends or accepts:
 /// above the largest one api/drc.idl's bounds allow (a TightenRequest with
 /// 4 MiB of scenarios and 512 KiB of points), far below what would let one

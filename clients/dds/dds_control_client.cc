@@ -66,22 +66,12 @@ Status DdsControlClient::CreateEntities(std::uint32_t domain_id, const std::stri
   StatusOr<dds_entity_t> participant = api::dds::CreateConfiguredParticipant(domain_id, config, &domain_);
   if (!participant.ok()) return participant.status();
   participant_ = *participant;
-  // Same QoS as drcd (reliable, keep-last 1, volatile): a mismatch would
-  // leave reader and writer unmatched without an error.
-  dds_qos_t* qos = api::dds::CreateControlQos();
-  StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
-  Status status = topics.status();
-  if (topics.ok()) {
-    state_writer_ = dds_create_writer(participant_, topics->state, qos, nullptr);
-    control_reader_ = dds_create_reader(participant_, topics->control, qos, nullptr);
-    tighten_writer_ = dds_create_writer(participant_, topics->tighten_request, qos, nullptr);
-    reply_reader_ = dds_create_reader(participant_, topics->tighten_reply, qos, nullptr);
-    for (dds_entity_t entity : {state_writer_, control_reader_, tighten_writer_, reply_reader_}) {
-      if (entity < 0 && status.ok()) status = DdsError("dds_create_reader/writer", entity);
-    }
-  }
-  dds_delete_qos(qos);
-  DRC_RETURN_IF_ERROR(status);
+  StatusOr<api::dds::DrcEndpoints> endpoints = api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kPlant);
+  if (!endpoints.ok()) return endpoints.status();
+  state_writer_ = endpoints->state;
+  control_reader_ = endpoints->control;
+  tighten_writer_ = endpoints->tighten_request;
+  reply_reader_ = endpoints->tighten_reply;
   control_waitset_ = dds_create_waitset(participant_);
   reply_waitset_ = dds_create_waitset(participant_);
   if (control_waitset_ < 0) return DdsError("dds_create_waitset", control_waitset_);

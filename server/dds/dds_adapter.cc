@@ -81,20 +81,12 @@ Status DdsAdapter::CreateEntities() {
       api::dds::CreateConfiguredParticipant(options_.domain_id, options_.config, &domain_);
   if (!participant.ok()) return participant.status();
   participant_ = *participant;
-  dds_qos_t* qos = api::dds::CreateControlQos();
-  StatusOr<api::dds::DrcTopics> topics = api::dds::CreateTopics(participant_, qos);
-  Status status = topics.status();
-  if (topics.ok()) {
-    state_reader_ = dds_create_reader(participant_, topics->state, qos, nullptr);
-    control_writer_ = dds_create_writer(participant_, topics->control, qos, nullptr);
-    tighten_reader_ = dds_create_reader(participant_, topics->tighten_request, qos, nullptr);
-    tighten_writer_ = dds_create_writer(participant_, topics->tighten_reply, qos, nullptr);
-    for (dds_entity_t entity : {state_reader_, control_writer_, tighten_reader_, tighten_writer_}) {
-      if (entity < 0 && status.ok()) status = DdsError("dds_create_reader/writer", entity);
-    }
-  }
-  dds_delete_qos(qos);
-  DRC_RETURN_IF_ERROR(status);
+  StatusOr<api::dds::DrcEndpoints> endpoints = api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kDaemon);
+  if (!endpoints.ok()) return endpoints.status();
+  state_reader_ = endpoints->state;
+  control_writer_ = endpoints->control;
+  tighten_reader_ = endpoints->tighten_request;
+  tighten_writer_ = endpoints->tighten_reply;
 
   waitset_ = dds_create_waitset(participant_);
   if (waitset_ < 0) return DdsError("dds_create_waitset", waitset_);
