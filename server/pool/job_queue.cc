@@ -38,7 +38,10 @@ PendingJobPtr JobQueue::TakeFor(int worker) {
       }
       PendingJobPtr taken = std::move(*it);
       queue.erase(it);
-      workers_[static_cast<std::size_t>(worker)].running = taken.get();
+      Worker& state = workers_[static_cast<std::size_t>(worker)];
+      state.running = taken.get();
+      state.running_id = taken->id;
+      state.running_key = taken->spec.affinity_key;
       return taken;
     }
   }
@@ -48,9 +51,8 @@ PendingJobPtr JobQueue::TakeFor(int worker) {
 void JobQueue::Finish(int worker, bool worker_alive) {
   Worker& state = workers_[static_cast<std::size_t>(worker)];
   if (state.running == nullptr) return;
-  const std::string& key = state.running->spec.affinity_key;
-  if (!key.empty()) {
-    auto it = keys_.find(key);
+  if (!state.running_key.empty()) {
+    auto it = keys_.find(state.running_key);
     if (it != keys_.end()) {
       it->second.running_on = -1;
       // A replaced process has no cache, so no preference survives it.
@@ -59,6 +61,7 @@ void JobQueue::Finish(int worker, bool worker_alive) {
     }
   }
   state.running = nullptr;
+  state.running_key.clear();
   if (!worker_alive) state.alive = false;
 }
 
@@ -75,6 +78,7 @@ void JobQueue::Requeue(int worker, PendingJobPtr job) {
   queue.insert(at, std::move(job));
   Worker& state = workers_[static_cast<std::size_t>(worker)];
   state.running = nullptr;
+  state.running_key.clear();
   state.alive = false;
 }
 
@@ -135,7 +139,7 @@ const PendingJob* JobQueue::Running(int worker) const { return workers_[static_c
 
 int JobQueue::WorkerRunning(std::uint64_t id) const {
   for (std::size_t i = 0; i < workers_.size(); ++i) {
-    if (workers_[i].running != nullptr && workers_[i].running->id == id) return static_cast<int>(i);
+    if (workers_[i].running != nullptr && workers_[i].running_id == id) return static_cast<int>(i);
   }
   return -1;
 }

@@ -130,9 +130,13 @@ class JobQueue {
     int running_on = -1;               // worker running one of them, or -1
     int last_worker = -1;              // worker whose live process ran the key last
   };
+  // What the queue keeps of a running job is its own copy (id, key): the
+  // job itself belongs to its dispatcher, which may end it before Finish.
   struct Worker {
     bool alive = false;
-    const PendingJob* running = nullptr;
+    const PendingJob* running = nullptr;  // returned by Running(), never read here
+    std::uint64_t running_id = 0;
+    std::string running_key;
   };
   using KeyMap = std::unordered_map<std::string, KeyState>;
 
