@@ -291,7 +291,12 @@ Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& o
   solution->solve_time_ms = MillisecondsSince(start);
   solution->backend_status = ReturnStatusName(status);
   if (Ipopt::IsValid(application_->journal)) solution->log = application_->journal->text;
-  if (Ipopt::IsValid(app.Statistics())) solution->iterations = app.Statistics()->IterationCount();
+  if (Ipopt::IsValid(app.Statistics())) {
+    solution->iterations = app.Statistics()->IterationCount();
+    Ipopt::Number dual, violation, complementarity, kkt_error;
+    app.Statistics()->ScaledInfeasibilities(dual, violation, complementarity, kkt_error);
+    solution->kkt_residual = kkt_error;
+  }
   if (solution->w.size() != n) {
     // Ipopt stopped before it had a point (problem definition errors).
     if (status == Ipopt::Not_Enough_Degrees_Of_Freedom) {

@@ -53,7 +53,11 @@ struct NlpSolution {
   int iterations = 0;
   double solve_time_ms = 0;
   double constraint_violation = 0;  ///< max violation of g and w bounds at w
-  std::string backend_status;       ///< Ipopt's own return code name
+  std::string backend_status;       ///< the backend's own return code name
+  std::string solver = "ipopt";     ///< which backend produced it: "ipopt" or "sqp"
+  /// The KKT residual reached (Ipopt's scaled NLP error, or the SQP's same
+  /// measure), comparable with the tolerance.
+  double kkt_residual = 0;
   std::string log;                  ///< Ipopt's output when print_level > 0
 
   /// The point and multipliers, to warm-start the next solve.

@@ -13,6 +13,17 @@ struct SparseEntry {
   int col = 0;
 };
 
+/// A constraint row whose exact meaning is the second-order cone
+///   ||w_vector_variables|| <= w_bound_variable;
+/// its function in Constraints() is a smoothed form (for backends that only
+/// see derivatives, such as Ipopt), while a conic backend imposes the cone
+/// itself.
+struct SecondOrderConeRow {
+  int row = 0;
+  std::vector<int> vector_variables;
+  int bound_variable = 0;
+};
+
 /// A smooth nonlinear program, described to any NLP backend:
 ///   minimize f(w)  subject to  g_lower <= g(w) <= g_upper,
 ///                              w_lower <= w <= w_upper,
@@ -51,6 +62,9 @@ class NonlinearProgram {
   /// HessianStructure order.
   virtual bool HessianValues(const Eigen::VectorXd& w, double objective_factor,
                              const Eigen::VectorXd& multipliers, double* values) const = 0;
+  /// The rows that are second-order cones (their upper bound 0, lower bound
+  /// -infinity); none by default.
+  virtual std::vector<SecondOrderConeRow> SecondOrderConeRows() const { return {}; }
 };
 
 }  // namespace drc

@@ -177,6 +177,16 @@ std::vector<SparseEntry> ScenarioNlp::HessianStructure() const {
   return entries;
 }
 
+std::vector<SecondOrderConeRow> ScenarioNlp::SecondOrderConeRows() const {
+  std::vector<SecondOrderConeRow> cones;
+  for (const RowBlock& block : blocks_) {
+    // Laid out as SmoothedNorm(beta) - tau <= 0 (constraint_blocks.cc).
+    if (block.function != RowBlock::Function::kNorm) continue;
+    cones.push_back({block.first_row, block.variables, block.linear_variables.at(0)});
+  }
+  return cones;
+}
+
 bool ScenarioNlp::Objective(const Eigen::VectorXd& w, double* value) const {
   const int n = program_.num_variables();
   if (program_.objective() != nullptr) {

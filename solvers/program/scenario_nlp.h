@@ -35,6 +35,9 @@ class ScenarioNlp final : public NonlinearProgram {
   bool HessianValues(const Eigen::VectorXd& w, double objective_factor, const Eigen::VectorXd& multipliers,
                      double* values) const override;
 
+  /// The kernel method's ||beta|| - tau <= 0 rows.
+  std::vector<SecondOrderConeRow> SecondOrderConeRows() const override;
+
   const std::vector<RowBlock>& blocks() const { return blocks_; }
 
   // Parameters a repeated solve (an MPC step) changes without changing the
