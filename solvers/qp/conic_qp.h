@@ -27,8 +27,9 @@ namespace drc {
 /// where SOC(d) = {(t, u) in R x R^(d-1) : ||u|| <= t}. x has n entries, A is
 /// p x n, G is (num_linear + sum(cone_sizes)) x n; the first num_linear rows
 /// of G are linear inequalities, each later group of cone_sizes[c] rows one
-/// cone (its first row the bound t). P is symmetric (both triangles stored,
-/// positive semidefinite); the solver reads its upper triangle.
+/// cone (its first row the bound t). P is symmetric positive semidefinite;
+/// the solver reads only its upper triangle (row <= column), so either that
+/// triangle or both may be stored.
 struct ConicQp {
   Eigen::SparseMatrix<double> P;
   Eigen::VectorXd q;
@@ -95,6 +96,9 @@ struct ConicQpSolution {
 };
 
 class ConicQpKkt;
+namespace qp_internal {
+struct ConeShape;
+}  // namespace qp_internal
 
 /// Solves ConicQps of one structure again and again. Not thread-safe.
 class ConicQpSolver {
@@ -114,7 +118,8 @@ class ConicQpSolver {
   /// a subset of it (an entry absent now is a zero); fails otherwise.
   Status UpdateMatrices(const Eigen::SparseMatrix<double>& P, const Eigen::SparseMatrix<double>& A,
                         const Eigen::SparseMatrix<double>& G);
-  /// The settings of the next solves (validated).
+  /// The settings of the next solves (validated); a new regularization
+  /// takes effect at the next Setup.
   Status UpdateSettings(const ConicQpSettings& settings);
 
   /// Runs the method from its own starting point. Fails only when not set
@@ -126,6 +131,7 @@ class ConicQpSolver {
  private:
   ConicQp problem_;
   ConicQpSettings settings_;
+  std::unique_ptr<qp_internal::ConeShape> shape_;
   std::unique_ptr<ConicQpKkt> kkt_;
 };
 

@@ -1,0 +1,214 @@
+#include "solvers/qp/conic_qp.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace drc {
+namespace {
+
+Eigen::SparseMatrix<double> Sparse(const Eigen::MatrixXd& dense) { return dense.sparseView(); }
+
+ConicQp Problem(const Eigen::MatrixXd& P, const Eigen::VectorXd& q) {
+  ConicQp problem;
+  problem.P = Sparse(P);
+  problem.q = q;
+  problem.A.resize(0, q.size());
+  problem.b.resize(0);
+  problem.G.resize(0, q.size());
+  problem.h.resize(0);
+  return problem;
+}
+
+// Appends the rows lower <= C x <= upper (infinite sides skipped).
+void AddInequalities(const Eigen::MatrixXd& C, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                     ConicQp* problem) {
+  Eigen::MatrixXd G = Eigen::MatrixXd(problem->G);
+  Eigen::VectorXd h = problem->h;
+  for (Eigen::Index r = 0; r < C.rows(); ++r) {
+    for (int side : {1, -1}) {
+      const double bound = side > 0 ? upper[r] : -lower[r];
+      if (!std::isfinite(bound)) continue;
+      G.conservativeResize(G.rows() + 1, C.cols());
+      G.row(G.rows() - 1) = side * C.row(r);
+      h.conservativeResize(h.size() + 1);
+      h[h.size() - 1] = bound;
+    }
+  }
+  problem->G = Sparse(G);
+  problem->h = h;
+  problem->num_linear = static_cast<int>(G.rows());
+}
+
+ConicQpSolution SolveOrDie(const ConicQp& problem, ConicQpSettings settings = {}) {
+  ConicQpSolver solver;
+  Status setup = solver.Setup(problem, settings);
+  EXPECT_TRUE(setup.ok()) << setup.ToString();
+  ConicQpSolution solution;
+  EXPECT_TRUE(solver.Solve(&solution).ok());
+  return solution;
+}
+
+TEST(ConicQp, BoxConstrainedProjectionIsTheClippedPoint) {
+  // min 0.5 ||x - c||^2 over -1 <= x <= 1: x = clip(c).
+  const Eigen::Vector3d c(2.5, -0.3, -7);
+  ConicQp problem = Problem(Eigen::Matrix3d::Identity(), -c);
+  AddInequalities(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(1), &problem);
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(solution.x[0], 1, 1e-9);
+  EXPECT_NEAR(solution.x[1], -0.3, 1e-9);
+  EXPECT_NEAR(solution.x[2], -1, 1e-9);
+  // The active rows' multipliers are the gradient's size there: 1.5 and 6.
+  EXPECT_NEAR(solution.z[0], 1.5, 1e-8);
+  EXPECT_NEAR(solution.z[5], 6, 1e-8);
+}
+
+TEST(ConicQp, EqualityOnlyQpHasTheClosedFormSolution) {
+  // min 0.5 x'x s.t. 1'x = 1: x = 1/n, y = -1/n.
+  ConicQp problem = Problem(Eigen::Matrix4d::Identity(), Eigen::Vector4d::Zero());
+  problem.A = Sparse(Eigen::RowVector4d::Ones());
+  problem.b = Eigen::VectorXd::Ones(1);
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_TRUE(solution.x.isApprox(Eigen::Vector4d::Constant(0.25), 1e-10));
+  EXPECT_NEAR(solution.y[0], -0.25, 1e-10);
+}
+
+TEST(ConicQp, LinearProgramOverASecondOrderConeReachesTheDisc) {
+  // min -x1 - x2 s.t. ||(x1, x2)|| <= 2: x = (sqrt 2, sqrt 2), value -2 sqrt 2.
+  ConicQp problem = Problem(Eigen::Matrix2d::Zero(), Eigen::Vector2d(-1, -1));
+  Eigen::MatrixXd G(3, 2);
+  G << 0, 0, -1, 0, 0, -1;
+  problem.G = Sparse(G);
+  problem.h = Eigen::Vector3d(2, 0, 0);
+  problem.cone_sizes = {3};
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(solution.x[0], std::sqrt(2.0), 1e-8);
+  EXPECT_NEAR(solution.x[1], std::sqrt(2.0), 1e-8);
+  EXPECT_NEAR(solution.objective, -2 * std::sqrt(2.0), 1e-8);
+}
+
+TEST(ConicQp, QuadraticObjectiveWithAConeAndLinearRows) {
+  // min 0.5 ||x - (3, 4)||^2 s.t. ||x|| <= t, t <= 2.5 (variables x1, x2, t):
+  // the projection of (3, 4) onto the disc of radius 2.5 is (1.5, 2).
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+  P(0, 0) = P(1, 1) = 1;
+  ConicQp problem = Problem(P, Eigen::Vector3d(-3, -4, 0));
+  Eigen::MatrixXd G(4, 3);
+  G << 0, 0, 1,    // t <= 2.5
+      0, 0, -1,    // cone: (t, x1, x2)
+      -1, 0, 0,  //
+      0, -1, 0;
+  problem.G = Sparse(G);
+  problem.h = Eigen::Vector4d(2.5, 0, 0, 0);
+  problem.num_linear = 1;
+  problem.cone_sizes = {3};
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(solution.x[0], 1.5, 1e-8);
+  EXPECT_NEAR(solution.x[1], 2, 1e-8);
+  EXPECT_NEAR(solution.x[2], 2.5, 1e-8);
+}
+
+TEST(ConicQp, ContradictoryBoundsArePrimalInfeasibleWithACertificate) {
+  // x >= 1 and x <= 0.
+  ConicQp problem = Problem(Eigen::MatrixXd::Identity(1, 1), Eigen::VectorXd::Zero(1));
+  AddInequalities(Eigen::MatrixXd::Ones(1, 1), Eigen::VectorXd::Constant(1, 1),
+                  Eigen::VectorXd::Constant(1, std::numeric_limits<double>::infinity()), &problem);
+  AddInequalities(Eigen::MatrixXd::Ones(1, 1), Eigen::VectorXd::Constant(1, -std::numeric_limits<double>::infinity()),
+                  Eigen::VectorXd::Zero(1), &problem);
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kPrimalInfeasible);
+  // G'z = 0, h'z < 0, z >= 0 (independently checked).
+  const Eigen::VectorXd gz = Eigen::MatrixXd(problem.G).transpose() * solution.z;
+  EXPECT_LT(std::abs(gz[0]), 1e-6);
+  EXPECT_LT(problem.h.dot(solution.z), 0);
+  EXPECT_GE(solution.z.minCoeff(), 0);
+}
+
+TEST(ConicQp, UnboundedLinearObjectiveIsDualInfeasibleWithARay) {
+  // min -x1 + 0 x2 s.t. x1 >= 0, x2 in [0, 1]: unbounded along x1.
+  ConicQp problem = Problem(Eigen::Matrix2d::Zero(), Eigen::Vector2d(-1, 0));
+  AddInequalities(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Zero(),
+                  Eigen::Vector2d(std::numeric_limits<double>::infinity(), 1), &problem);
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kDualInfeasible);
+  EXPECT_GT(solution.x[0], 0.99);
+  EXPECT_LT(std::abs(solution.x[1]), 1e-6);
+}
+
+TEST(ConicQp, DegenerateProblemsConverge) {
+  // Duplicate rows, a zero Hessian (an LP) and a bound active at the optimum:
+  // min x1 + x2 s.t. x1 + x2 >= 1 (twice), x >= 0, x1 <= 0.25: value 1.
+  ConicQp problem = Problem(Eigen::Matrix2d::Zero(), Eigen::Vector2d(1, 1));
+  Eigen::MatrixXd C(4, 2);
+  C << 1, 1, 1, 1, 1, 0, 0, 1;
+  const double inf = std::numeric_limits<double>::infinity();
+  AddInequalities(C, Eigen::Vector4d(1, 1, 0, 0), Eigen::Vector4d(inf, inf, 0.25, inf), &problem);
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(solution.objective, 1, 1e-8);
+  EXPECT_NEAR(solution.x.sum(), 1, 1e-8);
+}
+
+TEST(ConicQp, RandomStrictlyConvexQpsSatisfyTheirKktConditions) {
+  std::mt19937 random(7);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 2 + trial % 7, rows = 3 + trial % 11;
+    Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(random); });
+    const Eigen::MatrixXd P = M * M.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+    const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return normal(random); });
+    const Eigen::MatrixXd C = Eigen::MatrixXd::NullaryExpr(rows, n, [&] { return normal(random); });
+    // Feasible by construction: x0 = 0 satisfies C x <= 1.
+    ConicQp problem = Problem(P, q);
+    AddInequalities(C, Eigen::VectorXd::Constant(rows, -std::numeric_limits<double>::infinity()),
+                    Eigen::VectorXd::Ones(rows), &problem);
+    const ConicQpSolution solution = SolveOrDie(problem);
+    ASSERT_EQ(solution.status, ConicQpStatus::kOptimal) << trial;
+    const Eigen::VectorXd slack = Eigen::VectorXd::Ones(rows) - C * solution.x;
+    EXPECT_GE(slack.minCoeff(), -1e-9);
+    EXPECT_GE(solution.z.minCoeff(), 0);
+    EXPECT_LT((P * solution.x + q + C.transpose() * solution.z).lpNorm<Eigen::Infinity>(), 1e-8);
+    EXPECT_LT(std::abs(slack.dot(solution.z)), 1e-8);
+  }
+}
+
+TEST(ConicQp, UpdatesOfTheSameStructureSolveTheNewProblem) {
+  ConicQp problem = Problem(Eigen::Matrix2d::Identity(), Eigen::Vector2d(-2, -2));
+  AddInequalities(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Constant(-1), Eigen::Vector2d::Constant(1), &problem);
+  ConicQpSolver solver;
+  ASSERT_TRUE(solver.Setup(problem, {}).ok());
+  ConicQpSolution solution;
+  ASSERT_TRUE(solver.Solve(&solution).ok());
+  EXPECT_NEAR(solution.x[0], 1, 1e-9);
+  // Shift the target inside the box, then double the Hessian's first entry.
+  ASSERT_TRUE(solver.UpdateVectors(Eigen::Vector2d(-0.5, 0.2), problem.b, problem.h).ok());
+  Eigen::Matrix2d P2 = Eigen::Matrix2d::Identity();
+  P2(0, 0) = 2;
+  ASSERT_TRUE(solver.UpdateMatrices(Sparse(P2), problem.A, problem.G).ok());
+  ASSERT_TRUE(solver.Solve(&solution).ok());
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(solution.x[0], 0.25, 1e-9);
+  EXPECT_NEAR(solution.x[1], -0.2, 1e-9);
+  // A new entry outside the pattern is refused, naming the matrix.
+  Eigen::Matrix2d dense = Eigen::Matrix2d::Ones();
+  EXPECT_EQ(solver.UpdateMatrices(Sparse(dense), problem.A, problem.G).field(), "/P");
+}
+
+TEST(ConicQp, InvalidProblemsNameTheMember) {
+  ConicQp problem = Problem(Eigen::Matrix2d::Identity(), Eigen::Vector2d(1, 1));
+  problem.cone_sizes = {2};
+  ConicQpSolver solver;
+  EXPECT_EQ(solver.Setup(problem, {}).field(), "/cone_sizes");
+  problem.cone_sizes.clear();
+  problem.q[1] = std::nan("");
+  EXPECT_EQ(solver.Setup(problem, {}).field(), "/q");
+  ConicQpSolution solution;
+  EXPECT_EQ(solver.Solve(&solution).code(), StatusCode::kInternal);
+}
+
+}  // namespace
+}  // namespace drc
