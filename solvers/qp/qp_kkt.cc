@@ -138,7 +138,9 @@ void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scalin
   for (int step = 0; step < refinement_steps; ++step) {
     Multiply(problem, scaling, *solution, &product);
     correction = rhs - product;
-    if (correction.lpNorm<Eigen::Infinity>() <= 1e-14 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
+    // The regularization's error is of its own size relative to the
+    // solution; one round usually brings it to rounding.
+    if (correction.lpNorm<Eigen::Infinity>() <= 1e-13 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
     factor_.Solve(&correction);
     *solution += correction;
   }

@@ -1,0 +1,191 @@
+#include "solvers/sqp/sqp_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include "solvers/sqp/sqp_subproblem_internal.h"
+
+namespace drc {
+
+using sqp_internal::KktMeasure;
+using sqp_internal::Multipliers;
+using sqp_internal::PointEvaluation;
+using sqp_internal::SqpSubproblem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Armijo's sufficient-decrease fraction and the line search's floor.
+constexpr double kArmijo = 1e-4;
+constexpr double kSmallestStep = 1e-8;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+void AppendLog(std::string* log, const char* format, ...) __attribute__((format(printf, 2, 3)));
+void AppendLog(std::string* log, const char* format, ...) {
+  char line[256];
+  va_list arguments;
+  va_start(arguments, format);
+  std::vsnprintf(line, sizeof line, format, arguments);
+  va_end(arguments);
+  *log += line;
+}
+
+}  // namespace
+
+Status SqpOptions::Validate() const {
+  auto fail = [](const char* message) { return Status::Invalid("", message); };
+  if (!(tolerance > 0) || tolerance >= 1) return fail("tolerance must be in (0, 1)");
+  if (max_iterations < 0) return fail("max_iterations must not be negative");
+  if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) return fail("time_limit_s must be positive");
+  if (real_time_iterations < 0 || real_time_iterations > 100) return fail("real_time_iterations must be in 0..100");
+  if (print_level < 0 || print_level > 12) return fail("print_level must be in 0..12");
+  return Status();
+}
+
+/// The subproblem's layout and its QP solver, kept for the next solve of a
+/// program with the same structure.
+class SqpWorkspace {
+ public:
+  explicit SqpWorkspace(const NonlinearProgram& program) : subproblem(program) {}
+  SqpSubproblem subproblem;
+  ConicQpSolver qp;
+  bool qp_ready = false;
+};
+
+SqpSolver::SqpSolver() = default;
+SqpSolver::~SqpSolver() = default;
+
+Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& options, const NlpWarmStart* warm_start,
+                        NlpSolution* solution) {
+  const Clock::time_point start = Clock::now();
+  if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
+  const int n = program.num_variables(), m = program.num_constraints();
+  if (n <= 0) return Status::Invalid("", "the program has no variables");
+  if (warm_start != nullptr &&
+      (warm_start->w.size() != n || warm_start->bound_lower_multipliers.size() != n ||
+       warm_start->bound_upper_multipliers.size() != n || warm_start->constraint_multipliers.size() != m)) {
+    return Status(StatusCode::kInternal, "warm start does not match the program's sizes");
+  }
+  if (workspace_ == nullptr || !workspace_->subproblem.Matches(program)) {
+    workspace_ = std::make_unique<SqpWorkspace>(program);
+  } else {
+    workspace_->subproblem.ReadBounds(program);
+  }
+  SqpSubproblem& subproblem = workspace_->subproblem;
+  const auto deadline =
+      start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.time_limit_s));
+  ConicQpSettings qp_settings;
+  qp_settings.deadline = deadline;
+
+  *solution = NlpSolution{};
+  solution->solver = "sqp";
+  std::string& log = solution->log;
+  Eigen::VectorXd w = warm_start != nullptr ? warm_start->w : program.InitialGuess();
+  subproblem.Clip(&w);
+  Multipliers multipliers = subproblem.InitialMultipliers(warm_start, w);
+  PointEvaluation point, trial;
+  auto finish = [&](SolveStatus status, const char* reason, const KktMeasure& measure) {
+    solution->status = status;
+    solution->backend_status = reason;
+    solution->w = point.w;
+    solution->objective = point.objective;
+    solution->constraint_values = point.constraints;
+    solution->constraint_multipliers = multipliers.constraints;
+    solution->bound_lower_multipliers = multipliers.bound_lower;
+    solution->bound_upper_multipliers = multipliers.bound_upper;
+    solution->kkt_residual = measure.overall;
+    solution->constraint_violation = measure.violation;
+    solution->solve_time_ms = MillisecondsSince(start);
+    if (options.print_level > 0) AppendLog(&log, "sqp: %s after %d iterations\n", reason, solution->iterations);
+    return Status();
+  };
+  if (!subproblem.Evaluate(program, w, &point)) {
+    point.w = w;
+    point.constraints = Eigen::VectorXd::Zero(m);
+    return finish(SolveStatus::kNumericalError, "not_finite_at_start", KktMeasure{});
+  }
+  const int iteration_cap = options.real_time_iterations > 0 ? options.real_time_iterations : options.max_iterations;
+  double penalty = 0;
+  for (int iteration = 0;; ++iteration) {
+    const KktMeasure measure = subproblem.Measure(point, multipliers);
+    if (options.print_level > 0) {
+      AppendLog(&log, "sqp %3d f %+.10e kkt %.2e (stat %.2e viol %.2e compl %.2e)\n", iteration, point.objective,
+                measure.overall, measure.stationarity, measure.violation, measure.complementarity);
+    }
+    if (measure.overall <= options.tolerance) return finish(SolveStatus::kOptimal, "converged", measure);
+    if (iteration >= iteration_cap) return finish(SolveStatus::kIterationLimit, "iteration_limit", measure);
+    if (Clock::now() >= deadline) return finish(SolveStatus::kTimeLimit, "time_limit", measure);
+
+    // The subproblem; an unbounded or singular one (curvature the
+    // convexification left at zero along a free direction) is retried with
+    // a growing proximal shift.
+    ConicQpSolution step;
+    subproblem.FillConstraints(point);
+    for (double shift : {0.0, 1e-3, 1e-1, 10.0}) {
+      if (!subproblem.FillHessian(program, point, multipliers, shift)) {
+        return finish(SolveStatus::kNumericalError, "hessian_not_finite", measure);
+      }
+      ConicQp& qp = subproblem.qp();
+      if (!workspace_->qp_ready) {
+        DRC_RETURN_IF_ERROR(workspace_->qp.Setup(qp, qp_settings));
+        workspace_->qp_ready = true;
+      } else {
+        DRC_RETURN_IF_ERROR(workspace_->qp.UpdateSettings(qp_settings));
+        DRC_RETURN_IF_ERROR(workspace_->qp.UpdateVectors(qp.q, qp.b, qp.h));
+        DRC_RETURN_IF_ERROR(workspace_->qp.UpdateMatrices(qp.P, qp.A, qp.G));
+      }
+      DRC_RETURN_IF_ERROR(workspace_->qp.Solve(&step));
+      if (step.status != ConicQpStatus::kDualInfeasible && step.status != ConicQpStatus::kNumericalError) break;
+    }
+    ++solution->iterations;
+    switch (step.status) {
+      case ConicQpStatus::kOptimal: break;
+      case ConicQpStatus::kPrimalInfeasible:
+        return finish(SolveStatus::kInfeasible, "subproblem_infeasible", measure);
+      case ConicQpStatus::kTimeLimit: return finish(SolveStatus::kTimeLimit, "time_limit", measure);
+      case ConicQpStatus::kDualInfeasible:
+      case ConicQpStatus::kIterationLimit:
+      case ConicQpStatus::kNumericalError:
+        return finish(SolveStatus::kNumericalError, ConicQpStatusName(step.status), measure);
+    }
+    const Multipliers target = subproblem.MultipliersFrom(step);
+
+    // l1 merit f + penalty * infeasibility, the penalty above every
+    // multiplier so that the QP's step is a descent direction for it.
+    penalty = std::max(penalty, 1.5 * target.constraints.lpNorm<Eigen::Infinity>() + 1e-8);
+    const double infeasibility = subproblem.Infeasibility(point);
+    const double merit = point.objective + penalty * infeasibility;
+    const double slope = point.gradient.dot(step.x) - penalty * infeasibility;
+    double alpha = 1;
+    bool accepted = false;
+    for (; alpha >= kSmallestStep; alpha *= 0.5) {
+      Eigen::VectorXd next = point.w + alpha * step.x;
+      subproblem.Clip(&next);
+      if (!subproblem.Evaluate(program, next, &trial)) continue;
+      const double trial_merit = trial.objective + penalty * subproblem.Infeasibility(trial);
+      // Rounding: near the solution both sides agree to the last digits.
+      const double noise = 1e-12 * (1 + std::abs(merit));
+      if (trial_merit <= merit + kArmijo * alpha * std::min(slope, 0.0) + noise) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) return finish(SolveStatus::kNumericalError, "line_search_failed", measure);
+    std::swap(point, trial);
+    multipliers.constraints += alpha * (target.constraints - multipliers.constraints);
+    multipliers.bound_lower += alpha * (target.bound_lower - multipliers.bound_lower);
+    multipliers.bound_upper += alpha * (target.bound_upper - multipliers.bound_upper);
+    for (size_t c = 0; c < target.cones.size(); ++c) {
+      multipliers.cones[c] += alpha * (target.cones[c] - multipliers.cones[c]);
+    }
+  }
+}
+
+}  // namespace drc
