@@ -60,7 +60,7 @@ struct ConicQpSettings {
   /// Static regularization of the KKT system: +delta on P, -delta on the
   /// equality and cone blocks, undone by iterative refinement.
   double regularization = 1e-9;
-  int refinement_steps = 3;
+  int refinement_steps = 1;
   /// Fraction of the distance to the cone's boundary a step may go.
   double step_fraction = 0.99;
 

@@ -176,6 +176,46 @@ TEST(ConicQp, RandomStrictlyConvexQpsSatisfyTheirKktConditions) {
   }
 }
 
+TEST(ConicQp, WideRowsKeptInTheKktSystemAndNarrowOnesEliminatedGiveTheSameKktPoint) {
+  // Rows of 15 entries stay in the reduced KKT system, rows of 2 are
+  // eliminated; both kinds and a cone in one problem, checked against the
+  // KKT conditions directly.
+  std::mt19937 random(21);
+  std::normal_distribution<double> normal;
+  const int n = 15;
+  const Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(random); });
+  const Eigen::MatrixXd P = M * M.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return 3 * normal(random); });
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(12, n);
+  for (int r = 0; r < 6; ++r) C.row(r) = Eigen::RowVectorXd::NullaryExpr(n, [&] { return normal(random); });
+  for (int r = 6; r < 12; ++r) {
+    C(r, r) = 1;
+    C(r, r + 1) = -0.5;
+  }
+  ConicQp problem = Problem(P, q);
+  AddInequalities(C, Eigen::VectorXd::Constant(12, -std::numeric_limits<double>::infinity()),
+                  Eigen::VectorXd::Constant(12, 0.5), &problem);
+  // The cone ||(x1, x2)|| <= 1 after the linear rows.
+  Eigen::MatrixXd G = Eigen::MatrixXd(problem.G);
+  G.conservativeResize(G.rows() + 3, n);
+  G.bottomRows(3).setZero();
+  G(G.rows() - 2, 0) = -1;
+  G(G.rows() - 1, 1) = -1;
+  Eigen::VectorXd h(problem.h.size() + 3);
+  h << problem.h, 1, 0, 0;
+  problem.G = Sparse(G);
+  problem.h = h;
+  problem.cone_sizes = {3};
+  const ConicQpSolution solution = SolveOrDie(problem);
+  ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
+  const Eigen::VectorXd stationarity = P * solution.x + q + G.transpose() * solution.z;
+  EXPECT_LT(stationarity.lpNorm<Eigen::Infinity>(), 1e-8);
+  const Eigen::VectorXd slack = h - G * solution.x;
+  EXPECT_GE(slack.head(12).minCoeff(), -1e-9);
+  EXPECT_GE(slack[12] - slack.tail(2).norm(), -1e-9);
+  EXPECT_LT(std::abs(slack.dot(solution.z)), 1e-8);
+}
+
 TEST(ConicQp, UpdatesOfTheSameStructureSolveTheNewProblem) {
   ConicQp problem = Problem(Eigen::Matrix2d::Identity(), Eigen::Vector2d(-2, -2));
   AddInequalities(Eigen::Matrix2d::Identity(), Eigen::Vector2d::Constant(-1), Eigen::Vector2d::Constant(1), &problem);

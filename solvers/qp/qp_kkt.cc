@@ -7,13 +7,51 @@ namespace drc {
 using qp_internal::ConeShape;
 using qp_internal::NesterovToddScaling;
 
+namespace {
+
+// Linear rows with at most this many entries are eliminated into the
+// reduced matrix (a scenario row of one stage has the stage's n entries).
+constexpr int kLargestEliminatedRow = 8;
+
+}  // namespace
+
 ConicQpKkt::ConicQpKkt(const ConicQp& problem, const ConeShape& shape, double regularization)
     : shape_(shape),
       n_(problem.num_variables()),
       p_(static_cast<int>(problem.A.rows())),
       m_(static_cast<int>(problem.G.rows())),
+      linear_(shape.num_linear),
       regularization_(regularization) {
-  const int size = n_ + p_ + m_;
+  // Which G rows stay in the reduced matrix.
+  Eigen::VectorXi row_widths = Eigen::VectorXi::Zero(m_);
+  for (int col = 0; col < problem.G.outerSize(); ++col) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(problem.G, col); it; ++it) ++row_widths[it.row()];
+  }
+  reduced_index_.assign(static_cast<size_t>(m_), -1);
+  for (int r = 0; r < m_; ++r) {
+    if (r < linear_ && row_widths[r] <= kLargestEliminatedRow) {
+      eliminated_rows_.push_back(r);
+    } else {
+      reduced_index_[static_cast<size_t>(r)] = n_ + p_ + kept_++;
+      if (r < linear_) kept_linear_rows_.push_back(r);
+    }
+  }
+  const int size = n_ + p_ + kept_;
+  {
+    // linear_rows_ = the eliminated rows of G, by row.
+    std::vector<Eigen::Triplet<double>> rows;
+    std::vector<int> order(static_cast<size_t>(m_), -1);
+    for (size_t i = 0; i < eliminated_rows_.size(); ++i) order[static_cast<size_t>(eliminated_rows_[i])] = static_cast<int>(i);
+    for (int col = 0; col < problem.G.outerSize(); ++col) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(problem.G, col); it; ++it) {
+        if (order[static_cast<size_t>(it.row())] >= 0) rows.emplace_back(order[static_cast<size_t>(it.row())], col, 1.0);
+      }
+    }
+    linear_rows_.resize(static_cast<Eigen::Index>(eliminated_rows_.size()), n_);
+    linear_rows_.setFromTriplets(rows.begin(), rows.end());
+    linear_rows_.makeCompressed();
+  }
+  const int eliminated = static_cast<int>(eliminated_rows_.size());
   std::vector<Eigen::Triplet<double>> entries;
   for (int col = 0; col < problem.P.outerSize(); ++col) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(problem.P, col); it; ++it) {
@@ -27,12 +65,24 @@ ConicQpKkt::ConicQpKkt(const ConicQp& problem, const ConeShape& shape, double re
   }
   for (int col = 0; col < problem.G.outerSize(); ++col) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(problem.G, col); it; ++it) {
-      entries.emplace_back(col, n_ + p_ + static_cast<int>(it.row()), 1.0);
+      const int index = reduced_index_[static_cast<size_t>(it.row())];
+      if (index >= 0) entries.emplace_back(col, index, 1.0);
     }
   }
-  for (int i = 0; i < n_ + p_ + shape.num_linear; ++i) entries.emplace_back(i, i, 1.0);
+  for (int r = 0; r < eliminated; ++r) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator a(linear_rows_, r); a; ++a) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator b = a; b; ++b) {
+        entries.emplace_back(static_cast<int>(a.col()), static_cast<int>(b.col()), 1.0);
+      }
+    }
+  }
+  for (int i = 0; i < n_ + p_; ++i) entries.emplace_back(i, i, 1.0);
+  for (int r : kept_linear_rows_) {
+    const int index = reduced_index_[static_cast<size_t>(r)];
+    entries.emplace_back(index, index, 1.0);
+  }
   for (size_t c = 0; c < shape.cone_sizes.size(); ++c) {
-    const int start = n_ + p_ + shape.cone_starts[c];
+    const int start = reduced_index_[static_cast<size_t>(shape.cone_starts[c])];
     for (int j = 0; j < shape.cone_sizes[c]; ++j) {
       for (int i = 0; i <= j; ++i) entries.emplace_back(start + i, start + j, 1.0);
     }
@@ -53,25 +103,35 @@ ConicQpKkt::ConicQpKkt(const ConicQp& problem, const ConeShape& shape, double re
   }
   for (int col = 0; col < problem.G.outerSize(); ++col) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(problem.G, col); it; ++it) {
-      g_positions_.push_back(Position(col, n_ + p_ + static_cast<int>(it.row())));
+      const int index = reduced_index_[static_cast<size_t>(it.row())];
+      g_kept_positions_.push_back(index >= 0 ? Position(col, index) : -1);
     }
   }
+  for (int r : kept_linear_rows_) {
+    const int index = reduced_index_[static_cast<size_t>(r)];
+    kept_linear_diagonal_.push_back(Position(index, index));
+  }
+  for (int r = 0; r < eliminated; ++r) {
+    row_pair_starts_.push_back(static_cast<int>(row_pair_positions_.size()));
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator a(linear_rows_, r); a; ++a) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator b = a; b; ++b) {
+        row_pair_positions_.push_back(Position(static_cast<int>(a.col()), static_cast<int>(b.col())));
+      }
+    }
+  }
+  row_pair_starts_.push_back(static_cast<int>(row_pair_positions_.size()));
   for (int i = 0; i < n_; ++i) variable_diagonal_.push_back(Position(i, i));
   for (int i = n_; i < n_ + p_; ++i) equality_diagonal_.push_back(Position(i, i));
-  for (int r = 0; r < shape.num_linear; ++r) {
-    cone_entries_.push_back({Position(n_ + p_ + r, n_ + p_ + r), r, 0, 0, -1});
-  }
   for (size_t c = 0; c < shape.cone_sizes.size(); ++c) {
-    const int start = n_ + p_ + shape.cone_starts[c];
+    const int start = reduced_index_[static_cast<size_t>(shape.cone_starts[c])];
     for (int j = 0; j < shape.cone_sizes[c]; ++j) {
-      for (int i = 0; i <= j; ++i) {
-        cone_entries_.push_back({Position(start + i, start + j), shape.cone_starts[c], i, j, static_cast<int>(c)});
-      }
+      for (int i = 0; i <= j; ++i) cone_entries_.push_back({Position(start + i, start + j), i, j, static_cast<int>(c)});
     }
   }
   std::vector<int> signs(static_cast<size_t>(size), -1);
   std::fill(signs.begin(), signs.begin() + n_, 1);
   factor_.Analyse(matrix_, std::move(signs));
+  inverse_weights_ = Eigen::VectorXd::Ones(eliminated);
   LoadMatrices(problem);
 }
 
@@ -82,28 +142,61 @@ int ConicQpKkt::Position(int row, int col) const {
 }
 
 void ConicQpKkt::LoadMatrices(const ConicQp& problem) {
-  double* values = matrix_.valuePtr();
-  std::fill(values, values + matrix_.nonZeros(), 0.0);
+  base_values_.assign(static_cast<size_t>(matrix_.nonZeros()), 0.0);
   const double* p = problem.P.valuePtr();
   for (size_t k = 0; k < p_positions_.size(); ++k) {
-    if (p_positions_[k] >= 0) values[p_positions_[k]] += p[k];
+    if (p_positions_[k] >= 0) base_values_[static_cast<size_t>(p_positions_[k])] += p[k];
   }
   const double* a = problem.A.valuePtr();
-  for (size_t k = 0; k < a_positions_.size(); ++k) values[a_positions_[k]] = a[k];
+  for (size_t k = 0; k < a_positions_.size(); ++k) base_values_[static_cast<size_t>(a_positions_[k])] = a[k];
   const double* g = problem.G.valuePtr();
-  for (size_t k = 0; k < g_positions_.size(); ++k) values[g_positions_[k]] = g[k];
-  for (int position : variable_diagonal_) values[position] += regularization_;
-  for (int position : equality_diagonal_) values[position] = -regularization_;
+  for (size_t k = 0; k < g_kept_positions_.size(); ++k) {
+    if (g_kept_positions_[k] >= 0) base_values_[static_cast<size_t>(g_kept_positions_[k])] = g[k];
+  }
+  for (int position : variable_diagonal_) base_values_[static_cast<size_t>(position)] += regularization_;
+  for (int position : equality_diagonal_) base_values_[static_cast<size_t>(position)] = -regularization_;
+  // The eliminated rows' values, in linear_rows_'s (row-major) order.
+  std::vector<int> next(static_cast<size_t>(linear_rows_.rows()));
+  for (Eigen::Index i = 0; i < linear_rows_.rows(); ++i) next[static_cast<size_t>(i)] = linear_rows_.outerIndexPtr()[i];
+  std::vector<int> order(static_cast<size_t>(m_), -1);
+  for (size_t i = 0; i < eliminated_rows_.size(); ++i) order[static_cast<size_t>(eliminated_rows_[i])] = static_cast<int>(i);
+  for (int col = 0; col < problem.G.outerSize(); ++col) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(problem.G, col); it; ++it) {
+      const int row = order[static_cast<size_t>(it.row())];
+      if (row >= 0) linear_rows_.valuePtr()[next[static_cast<size_t>(row)]++] = it.value();
+    }
+  }
 }
 
 bool ConicQpKkt::Factor(const NesterovToddScaling* scaling) {
   double* values = matrix_.valuePtr();
+  std::copy(base_values_.begin(), base_values_.end(), values);
+  const int eliminated = static_cast<int>(eliminated_rows_.size());
+  for (int r = 0; r < eliminated; ++r) {
+    const double w = scaling == nullptr ? 1.0 : scaling->linear_w[eliminated_rows_[static_cast<size_t>(r)]];
+    inverse_weights_[r] = 1 / (w * w);
+  }
+  for (size_t k = 0; k < kept_linear_rows_.size(); ++k) {
+    const double w = scaling == nullptr ? 1.0 : scaling->linear_w[kept_linear_rows_[k]];
+    values[kept_linear_diagonal_[k]] = -(w * w + regularization_);
+  }
+  const int* row_starts = linear_rows_.outerIndexPtr();
+  const double* row_values = linear_rows_.valuePtr();
+  for (int r = 0; r < eliminated; ++r) {
+    const double weight = inverse_weights_[r];
+    const int first = row_starts[r], last = row_starts[r + 1];
+    const int* position = row_pair_positions_.data() + row_pair_starts_[static_cast<size_t>(r)];
+    for (int a = first; a < last; ++a) {
+      const double scaled = weight * row_values[a];
+      for (int b = a; b < last; ++b) values[*position++] += scaled * row_values[b];
+    }
+  }
   for (const ConeEntry& entry : cone_entries_) {
     double value;
     if (scaling == nullptr) {
       value = entry.i == entry.j ? 1.0 : 0.0;
     } else {
-      value = scaling->WSquaredEntry(entry.block_start, entry.i, entry.j, entry.cone);
+      value = scaling->WSquaredEntry(0, entry.i, entry.j, entry.cone);
     }
     values[entry.position] = -(value + (entry.i == entry.j ? regularization_ : 0.0));
   }
@@ -112,28 +205,89 @@ bool ConicQpKkt::Factor(const NesterovToddScaling* scaling) {
   return true;
 }
 
+void ConicQpKkt::SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
+  // Reduced right-hand side: r_x + G_l' W_l^-2 r_z,l, then r_y and the
+  // kept rows' r_z. Written as loops over the rows: Eigen's sparse products
+  // allocate a temporary per call, which at these sizes costs more than
+  // the arithmetic.
+  const int eliminated = static_cast<int>(eliminated_rows_.size());
+  const int* starts = linear_rows_.outerIndexPtr();
+  const int* columns = linear_rows_.innerIndexPtr();
+  const double* values = linear_rows_.valuePtr();
+  const double* r_z = rhs.data() + n_ + p_;
+  work_rhs_.resize(n_ + p_ + kept_);
+  double* reduced = work_rhs_.data();
+  std::copy(rhs.data(), rhs.data() + n_ + p_, reduced);
+  for (int i = 0; i < eliminated; ++i) {
+    const double scaled = inverse_weights_[i] * r_z[eliminated_rows_[static_cast<size_t>(i)]];
+    for (int k = starts[i]; k < starts[i + 1]; ++k) reduced[columns[k]] += values[k] * scaled;
+  }
+  for (int r = 0; r < m_; ++r) {
+    const int index = reduced_index_[static_cast<size_t>(r)];
+    if (index >= 0) reduced[index] = r_z[r];
+  }
+  factor_.Solve(&work_rhs_);
+  solution->resize(rhs.size());
+  double* out = solution->data();
+  std::copy(reduced, reduced + n_ + p_, out);
+  double* dz = out + n_ + p_;
+  for (int i = 0; i < eliminated; ++i) {
+    const int row = eliminated_rows_[static_cast<size_t>(i)];
+    double product = 0;
+    for (int k = starts[i]; k < starts[i + 1]; ++k) product += values[k] * reduced[columns[k]];
+    dz[row] = inverse_weights_[i] * (product - r_z[row]);
+  }
+  for (int r = 0; r < m_; ++r) {
+    const int index = reduced_index_[static_cast<size_t>(r)];
+    if (index >= 0) dz[r] = reduced[index];
+  }
+}
+
 void ConicQpKkt::Multiply(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& v,
                           Eigen::VectorXd* out) const {
-  const auto x = v.head(n_);
-  const auto y = v.segment(n_, p_);
-  const Eigen::VectorXd z = v.tail(m_);
-  out->resize(v.size());
-  out->head(n_) = problem.P.selfadjointView<Eigen::Upper>() * x;
-  out->head(n_) += problem.A.transpose() * y + problem.G.transpose() * z;
-  out->segment(n_, p_) = problem.A * x;
-  Eigen::VectorXd scaled;
-  if (scaling == nullptr) {
-    scaled = z;
-  } else {
-    scaling->ApplyWSquared(z, &scaled);
+  out->setZero(v.size());
+  const double* x = v.data();
+  const double* y = x + n_;
+  const double* z = y + p_;
+  double* out_x = out->data();
+  double* out_y = out_x + n_;
+  double* out_z = out_y + p_;
+  // P's upper triangle, mirrored.
+  for (int col = 0; col < n_; ++col) {
+    for (int k = problem.P.outerIndexPtr()[col]; k < problem.P.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.P.innerIndexPtr()[k];
+      if (row > col) continue;
+      const double value = problem.P.valuePtr()[k];
+      out_x[row] += value * x[col];
+      if (row != col) out_x[col] += value * x[row];
+    }
   }
-  out->tail(m_) = problem.G * x - scaled;
+  for (int col = 0; col < n_; ++col) {
+    for (int k = problem.A.outerIndexPtr()[col]; k < problem.A.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.A.innerIndexPtr()[k];
+      const double value = problem.A.valuePtr()[k];
+      out_x[col] += value * y[row];
+      out_y[row] += value * x[col];
+    }
+    for (int k = problem.G.outerIndexPtr()[col]; k < problem.G.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.G.innerIndexPtr()[k];
+      const double value = problem.G.valuePtr()[k];
+      out_x[col] += value * z[row];
+      out_z[row] += value * x[col];
+    }
+  }
+  if (scaling == nullptr) {
+    for (int r = 0; r < m_; ++r) out_z[r] -= z[r];
+    return;
+  }
+  scaled_input_ = v.tail(m_);
+  scaling->ApplyWSquared(scaled_input_, &scaled_);
+  for (int r = 0; r < m_; ++r) out_z[r] -= scaled_[r];
 }
 
 void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& rhs,
                        int refinement_steps, Eigen::VectorXd* solution) {
-  *solution = rhs;
-  factor_.Solve(solution);
+  SolveOnce(rhs, solution);
   Eigen::VectorXd product, correction;
   for (int step = 0; step < refinement_steps; ++step) {
     Multiply(problem, scaling, *solution, &product);
@@ -141,8 +295,8 @@ void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scalin
     // The regularization's error is of its own size relative to the
     // solution; one round usually brings it to rounding.
     if (correction.lpNorm<Eigen::Infinity>() <= 1e-13 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
-    factor_.Solve(&correction);
-    *solution += correction;
+    SolveOnce(correction, &refinement_);
+    *solution += refinement_;
   }
 }
 

@@ -3,17 +3,23 @@
 // The KKT system of the interior-point method,
 //   [ P + dI   A'    G'        ] [dx]   [rx]
 //   [ A       -dI    0         ] [dy] = [ry]
-//   [ G        0   -(W^2 + dI) ] [dz]   [rz]
-// kept as one sparse quasi-definite matrix (upper triangle) whose pattern
-// and fill-reducing (AMD) ordering are analysed once at setup; an iteration
-// only rewrites the W^2 block and factors again (QuasidefiniteLdl: LDL',
-// no pivoting, which quasi-definiteness makes stable). The elimination order exploits the
-// structure it is given: rows of G touching few variables (the scenario
-// rows of one MPC stage) are eliminated at the cost of their own width, a
-// cone's block only couples to its own variables, and the dynamics' band
-// gives a factor of the horizon's length rather than its square. The
-// regularization d is undone by iterative refinement against the true
-// matrix.
+//   [ G        0   -(W^2 + dI) ] [dz]   [rz].
+// The narrow linear rows of G (W^2 diagonal there; at most
+// kLargestEliminatedRow entries) are eliminated first,
+// dz_l = W_l^-2 (G_l dx - rz_l), which leaves the reduced quasi-definite
+//   [ P + G_l' W_l^-2 G_l + dI   A'    G_k'          ]
+//   [ A                         -dI    0             ]
+//   [ G_k                        0   -(W_k^2 + dI)   ]
+// over x, y and the kept rows k: the wide linear rows (a kernel majorant's
+// dense rows, whose elimination would square their width into the matrix
+// and its conditioning) and the cones' rows. Its pattern and fill-reducing ordering are
+// analysed once at setup, and each iteration only recomputes the values
+// G_l' W_l^-2 G_l (each row adds its own width squared: the scenario rows
+// of one MPC stage touch that stage's few states) and the cone blocks,
+// then factors (QuasidefiniteLdl). A cone's block couples only to its own
+// variables and the dynamics' band keeps the factor linear in the horizon.
+// The regularization d and the elimination's rounding are undone by
+// iterative refinement against the full, unregularized system.
 
 #include <vector>
 
@@ -32,36 +38,51 @@ class ConicQpKkt {
   /// the object's life).
   ConicQpKkt(const ConicQp& problem, const qp_internal::ConeShape& shape, double regularization);
 
-  /// Copies P, A and G's values (after an update) into the matrix.
+  /// Takes P, A and G's values (after an update).
   void LoadMatrices(const ConicQp& problem);
-  /// Sets the cone block to -(W^2 + dI), or -(I + dI) when scaling is null,
-  /// and factors. False when the matrix is not finite.
+  /// Builds the reduced matrix for `scaling` (W = I when null) and factors
+  /// it. False when a value is not finite.
   bool Factor(const qp_internal::NesterovToddScaling* scaling);
-  /// Solves for `rhs` (n + p + m entries) with `refinement_steps` rounds of
-  /// iterative refinement against the unregularized matrix.
+  /// Solves the full system for `rhs` (n + p + m entries) with up to
+  /// `refinement_steps` rounds of iterative refinement.
   void Solve(const ConicQp& problem, const qp_internal::NesterovToddScaling* scaling, const Eigen::VectorXd& rhs,
              int refinement_steps, Eigen::VectorXd* solution);
 
  private:
   int Position(int row, int col) const;
-  /// The unregularized matrix times v.
+  /// One solve with the factor, no refinement.
+  void SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution);
+  /// The full unregularized matrix times v.
   void Multiply(const ConicQp& problem, const qp_internal::NesterovToddScaling* scaling, const Eigen::VectorXd& v,
                 Eigen::VectorXd* out) const;
 
   const qp_internal::ConeShape& shape_;
-  int n_ = 0, p_ = 0, m_ = 0;
+  int n_ = 0, p_ = 0, m_ = 0, linear_ = 0, kept_ = 0;
+  // Per G row: its index in the reduced matrix, or -1 when eliminated.
+  std::vector<int> reduced_index_;
+  std::vector<int> eliminated_rows_;  // G rows eliminated, ascending
   double regularization_ = 0;
-  Eigen::SparseMatrix<double> matrix_;  // upper triangle
+  Eigen::SparseMatrix<double> matrix_;  // reduced, upper triangle, (n + p + kept) square
   QuasidefiniteLdl factor_;
-  // Positions in matrix_'s values: per stored entry of P (-1 below the
-  // diagonal), A and G in their storage order; the first n and next p
-  // diagonals; per cone-block entry (row, col) in a fixed order.
-  std::vector<int> p_positions_, a_positions_, g_positions_;
+  // G's eliminated rows by row (row i of linear_rows_ is G row
+  // eliminated_rows_[i]) and their inverse weights W_l^-2 of the last Factor.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> linear_rows_;
+  Eigen::VectorXd inverse_weights_;
+  // Where values go in matrix_: P's stored entries (-1 below the diagonal),
+  // A's, the kept rows of G (by G's storage order, -1 for eliminated rows),
+  // the diagonals, each eliminated row's pairs (a <= b in row order), the
+  // kept linear rows' diagonals, each cone block entry.
+  std::vector<int> p_positions_, a_positions_, g_kept_positions_;
+  std::vector<int> kept_linear_rows_, kept_linear_diagonal_;
   std::vector<int> variable_diagonal_, equality_diagonal_;
+  std::vector<int> row_pair_starts_, row_pair_positions_;
   struct ConeEntry {
-    int position, block_start, i, j, cone;
+    int position, i, j, cone;
   };
   std::vector<ConeEntry> cone_entries_;
+  std::vector<double> base_values_;  // P + dI, A, G_c, -dI: the part no scaling changes
+  Eigen::VectorXd work_rhs_, work_solution_, refinement_;
+  mutable Eigen::VectorXd scaled_input_, scaled_;
 };
 
 }  // namespace drc

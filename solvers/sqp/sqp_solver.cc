@@ -145,6 +145,10 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
       if (step.status != ConicQpStatus::kDualInfeasible && step.status != ConicQpStatus::kNumericalError) break;
     }
     ++solution->iterations;
+    if (options.print_level > 0) {
+      AppendLog(&log, "    qp %s after %d iterations (residuals %.1e %.1e, gap %.1e)\n", ConicQpStatusName(step.status),
+                step.iterations, step.primal_residual, step.dual_residual, step.gap);
+    }
     switch (step.status) {
       case ConicQpStatus::kOptimal: break;
       case ConicQpStatus::kPrimalInfeasible:
