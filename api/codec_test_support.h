@@ -45,10 +45,12 @@ DRC_TEST_EQUALITY(VariablesSpec, v.dimension, v.lower, v.upper, v.initial)
 DRC_TEST_EQUALITY(QuadraticObjective, v.H, v.c, v.constant)
 DRC_TEST_EQUALITY(ObjectiveSpec, v.expr, v.quadratic)
 DRC_TEST_EQUALITY(ProgramConstraintSpec, v.constraint, v.scenarios, v.method, v.variables, v.equality)
-DRC_TEST_EQUALITY(SolveOptionsSpec, v.tolerance, v.max_iterations, v.time_limit_s, v.print_level)
+DRC_TEST_EQUALITY(SolveOptionsSpec, v.tolerance, v.max_iterations, v.time_limit_s, v.print_level, v.solver,
+                  v.real_time_iterations)
 DRC_TEST_EQUALITY(SolveRequest, v.variables, v.objective, v.constraints, v.options)
 DRC_TEST_EQUALITY(ConstraintReport, v.robust_value, v.slack, v.satisfied)
-DRC_TEST_EQUALITY(SolveResponse, v.status, v.x, v.objective, v.constraints, v.iterations, v.solve_time_ms)
+DRC_TEST_EQUALITY(SolveResponse, v.status, v.x, v.objective, v.constraints, v.iterations, v.solve_time_ms,
+                  v.solver, v.kkt_residual)
 DRC_TEST_EQUALITY(ScenarioCountRequest, v.level, v.beta, v.dimension)
 DRC_TEST_EQUALITY(ScenarioCountResponse, v.simplified_bound, v.simplified, v.exact)
 DRC_TEST_EQUALITY(MmdRequest, v.x, v.y, v.bandwidth)
@@ -77,7 +79,7 @@ DRC_TEST_EQUALITY(ControllerView, v.id, v.gain_K, v.terminal_P, v.scenario_count
                   v.input_dimension, v.horizon, v.step, v.nominal_state)
 DRC_TEST_EQUALITY(ControllerList, v.controllers)
 DRC_TEST_EQUALITY(StepResponse, v.step, v.u, v.v, v.nominal_state, v.predicted_nominal, v.status, v.fallback,
-                  v.solve_time_ms, v.iterations, v.objective)
+                  v.solve_time_ms, v.iterations, v.objective, v.solver, v.kkt_residual)
 DRC_TEST_EQUALITY(ClosedLoopResultModel, v.runs, v.steps, v.satisfaction, v.standard_error,
                   v.satisfaction_by_constraint, v.satisfaction_by_step, v.mean_cost, v.cost_standard_error,
                   v.failed_steps, v.solve_time_p50_ms, v.solve_time_p99_ms)

@@ -124,11 +124,16 @@ void DecodeScenarioSource(const Reader& reader, ScenarioSourceSpec* scenarios, b
 }
 
 void DecodeOptions(const Reader& reader, SolveOptionsSpec* options) {
-  if (!reader.StrictObject({"tolerance", "max_iterations", "time_limit_s", "print_level"})) return;
+  if (!reader.StrictObject(
+          {"solver", "tolerance", "max_iterations", "time_limit_s", "print_level", "real_time_iterations"})) {
+    return;
+  }
+  reader.Field("solver").ReadEnum(&options->solver, {"auto", "sqp", "ipopt"});
   reader.Field("tolerance").ReadNumber(&options->tolerance, json_reader::kPositive);
   reader.Field("max_iterations").ReadInteger(&options->max_iterations, json_reader::kNonNegativeInteger);
   reader.Field("time_limit_s").ReadNumber(&options->time_limit_s, json_reader::kPositive);
   reader.Field("print_level").ReadInteger(&options->print_level, IntegerRange{0, 12});
+  reader.Field("real_time_iterations").ReadInteger(&options->real_time_iterations, IntegerRange{0, 100});
 }
 
 // The fields every controller body has; the caller has checked the object's keys.
@@ -217,7 +222,7 @@ void DecodeViews(const Reader& reader, ControllerList* list) {
 
 void DecodeStepResult(const Reader& reader, StepResponse* response) {
   if (!reader.StrictObject({"step", "u", "v", "nominal_state", "predicted_nominal", "status", "fallback",
-                            "solve_time_ms", "iterations", "objective"})) {
+                            "solve_time_ms", "iterations", "objective", "solver", "kkt_residual"})) {
     return;
   }
   reader.Required("step").ReadInteger(&response->step, kStep);
@@ -231,6 +236,8 @@ void DecodeStepResult(const Reader& reader, StepResponse* response) {
   reader.Required("solve_time_ms").ReadNumber(&response->solve_time_ms);
   reader.Required("iterations").ReadInteger(&response->iterations, kCount);
   reader.Required("objective").ReadNumber(&response->objective);
+  reader.Required("solver").ReadEnum(&response->solver, {"sqp", "ipopt"});
+  reader.Required("kkt_residual").ReadNumber(&response->kkt_residual);
 }
 
 void DecodeResult(const Reader& reader, ClosedLoopResultModel* result) {
@@ -323,10 +330,12 @@ json EncodeScenarios(const ScenarioSourceSpec& scenarios) {
 }
 
 json EncodeOptions(const SolveOptionsSpec& options) {
-  return json::object({{"tolerance", options.tolerance},
+  return json::object({{"solver", options.solver},
+                       {"tolerance", options.tolerance},
                        {"max_iterations", options.max_iterations},
                        {"time_limit_s", options.time_limit_s},
-                       {"print_level", options.print_level}});
+                       {"print_level", options.print_level},
+                       {"real_time_iterations", options.real_time_iterations}});
 }
 
 json EncodeControllerBody(const ControllerBodySpec& body) {
@@ -471,7 +480,9 @@ json Encode(const StepResponse& response) {
                        {"fallback", response.fallback},
                        {"solve_time_ms", response.solve_time_ms},
                        {"iterations", response.iterations},
-                       {"objective", NullableNumber(response.objective)}});
+                       {"objective", NullableNumber(response.objective)},
+                       {"solver", response.solver},
+                       {"kkt_residual", NullableNumber(response.kkt_residual)}});
 }
 
 json Encode(const ClosedLoopResultModel& result) {

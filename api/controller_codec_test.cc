@@ -51,7 +51,7 @@ constexpr const char* kExperimentKernel = R"({
 
 constexpr const char* kStepResponse = R"({"step": 0, "u": [-3.4], "v": [-3.4], "nominal_state": [10, 0],
   "predicted_nominal": [[10, 0], [8.3, -3.4]], "status": "optimal", "fallback": false, "solve_time_ms": 15.2,
-  "iterations": 14, "objective": 276.558784802708})";
+  "iterations": 14, "objective": 276.558784802708, "solver": "sqp", "kkt_residual": 2.5e-9})";
 
 constexpr const char* kExperimentDone = R"({"id": "e-0a9b11", "status": "done", "progress": 1, "runs": 2,
   "runs_done": 2, "steps": 5, "result": {"runs": 2, "steps": 5, "satisfaction": 0.5,
@@ -87,6 +87,8 @@ TEST(ControllerCodecDecode, ContractExamples) {
   EXPECT_FALSE(controller->deadline_ms.has_value());
   // Absent options are the defaults.
   EXPECT_EQ(body.options.time_limit_s, 10);
+  EXPECT_EQ(body.options.solver, "auto");
+  EXPECT_EQ(body.options.real_time_iterations, 0);
 
   StatusOr<ExperimentCreateRequest> experiment = DecodeExperimentCreateRequest(Parse(kExperimentKernel));
   ASSERT_TRUE(experiment.ok()) << experiment.status().ToString();
@@ -127,7 +129,7 @@ ControllerBodySpec FullBody() {
   body.initial_state = {10, 0.1234567890123456789};
   body.seed = 18446744073709551615ull;  // the largest seed
   body.stationary = true;
-  body.options = SolveOptionsSpec{1e-10, 50, 0.5, 0};
+  body.options = SolveOptionsSpec{1e-10, 50, 0.5, 0, "ipopt", 5};
   return body;
 }
 
@@ -174,7 +176,7 @@ TEST(ControllerCodecRoundTrip, Responses) {
   ExpectRoundTrip(ControllerList{}, DecodeControllerList);
 
   StepResponse step{4,  {-3.4},  {-3.1}, {10, 0}, {{10, 0}, {8.3, -3.4}}, "time_limit",
-                    true, 15.25, 14, 276.558784802708};
+                    true, 15.25, 14, 276.558784802708, "sqp", 1.5e-7};
   ExpectRoundTrip(step, DecodeStepResponse);
 
   ClosedLoopResultModel result{2, 5, 0.5, 0.1, {0.9, 0.6}, {1, 0.5, 0.5, 0, 0.5}, 393.5, 2.49, 1, 436.6, 1434.1};
@@ -197,12 +199,14 @@ TEST(ControllerCodecRoundTrip, Responses) {
 }
 
 TEST(ControllerCodecRoundTrip, NonFiniteResponseNumbersTravelAsNull) {
-  StepResponse step{0, {1}, {1}, {0}, {{0}}, "numerical_error", true, 1, 3, std::nan("")};
+  StepResponse step{0, {1}, {1}, {0}, {{0}}, "numerical_error", true, 1, 3, std::nan(""), "ipopt", std::nan("")};
   const json encoded = Parse(Encode(step).dump());
   EXPECT_TRUE(encoded["objective"].is_null());
+  EXPECT_TRUE(encoded["kkt_residual"].is_null());
   StatusOr<StepResponse> decoded = DecodeStepResponse(encoded);
   ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
   EXPECT_TRUE(std::isnan(decoded->objective));
+  EXPECT_TRUE(std::isnan(decoded->kkt_residual));
 
   ClosedLoopResultModel result;
   result.mean_cost = std::numeric_limits<double>::infinity();
@@ -263,6 +267,10 @@ const BadInput kBadInputs[] = {
     {kController, kControllerPExp, "/deadline_ms", "0", "/deadline_ms", "must be between 1 and 3600000"},
     {kController, kControllerPExp, "/options/time_limit_s", "0", "/options/time_limit_s", "must be > 0"},
     {kController, kControllerPExp, "/options/iterations", "3", "/options/iterations", "unknown field"},
+    {kController, kControllerPExp, "/options/solver", R"("SQP")", "/options/solver",
+     "must be one of auto, sqp, ipopt"},
+    {kController, kControllerPExp, "/options/real_time_iterations", "2.5", "/options/real_time_iterations",
+     "must be an integer"},
     // constraints: the embedded decoders report from this document's root
     {kController, kControllerPExp, "/constraints/0/method/epsilon", "-0.1", "/constraints/0/method/epsilon",
      "must be in [0, 100]"},
@@ -333,6 +341,8 @@ const BadInput kBadInputs[] = {
     {kStepAnswer, kStepResponse, "/status", R"("done")", "/status",
      "must be one of optimal, infeasible, iteration_limit, time_limit, numerical_error, cancelled"},
     {kStepAnswer, kStepResponse, "/fallback", kRemove, "/fallback", "is required"},
+    {kStepAnswer, kStepResponse, "/solver", R"("auto")", "/solver", "must be one of sqp, ipopt"},
+    {kStepAnswer, kStepResponse, "/kkt_residual", kRemove, "/kkt_residual", "is required"},
     {kExperimentAnswer, kExperimentDone, "/progress", "1.5", "/progress", "must be in [0, 1]"},
     {kExperimentAnswer, kExperimentDone, "/result/satisfaction_by_step/3", "2", "/result/satisfaction_by_step/3",
      "must be in [0, 1]"},

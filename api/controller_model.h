@@ -88,7 +88,7 @@ struct ControllerBodySpec {
   Vector initial_state;                            ///< x(0) = z(0), length n
   std::uint64_t seed = 1;                          ///< of the scenario draws
   bool stationary = false;                         ///< tighten every stage with the last step's scenarios
-  SolveOptionsSpec options;                        ///< Ipopt options of every step
+  SolveOptionsSpec options;                        ///< the solver options of every step
 };
 
 // ---- controllers -----------------------------------------------------------
@@ -134,8 +134,10 @@ struct StepResponse {
   std::string status;        ///< optimal|infeasible|iteration_limit|time_limit|numerical_error|cancelled
   bool fallback = false;     ///< the solve failed and v_0 comes from the shifted previous plan
   double solve_time_ms = 0;  ///< wall time of the solve
-  int iterations = 0;        ///< Ipopt iterations
+  int iterations = 0;        ///< the answering backend's iterations
   double objective = 0;      ///< NaN travels as null
+  std::string solver = "ipopt";  ///< sqp|ipopt: the backend that answered
+  double kkt_residual = 0;   ///< the KKT residual it reached; NaN travels as null
 };
 
 /// POST /v1/controllers/{id}/reset.

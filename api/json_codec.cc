@@ -256,11 +256,16 @@ void DecodeProgramConstraint(const Reader& reader, ProgramConstraintSpec* constr
 }
 
 void DecodeOptions(const Reader& reader, SolveOptionsSpec* options) {
-  if (!reader.StrictObject({"tolerance", "max_iterations", "time_limit_s", "print_level"})) return;
+  if (!reader.StrictObject(
+          {"solver", "tolerance", "max_iterations", "time_limit_s", "print_level", "real_time_iterations"})) {
+    return;
+  }
+  reader.Field("solver").ReadEnum(&options->solver, {"auto", "sqp", "ipopt"});
   reader.Field("tolerance").ReadNumber(&options->tolerance, kPositive);
   reader.Field("max_iterations").ReadInteger(&options->max_iterations, kNonNegativeInteger);
   reader.Field("time_limit_s").ReadNumber(&options->time_limit_s, kPositive);
   reader.Field("print_level").ReadInteger(&options->print_level, IntegerRange{0, 12});  // Ipopt's
+  reader.Field("real_time_iterations").ReadInteger(&options->real_time_iterations, IntegerRange{0, 100});
 }
 
 void DecodeSolve(const Reader& reader, SolveRequest* request) {
@@ -280,7 +285,7 @@ void DecodeConstraintReport(const Reader& reader, ConstraintReport* report) {
 
 void DecodeSolveResult(const Reader& reader, SolveResponse* response) {
   if (!reader.StrictObject(
-          {"status", "x", "objective", "constraints", "iterations", "solve_time_ms"})) {
+          {"status", "x", "objective", "constraints", "iterations", "solve_time_ms", "solver", "kkt_residual"})) {
     return;
   }
   reader.Required("status").ReadEnum(
@@ -291,6 +296,8 @@ void DecodeSolveResult(const Reader& reader, SolveResponse* response) {
                                            DecodeConstraintReport);
   reader.Required("iterations").ReadInteger(&response->iterations, kNonNegativeInteger);
   reader.Required("solve_time_ms").ReadNumber(&response->solve_time_ms);
+  reader.Required("solver").ReadEnum(&response->solver, {"sqp", "ipopt"});
+  reader.Required("kkt_residual").ReadNumber(&response->kkt_residual);
 }
 
 // ---- statistics ------------------------------------------------------------

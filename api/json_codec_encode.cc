@@ -131,10 +131,12 @@ json Encode(const SolveRequest& request) {
   return json::object({{"variables", std::move(variables_out)},
                        {"objective", std::move(objective)},
                        {"constraints", EncodeEach(request.constraints, EncodeProgramConstraint)},
-                       {"options", json::object({{"tolerance", options.tolerance},
+                       {"options", json::object({{"solver", options.solver},
+                                                 {"tolerance", options.tolerance},
                                                  {"max_iterations", options.max_iterations},
                                                  {"time_limit_s", options.time_limit_s},
-                                                 {"print_level", options.print_level}})}});
+                                                 {"print_level", options.print_level},
+                                                 {"real_time_iterations", options.real_time_iterations}})}});
 }
 
 json Encode(const ScenarioCountRequest& request) {
@@ -176,7 +178,9 @@ json Encode(const SolveResponse& response) {
                        {"objective", NullableNumber(response.objective)},
                        {"constraints", EncodeEach(response.constraints, EncodeConstraintReport)},
                        {"iterations", response.iterations},
-                       {"solve_time_ms", response.solve_time_ms}});
+                       {"solve_time_ms", response.solve_time_ms},
+                       {"solver", response.solver},
+                       {"kkt_residual", NullableNumber(response.kkt_residual)}});
 }
 
 json Encode(const ScenarioCountResponse& response) {

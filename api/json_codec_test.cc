@@ -75,7 +75,7 @@ TEST(JsonCodecRoundTrip, SolveRequestFullAndMinimal) {
   ProgramConstraintSpec plain{Linear(false), {}, MethodSpec{}, {}, true};
   ProgramConstraintSpec defaulted_method{ExpressionSpec{"x1 - xi1"}, {{1}}, MethodSpec{}, {}, false};
   full.constraints = {robust, plain, defaulted_method};
-  full.options = SolveOptionsSpec{1e-10, 50, 2.5, 5};
+  full.options = SolveOptionsSpec{1e-10, 50, 2.5, 5, "sqp", 3};
   ExpectRoundTrip(full, DecodeSolveRequest);
 
   SolveRequest minimal;
@@ -108,9 +108,9 @@ TEST(JsonCodecRoundTrip, Responses) {
   ExpectRoundTrip(TightenResponse{Method("scenario"), 0, 1, std::nullopt, {}},
                   DecodeTightenResponse);
   ExpectRoundTrip(SolveResponse{"optimal", {1, 2}, 276.558784802708, {{-1, 1, true}, {0.5, -0.5, false}},
-                                17, 15.1},
+                                17, 15.1, "sqp", 3.25e-9},
                   DecodeSolveResponse);
-  ExpectRoundTrip(SolveResponse{"infeasible", {}, 0, {}, 0, 0}, DecodeSolveResponse);
+  ExpectRoundTrip(SolveResponse{"infeasible", {}, 0, {}, 0, 0, "ipopt", 0.5}, DecodeSolveResponse);
   ExpectRoundTrip(ScenarioCountResponse{34.5437, 35, 22}, DecodeScenarioCountResponse);
   ExpectRoundTrip(MmdResponse{-0.01, 0, 0.8}, DecodeMmdResponse);
   ExpectRoundTrip(RadiusResponse{0.6, 0.5, 0.1}, DecodeRadiusResponse);
@@ -190,6 +190,8 @@ TEST(JsonCodecDecode, WholeNumbersAndDefaults) {
   EXPECT_EQ(solve->objective.quadratic->c, Vector({0, 0}));  // absent c is zero
   EXPECT_EQ(solve->constraints[0].method.name, "scenario");
   EXPECT_EQ(solve->options.max_iterations, 3000);
+  EXPECT_EQ(solve->options.solver, "auto");
+  EXPECT_EQ(solve->options.real_time_iterations, 0);
 
   StatusOr<MethodSpec> scenario = DecodeMethod(Parse(R"({"name":"scenario"})"), "/method");
   ASSERT_TRUE(scenario.ok());
@@ -391,6 +393,12 @@ const BadInput kBadInputs[] = {
     {kSolveDecoder, kSolve, "/options/print_level", "13", "/options/print_level",
      "must be between 0 and 12"},
     {kSolveDecoder, kSolve, "/options/time_limit_s", "0", "/options/time_limit_s", "must be > 0"},
+    {kSolveDecoder, kSolve, "/options/solver", R"("osqp")", "/options/solver", "must be one of auto, sqp, ipopt"},
+    {kSolveDecoder, kSolve, "/options/solver", "1", "/options/solver", "must be one of auto, sqp, ipopt"},
+    {kSolveDecoder, kSolve, "/options/real_time_iterations", "101", "/options/real_time_iterations",
+     "must be between 0 and 100"},
+    {kSolveDecoder, kSolve, "/options/real_time_iterations", "-1", "/options/real_time_iterations",
+     "must be between 0 and 100"},
     // statistics
     {kCountDecoder, kCount, "/level", "1", "/level", "must be in (0, 1)"},
     {kCountDecoder, kCount, "/beta", kRemove, "/beta", "is required"},

@@ -125,11 +125,14 @@ struct ProgramConstraintSpec {
   std::vector<int> variables;
   bool equality = false;
 };
+/// The "options" of a solve and of a controller's steps.
 struct SolveOptionsSpec {
   double tolerance = 1e-8;
   int max_iterations = 3000;
   double time_limit_s = 10;
   int print_level = 0;
+  std::string solver = "auto";   ///< auto|sqp|ipopt: the backend (auto: the SQP, Ipopt when it fails)
+  int real_time_iterations = 0;  ///< 0..100; > 0: that many SQP iterations per solve
 };
 struct SolveRequest {
   VariablesSpec variables;
@@ -147,8 +150,10 @@ struct SolveResponse {
   Vector x;
   double objective = 0;
   std::vector<ConstraintReport> constraints;
-  int iterations = 0;
+  int iterations = 0;           ///< the answering backend's
   double solve_time_ms = 0;
+  std::string solver = "ipopt";  ///< sqp|ipopt: the backend that answered
+  double kkt_residual = 0;       ///< the KKT residual it reached; NaN travels as null
 };
 
 // ---- statistics ------------------------------------------------------------

@@ -125,7 +125,9 @@ paths:
       summary: Solve a distributionally robust scenario program
       description: |
         Minimizes the objective over box-bounded variables subject to plain and
-        robust constraints with Ipopt. An unsuccessful solve is a 200 with
+        robust constraints with the backend `options.solver` chooses (the SQP,
+        Ipopt, or by default the SQP with Ipopt as its fallback); `solver` in
+        the answer says which answered. An unsuccessful solve is a 200 with
         `status` other than `optimal`, not an error. Same JSON as `drc solve`.
       tags: [robust]
       parameters:
@@ -150,7 +152,7 @@ paths:
               examples:
                 gradient:
                   summary: Output of `drc solve examples/solve.json`
-                  value: {"constraints": [{"robust_value": -4.28817728548303e-09, "satisfied": true, "slack": 4.28817728548303e-09}], "iterations": 11, "objective": 0.7858873032032541, "solve_time_ms": 13.111611, "status": "optimal", "x": [1.333372364271133, 0.41562435156331584]}
+                  value: {"constraints": [{"robust_value": -4.28817728548303e-09, "satisfied": true, "slack": 4.28817728548303e-09}], "iterations": 11, "objective": 0.7858873032032541, "solve_time_ms": 13.111611, "status": "optimal", "x": [1.333372364271133, 0.41562435156331584], "solver": "sqp", "kkt_residual": 2.1e-09}
         '400':
           $ref: '#/components/responses/MalformedJson'
         '401':
@@ -445,7 +447,9 @@ paths:
         applies `u = K (x - z) + v_0`, stores z(k+1) = z_1 and k + 1 durably,
         then answers. A failed solve is a 200 with `status` other than
         `optimal` and `fallback: true` (the shifted previous plan), never an
-        error. Steps of one controller run in order.
+        error; in real-time mode (`options.real_time_iterations` > 0) a
+        feasible last iterate is applied with `status: iteration_limit` and
+        `fallback: false`. Steps of one controller run in order.
       tags: [controllers]
       parameters:
         - $ref: '#/components/parameters/Deadline'
@@ -1210,6 +1214,8 @@ components:
         solve_time_ms: 15.2
         iterations: 14
         objective: 276.558784802708
+        solver: sqp
+        kkt_residual: 3.4e-09
     ExperimentCreateKernel:
       summary: Table 1, Kernel DRC, lambda = 0.1, 5 runs of 20 steps
       value:
@@ -1817,9 +1823,26 @@ components:
           default: false
     SolveOptions:
       type: object
-      description: Ipopt options.
+      description: The NLP backend and its settings.
       additionalProperties: false
       properties:
+        solver:
+          type: string
+          enum: [auto, sqp, ipopt]
+          default: auto
+          description: >-
+            The backend: `sqp` (fast, structure-exploiting), `ipopt` (the reference), or `auto`: the SQP, and
+            Ipopt again from the same start (within what is left of `time_limit_s`) when the SQP does not end
+            optimal.
+        real_time_iterations:
+          type: integer
+          minimum: 0
+          maximum: 100
+          default: 0
+          description: >-
+            SQP only: above 0, exactly this many SQP iterations per solve (real-time iteration); a feasible
+            last iterate (constraint violation <= 1e-6) is then the answer, with status `iteration_limit` and
+            the `kkt_residual` it reached. A controller step applies it like an optimal one.
         tolerance:
           type: number
           exclusiveMinimum: 0
@@ -1837,6 +1860,10 @@ components:
           minimum: 0
           maximum: 12
           default: 0
+    SolverName:
+      type: string
+      description: The backend that produced the answer.
+      enum: [sqp, ipopt]
     SolveStatus:
       type: string
       description: The solver's verdict (not an error of the call).
@@ -1844,7 +1871,7 @@ components:
     SolveResponse:
       type: object
       additionalProperties: false
-      required: [status, x, objective, constraints, iterations, solve_time_ms]
+      required: [status, x, objective, constraints, iterations, solve_time_ms, solver, kkt_residual]
       properties:
         status:
           $ref: '#/components/schemas/SolveStatus'
@@ -1858,9 +1885,18 @@ components:
           items:
             $ref: '#/components/schemas/ConstraintReport'
         iterations:
-          $ref: '#/components/schemas/Count'
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: Iterations of the backend that answered.
         solve_time_ms:
           type: number
+          description: The whole solve (both backends under `auto`).
+        solver:
+          $ref: '#/components/schemas/SolverName'
+        kkt_residual:
+          allOf:
+            - $ref: '#/components/schemas/NullableNumber'
+          description: The KKT residual the answering backend reached (Ipopt's scaled NLP error), comparable with the tolerance.
     ConstraintReport:
       type: object
       additionalProperties: false
@@ -2216,7 +2252,8 @@ components:
     StepResponse:
       type: object
       additionalProperties: false
-      required: [step, u, v, nominal_state, predicted_nominal, status, fallback, solve_time_ms, iterations, objective]
+      required: [step, u, v, nominal_state, predicted_nominal, status, fallback, solve_time_ms, iterations, objective,
+                 solver, kkt_residual]
       properties:
         step:
           allOf:
@@ -2246,11 +2283,19 @@ components:
         solve_time_ms:
           type: number
         iterations:
-          $ref: '#/components/schemas/Count'
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: Iterations of the backend that answered.
         objective:
           allOf:
             - $ref: '#/components/schemas/NullableNumber'
           description: The plan's cost on the expected states (including x(k)'Q x(k)).
+        solver:
+          $ref: '#/components/schemas/SolverName'
+        kkt_residual:
+          allOf:
+            - $ref: '#/components/schemas/NullableNumber'
+          description: The KKT residual the answering backend reached.
 
     # ---- experiments ------------------------------------------------------------
     Plant:

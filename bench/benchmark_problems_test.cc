@@ -18,19 +18,19 @@ BenchmarkData Data() {
   return *data;
 }
 
-IpoptOptions Tight() {
-  IpoptOptions options;
+SolverOptions Tight() {
+  SolverOptions options;
+  options.solver = SolverChoice::kIpopt;
   options.tolerance = 1e-11;
-  options.bound_relax_factor = 0;
   return options;
 }
 
 ScenarioProgramResult Solve(BenchmarkConstraint constraint) {
   StatusOr<ScenarioProgram> program = BuildBenchmarkProgram(Data(), constraint, RobustMethod{});
   EXPECT_TRUE(program.ok()) << program.status().ToString();
-  IpoptSolver solver;
+  NlpBackend backend;
   ScenarioProgramResult result;
-  const Status status = SolveScenarioProgram(*program, Tight(), &solver, &result);
+  const Status status = SolveScenarioProgram(*program, Tight(), &backend, &result);
   EXPECT_TRUE(status.ok()) << status.ToString();
   return result;
 }

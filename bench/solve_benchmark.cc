@@ -18,11 +18,12 @@ void SolveProblem(benchmark::State& state, BenchmarkConstraint constraint, Robus
     state.SkipWithError(program.status().ToString().c_str());
     return;
   }
-  IpoptSolver solver;
-  IpoptOptions options;
+  NlpBackend backend;
+  SolverOptions options;
+  options.solver = SolverChoice::kIpopt;
   ScenarioProgramResult result;
   for (auto _ : state) {
-    const Status status = SolveScenarioProgram(*program, options, &solver, &result);
+    const Status status = SolveScenarioProgram(*program, options, &backend, &result);
     if (!status.ok() || result.status != SolveStatus::kOptimal) {
       state.SkipWithError("solve failed");
       return;

@@ -111,6 +111,8 @@ void SampleFields(Fields& fields, Samples&... samples) {
   fields.Doubles(samples.v...);
   fields.Flag(samples.fallback...);
   fields.U32(samples.iterations...);
+  fields.String(samples.solver...);
+  fields.Double(samples.kkt_residual...);
 }
 
 template <typename Fields, SampleOf<TightenReplyValues>... Samples>
@@ -276,11 +278,14 @@ Status CheckControlAction(const ControlActionValues& sent) {
   step.fallback = sent.fallback;
   step.solve_time_ms = sent.solve_time_ms;
   step.iterations = static_cast<int>(sent.iterations & INT32_MAX);
+  step.solver = sent.solver;
+  step.kkt_residual = sent.kkt_residual;
   const ControlActionValues answer = EncodeControlAction(sent.controller_id, sent.seq, step);
   if (answer.controller_id != sent.controller_id || answer.seq != sent.seq || !Same(answer.u, step.u) ||
       !Same(answer.v, step.v) || answer.status != step.status || answer.fallback != step.fallback ||
       !Same(answer.solve_time_ms, step.solve_time_ms) || answer.step != static_cast<std::uint64_t>(step.step) ||
-      answer.iterations != static_cast<std::uint32_t>(step.iterations) || !answer.error_message.empty()) {
+      answer.iterations != static_cast<std::uint32_t>(step.iterations) || answer.solver != step.solver ||
+      !Same(answer.kkt_residual, step.kkt_residual) || !answer.error_message.empty()) {
     return ContractBroken("EncodeControlAction(step) does not carry the step's values");
   }
   if (!SameSample(DecodeControlAction(answer.View()), answer)) {

@@ -53,6 +53,8 @@ TEST(IdlCodecContractTest, HoldsForAnswersWithAnyNumbers) {
   action.u = {std::numeric_limits<double>::infinity(), -0.0};
   action.status = "optimal";
   action.iterations = 4000000000u;
+  action.solver = "ipopt";
+  action.kkt_residual = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THAT(CheckIdlCodecContract(IdlInput(action)), HoldsContract());
   TightenReplyValues reply;
   reply.client_id = "client";

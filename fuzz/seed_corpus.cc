@@ -145,6 +145,8 @@ StatusOr<SeedCorpus> IdlSeeds(const std::vector<Example>& examples) {
   step.status = "optimal";
   step.solve_time_ms = 2.5;
   step.iterations = 12;
+  step.solver = "sqp";
+  step.kkt_residual = 4e-9;
   corpus.inputs.push_back(IdlInput(api::dds::EncodeControlAction("70c8a1", 7, step)));
   corpus.inputs.push_back(
       IdlInput(api::dds::EncodeControlAction("70c8a1", 8, Status::Invalid("/x/1", "must be a finite number"))));

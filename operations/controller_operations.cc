@@ -165,7 +165,9 @@ StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySp
   }
   spec.stationary = body.stationary;
   spec.initial_state = ToEigen(body.initial_state);
-  spec.options = BuildSolveOptions(body.options);
+  StatusOr<SolverOptions> options = BuildSolveOptions(body.options);
+  if (!options.ok()) return options.status();
+  spec.options = *options;
   return spec;
 }
 
@@ -243,6 +245,8 @@ api::StepResponse ToStepResponse(const ControlStep& step) {
   response.solve_time_ms = step.solve_time_ms;
   response.iterations = step.iterations;
   response.objective = step.objective;
+  response.solver = step.solver;
+  response.kkt_residual = step.kkt_residual;
   return response;
 }
 

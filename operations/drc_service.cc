@@ -73,7 +73,7 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
     if (method->kind == RobustMethodKind::kKernel) response.linear->status = SolveStatusName(closed->kernel_status);
   }
   for (size_t i = 0; i < request.points.size(); ++i) {
-    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), &solver_);
+    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), backend_.ipopt());
     if (!evaluation.ok()) {
       // A method parameter that fails at this point is the method's field.
       if (evaluation.status().field().rfind("/method", 0) == 0) return evaluation.status();
@@ -148,7 +148,9 @@ StatusOr<api::SolveResponse> DrcService::Solve(const api::SolveRequest& request)
     DRC_RETURN_IF_ERROR(program.AddRobustConstraint(std::move(*counterpart), spec.variables).WithFieldPrefix(pointer));
   }
   ScenarioProgramResult result;
-  DRC_RETURN_IF_ERROR(SolveScenarioProgram(program, BuildSolveOptions(request.options), &solver_, &result));
+  StatusOr<SolverOptions> options = BuildSolveOptions(request.options);
+  if (!options.ok()) return options.status();
+  DRC_RETURN_IF_ERROR(SolveScenarioProgram(program, *options, &backend_, &result));
   api::SolveResponse response;
   response.status = SolveStatusName(result.status);
   response.x = FromEigen(result.x);
@@ -158,6 +160,8 @@ StatusOr<api::SolveResponse> DrcService::Solve(const api::SolveRequest& request)
   }
   response.iterations = result.iterations;
   response.solve_time_ms = result.solve_time_ms;
+  response.solver = result.solver;
+  response.kkt_residual = result.kkt_residual;
   return response;
 }
 

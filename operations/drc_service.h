@@ -2,7 +2,7 @@
 
 #include "api/model.h"
 #include "common/status.h"
-#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/backend/nlp_backend.h"
 
 namespace drc::operations {
 
@@ -19,8 +19,9 @@ struct ServiceLimits {
 /// The operations of drc on the request model, independent of transport:
 /// the CLI calls it in-process, the daemon's workers call it for HTTP and
 /// DDS requests. Each call validates (errors name the JSON pointer of the
-/// field), computes, and returns the response model. Holds one Ipopt
-/// application, so an instance serves one call at a time.
+/// field), computes, and returns the response model. Holds one NLP backend
+/// (an Ipopt application and an SQP), so an instance serves one call at a
+/// time.
 class DrcService {
  public:
   explicit DrcService(ServiceLimits limits = {}) : limits_(limits) {}
@@ -40,7 +41,7 @@ class DrcService {
   Status CheckSamples(const api::Matrix& samples, const std::string& field) const;
 
   ServiceLimits limits_;
-  IpoptSolver solver_;
+  NlpBackend backend_;
 };
 
 }  // namespace drc::operations

@@ -138,8 +138,12 @@ StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::strin
   return api::BuildRobustMethod(spec, pointer);
 }
 
-IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec) {
-  IpoptOptions options;
+StatusOr<SolverOptions> BuildSolveOptions(const api::SolveOptionsSpec& spec) {
+  StatusOr<SolverChoice> solver = ParseSolverChoice(spec.solver);
+  if (!solver.ok()) return solver.status().WithFieldPrefix("/options/solver");
+  SolverOptions options;
+  options.solver = *solver;
+  options.real_time_iterations = spec.real_time_iterations;
   options.tolerance = spec.tolerance;
   options.max_iterations = spec.max_iterations;
   options.time_limit_s = spec.time_limit_s;

@@ -8,7 +8,7 @@
 #include "api/model.h"
 #include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
-#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/robust/robust_method.h"
 
 namespace drc::operations {
@@ -42,7 +42,10 @@ Status CheckScenarioWidthUsed(const api::ConstraintSpec& spec, int num_uncertain
 /// The solver's method from its spec (fields under `pointer`).
 StatusOr<RobustMethod> BuildMethod(const api::MethodSpec& spec, const std::string& pointer);
 
-/// The solver's options from the request's options.
-IpoptOptions BuildSolveOptions(const api::SolveOptionsSpec& spec);
+/// The solver's options from the request's options (at "/options" of a
+/// solve, controller or experiment request); fails at "/options/solver" on
+/// an unknown backend name. The ranges are checked where the options are
+/// used (SolverOptions::Validate).
+StatusOr<SolverOptions> BuildSolveOptions(const api::SolveOptionsSpec& spec);
 
 }  // namespace drc::operations

@@ -11,8 +11,8 @@
 // "request" is the HTTP body of the operation (its errors are reported with
 // JSON pointers relative to it, exactly as the HTTP contract wants).
 // "deadline_ms" (optional, number >= 0) is the time the job has left when
-// the worker receives it; every Ipopt solve of the job gets at most that as
-// its time limit (IpoptOptions::time_limit_s), so a step or solve ends
+// the worker receives it; every solve of the job gets at most that as its
+// time limit (SolverOptions::time_limit_s), so a step or solve ends
 // itself with status time_limit before the daemon has to kill the worker.
 // A job that arrives with no time left fails with kDeadlineExceeded.
 //

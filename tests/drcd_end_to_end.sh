@@ -42,6 +42,16 @@ request POST /v1/radius "$work/malformed.json"; expect_code 400 malformed
 printf '{"n": -3, "alpha": 0.05}' > "$work/negative.json"
 request POST /v1/radius "$work/negative.json"; expect_code 422 invalid
 [ "$(jq -r .field <<<"$body")" = /n ] || fail "422 field: $body"
+# The backend choice: a solve says who answered; an unknown name is refused at its field.
+jq '.options.solver = "ipopt"' "$source/examples/solve.json" > "$work/solve-ipopt.json"
+request POST /v1/solve "$work/solve-ipopt.json"; expect_code 200 solve-ipopt
+[ "$(jq -r '.solver + " " + .status' <<<"$body")" = "ipopt optimal" ] || fail "solve with ipopt: $body"
+jq '.options.solver = "fast"' "$source/examples/solve.json" > "$work/solve-fast.json"
+request POST /v1/solve "$work/solve-fast.json"; expect_code 422 solve-fast
+[ "$(jq -r .field <<<"$body")" = /options/solver ] || fail "422 field of a bad solver: $body"
+jq '.options = {"solver": "sqp!"}' "$source/examples/controller-pexp.json" > "$work/controller-bad-solver.json"
+request POST /v1/controllers "$work/controller-bad-solver.json"; expect_code 422 controller-bad-solver
+[ "$(jq -r .field <<<"$body")" = /options/solver ] || fail "422 field of a controller's bad solver: $body"
 request GET /v1/controllers/0123456789abcdef0123456789abcdef; expect_code 404 unknown-controller
 request DELETE /v1/radius; expect_code 405 method
 
@@ -59,9 +69,10 @@ x='[10, 0]'
 for k in 0 1 2; do
   printf '{"x": %s}' "$x" > "$work/x.json"
   request POST "/v1/controllers/$first/step" "$work/x.json"; expect_code 200 "step $k"
-  a=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+  a=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations, solver}' <<<"$body")
+  case $(jq -r .solver <<<"$body") in sqp | ipopt) ;; *) fail "step $k: no solver in $body" ;; esac
   request POST "/v1/controllers/$twin/step" "$work/x.json"; expect_code 200 "twin step $k"
-  b=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations}' <<<"$body")
+  b=$(jq -c '{step, u, v, predicted_nominal, status, objective, iterations, solver}' <<<"$body")
   [ "$a" = "$b" ] || fail "twins differ at step $k: $a vs $b"
   # The next measurement: the nominal plan's next state, perturbed.
   x=$(jq -c '[.predicted_nominal[1][0] + 0.05, .predicted_nominal[1][1] - 0.02]' <<<"$body")

@@ -109,6 +109,8 @@ drc_ControlAction ControlActionValues::View() const {
   sample.v = Sequence(v);
   sample.fallback = fallback;
   sample.iterations = iterations;
+  sample.solver = Chars(solver);
+  sample.kkt_residual = kkt_residual;
   return sample;
 }
 
@@ -206,6 +208,8 @@ ControlActionValues EncodeControlAction(const std::string& controller_id, std::u
   action.v = step->v;
   action.fallback = step->fallback;
   action.iterations = static_cast<std::uint32_t>(step->iterations);
+  action.solver = step->solver;
+  action.kkt_residual = step->kkt_residual;
   return action;
 }
 
@@ -222,6 +226,8 @@ ControlActionValues DecodeControlAction(const drc_ControlAction& sample) {
   action.v = Copy(sample.v);
   action.fallback = sample.fallback;
   action.iterations = sample.iterations;
+  action.solver = Copy(sample.solver);
+  action.kkt_residual = sample.kkt_residual;
   return action;
 }
 

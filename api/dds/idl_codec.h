@@ -58,6 +58,8 @@ struct ControlActionValues {
   Vector v;
   bool fallback = false;
   std::uint32_t iterations = 0;
+  std::string solver;       ///< "sqp" | "ipopt"; empty when no solve ran
+  double kkt_residual = 0;  ///< the KKT residual the solve reached
   /// The C sample over this struct's storage (see the file comment).
   drc_ControlAction View() const;
 };

@@ -179,6 +179,8 @@ TEST(IdlCodecTest, ControlActionCarriesTheStepOrItsFailure) {
   step.solve_time_ms = 4.25;
   step.iterations = 11;
   step.fallback = false;
+  step.solver = "sqp";
+  step.kkt_residual = 3.5e-9;
   const ControlActionValues action = EncodeControlAction("ctl", 17, step);
   const ControlActionValues back = DecodeControlAction(action.View());
   EXPECT_EQ(back.controller_id, "ctl");
@@ -190,6 +192,8 @@ TEST(IdlCodecTest, ControlActionCarriesTheStepOrItsFailure) {
   EXPECT_EQ(back.step, 3u);
   EXPECT_EQ(back.iterations, 11u);
   EXPECT_FALSE(back.fallback);
+  EXPECT_EQ(back.solver, "sqp");
+  EXPECT_EQ(back.kkt_residual, 3.5e-9);
   EXPECT_TRUE(back.error_message.empty());
 
   const ControlActionValues unknown =
@@ -197,6 +201,7 @@ TEST(IdlCodecTest, ControlActionCarriesTheStepOrItsFailure) {
   EXPECT_EQ(unknown.status, "unknown_controller");
   EXPECT_EQ(unknown.error_message, "no controller nope");
   EXPECT_TRUE(unknown.u.empty());
+  EXPECT_TRUE(unknown.solver.empty());
   const ControlActionValues invalid =
       DecodeControlAction(EncodeControlAction("c", 2, Status::Invalid("/x", "has 3 entries, expected 2")).View());
   EXPECT_EQ(invalid.status, "invalid_argument");

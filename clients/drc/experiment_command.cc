@@ -17,6 +17,7 @@
 #include "clients/drc/figures_command.h"
 #include "clients/drc/progress_meter.h"
 #include "common/command_line.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/mpc/paper_experiment.h"
 
@@ -53,7 +54,7 @@ bool IsInteger(double value, double low, double high) {
 struct TableFlags {
   bool json = false;
   std::vector<std::string> lambdas, methods, gradient_epsilons, kernel_epsilons, counts;
-  std::string seed, runs, steps, noise, mismatch, alpha;
+  std::string seed, runs, steps, noise, mismatch, alpha, solver;
 };
 
 // `drc experiment`'s command line (CLI11, see common/command_line.h): one
@@ -78,6 +79,8 @@ std::unique_ptr<ExperimentCommandLine> MakeExperimentCommandLine() {
     table->add_option("--runs", flags.runs, "closed-loop runs per row, 1..100000")->type_name("R");
     table->add_option("--steps", flags.steps, "steps per run, 1..100000")->type_name("T");
     table->add_option("--noise", flags.noise, "noise variance V (V I), > 0")->type_name("V");
+    table->add_option("--solver", flags.solver, "the NLP backend of every step; default auto (SQP, then Ipopt)")
+        ->type_name("auto|sqp|ipopt");
   };
   line->table_one = line->app->add_subcommand(
       "table1", "the paper's closed-loop Table 1 beside the paper's numbers (default lambda 0.075 and 0.1)");
@@ -118,6 +121,13 @@ Status ConvertTableFlags(Table table, const TableFlags& flags, TableOptions* opt
       return Status::Invalid("--mismatch", "--mismatch must be diagonal or every-entry, got '" + flags.mismatch + "'");
     }
     options->base.lambda_on_every_entry = flags.mismatch == "every-entry";
+  }
+  if (!flags.solver.empty()) {
+    StatusOr<SolverChoice> solver = ParseSolverChoice(flags.solver);
+    if (!solver.ok()) {
+      return Status::Invalid("--solver", "--solver must be auto, sqp or ipopt, got '" + flags.solver + "'");
+    }
+    options->base.solver = *solver;
   }
   for (const std::string& name : flags.methods) {
     StatusOr<RobustMethodKind> method = ParseRobustMethodName(name);

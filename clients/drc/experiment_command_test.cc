@@ -43,6 +43,31 @@ TEST(ExperimentCommand, TableOneJsonMatchesTheLibrary) {
   EXPECT_EQ(error.str(), "");
 }
 
+// --solver reaches every step's solve: the rows are those of the library's
+// experiment with the same backend.
+TEST(ExperimentCommand, SolverFlagChoosesTheBackend) {
+  std::ostringstream output, error;
+  const int code = RunExperimentCommand({"table1", "--json", "--runs", "1", "--steps", "3", "--lambda", "0.1",
+                                         "--method", "scenario", "--solver", "ipopt"},
+                                        output, error);
+  ASSERT_EQ(code, kExitOk) << error.str();
+  const nlohmann::json table = nlohmann::json::parse(output.str());
+  ASSERT_EQ(table["rows"].size(), 1u);
+  PaperExperiment experiment;
+  experiment.method = RobustMethodKind::kScenario;
+  experiment.lambda = 0.1;
+  experiment.runs = 1;
+  experiment.steps = 3;
+  experiment.solver = SolverChoice::kIpopt;
+  StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
+  ASSERT_TRUE(spec.ok());
+  EXPECT_EQ(spec->controller.options.solver, SolverChoice::kIpopt);
+  auto result = EvaluateClosedLoop(*spec);
+  ASSERT_TRUE(result.ok());
+  EXPECT_DOUBLE_EQ(table["rows"][0]["satisfaction"].get<double>(), result->satisfaction);
+  EXPECT_DOUBLE_EQ(table["rows"][0]["mean_cost"].get<double>(), result->mean_cost);
+}
+
 // Without --json (and stderr not a terminal) a line at each tenth of the
 // table's runs, naming the row and the whole table's count, and a text
 // table; a method swept over several radii gets the paper's rate once,
@@ -144,7 +169,8 @@ TEST(ExperimentCommand, BadArgumentsExitTwo) {
                                              {"table1", "--method", "rkhs_norm"}, {"table1", "--count", "5"},
                                              {"small-samples", "--method", "gradient"},
                                              {"small-samples", "--count", "0"}, {"small-samples", "--alpha", "1"},
-                                             {"small-samples", "--kernel-epsilon", "0.1"}}) {
+                                             {"small-samples", "--kernel-epsilon", "0.1"},
+                                             {"table1", "--solver", "osqp"}, {"small-samples", "--solver", "SQP"}}) {
     std::ostringstream output, error;
     EXPECT_EQ(RunExperimentCommand(arguments, output, error), kExitBadInput) << arguments.back();
     EXPECT_EQ(output.str(), "");

@@ -33,6 +33,8 @@ class ScriptedService : public DdsService {
     response.status = "optimal";
     response.solve_time_ms = 1.5;
     response.iterations = 7;
+    response.solver = "sqp";
+    response.kkt_residual = 2.5e-9;
     return response;
   }
   StatusOr<api::TightenResponse> Tighten(const api::TightenRequest& request,
@@ -166,6 +168,8 @@ TEST_F(DdsAdapterTest, AMeasurementIsAnsweredWithItsSeqAndTheServicesStep) {
   EXPECT_EQ(action->status, "optimal");
   EXPECT_EQ(action->solve_time_ms, 1.5);
   EXPECT_EQ(action->iterations, 7u);
+  EXPECT_EQ(action->solver, "sqp");
+  EXPECT_EQ(action->kkt_residual, 2.5e-9);
   EXPECT_TRUE(adapter_->Describe().participant_alive);
   EXPECT_EQ(adapter_->Describe().control_subscribers, 1);
 }

@@ -43,6 +43,16 @@ struct SolverOptions {
   SqpOptions ForSqp() const;
 };
 
+/// A real-time iterate this feasible (NlpSolution::constraint_violation) is
+/// an answer, not a failure.
+inline constexpr double kRealTimeFeasibility = 1e-6;
+
+/// Whether `solution` is the answer real-time mode asked for: the options
+/// have real_time_iterations > 0 and the solve used them up
+/// (kIterationLimit) at a point feasible to kRealTimeFeasibility. kAuto
+/// keeps such an answer instead of running Ipopt; a controller applies it.
+bool IsRealTimeAnswer(const SolverOptions& options, const NlpSolution& solution);
+
 /// Holds one solver of each kind and runs the chosen one.
 class NlpBackend {
  public:

@@ -30,6 +30,7 @@ StatusOr<ClosedLoopSpec> BuildPaperClosedLoop(const PaperExperiment& experiment)
   controller.initial_state = Eigen::Vector2d(10, 0);
   if (experiment.max_iterations < 1) return Status::Invalid("/max_iterations", "must be at least 1");
   controller.options.max_iterations = experiment.max_iterations;
+  controller.options.solver = experiment.solver;
   // The wall clock only guards against a hung solve; the iteration cap is
   // what ends a hopeless one.
   controller.options.time_limit_s = 600;

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/mpc/closed_loop.h"
 
 namespace drc {
@@ -22,9 +23,11 @@ struct PaperExperiment {
   bool lambda_on_every_entry = false;
   double noise_variance = 0.1;
   int scenario_count = 34;
-  /// Ipopt's iteration cap per step. A deterministic cap rather than the
-  /// wall-clock limit decides when an infeasible step gives up, so that a
-  /// loaded machine gives the same table.
+  /// The backend of every step's solve.
+  SolverChoice solver = SolverChoice::kAuto;
+  /// The iteration cap per step (Ipopt's; the SQP's is min(this, 200)). A
+  /// deterministic cap rather than the wall-clock limit decides when an
+  /// infeasible step gives up, so that a loaded machine gives the same table.
   int max_iterations = 3000;
   int runs = 400;
   int steps = 20;

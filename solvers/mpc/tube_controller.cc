@@ -239,23 +239,25 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
 
   NlpWarmStart warm;
   if (state_.has_plan) warm = ShiftedPlan(state_.plan);
-  // From a warm start the adaptive barrier needs far fewer iterations.
-  IpoptOptions options = spec_.options;
-  if (state_.has_plan) options.adaptive_barrier = true;
   NlpSolution solution;
-  DRC_RETURN_IF_ERROR(solver_.Solve(*nlp_, options, state_.has_plan ? &warm : nullptr, &solution));
+  DRC_RETURN_IF_ERROR(backend_.Solve(*nlp_, spec_.options, state_.has_plan ? &warm : nullptr, &solution));
+  // Real-time iteration: a feasible iterate after the fixed iterations is
+  // applied like an optimal one (see ControlStep::status).
+  const bool real_time_answer = IsRealTimeAnswer(spec_.options, solution);
 
   ControlStep step;
   step.step = state_.step;
   step.status = solution.status;
   step.iterations = solution.iterations;
   step.solve_time_ms = solution.solve_time_ms;
+  step.solver = solution.solver;
+  step.kkt_residual = solution.kkt_residual;
   step.objective = solution.objective;
   step.nominal_state = state_.nominal;
   step.predicted_nominal.resize(horizon + 1, n);
   step.predicted_nominal.row(0) = state_.nominal.transpose();
   Eigen::VectorXd next_nominal;
-  if (solution.status == SolveStatus::kOptimal) {
+  if (solution.status == SolveStatus::kOptimal || real_time_answer) {
     step.v = solution.w.segment(VIndex(0), m);
     for (int i = 1; i <= horizon; ++i) step.predicted_nominal.row(i) = solution.w.segment(ZIndex(i), n).transpose();
     next_nominal = solution.w.segment(ZIndex(1), n);

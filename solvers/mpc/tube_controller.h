@@ -2,6 +2,7 @@
 
 #include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -10,6 +11,7 @@
 #include "solvers/constraints/uncertain_constraint.h"
 #include "solvers/mpc/dare.h"
 #include "solvers/mpc/error_scenarios.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/mpc/lti_system.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/program/scenario_nlp.h"
@@ -38,7 +40,10 @@ struct TubeControllerSpec {
   /// those of time k + i.
   bool stationary = false;
   Eigen::VectorXd initial_state;  ///< x(0) = z(0), length n
-  IpoptOptions options;
+  /// The backend and its settings for every step's solve; with
+  /// real_time_iterations > 0 the steps run in real-time mode (see
+  /// ControlStep::status).
+  SolverOptions options;
 };
 
 /// The answer of one control step.
@@ -48,6 +53,13 @@ struct ControlStep {
   Eigen::VectorXd v;                     ///< v_0
   Eigen::VectorXd nominal_state;         ///< z(k)
   Eigen::MatrixXd predicted_nominal;     ///< (N + 1) x n: z_0 = z(k), ..., z_N
+  /// The solve's verdict. In real-time mode (options.real_time_iterations
+  /// > 0) a solve that used up its iterations (kIterationLimit) with a
+  /// constraint violation <= kRealTimeFeasibility (IsRealTimeAnswer) is the
+  /// step's answer: its
+  /// v_0 is applied and kept as the plan, like an optimal one (fallback
+  /// false), and the status stays kIterationLimit ("iteration_limit") with
+  /// the kkt_residual it reached.
   SolveStatus status = SolveStatus::kOptimal;
   /// True when the solve failed (see `status`) and v_0 came from the
   /// fallback: the last optimal plan shifted by one stage, with the terminal
@@ -57,8 +69,10 @@ struct ControlStep {
   /// with the tube feedback. z(k+1) = A z(k) + B v_0 keeps the nominal
   /// consistent with the input actually applied.
   bool fallback = false;
-  int iterations = 0;
-  double solve_time_ms = 0;
+  int iterations = 0;                    ///< the answering backend's iterations
+  double solve_time_ms = 0;              ///< the whole solve (both backends under "auto")
+  std::string solver = "ipopt";          ///< the backend that answered: "ipopt" or "sqp"
+  double kkt_residual = 0;               ///< the KKT residual it reached
   /// The MPC cost of the plan on the expected states (incl. x(k)'Q x(k)).
   double objective = 0;
 };
@@ -76,8 +90,8 @@ struct TubeControllerState {
 /// the experiments of Nemmour, Schölkopf, Zhu, L4DC 2021): LQR gain K and terminal weight P from the DARE, time-varying
 /// tightening of the state constraints over the error scenarios, input bounds
 /// tightened with the scenarios of K e, cost on the expected state. The NLP
-/// is built once; each step updates its parameters and warm-starts Ipopt
-/// from the shifted previous plan. Not thread-safe; one step at a time.
+/// is built once; each step updates its parameters and warm-starts the
+/// backend (options.solver) from the shifted previous plan. Not thread-safe; one step at a time.
 class TubeController {
  public:
   /// Validates the spec, solves the DARE, precomputes the robust
@@ -141,7 +155,7 @@ class TubeController {
   int num_inputs_ = 0;
   std::unique_ptr<ScenarioProgram> program_;
   std::unique_ptr<ScenarioNlp> nlp_;
-  IpoptSolver solver_;
+  NlpBackend backend_;
   // Counterparts by scenario time, built once (all of them at Create).
   std::map<int, std::vector<std::shared_ptr<const RobustCounterpart>>> counterparts_;
   std::vector<int> robust_indices_;  // program constraint index of (stage, constraint)

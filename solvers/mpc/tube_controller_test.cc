@@ -1,6 +1,8 @@
 #include "solvers/mpc/tube_controller.h"
 
+#include <cmath>
 #include <fstream>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -65,6 +67,65 @@ TEST(TubeController, FirstStepIsPExp) {
   // u = K (x - z) + v_0 with x = z.
   EXPECT_NEAR(step->u[0], step->v[0], 1e-12);
   EXPECT_EQ(step->predicted_nominal.rows(), 11);
+  EXPECT_LE(step->kkt_residual, spec.options.tolerance);
+  EXPECT_TRUE(step->solver == "sqp" || step->solver == "ipopt") << step->solver;
+}
+
+TEST(TubeController, EachBackendSolvesPExpAndSaysSo) {
+  auto scenarios = ErrorScenarios::FromSamples(SharedScenarios());
+  ASSERT_TRUE(scenarios.ok());
+  for (auto [choice, who] : {std::pair{SolverChoice::kIpopt, "ipopt"}, std::pair{SolverChoice::kSqp, "sqp"}}) {
+    TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+    spec.stationary = true;
+    spec.options.solver = choice;
+    auto controller = TubeController::Create(spec, *scenarios);
+    ASSERT_TRUE(controller.ok()) << controller.status().ToString();
+    auto step = (*controller)->Step(Eigen::Vector2d(10, 0));
+    ASSERT_TRUE(step.ok()) << step.status().ToString();
+    EXPECT_EQ(step->solver, who);
+    EXPECT_EQ(step->status, SolveStatus::kOptimal) << who;
+    EXPECT_FALSE(step->fallback);
+    EXPECT_NEAR(step->objective, 276.558784802708, 1e-6) << who;
+    EXPECT_LE(step->kkt_residual, spec.options.tolerance) << who;
+  }
+}
+
+// Real-time mode: one SQP iteration per step. A step is either the
+// iterate (optimal, or iteration_limit at a feasible point: applied and kept
+// as the plan) or the fallback; an applied iterate meets the dynamics.
+TEST(TubeController, RealTimeStepsApplyFeasibleIterates) {
+  RobustMethod method;
+  method.kind = RobustMethodKind::kGradient;
+  method.epsilon = 0.1;
+  TubeControllerSpec spec = DoubleIntegrator(method);
+  spec.stationary = true;
+  spec.options.solver = SolverChoice::kSqp;
+  spec.options.real_time_iterations = 1;
+  auto controller = TubeController::Create(spec, *ErrorScenarios::FromSamples(SharedScenarios()));
+  ASSERT_TRUE(controller.ok()) << controller.status().ToString();
+  const Eigen::Matrix2d A = spec.system.A;
+  const Eigen::Vector2d B = spec.system.B;
+  Eigen::Vector2d x(10, 0);
+  for (int k = 0; k < 4; ++k) {
+    auto step = (*controller)->Step(x);
+    ASSERT_TRUE(step.ok()) << step.status().ToString();
+    EXPECT_EQ(step->solver, "sqp");
+    EXPECT_LE(step->iterations, 1);
+    EXPECT_FALSE(std::isnan(step->kkt_residual));
+    if (step->fallback) {
+      EXPECT_NE(step->status, SolveStatus::kOptimal) << "step " << k;
+    } else {
+      EXPECT_TRUE(step->status == SolveStatus::kOptimal || step->status == SolveStatus::kIterationLimit)
+          << "step " << k << ": " << SolveStatusName(step->status);
+      // The applied plan is the iterate: v_0 first, and z_1 = A z_0 + B v_0.
+      const Eigen::VectorXd& plan = (*controller)->state().plan.w;
+      EXPECT_EQ(plan[0], step->v[0]);
+      const Eigen::Vector2d z1 = A * step->nominal_state + B * step->v[0];
+      EXPECT_LT((step->predicted_nominal.row(1).transpose() - z1).cwiseAbs().maxCoeff(), 1e-6) << "step " << k;
+      EXPECT_LT(((*controller)->state().nominal - z1).cwiseAbs().maxCoeff(), 1e-6);
+    }
+    x = A * x + B * step->u[0];
+  }
 }
 
 TEST(TubeController, WarmStartedStepEqualsColdSolve) {

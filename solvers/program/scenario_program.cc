@@ -127,11 +127,11 @@ Status ScenarioProgram::AddPlainConstraint(std::shared_ptr<const UncertainConstr
   return Status();
 }
 
-Status SolveScenarioProgram(const ScenarioProgram& program, const IpoptOptions& options, IpoptSolver* solver,
+Status SolveScenarioProgram(const ScenarioProgram& program, const SolverOptions& options, NlpBackend* backend,
                             ScenarioProgramResult* result) {
   const ScenarioNlp nlp(program);
   NlpSolution solution;
-  DRC_RETURN_IF_ERROR(solver->Solve(nlp, options, nullptr, &solution));
+  DRC_RETURN_IF_ERROR(backend->Solve(nlp, options, nullptr, &solution));
   *result = ScenarioProgramResult{};
   result->status = solution.status;
   result->x = solution.w.head(program.num_variables());
@@ -139,6 +139,8 @@ Status SolveScenarioProgram(const ScenarioProgram& program, const IpoptOptions& 
   result->iterations = solution.iterations;
   result->solve_time_ms = solution.solve_time_ms;
   result->backend_status = solution.backend_status;
+  result->solver = solution.solver;
+  result->kkt_residual = solution.kkt_residual;
   result->log = std::move(solution.log);
   // Report every constraint as its own robust counterpart at x, computed
   // afresh: the NLP's epigraph variables only bound it from above.
@@ -149,7 +151,7 @@ Status SolveScenarioProgram(const ScenarioProgram& program, const IpoptOptions& 
     }
     ProgramConstraintReport report;
     if (constraint.robust) {
-      StatusOr<RobustEvaluation> evaluation = constraint.robust->Evaluate(x, solver);
+      StatusOr<RobustEvaluation> evaluation = constraint.robust->Evaluate(x, backend->ipopt());
       if (!evaluation.ok()) return evaluation.status();
       report.robust_value = evaluation->robust_value;
       report.evaluation = std::move(*evaluation);

@@ -8,6 +8,7 @@
 
 #include "common/status.h"
 #include "solvers/constraints/uncertain_constraint.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/robust/robust_counterpart.h"
 
@@ -88,17 +89,21 @@ struct ScenarioProgramResult {
   Eigen::VectorXd x;
   double objective = 0;
   std::vector<ProgramConstraintReport> constraints;  ///< in the order added
-  int iterations = 0;
-  double solve_time_ms = 0;   ///< the NLP solve alone
+  int iterations = 0;         ///< the answering backend's iterations
+  double solve_time_ms = 0;   ///< the NLP solve alone (both backends under "auto")
   std::string backend_status;
-  std::string log;            ///< Ipopt's log when options.print_level > 0
+  std::string solver = "ipopt";  ///< the backend that answered: "ipopt" or "sqp"
+  double kkt_residual = 0;    ///< the KKT residual that backend reached
+  std::string log;            ///< the backend's log when options.print_level > 0
 };
 
 /// Builds the NLP (exact derivatives, sparse; gradient method through an
 /// epigraph variable per constraint, kernel method through per-constraint
-/// f0, alpha, tau) and solves it with `solver`. Fails only when the program
-/// cannot be attempted; infeasibility is result->status.
-Status SolveScenarioProgram(const ScenarioProgram& program, const IpoptOptions& options, IpoptSolver* solver,
+/// f0, alpha, tau) and solves it with `backend` as options.solver chooses;
+/// the robust constraints' reports are evaluated with backend->ipopt().
+/// Fails only when the program cannot be attempted; infeasibility is
+/// result->status.
+Status SolveScenarioProgram(const ScenarioProgram& program, const SolverOptions& options, NlpBackend* backend,
                             ScenarioProgramResult* result);
 
 }  // namespace drc

@@ -24,17 +24,16 @@ RobustMethod Method(RobustMethodKind kind, double epsilon) {
   return method;
 }
 
-IpoptOptions Tight() {
-  IpoptOptions options;
+SolverOptions Tight() {
+  SolverOptions options;
   options.tolerance = 1e-10;
-  options.bound_relax_factor = 0;
   return options;
 }
 
-ScenarioProgramResult SolveOrDie(const ScenarioProgram& program, const IpoptOptions& options = Tight()) {
-  IpoptSolver solver;
+ScenarioProgramResult SolveOrDie(const ScenarioProgram& program, const SolverOptions& options = Tight()) {
+  NlpBackend backend;
   ScenarioProgramResult result;
-  const Status status = SolveScenarioProgram(program, options, &solver, &result);
+  const Status status = SolveScenarioProgram(program, options, &backend, &result);
   EXPECT_TRUE(status.ok()) << status.ToString();
   return result;
 }
@@ -128,7 +127,7 @@ TEST(ScenarioProgram, IterationAndTimeLimitsAreStatuses) {
   ScenarioProgram program(2);
   ASSERT_TRUE(program.SetObjective(Expression("100*(x2 - x1^2)^2 + (1 - x1)^2", 2, 0)).ok());
   ASSERT_TRUE(program.SetInitialGuess(Eigen::Vector2d(-1.2, 1)).ok());
-  IpoptOptions options;
+  SolverOptions options;
   options.max_iterations = 3;
   EXPECT_EQ(SolveOrDie(program, options).status, SolveStatus::kIterationLimit);
   options.max_iterations = 3000;
@@ -141,12 +140,18 @@ TEST(ScenarioProgram, IterationAndTimeLimitsAreStatuses) {
 
 TEST(ScenarioProgram, PrintLevelFillsTheLogNotStdout) {
   ScenarioProgram program = DistanceProgram();
-  IpoptOptions options;
+  SolverOptions options;
+  options.solver = SolverChoice::kIpopt;
   options.print_level = 5;
   testing::internal::CaptureStdout();
   const ScenarioProgramResult result = SolveOrDie(program, options);
   EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
   EXPECT_NE(result.log.find("EXIT: Optimal Solution Found"), std::string::npos);
+  EXPECT_EQ(result.solver, "ipopt");
+  options.solver = SolverChoice::kAuto;
+  testing::internal::CaptureStdout();
+  EXPECT_NE(SolveOrDie(program, options).log, "");
+  EXPECT_EQ(testing::internal::GetCapturedStdout(), "");
   options.print_level = 0;
   testing::internal::CaptureStdout();
   EXPECT_EQ(SolveOrDie(program, options).log, "");
@@ -195,11 +200,11 @@ TEST(ScenarioProgram, RejectsBadDescriptions) {
   EXPECT_EQ(program.AddRobustConstraint(*counterpart, {}).field(), "/variables");
   EXPECT_EQ(program.AddRobustConstraint(*counterpart, {2}).field(), "/variables/0");
   EXPECT_EQ(program.AddPlainConstraint(Expression("x1 + xi1", 1, 1), {0}).field(), "/scenarios");
-  IpoptOptions options;
+  SolverOptions options;
   options.tolerance = -1;
-  IpoptSolver solver;
+  NlpBackend backend;
   ScenarioProgramResult result;
-  EXPECT_EQ(SolveScenarioProgram(DistanceProgram(), options, &solver, &result).field(), "/options");
+  EXPECT_EQ(SolveScenarioProgram(DistanceProgram(), options, &backend, &result).field(), "/options");
 }
 
 }  // namespace

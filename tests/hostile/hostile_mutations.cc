@@ -21,6 +21,7 @@ enum class Kind {
   kShape,      // same type, emptied or odd: 2xx, or 4xx at the field (or inside it)
   kValue,      // same type, extreme value: 2xx, or 4xx naming some field of the request
   kOverflow,   // a number no double holds: 4xx exactly at the field
+  kInvalid,    // same type, a value the field never takes: 4xx exactly at the field
 };
 
 struct Replacement {
@@ -62,6 +63,12 @@ std::vector<Replacement> ReplacementsFor(const json& original, const std::string
          }) {
       out.push_back({label, value, Kind::kValue});
     }
+    if (key == "real_time_iterations") {
+      // Real-time mode at its bounds: a few fixed SQP iterations are a valid request.
+      out.push_back({"1", 1, Kind::kValue});
+      out.push_back({"100", 100, Kind::kValue});
+      out.push_back({"101", 101, Kind::kInvalid});
+    }
     out.push_back({"1e999", kOverflowMarker, Kind::kOverflow});
     out.push_back({"[number]", json::array({original}), Kind::kWrongType});
   } else if (original.is_string()) {
@@ -80,6 +87,14 @@ std::vector<Replacement> ReplacementsFor(const json& original, const std::string
                      Kind::kShape});
       out.push_back({"unknown variable", "x1 + y9", Kind::kShape});
       out.push_back({"x99", "x99 + xi99", Kind::kShape});
+    }
+    if (key == "solver") {
+      // Every backend is valid; a name in the wrong case or of another solver is not.
+      for (const char* name : {"auto", "sqp", "ipopt"}) {
+        if (original != name) out.push_back({std::string("\"") + name + "\"", name, Kind::kShape});
+      }
+      out.push_back({"\"SQP\"", "SQP", Kind::kInvalid});
+      out.push_back({"\"osqp\"", "osqp", Kind::kInvalid});
     }
   } else if (original.is_array()) {
     out.push_back({"[]", json::array(), Kind::kValue});
@@ -172,6 +187,7 @@ void AddMutationCases(const ExampleRequest& example, std::set<std::string>* seen
               SuccessOr(ExpectProblem({400, 413, 422, 429}, FieldRule::kInDocument, "", document)), key);
           break;
         case Kind::kOverflow:
+        case Kind::kInvalid:
           add(name, "value", document, ExpectProblem({400, 422}, FieldRule::kExact, pointer), key);
           break;
       }
