@@ -245,7 +245,7 @@ constexpr const char* kRadius =
     R"({"n":34,"alpha":0.05,"kernel_bound":1,"shift":{"train":[[0],[1]],"test":[[0.5],[1.5]],"bandwidth":0.5}})";
 constexpr const char* kSolveResponse =
     R"({"status":"optimal","x":[1,2],"objective":3,"constraints":[{"robust_value":-1,"slack":1,"satisfied":true}],
-        "iterations":10,"solve_time_ms":1.5})";
+        "iterations":10,"solve_time_ms":1.5,"solver":"ipopt","kkt_residual":4e-9})";
 constexpr const char* kTightenResponse =
     R"({"method":{"name":"kernel","epsilon":0.1,"grid":{"points_per_dim":7,"margin":1}},"epsilon":0.1,
         "scenario_count":2,"points":[{"x":[1],"scenario_value":0,"regularizer":0.1,"robust_value":0.1,
@@ -424,6 +424,8 @@ const BadInput kBadInputs[] = {
      "/constraints/0/satisfied", "is required"},
     {kSolveResponseDecoder, kSolveResponse, "/constraints/0/slak", "1", "/constraints/0/slak",
      "unknown field"},
+    {kSolveResponseDecoder, kSolveResponse, "/solver", R"("auto")", "/solver", "must be one of sqp, ipopt"},
+    {kSolveResponseDecoder, kSolveResponse, "/kkt_residual", kRemove, "/kkt_residual", "is required"},
     {kTightenResponseDecoder, kTightenResponse, "/points/0/certificate/rkhs_norm", kRemove,
      "/points/0/certificate/rkhs_norm", "is required"},
     {kTightenResponseDecoder, kTightenResponse, "/points/0/argmax_scenario", "-1",
