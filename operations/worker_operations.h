@@ -69,7 +69,7 @@ namespace drc::operations {
 
 /// What one worker process keeps between jobs.
 struct WorkerState {
-  DrcService service;          ///< the stateless operations (holds one Ipopt application)
+  DrcService service;          ///< the stateless operations (holds one NLP backend)
   ControllerCache controllers;  ///< built controllers, LRU
 };
 
