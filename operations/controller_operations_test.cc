@@ -124,7 +124,29 @@ TEST(BuildController, StepEqualsTubeControllerUsedDirectly) {
     EXPECT_EQ(ours->status, SolveStatus::kOptimal);
     EXPECT_EQ(ours->u, theirs->u);
     EXPECT_EQ(ours->predicted_nominal, theirs->predicted_nominal);
+    EXPECT_EQ(ours->solver, theirs->solver);
   }
+}
+
+TEST(BuildController, TheOptionsReachTheControllerAndTheReplyNamesTheBackend) {
+  api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  request.controller.options.solver = "ipopt";
+  request.controller.options.real_time_iterations = 3;
+  request.controller.options.max_iterations = 77;
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok()) << built.status().ToString();
+  const SolverOptions& options = built->controller->spec().options;
+  EXPECT_EQ(options.solver, SolverChoice::kIpopt);
+  EXPECT_EQ(options.real_time_iterations, 3);
+  EXPECT_EQ(options.max_iterations, 77);
+  StatusOr<ControlStep> step = built->controller->Step(Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(step.ok()) << step.status().ToString();
+  EXPECT_EQ(step->solver, "ipopt");
+  const api::StepResponse response = ToStepResponse(*step);
+  EXPECT_EQ(response.solver, "ipopt");
+  EXPECT_EQ(response.kkt_residual, step->kkt_residual);
+  EXPECT_EQ(response.iterations, step->iterations);
+  EXPECT_EQ(response.status, "optimal");
 }
 
 TEST(BuildController, ErrorSamplesAreUsedAsGiven) {
@@ -193,6 +215,9 @@ TEST(BuildController, BadInputsNameTheirFields) {
        [](api::ControllerBodySpec* body) { body->scenarios = api::ScenarioLevelSpec{0.99999, 0.15, "simplified", 0}; },
        "/scenarios/level"},
       {"unstabilizable", [](api::ControllerBodySpec* body) { body->system.B = {{0}, {0}}; }, "/system"},
+      {"unknown solver", [](api::ControllerBodySpec* body) { body->options.solver = "fast"; }, "/options/solver"},
+      {"too many real-time iterations",
+       [](api::ControllerBodySpec* body) { body->options.real_time_iterations = 101; }, "/options"},
   };
   for (const Case& bad : cases) {
     SCOPED_TRACE(bad.name);

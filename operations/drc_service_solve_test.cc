@@ -158,6 +158,43 @@ TEST(DrcServiceSolve, BoundsAloneWithExpressionObjective) {
   ExpectOptimum(response, 1.5, 0.25);
 }
 
+TEST(DrcServiceSolve, TheChosenBackendAnswersAndSaysSo) {
+  DrcService service;
+  api::ProgramConstraintSpec disk;
+  disk.constraint = api::ExpressionSpec{"x1^2 + x2^2 - 1"};
+  for (const char* solver : {"ipopt", "sqp"}) {
+    SCOPED_TRACE(solver);
+    api::SolveRequest request = Solve2(ExprObjective(), {disk});
+    request.options.solver = solver;
+    StatusOr<api::SolveResponse> response = service.Solve(request);
+    ExpectOptimum(response, 2 / std::sqrt(5.0), 1 / std::sqrt(5.0));
+    if (!response.ok()) continue;
+    EXPECT_EQ(response->solver, solver);
+    EXPECT_LE(response->kkt_residual, request.options.tolerance);
+    EXPECT_GT(response->iterations, 0);
+  }
+  // The default: the SQP, or Ipopt after it; either way the reply says which.
+  StatusOr<api::SolveResponse> automatic = service.Solve(Solve2(ExprObjective(), {disk}));
+  ASSERT_TRUE(automatic.ok()) << automatic.status().ToString();
+  EXPECT_THAT(automatic->solver, testing::AnyOf("sqp", "ipopt"));
+}
+
+TEST(DrcServiceSolve, AnUnknownBackendFailsAtOptionsSolver) {
+  DrcService service;
+  api::SolveRequest request = Solve2(ExprObjective(), {});
+  request.options.solver = "knitro";
+  StatusOr<api::SolveResponse> response = service.Solve(request);
+  ASSERT_FALSE(response.ok());
+  EXPECT_EQ(response.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(response.status().field(), "/options/solver");
+  request.options.solver = "auto";
+  request.options.real_time_iterations = 101;  // past the decoder's range, built in memory
+  response = service.Solve(request);
+  ASSERT_FALSE(response.ok());
+  EXPECT_EQ(response.status().field(), "/options");
+  EXPECT_THAT(response.status().message(), testing::HasSubstr("real_time_iterations"));
+}
+
 
 }  // namespace
 }  // namespace drc::operations
