@@ -27,3 +27,6 @@ target_link_libraries(http_benchmark PRIVATE drc_bench_process drc_operations dr
 target_compile_definitions(http_benchmark PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:drcd>"
                                                   DRC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 add_dependencies(http_benchmark drcd)
+
+add_executable(scaling_benchmark scaling_benchmark.cc)
+target_link_libraries(scaling_benchmark PRIVATE drc_solvers_mpc benchmark::benchmark)

@@ -1,5 +1,6 @@
 // A tube MPC controller step (the paper's double integrator, horizon 10, 34
-// error scenarios) for each method and constraint: each iteration is one
+// error scenarios) for each method and constraint, on each backend (the SQP
+// and Ipopt, side by side in one run): each iteration is one
 // Step of a closed loop that restarts from x0 = (10, 0) every 20 steps, so
 // warm starts are measured as a control loop sees them. The counters p50_ms
 // and p99_ms are over the individual steps (the first step of each loop is
@@ -20,10 +21,11 @@ namespace {
 
 constexpr int kStepsPerLoop = 20;
 
-void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box) {
+void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box, SolverChoice solver) {
   PaperExperiment experiment;
   experiment.method = kind;
   experiment.epsilon = epsilon;
+  experiment.solver = solver;
   StatusOr<ClosedLoopSpec> spec = BuildPaperClosedLoop(experiment);
   if (box) {
     // P-box: C_lin = |x2 + xi2| - 3 as its two linear halves.
@@ -48,6 +50,8 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
   const Eigen::Matrix2d plant = spec->controller.system.A + 0.1 * Eigen::Matrix2d::Identity();
   int k = 0;
   std::vector<double> times_ms, warm_times_ms;
+  int failed_steps = 0;
+  double iterations = 0;
   for (auto _ : state) {
     if (k == kStepsPerLoop) {
       state.PauseTiming();
@@ -64,6 +68,8 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
       state.SkipWithError(step.status().ToString().c_str());
       return;
     }
+    if (step->status != SolveStatus::kOptimal) ++failed_steps;
+    iterations += step->iterations;
     times_ms.push_back(elapsed_ms);
     if (k > 0) warm_times_ms.push_back(elapsed_ms);
     x = plant * x + spec->controller.system.B * step->u;
@@ -72,6 +78,8 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
   state.counters["p50_ms"] = Percentile(times_ms, 0.50);
   state.counters["p99_ms"] = Percentile(times_ms, 0.99);
   state.counters["p95_warm_ms"] = Percentile(warm_times_ms, 0.95);
+  state.counters["failed_steps"] = failed_steps;
+  state.counters["iterations"] = iterations / static_cast<double>(times_ms.size());
 }
 
 // Whole 20-step loops, so that the percentiles weigh cold and warm steps as
@@ -79,17 +87,31 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
 // slow case then measured 4 steps, one of them cold). The loop counts keep
 // each case near 5-60 s on one core and give the README's figures.
 
-BENCHMARK_CAPTURE(Step, PExp_scenario, RobustMethodKind::kScenario, 0.0, false)
+// Ipopt's loop counts are those of the previous rounds (its steps are ten
+// to a hundred times slower); the SQP runs more loops in less time.
+BENCHMARK_CAPTURE(Step, PExp_scenario_sqp, RobustMethodKind::kScenario, 0.0, false, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 100);
+BENCHMARK_CAPTURE(Step, PExp_scenario_ipopt, RobustMethodKind::kScenario, 0.0, false, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
-BENCHMARK_CAPTURE(Step, PExp_gradient, RobustMethodKind::kGradient, 0.1, false)
+BENCHMARK_CAPTURE(Step, PExp_gradient_sqp, RobustMethodKind::kGradient, 0.1, false, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 30);
+BENCHMARK_CAPTURE(Step, PExp_gradient_ipopt, RobustMethodKind::kGradient, 0.1, false, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 10);
-BENCHMARK_CAPTURE(Step, PExp_kernel, RobustMethodKind::kKernel, 0.1, false)
+BENCHMARK_CAPTURE(Step, PExp_kernel_sqp, RobustMethodKind::kKernel, 0.1, false, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 10);
+BENCHMARK_CAPTURE(Step, PExp_kernel_ipopt, RobustMethodKind::kKernel, 0.1, false, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 3);
-BENCHMARK_CAPTURE(Step, PBox_scenario, RobustMethodKind::kScenario, 0.0, true)
+BENCHMARK_CAPTURE(Step, PBox_scenario_sqp, RobustMethodKind::kScenario, 0.0, true, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 200);
+BENCHMARK_CAPTURE(Step, PBox_scenario_ipopt, RobustMethodKind::kScenario, 0.0, true, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
-BENCHMARK_CAPTURE(Step, PBox_gradient, RobustMethodKind::kGradient, 0.1, true)
+BENCHMARK_CAPTURE(Step, PBox_gradient_sqp, RobustMethodKind::kGradient, 0.1, true, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 200);
+BENCHMARK_CAPTURE(Step, PBox_gradient_ipopt, RobustMethodKind::kGradient, 0.1, true, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
-BENCHMARK_CAPTURE(Step, PBox_kernel, RobustMethodKind::kKernel, 0.1, true)
+BENCHMARK_CAPTURE(Step, PBox_kernel_sqp, RobustMethodKind::kKernel, 0.1, true, SolverChoice::kSqp)
+    ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 200);
+BENCHMARK_CAPTURE(Step, PBox_kernel_ipopt, RobustMethodKind::kKernel, 0.1, true, SolverChoice::kIpopt)
     ->Unit(benchmark::kMillisecond)->Iterations(kStepsPerLoop * 50);
 
 }  // namespace

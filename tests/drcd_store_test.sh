@@ -112,9 +112,10 @@ expect_problem 422 urn:drc:problem:invalid-argument "one experiment over the run
 [ "$(jq -r .field <<<"$body")" = /runs ] || fail "field of 9 runs: $body"
 jq '.runs = 2147483647' "$source/examples/experiment-small.json" > "$work/runs-max.json"
 request POST /v1/experiments "$work/runs-max.json"; expect_code 422 "runs 2147483647"
-# 8 runs of 40 steps: the first takes seconds, so they are still queued when
-# the next experiment asks for one more.
-jq '.runs = 8 | .steps = 40' "$source/examples/experiment-small.json" > "$work/runs8.json"
+# 8 runs of 200 steps on Ipopt (about 4 ms a step; the SQP would finish
+# them in a blink): seconds of work, so they are still queued when the next
+# experiment asks for one more.
+jq '.runs = 8 | .steps = 200 | .options = {"solver": "ipopt"}' "$source/examples/experiment-small.json" > "$work/runs8.json"
 request POST /v1/experiments "$work/runs8.json"; expect_code 202 "8 runs"
 running=$(jq -r .id <<<"$body")
 jq '.runs = 1' "$source/examples/experiment-small.json" > "$work/runs1.json"
