@@ -86,6 +86,7 @@ const char* ConicQpStatusName(ConicQpStatus status) {
     case ConicQpStatus::kIterationLimit: return "iteration_limit";
     case ConicQpStatus::kTimeLimit: return "time_limit";
     case ConicQpStatus::kNumericalError: return "numerical_error";
+    case ConicQpStatus::kReducedAccuracy: return "reduced_accuracy";
   }
   return "unknown";
 }
@@ -200,10 +201,15 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     out.dual_residual = InfinityNorm(r_x);
     const double primal_cost = 0.5 * out.x.dot(px) + qp.q.dot(out.x);
     const double tolerance = settings_.tolerance;
-    if (out.primal_residual <= tolerance * primal_scale && out.dual_residual <= tolerance * dual_scale &&
-        out.gap <= tolerance * (1 + std::abs(primal_cost))) {
-      return finish(ConicQpStatus::kOptimal);
-    }
+    auto within = [&](double factor) {
+      return out.primal_residual <= factor * tolerance * primal_scale &&
+             out.dual_residual <= factor * tolerance * dual_scale &&
+             out.gap <= factor * tolerance * (1 + std::abs(primal_cost));
+    };
+    if (within(1)) return finish(ConicQpStatus::kOptimal);
+    // A stall (no factor, no step) near the solution is rounding, not failure.
+    const ConicQpStatus stalled =
+        within(kReducedAccuracyFactor) ? ConicQpStatus::kReducedAccuracy : ConicQpStatus::kNumericalError;
     // Farkas certificates in the iterates: an infeasible problem drives
     // (y, z) along a ray with A'y + G'z -> 0 and b'y + h'z < 0 while the
     // primal residual stays; an unbounded one drives x along a ray with
@@ -232,7 +238,7 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     if (iteration >= settings_.max_iterations) return finish(ConicQpStatus::kIterationLimit);
     if (std::chrono::steady_clock::now() >= settings_.deadline) return finish(ConicQpStatus::kTimeLimit);
 
-    if (!scaling.Compute(out.s, out.z) || !kkt_->Factor(&scaling)) return finish(ConicQpStatus::kNumericalError);
+    if (!scaling.Compute(out.s, out.z) || !kkt_->Factor(&scaling)) return finish(stalled);
     const Eigen::VectorXd& lambda = scaling.lambda();
     const double mu = out.gap / degree;
 
@@ -263,7 +269,7 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     const double largest = std::min(qp_internal::MaxStep(shape, out.s, ds, 1e300),
                                     qp_internal::MaxStep(shape, out.z, dz, 1e300));
     const double step = std::min(1.0, settings_.step_fraction * largest);
-    if (!(step > 1e-12) || !direction.allFinite()) return finish(ConicQpStatus::kNumericalError);
+    if (!(step > 1e-12) || !direction.allFinite()) return finish(stalled);
     out.x += step * dx;
     out.y += step * dy;
     out.z += step * dz;

@@ -60,7 +60,7 @@ struct ConicQpSettings {
   /// Static regularization of the KKT system: +delta on P, -delta on the
   /// equality and cone blocks, undone by iterative refinement.
   double regularization = 1e-9;
-  int refinement_steps = 1;
+  int refinement_steps = 3;
   /// Fraction of the distance to the cone's boundary a step may go.
   double step_fraction = 0.99;
 
@@ -75,10 +75,18 @@ enum class ConicQpStatus {
   kIterationLimit,
   kTimeLimit,
   kNumericalError,    ///< the KKT system could not be factored or no progress was made
+  /// No further progress, at a point within kReducedAccuracyFactor times
+  /// the tolerances (rounding in an ill-conditioned system): usable, with
+  /// the residuals it reached.
+  kReducedAccuracy,
 };
 
+/// How much looser than the tolerances a stalled point may be and still be
+/// reported kReducedAccuracy rather than kNumericalError.
+inline constexpr double kReducedAccuracyFactor = 1e4;
+
 /// "optimal", "primal_infeasible", "dual_infeasible", "iteration_limit",
-/// "time_limit", "numerical_error".
+/// "time_limit", "numerical_error", "reduced_accuracy".
 const char* ConicQpStatusName(ConicQpStatus status);
 
 /// What a solve found. On kOptimal, (x, y, z, s) satisfy the KKT conditions

@@ -293,8 +293,9 @@ void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scalin
     Multiply(problem, scaling, *solution, &product);
     correction = rhs - product;
     // The regularization's error is of its own size relative to the
-    // solution; one round usually brings it to rounding.
-    if (correction.lpNorm<Eigen::Infinity>() <= 1e-13 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
+    // solution; one round usually brings it to rounding, more are spent only
+    // on an ill-conditioned system (late iterations, weights 1e-12..1e12).
+    if (correction.lpNorm<Eigen::Infinity>() <= 1e-12 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
     SolveOnce(correction, &refinement_);
     *solution += refinement_;
   }

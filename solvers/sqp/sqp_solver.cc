@@ -150,7 +150,8 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
                 step.iterations, step.primal_residual, step.dual_residual, step.gap);
     }
     switch (step.status) {
-      case ConicQpStatus::kOptimal: break;
+      case ConicQpStatus::kOptimal:
+      case ConicQpStatus::kReducedAccuracy: break;
       case ConicQpStatus::kPrimalInfeasible:
         return finish(SolveStatus::kInfeasible, "subproblem_infeasible", measure);
       case ConicQpStatus::kTimeLimit: return finish(SolveStatus::kTimeLimit, "time_limit", measure);
