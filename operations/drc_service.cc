@@ -73,7 +73,7 @@ StatusOr<api::TightenResponse> DrcService::Tighten(const api::TightenRequest& re
     if (method->kind == RobustMethodKind::kKernel) response.linear->status = SolveStatusName(closed->kernel_status);
   }
   for (size_t i = 0; i < request.points.size(); ++i) {
-    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), backend_.ipopt());
+    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(ToEigen(request.points[i]), &backend_);
     if (!evaluation.ok()) {
       // A method parameter that fails at this point is the method's field.
       if (evaluation.status().field().rfind("/method", 0) == 0) return evaluation.status();

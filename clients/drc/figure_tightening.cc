@@ -3,7 +3,7 @@
 #include <Eigen/Dense>
 
 #include "solvers/mpc/dare.h"
-#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/robust/robust_counterpart.h"
 
 namespace drc::cli {
@@ -53,7 +53,7 @@ StatusOr<std::vector<ExponentialBand>> ExponentialTighteningBand(
       RobustCounterpart::Create(exponential, scenarios.At(step), kernel_method);
   if (!kernel_counterpart.ok()) return kernel_counterpart.status();
   std::vector<ExponentialBand> band;
-  IpoptSolver solver;
+  NlpBackend solver;
   for (int i = 0; i < points; ++i) {
     const double x1 = kFigurePlane.x1_low + (kFigurePlane.x1_high - kFigurePlane.x1_low) * i / (points - 1);
     const Eigen::Vector2d x(x1, 0);

@@ -151,7 +151,7 @@ Status SolveScenarioProgram(const ScenarioProgram& program, const SolverOptions&
     }
     ProgramConstraintReport report;
     if (constraint.robust) {
-      StatusOr<RobustEvaluation> evaluation = constraint.robust->Evaluate(x, backend->ipopt());
+      StatusOr<RobustEvaluation> evaluation = constraint.robust->Evaluate(x, backend);
       if (!evaluation.ok()) return evaluation.status();
       report.robust_value = evaluation->robust_value;
       report.evaluation = std::move(*evaluation);

@@ -112,6 +112,15 @@ class KernelMajorantProgram final : public NonlinearProgram {
     return true;
   }
 
+  /// The norm row ||beta|| - tau <= 0 is the cone ||beta|| <= tau.
+  std::vector<SecondOrderConeRow> SecondOrderConeRows() const override {
+    SecondOrderConeRow cone;
+    cone.row = n_ + s_;
+    for (int l = 1; l <= n_; ++l) cone.vector_variables.push_back(l);
+    cone.bound_variable = n_ + 2;
+    return {cone};
+  }
+
  private:
   const KernelBasis& basis_;
   const Eigen::VectorXd& values_;
@@ -199,7 +208,7 @@ StatusOr<CertificateCheck> VerifyKernelCertificate(const KernelCertificate& cert
 }
 
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
-                           IpoptSolver* solver, KernelMajorantSolution* solution, int max_iterations) {
+                           NlpBackend* backend, KernelMajorantSolution* solution, int max_iterations) {
   if (constraint_at_support.size() != basis.support_points.rows()) {
     return Status(StatusCode::kInternal, "constraint values do not match the support points");
   }
@@ -213,15 +222,16 @@ Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& cons
   const double scale = range > 1e-12 ? range : 1.0;
   const Eigen::VectorXd normalized = (constraint_at_support.array() - shift) / scale;
   const KernelMajorantProgram program(basis, normalized);
-  IpoptOptions options;
+  SolverOptions options;
   options.tolerance = 1e-10;
   options.max_iterations = max_iterations;
   NlpSolution nlp;
-  DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
+  DRC_RETURN_IF_ERROR(backend->Solve(program, options, nullptr, &nlp));
   if (nlp.status != SolveStatus::kOptimal) {
-    // A second chance with the adaptive barrier, which takes other steps.
-    options.adaptive_barrier = true;
-    DRC_RETURN_IF_ERROR(solver->Solve(program, options, nullptr, &nlp));
+    // A last chance: Ipopt with the adaptive barrier, which takes other steps.
+    IpoptOptions ipopt = options.ForIpopt();
+    ipopt.adaptive_barrier = true;
+    DRC_RETURN_IF_ERROR(backend->ipopt()->Solve(program, ipopt, nullptr, &nlp));
   }
   const int n = static_cast<int>(basis.scenarios.rows()), s = static_cast<int>(basis.support_points.rows());
   solution->status = nlp.status;

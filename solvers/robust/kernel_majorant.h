@@ -6,7 +6,7 @@
 #include <Eigen/Dense>
 
 #include "common/status.h"
-#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/backend/nlp_backend.h"
 #include "solvers/robust/robust_method.h"
 
 namespace drc {
@@ -84,14 +84,15 @@ struct KernelMajorantSolution {
 /// Solves min over (f0, alpha) of max_j h(xi_j) + epsilon sqrt(alpha' K alpha)
 /// subject to h(z_s) >= c_s, as the conic program in (f0, beta, t, tau):
 /// min t + epsilon tau, h(xi_j) <= t, h(z_s) >= c_s, ||beta|| <= tau
-/// (smoothed, see smoothed_norm.h).
-/// `constraint_at_support` has length S. Runs Ipopt on `solver`. When the
-/// solve does not end optimal (twice: the second try uses the adaptive
+/// (smoothed for Ipopt, see smoothed_norm.h; an exact cone for the SQP).
+/// `constraint_at_support` has length S. Runs `backend` under its default
+/// choice (the SQP, Ipopt when the SQP does not end optimal). When that
+/// does not end optimal either (nor a last Ipopt try with the adaptive
 /// barrier), `status` says how it ended and the solution is the constant
 /// majorant h = max_s c_s (alpha = 0, value = max_s c_s): feasible, hence a
 /// valid and conservative upper bound, never the solver's partial iterate.
 /// `max_iterations` bounds each try (the default is Ipopt's own limit).
 Status SolveKernelMajorant(const KernelBasis& basis, const Eigen::VectorXd& constraint_at_support,
-                           IpoptSolver* solver, KernelMajorantSolution* solution, int max_iterations = 3000);
+                           NlpBackend* backend, KernelMajorantSolution* solution, int max_iterations = 3000);
 
 }  // namespace drc

@@ -1,11 +1,12 @@
 #include "solvers/robust/robust_counterpart.h"
 
 #include <cmath>
+#include <memory>
 
 #include "solvers/constraints/constraint_derivatives.h"
 #include "solvers/constraints/linear_constraint.h"
 #include "solvers/constraints/svm_constraint.h"
-#include "solvers/nlp/ipopt_solver.h"
+#include "solvers/backend/nlp_backend.h"
 
 namespace drc {
 
@@ -59,7 +60,7 @@ Eigen::VectorXd RobustCounterpart::ConstraintAtSupport(const Eigen::VectorXd& x)
   return values;
 }
 
-StatusOr<RobustEvaluation> RobustCounterpart::Evaluate(const Eigen::VectorXd& x, IpoptSolver* solver) const {
+StatusOr<RobustEvaluation> RobustCounterpart::Evaluate(const Eigen::VectorXd& x, NlpBackend* backend) const {
   if (x.size() != constraint_->num_decision()) {
     return Status::Invalid("", "x has " + std::to_string(x.size()) + " entries but the constraint expects " +
                                    std::to_string(constraint_->num_decision()));
@@ -98,8 +99,9 @@ StatusOr<RobustEvaluation> RobustCounterpart::Evaluate(const Eigen::VectorXd& x,
       break;
     }
     case RobustMethodKind::kKernel: {
-      IpoptSolver local;
-      IpoptSolver* used = solver != nullptr ? solver : &local;
+      std::unique_ptr<NlpBackend> local;
+      if (backend == nullptr) local = std::make_unique<NlpBackend>();
+      NlpBackend* used = backend != nullptr ? backend : local.get();
       const Eigen::VectorXd at_support = ConstraintAtSupport(x);
       // The scenarios' values are finite (checked above), so a non-finite
       // value is at a grid point: the margin took the box where C overflows.

@@ -13,7 +13,7 @@
 
 namespace drc {
 
-class IpoptSolver;
+class NlpBackend;
 
 /// The robust counterpart g(x) at one decision x, with its parts.
 struct RobustEvaluation {
@@ -39,7 +39,7 @@ struct LinearTighteningResult {
 /// The robust counterpart of one uncertain constraint over one scenario set
 /// (scenario, gradient, kernel or rkhs_norm; see RobustMethodKind for each
 /// g(x)). Immutable once created; Evaluate may be called
-/// from one thread at a time per IpoptSolver.
+/// from one thread at a time per NlpBackend.
 class RobustCounterpart {
  public:
   /// Validates and precomputes (kernel basis, RKHS norm). `scenarios` is
@@ -49,8 +49,8 @@ class RobustCounterpart {
                                             Eigen::MatrixXd scenarios, RobustMethod method);
 
   /// g(x) and its parts; `x` of length n. The kernel method solves its
-  /// majorant program on `solver` (a fresh one if null).
-  StatusOr<RobustEvaluation> Evaluate(const Eigen::VectorXd& x, IpoptSolver* solver = nullptr) const;
+  /// majorant program on `backend` (a fresh one if null).
+  StatusOr<RobustEvaluation> Evaluate(const Eigen::VectorXd& x, NlpBackend* backend = nullptr) const;
 
   /// The closed form a.x <= b' of a linear constraint (b' = -g(0), since
   /// g(x) = a.x + g(0) for a linear C), computed once at Create; null for

@@ -227,7 +227,8 @@ TEST(RobustCounterpart, RejectsBadScenariosAndMethods) {
 }
 
 TEST(KernelMajorant, AnUnfinishedSolveAnswersTheConstantMajorant) {
-  // One iteration cannot reach the optimum; the answer is then h = max_s c_s
+  // No iteration allowed (the SQP solves this conic program in one, Ipopt
+  // needs more) cannot reach the optimum; the answer is then h = max_s c_s
   // with alpha = 0, which majorizes every c_s and costs max_s c_s (tau = 0).
   Eigen::MatrixXd scenarios(4, 1);
   scenarios << -0.3, -0.1, 0.2, 0.4;
@@ -241,9 +242,9 @@ TEST(KernelMajorant, AnUnfinishedSolveAnswersTheConstantMajorant) {
   for (Eigen::Index s = 0; s < values.size(); ++s) values[s] = std::sin(3 * basis->support_points(s, 0));
   Eigen::Index largest = 0;
   const double maximum = values.maxCoeff(&largest);
-  IpoptSolver solver;
+  NlpBackend solver;
   KernelMajorantSolution unfinished;
-  ASSERT_TRUE(SolveKernelMajorant(*basis, values, &solver, &unfinished, /*max_iterations=*/1).ok());
+  ASSERT_TRUE(SolveKernelMajorant(*basis, values, &solver, &unfinished, /*max_iterations=*/0).ok());
   EXPECT_EQ(unfinished.status, SolveStatus::kIterationLimit);
   EXPECT_EQ(unfinished.value, maximum);
   EXPECT_EQ(unfinished.f0, maximum);
