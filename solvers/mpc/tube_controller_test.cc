@@ -1,59 +1,41 @@
 #include "solvers/mpc/tube_controller.h"
 
 #include <cmath>
-#include <fstream>
 #include <utility>
 
 #include <gtest/gtest.h>
 
 #include "solvers/constraints/expression_constraint.h"
+#include "solvers/mpc/tube_controller_test_support.h"
 
 namespace drc {
 namespace {
 
-// The shared P-exp scenarios, read without a JSON library: the numbers of
-// the "scenarios" array in order.
-Eigen::MatrixXd SharedScenarios() {
-  std::ifstream file(std::string(DRC_BENCH_DATA_DIR) + "/p-exp-scenarios.json");
-  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  const size_t begin = text.find("\"scenarios\"");
-  const size_t end = text.find("\"P_dare\"");
-  std::vector<double> numbers;
-  for (size_t i = begin; i < end;) {
-    if (std::isdigit(static_cast<unsigned char>(text[i])) || text[i] == '-') {
-      size_t used = 0;
-      numbers.push_back(std::stod(text.substr(i), &used));
-      i += used;
-    } else {
-      ++i;
-    }
+using testing_support::Backend;
+using testing_support::DoubleIntegrator;
+using testing_support::SharedScenarios;
+
+// The tests that hold for any backend run on each, chosen explicitly (see
+// tube_controller_test_support.h): the parameter is the backend.
+class TubeControllerOnEachBackend : public ::testing::TestWithParam<Backend> {
+ protected:
+  TubeControllerSpec Spec(RobustMethod method) const {
+    TubeControllerSpec spec = DoubleIntegrator(method);
+    spec.options.solver = GetParam().choice;
+    return spec;
   }
-  Eigen::MatrixXd scenarios(static_cast<Eigen::Index>(numbers.size() / 2), 2);
-  for (Eigen::Index j = 0; j < scenarios.rows(); ++j) scenarios.row(j) << numbers[2 * j], numbers[2 * j + 1];
-  return scenarios;
-}
+};
 
-TubeControllerSpec DoubleIntegrator(RobustMethod method) {
-  TubeControllerSpec spec;
-  spec.system.A = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
-  spec.system.B = Eigen::Vector2d(0.5, 1);
-  spec.cost.Q = Eigen::Matrix2d::Identity();
-  spec.cost.R = Eigen::MatrixXd::Identity(1, 1);
-  spec.horizon = 10;
-  auto constraint = ExpressionConstraint::Create("-5 + exp(0.1*(x1 + xi1)) - x2 - xi2", 2, 2);
-  EXPECT_TRUE(constraint.ok());
-  spec.constraints.push_back({std::move(*constraint), method});
-  spec.initial_state = Eigen::Vector2d(10, 0);
-  spec.options.tolerance = 1e-10;
-  return spec;
-}
+INSTANTIATE_TEST_SUITE_P(Backends, TubeControllerOnEachBackend,
+                         ::testing::Values(testing_support::kSqpBackend, testing_support::kIpoptBackend),
+                         testing_support::BackendName);
 
-TEST(TubeController, FirstStepIsPExp) {
+TEST_P(TubeControllerOnEachBackend, FirstStepIsPExp) {
   // Stationary scenarios, e0 = 0 and no input bounds: step 0 is P-exp
   // without its |v| <= 10, which is inactive at P-exp's optimum.
   auto scenarios = ErrorScenarios::FromSamples(SharedScenarios());
   ASSERT_TRUE(scenarios.ok());
-  TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+  TubeControllerSpec spec = Spec(RobustMethod{});
   spec.stationary = true;
   auto controller = TubeController::Create(spec, *scenarios);
   ASSERT_TRUE(controller.ok()) << controller.status().ToString();
@@ -68,7 +50,7 @@ TEST(TubeController, FirstStepIsPExp) {
   EXPECT_NEAR(step->u[0], step->v[0], 1e-12);
   EXPECT_EQ(step->predicted_nominal.rows(), 11);
   EXPECT_LE(step->kkt_residual, spec.options.tolerance);
-  EXPECT_TRUE(step->solver == "sqp" || step->solver == "ipopt") << step->solver;
+  EXPECT_EQ(step->solver, GetParam().name);
 }
 
 TEST(TubeController, EachBackendSolvesPExpAndSaysSo) {
@@ -128,11 +110,11 @@ TEST(TubeController, RealTimeStepsApplyFeasibleIterates) {
   }
 }
 
-TEST(TubeController, WarmStartedStepEqualsColdSolve) {
+TEST_P(TubeControllerOnEachBackend, WarmStartedStepEqualsColdSolve) {
   RobustMethod method;
   method.kind = RobustMethodKind::kGradient;
   method.epsilon = 0.1;
-  const TubeControllerSpec spec = DoubleIntegrator(method);
+  const TubeControllerSpec spec = Spec(method);
   auto gains = SolveDare(spec.system, spec.cost);
   ASSERT_TRUE(gains.ok());
   auto scenarios = ErrorScenarios::Sample(gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
@@ -156,13 +138,14 @@ TEST(TubeController, WarmStartedStepEqualsColdSolve) {
   ASSERT_TRUE(cold_step.ok());
   EXPECT_EQ(warm_step->status, SolveStatus::kOptimal);
   EXPECT_EQ(cold_step->status, SolveStatus::kOptimal);
+  EXPECT_EQ(warm_step->solver, GetParam().name);
   EXPECT_NEAR(warm_step->u[0], cold_step->u[0], 1e-6);
   EXPECT_NEAR((warm_step->predicted_nominal - cold_step->predicted_nominal).cwiseAbs().maxCoeff(), 0, 1e-5);
 }
 
-TEST(TubeController, InfeasibleStepFallsBackWithoutThrowing) {
+TEST_P(TubeControllerOnEachBackend, InfeasibleStepFallsBackWithoutThrowing) {
   // A constraint no nominal state can meet: x2 <= -100 and x2 >= 100.
-  TubeControllerSpec spec = DoubleIntegrator(RobustMethod{});
+  TubeControllerSpec spec = Spec(RobustMethod{});
   auto impossible = ExpressionConstraint::Create("abs(x2 + xi2) + 100", 2, 2);
   ASSERT_TRUE(impossible.ok());
   spec.constraints.push_back({std::move(*impossible), RobustMethod{}});
@@ -190,11 +173,11 @@ TEST(TubeController, InfeasibleStepFallsBackWithoutThrowing) {
   EXPECT_LT(((*controller)->state().nominal - z1).norm(), 1e-12);
 }
 
-TEST(TubeController, FailuresInARowWalkTheLastOptimalPlan) {
+TEST_P(TubeControllerOnEachBackend, FailuresInARowWalkTheLastOptimalPlan) {
   // Two controllers of the same structure: one always feasible, one never.
   // The infeasible one, given the feasible one's optimal plan, applies that
   // plan's v_1, then v_2, ... as its fallback.
-  TubeControllerSpec feasible_spec = DoubleIntegrator(RobustMethod{});
+  TubeControllerSpec feasible_spec = Spec(RobustMethod{});
   feasible_spec.constraints.push_back({*ExpressionConstraint::Create("x2 + xi2 - 100", 2, 2), RobustMethod{}});
   feasible_spec.stationary = true;
   TubeControllerSpec impossible_spec = feasible_spec;
