@@ -67,8 +67,8 @@ class RandomPrograms {
     return v;
   }
 
-  /// `robust_kind` is the method of both robust constraints (scenario or
-  /// gradient with epsilon 0.1).
+  /// `robust_kind` is the method of both robust constraints (scenario, or
+  /// gradient or kernel with epsilon 0.1).
   ScenarioProgram Feasible(RobustMethodKind robust_kind) {
     const int n = 2 + static_cast<int>(rng_() % 5);
     x0_ = Uniform(n, -2, 2);
@@ -89,7 +89,7 @@ class RandomPrograms {
     EXPECT_TRUE(program.AddPlainConstraint(*LinearConstraint::CreatePlain(a, a.dot(x0_)), {}, true).ok());
     RobustMethod method;
     method.kind = robust_kind;
-    method.epsilon = robust_kind == RobustMethodKind::kGradient ? 0.1 : 0;
+    method.epsilon = robust_kind == RobustMethodKind::kScenario ? 0 : 0.1;
     AddRobustLinear(method, &program);
     AddRobustExpression(method, &program);
     return program;
@@ -148,7 +148,8 @@ class RandomPrograms {
                             const RobustMethod& method, const Eigen::VectorXd& x) {
     auto counterpart = RobustCounterpart::Create(std::move(constraint), scenarios, method);
     EXPECT_TRUE(counterpart.ok()) << counterpart.status().ToString();
-    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(x);
+    IpoptSolver solver;
+    StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(x, &solver);
     EXPECT_TRUE(evaluation.ok()) << evaluation.status().ToString();
     return evaluation->robust_value;
   }
@@ -167,6 +168,17 @@ TEST(ScenarioProgramBackends, RandomFeasibleConvexProgramsAgree) {
 
 // A random feasible program plus a.x <= a.x0 - 1 and a.x >= a.x0: no point
 // meets both. The SQP says so; Ipopt at least does not claim an optimum.
+// The same programs with the kernel method (epsilon 0.1) on both robust
+// constraints; few, since each kernel solve takes ~0.1 s on Ipopt (40 seeds
+// agreed when this was written, in 11 s).
+TEST(ScenarioProgramBackends, RandomKernelProgramsAgree) {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    RandomPrograms programs(seed);
+    ExpectBackendsAgree(programs.Feasible(RobustMethodKind::kKernel));
+  }
+}
+
 TEST(ScenarioProgramBackends, InfeasibleProgramsAreInfeasibleOnTheSqp) {
   for (unsigned seed = 101; seed <= 105; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
@@ -214,7 +226,11 @@ TEST(ScenarioProgramBackends, DuplicateInequalityRowsConverge) {
 // report "optimal" away from the optimum (seed 203: objective 6.2854 after
 // 1 iteration with kkt_residual 2e-16, against 5.4794; the equality alone
 // doubled: 5.5029; seed 205 "Solved_To_Acceptable_Level" at 21.6594959460,
-// 1e-9 below the optimum), see the helper's report.
+// 1e-9 below the optimum). Ipopt's log of seed 203: unscaled dual
+// infeasibility 0.29 at exit, but "Overall NLP error" (scaled) 2.2e-16, the
+// equality pair's multipliers -92.4 and +85.1: the s_d scaling by the
+// multipliers' size hides the stationarity error, and kkt_residual (the
+// scaled error) says 2e-16.
 TEST(ScenarioProgramBackends, DuplicateEqualityKeepsTheOptimumOnTheSqp) {
   for (unsigned seed = 201; seed <= 205; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
