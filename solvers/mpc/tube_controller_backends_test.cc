@@ -134,5 +134,45 @@ INSTANTIATE_TEST_SUITE_P(
                       ProblemCase{"PBox_kernel", true, RobustMethodKind::kKernel, 0.1, 20}),
     [](const ::testing::TestParamInfo<ProblemCase>& info) { return std::string(info.param.name); });
 
+// Where no constraint binds (the constraint slack along the LQR plan, |u|
+// far from 10), the MPC with the DARE's terminal weight is the LQR: v_0 = K z,
+// z_i = (A + B K)^i z and cost z' P z, a closed form independent of either
+// backend. Ipopt is left out for the kernel method: from these states it
+// ran into the 10 s time limit (84-86 iterations, kkt_residual 1.9e-3 and
+// 5.8e3) at tolerance 1e-10 and at 1e-8, where the SQP needs 3-5
+// iterations (~0.3 s); see the helper's report.
+TEST(BothBackendsOffTheConstraint, SlackStatesGiveTheLqrPlan) {
+  const Eigen::Vector2d states[] = {{-10, 8}, {3, 2.9}};
+  for (const ProblemCase& problem : {ProblemCase{"scenario", false, RobustMethodKind::kScenario, 0, 1},
+                                     ProblemCase{"gradient", false, RobustMethodKind::kGradient, 0.1, 1},
+                                     ProblemCase{"kernel", false, RobustMethodKind::kKernel, 0.1, 1}}) {
+    for (const Backend& backend : {kSqpBackend, kIpoptBackend}) {
+      if (problem.kind == RobustMethodKind::kKernel && backend.choice == SolverChoice::kIpopt) continue;
+      for (const Eigen::Vector2d& z : states) {
+        SCOPED_TRACE(std::string(problem.name) + " on " + backend.name + " from (" + std::to_string(z[0]) + ", " +
+                     std::to_string(z[1]) + ")");
+        std::unique_ptr<TubeController> controller = Controller(problem, backend);
+        ASSERT_NE(controller, nullptr);
+        ASSERT_TRUE(controller->Reset(z).ok());
+        StatusOr<ControlStep> step = controller->Step(z);
+        ASSERT_TRUE(step.ok()) << step.status().ToString();
+        ASSERT_EQ(step->status, SolveStatus::kOptimal);
+        EXPECT_EQ(step->solver, backend.name);
+        const DareSolution& gains = controller->gains();
+        const Eigen::Matrix2d A = controller->spec().system.A;
+        const Eigen::Vector2d B = controller->spec().system.B;
+        EXPECT_NEAR(step->v[0], gains.K.row(0).dot(z), kAgreement);
+        EXPECT_NEAR(step->objective, z.dot(gains.P * z), kAgreement * z.dot(gains.P * z));
+        Eigen::Vector2d expected = z;
+        for (int i = 1; i < step->predicted_nominal.rows(); ++i) {
+          expected = (A + B * gains.K) * expected;
+          EXPECT_NEAR((step->predicted_nominal.row(i).transpose() - expected).cwiseAbs().maxCoeff(), 0, kAgreement)
+              << "stage " << i;
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace drc
