@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,8 @@ struct ProblemCase {
   /// steps take ~0.1-0.5 s each; P-box's kernel steps are linear, fast).
   int loop_steps;
 };
+
+void PrintTo(const ProblemCase& problem, std::ostream* out) { *out << problem.name; }
 
 TubeControllerSpec Spec(const ProblemCase& problem, const Backend& backend) {
   const RobustMethod method = testing_support::Method(problem.kind, problem.epsilon);

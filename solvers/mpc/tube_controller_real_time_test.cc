@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct LoopCase {
   /// loop's last input (measured: see the instantiation).
   double final_loop_bound;
 };
+
+void PrintTo(const LoopCase& loop, std::ostream* out) { *out << loop.name; }
 
 struct LoopRun {
   std::vector<ControlStep> steps;

@@ -7,6 +7,7 @@
 #include <cctype>
 #include <fstream>
 #include <iterator>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -86,6 +87,8 @@ struct Backend {
 };
 inline const Backend kSqpBackend{SolverChoice::kSqp, "sqp"};
 inline const Backend kIpoptBackend{SolverChoice::kIpopt, "ipopt"};
+/// Names the parameter in test listings (ctest's "# GetParam() = ...").
+inline void PrintTo(const Backend& backend, std::ostream* out) { *out << backend.name; }
 inline std::string BackendName(const ::testing::TestParamInfo<Backend>& info) { return info.param.name; }
 
 }  // namespace drc::testing_support
