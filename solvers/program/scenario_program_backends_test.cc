@@ -148,7 +148,7 @@ class RandomPrograms {
                             const RobustMethod& method, const Eigen::VectorXd& x) {
     auto counterpart = RobustCounterpart::Create(std::move(constraint), scenarios, method);
     EXPECT_TRUE(counterpart.ok()) << counterpart.status().ToString();
-    IpoptSolver solver;
+    NlpBackend solver;
     StatusOr<RobustEvaluation> evaluation = counterpart->Evaluate(x, &solver);
     EXPECT_TRUE(evaluation.ok()) << evaluation.status().ToString();
     return evaluation->robust_value;
