@@ -81,8 +81,8 @@ ConstraintHessianInX AutoDiffHessianInX(const UncertainConstraint& constraint, c
   return out;
 }
 
-GradientNormInX EvalGradientNorm(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
-                                 const Eigen::VectorXd& xi, bool with_hessian) {
+GradientNormInX AutoDiffGradientNormInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                        const Eigen::VectorXd& xi, bool with_hessian) {
   const int n = static_cast<int>(x.size()), m = static_cast<int>(xi.size());
   GradientNormInX out;
   out.grad_xi = Eigen::VectorXd::Zero(m);
@@ -150,6 +150,11 @@ ConstraintHessianInX UncertainConstraint::HessianInX(const Eigen::VectorXd& x, c
 
 ConstraintGradientInX UncertainConstraint::GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const {
   return AutoDiffGradientInX(*this, x, xi);
+}
+
+GradientNormInX UncertainConstraint::GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                                     bool with_hessian) const {
+  return AutoDiffGradientNormInX(*this, x, xi, with_hessian);
 }
 
 }  // namespace drc

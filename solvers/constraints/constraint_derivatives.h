@@ -6,16 +6,6 @@
 
 namespace drc {
 
-/// r(x) = ||grad_xi C(x, xi)||_2 and its derivatives in x, xi held fixed:
-/// the gradient regularizer of one scenario.
-struct GradientNormInX {
-  double norm = 0;               ///< r(x).
-  Eigen::VectorXd grad_xi;       ///< grad_xi C, length m.
-  Eigen::MatrixXd mixed;         ///< d/dx grad_xi C, m x n.
-  Eigen::VectorXd grad_x;        ///< dr/dx, length n (zero where r == 0).
-  Eigen::MatrixXd hess_x;        ///< d2r/dx2, n x n; empty unless asked for.
-};
-
 /// Exact value and gradients (one forward AutoDiff pass over n + m inputs).
 ConstraintGradients EvalGradients(const UncertainConstraint& constraint,
                                   const Eigen::VectorXd& x, const Eigen::VectorXd& xi);
@@ -41,11 +31,19 @@ ConstraintHessianInX AutoDiffHessianInX(const UncertainConstraint& constraint, c
 ConstraintGradientInX AutoDiffGradientInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
                                           const Eigen::VectorXd& xi);
 
-/// ||grad_xi C|| with its x-gradient, and with `with_hessian` its x-Hessian
-/// (three nested AutoDiff levels: third derivatives of C). Where the norm is
-/// below 1e-12 it is not differentiable; grad_x and hess_x are then zero.
-GradientNormInX EvalGradientNorm(const UncertainConstraint& constraint,
-                                 const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
-                                 bool with_hessian);
+/// ||grad_xi C|| with its x-gradient, and with `with_hessian` its x-Hessian:
+/// the constraint's own UncertainConstraint::GradientNormInX (nested
+/// AutoDiff unless overridden). Where the norm is below 1e-12 it is not
+/// differentiable; grad_x and hess_x are then zero.
+inline GradientNormInX EvalGradientNorm(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                        const Eigen::VectorXd& xi, bool with_hessian) {
+  return constraint.GradientNormInX(x, xi, with_hessian);
+}
+
+/// The nested-AutoDiff gradient norm (two AutoDiff levels for the gradient,
+/// three for the Hessian: third derivatives of C), whatever the constraint
+/// overrides (the reference that faster overrides are tested against).
+GradientNormInX AutoDiffGradientNormInX(const UncertainConstraint& constraint, const Eigen::VectorXd& x,
+                                        const Eigen::VectorXd& xi, bool with_hessian);
 
 }  // namespace drc

@@ -24,4 +24,14 @@ struct ConstraintGradientInX {
   Eigen::VectorXd grad_x;  ///< length n.
 };
 
+/// r(x) = ||grad_xi C(x, xi)||_2 and its derivatives in x, xi held fixed:
+/// the gradient regularizer of one scenario.
+struct GradientNormInX {
+  double norm = 0;               ///< r(x).
+  Eigen::VectorXd grad_xi;       ///< grad_xi C, length m.
+  Eigen::MatrixXd mixed;         ///< d/dx grad_xi C, m x n.
+  Eigen::VectorXd grad_x;        ///< dr/dx, length n (zero where r == 0).
+  Eigen::MatrixXd hess_x;        ///< d2r/dx2, n x n; empty unless asked for.
+};
+
 }  // namespace drc

@@ -119,6 +119,24 @@ ConstraintGradientInX CompiledExpression::GradientInX(const Eigen::VectorXd& x, 
   return out;
 }
 
+GradientNormInX CompiledExpression::GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                                    bool with_hessian) const {
+  assert(x.size() >= max_x_index() && xi.size() >= max_xi_index());
+  const Eigen::Index n = x.size(), m = xi.size();
+  drc::GradientNormInX out;
+  out.grad_xi = Eigen::VectorXd::Zero(m);
+  out.mixed = Eigen::MatrixXd::Zero(m, n);
+  out.grad_x = Eigen::VectorXd::Zero(n);
+  if (with_hessian) out.hess_x = Eigen::MatrixXd::Zero(n, n);
+  if (m == 0) return out;
+  if (with_hessian) {
+    internal::EvaluateGradientNormJets<true>(program_, x, xi, out);
+  } else {
+    internal::EvaluateGradientNormJets<false>(program_, x, xi, out);
+  }
+  return out;
+}
+
 template double CompiledExpression::Evaluate<double>(const VectorX<double>&, const VectorX<double>&) const;
 template AutoDiff CompiledExpression::Evaluate<AutoDiff>(const VectorX<AutoDiff>&,
                                                          const VectorX<AutoDiff>&) const;

@@ -75,6 +75,17 @@ class CompiledExpression {
   /// Value and gradient in x at (x, xi), xi fixed: the first-order half of
   /// HessianInX, for the NLP's Jacobian evaluations.
   ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
+  /// r(x) = ||grad_xi C(x, xi)|| with grad_xi C (m = xi.size()), its
+  /// x-Jacobian (m x n), dr/dx and with `with_hessian` d2r/dx2 (n x n, else
+  /// left empty), xi fixed, derivatives over all n = x.size() entries of x;
+  /// below r = 1e-12 grad_x and hess_x are zero (see
+  /// UncertainConstraint::GradientNormInX). One forward pass over jets in x
+  /// that carry first derivatives in xi (third derivatives of C for the
+  /// Hessian), with no allocation besides the result for stacks up to the
+  /// inline capacity; it follows Evaluate's conventions like HessianInX, so
+  /// it matches AutoDiffGradientNormInX up to rounding. Same size
+  /// requirements as Evaluate.
+  drc::GradientNormInX GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi, bool with_hessian) const;
 
   /// Largest 1-based x index the formula reads; 0 when it reads none.
   int max_x_index() const { return program_.max_x_index; }

@@ -35,4 +35,9 @@ ConstraintGradientInX ExpressionConstraint::GradientInX(const Eigen::VectorXd& x
   return compiled_.GradientInX(x, xi);
 }
 
+GradientNormInX ExpressionConstraint::GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                                      bool with_hessian) const {
+  return compiled_.GradientNormInX(x, xi, with_hessian);
+}
+
 }  // namespace drc

@@ -32,6 +32,11 @@ class ExpressionConstraint final : public UncertainConstraintImpl<ExpressionCons
   ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
   /// Value and gradient in x by the same pass at first order.
   ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const override;
+  /// ||grad_xi C|| and its derivatives in x by one allocation-free forward
+  /// pass (CompiledExpression::GradientNormInX) instead of two or three
+  /// nested AutoDiff levels: the gradient robust method's rows call this.
+  drc::GradientNormInX GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                       bool with_hessian) const override;
 
   /// The formula exactly as given, for echoing back to clients.
   const std::string& text() const { return text_; }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 
+#include "solvers/constraints/derivative_results.h"
 #include "solvers/constraints/expression_program_internal.h"
 
 namespace drc::internal {
@@ -27,5 +28,24 @@ extern template double EvaluateJets<true>(const ExpressionProgram&, const Eigen:
                                           const Eigen::VectorXd&, double*, double*);
 extern template double EvaluateJets<false>(const ExpressionProgram&, const Eigen::VectorXd&,
                                            const Eigen::VectorXd&, double*, double*);
+
+/// The pass behind CompiledExpression::GradientNormInX: runs `program` at
+/// (x, xi) on jets in x (of order 2 with kWithHessian, else 1) that also
+/// carry the first derivative in each xi entry (itself such a jet in x), so
+/// the result holds grad_xi C, d/dx grad_xi C and, at order 2, the third
+/// derivatives d3C/dxi dx dx. Fills `out` as
+/// UncertainConstraint::GradientNormInX documents; `out` must come sized
+/// (grad_xi m = xi.size(), mixed m x n, grad_x n, and with kWithHessian
+/// hess_x n x n, n = x.size()), and m must be at least 1. Returns C(x, xi).
+/// Allocates nothing unless the program is too deep (or n, m too large)
+/// for the inline buffer.
+template <bool kWithHessian>
+double EvaluateGradientNormJets(const ExpressionProgram& program, const Eigen::VectorXd& x,
+                                const Eigen::VectorXd& xi, GradientNormInX& out);
+
+extern template double EvaluateGradientNormJets<true>(const ExpressionProgram&, const Eigen::VectorXd&,
+                                                      const Eigen::VectorXd&, GradientNormInX&);
+extern template double EvaluateGradientNormJets<false>(const ExpressionProgram&, const Eigen::VectorXd&,
+                                                       const Eigen::VectorXd&, GradientNormInX&);
 
 }  // namespace drc::internal

@@ -6,6 +6,18 @@ LinearConstraint::LinearConstraint(Eigen::VectorXd a, Eigen::VectorXd g, double 
     : UncertainConstraintImpl(static_cast<int>(a.size()), static_cast<int>(g.size())),
       a_(std::move(a)), g_(std::move(g)), b_(b) {}
 
+GradientNormInX LinearConstraint::GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd&,
+                                                  bool with_hessian) const {
+  const Eigen::Index n = x.size();
+  drc::GradientNormInX out;
+  out.grad_xi = g_;
+  out.norm = g_.norm();
+  out.mixed = Eigen::MatrixXd::Zero(g_.size(), n);
+  out.grad_x = Eigen::VectorXd::Zero(n);
+  if (with_hessian) out.hess_x = Eigen::MatrixXd::Zero(n, n);
+  return out;
+}
+
 StatusOr<std::unique_ptr<LinearConstraint>> LinearConstraint::CreatePlain(Eigen::VectorXd a, double b) {
   StatusOr<std::unique_ptr<LinearConstraint>> constraint = Create(a, a, b);
   if (!constraint.ok()) return constraint.status();

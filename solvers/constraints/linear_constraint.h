@@ -18,6 +18,10 @@ class LinearConstraint final : public UncertainConstraintImpl<LinearConstraint> 
 
   ConstraintKind kind() const override { return ConstraintKind::kLinear; }
   const LinearConstraint* AsLinear() const override { return this; }
+  /// grad_xi C = g whatever x is: r = ||g|| with zero grad_x and hess_x
+  /// (and mixed), in closed form.
+  drc::GradientNormInX GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                       bool with_hessian) const override;
 
   const Eigen::VectorXd& a() const { return a_; }  ///< length n
   const Eigen::VectorXd& g() const { return g_; }  ///< length m

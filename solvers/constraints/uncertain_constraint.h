@@ -55,6 +55,16 @@ class UncertainConstraint {
   virtual ConstraintHessianInX HessianInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
   /// Value and gradient in x at (x, xi), xi fixed; AutoDiff by default.
   virtual ConstraintGradientInX GradientInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi) const;
+  /// r(x) = ||grad_xi C(x, xi)|| with grad_xi C, its x-Jacobian (m x n),
+  /// dr/dx and, with `with_hessian`, d2r/dx2 (n x n; left empty otherwise),
+  /// xi fixed: the gradient regularizer's row, per scenario. Where r is
+  /// below 1e-12 it is not differentiable and grad_x, hess_x are zero; with
+  /// m = 0 everything is zero. Exact; the default runs nested AutoDiff
+  /// (AutoDiffGradientNormInX), and kinds with a faster exact evaluation
+  /// override it. (The type is spelled qualified in class scope, where the
+  /// unqualified name is this function.)
+  virtual drc::GradientNormInX GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                               bool with_hessian) const;
 
   /// This constraint as linear `a.x + g.xi - b`, or nullptr when it is not.
   virtual const LinearConstraint* AsLinear() const { return nullptr; }
