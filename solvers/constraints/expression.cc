@@ -1,7 +1,8 @@
 // CompiledExpression: Compile hands the text to the compiler
 // (expression_compiler.cc), Evaluate runs the program on a stack of any
-// scalar (the arithmetic is expression_dual_internal.h), and HessianInX /
-// GradientInX run the jet pass (expression_jets.cc).
+// scalar (the arithmetic is expression_dual_internal.h), HessianInX /
+// GradientInX run the jet pass (expression_jets.cc), and GradientNormInX
+// the jet pass with derivatives in xi (expression_gradient_norm_jets.cc).
 
 #include "solvers/constraints/expression.h"
 

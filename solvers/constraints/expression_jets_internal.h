@@ -2,8 +2,9 @@
 
 // The forward second-order pass behind CompiledExpression::HessianInX and
 // GradientInX: value, gradient and Hessian in x propagated together through
-// the compiled program as flat "jets", with no allocation per operation.
-// Not part of drc's public API.
+// the compiled program as flat "jets", with no allocation per operation;
+// and the pass behind GradientNormInX, whose jets also carry derivatives in
+// xi. Not part of drc's public API.
 
 #include <Eigen/Dense>
 

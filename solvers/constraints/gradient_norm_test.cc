@@ -8,6 +8,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -54,16 +55,19 @@ bool AllFinite(const GradientNormInX& r) {
 }
 
 // Compares the override with the base class's AutoDiff at (x, xi), with and
-// without the Hessian. Returns false (comparing nothing) where the reference
-// is not finite: at domain errors the two may differ in which entries are
-// NaN, which the solver rejects either way.
+// without the Hessian. Where the reference is not finite (a domain error)
+// the override must not be finite either, but the two may differ in which
+// entries are NaN; returns false then.
 bool CompareWithAutoDiff(const UncertainConstraint& constraint, const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
                          const std::string& context) {
   for (const bool with_hessian : {false, true}) {
     const std::string where = Concatenate(context, with_hessian ? " (with Hessian)" : " (gradient only)");
     const GradientNormInX reference = constraint.UncertainConstraint::GradientNormInX(x, xi, with_hessian);
-    if (!AllFinite(reference)) return false;
     const GradientNormInX fast = constraint.GradientNormInX(x, xi, with_hessian);
+    if (!AllFinite(reference)) {
+      EXPECT_FALSE(AllFinite(fast)) << where << ": finite where AutoDiff is not";
+      return false;
+    }
     EXPECT_LE(std::abs(fast.norm - reference.norm), kRelativeTolerance * reference.norm) << where << ": norm";
     ExpectMatches(fast.grad_xi, reference.grad_xi, "grad_xi", where);
     ExpectMatches(fast.mixed, reference.mixed, "mixed", where);
@@ -157,6 +161,8 @@ TEST(GradientNormTest, RandomExpressionsMatchAutoDiff) {
       "(abs(A) + 0.5)^-1.5", "(A)^1", "(A)^0", "pow(abs(A) + 0.5, B)", "2^(A)", "exp(A)", "log(abs(A) + 0.5)",
       "sqrt(abs(A) + 0.25)", "abs(A)", "sin(A)", "cos(A)", "tan(0.5 * A)", "tanh(A)", "sinh(A)", "cosh(A)",
       "atan(A)", "min(A, B)", "max(A, B)", "min(A, 0.5)", "(A * 3 / 2)", "(A / B)", "(3 / (2 + A^2))",
+      // Bare domains: NaN or infinite for some random operands.
+      "log(A)", "sqrt(A)", "(A)^(B)", "(A)^-2",
   };
   // clang-format on
   int cases = 0, finite = 0;
@@ -189,7 +195,8 @@ TEST(GradientNormTest, RandomExpressionsMatchAutoDiff) {
       }
     }
   }
-  EXPECT_GT(finite, cases * 7 / 10) << finite << " of " << cases;
+  EXPECT_GT(finite, cases * 6 / 10) << finite << " of " << cases;
+  EXPECT_LT(finite, cases) << "no domain errors drawn";
 }
 
 // C = xi1 x1^2 + xi2 sin(x2): g = (x1^2, sin x2), M = diag(2 x1, cos x2),
@@ -284,6 +291,39 @@ TEST(GradientNormTest, DeepProgramsMatchAutoDiff) {
   const auto constraint = MakeExpression(deep, 2, 2, limits);
   ASSERT_NE(constraint, nullptr);
   EXPECT_TRUE(CompareWithAutoDiff(*constraint, Eigen::Vector2d(0.4, 0.9), Eigen::Vector2d(1.05, 0.3), "deep"));
+}
+
+// The scratch buffers are per call: concurrent calls on one object agree
+// with sequential ones.
+TEST(GradientNormTest, ConcurrentCallsAgree) {
+  const auto constraint = MakeExpression("exp(x1 * xi1) * sin(x2 - xi2) / (1 + x3^2 + xi1^2)", 3, 2);
+  ASSERT_NE(constraint, nullptr);
+  std::mt19937_64 random(11);
+  std::vector<Eigen::VectorXd> points;
+  std::vector<GradientNormInX> expected;
+  const Eigen::Vector2d xi(0.3, -0.6);
+  for (int i = 0; i < 100; ++i) {
+    points.push_back(RandomVector(3, 1.0, random));
+    expected.push_back(constraint->GradientNormInX(points.back(), xi, true));
+  }
+  std::array<int, 2> mismatches = {0, 0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) {
+    threads.emplace_back([&, t] {
+      for (int repeat = 0; repeat < 50; ++repeat) {
+        for (size_t i = 0; i < points.size(); ++i) {
+          const GradientNormInX result = constraint->GradientNormInX(points[i], xi, true);
+          if (result.norm != expected[i].norm || result.grad_x != expected[i].grad_x ||
+              result.hess_x != expected[i].hess_x) {
+            ++mismatches[t];
+          }
+        }
+      }
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(mismatches[0], 0);
+  EXPECT_EQ(mismatches[1], 0);
 }
 
 TEST(GradientNormTest, LinearIsClosedForm) {
