@@ -21,10 +21,11 @@
 namespace drc {
 namespace {
 
-// Entrywise agreement to 1e-12 relative to the larger of the entry and the
-// reference's largest entry (an entry obtained by cancellation is judged
-// against the size of the terms that cancelled, as in
-// fast_derivatives_test.cc).
+// Entrywise agreement to 1e-12 relative to the largest of the entry, the
+// reference's largest entry and 1: an entry obtained by cancellation is
+// judged against the size of the terms that cancelled, which for the O(1)
+// operands drawn here is at least about 1 (log(xi1 x1) has dg/dx = 0 only
+// up to rounding of terms like 1 / x1^2).
 constexpr double kRelativeTolerance = 1e-12;
 
 template <typename... Parts>
@@ -38,7 +39,8 @@ void ExpectMatches(const Eigen::MatrixXd& actual, const Eigen::MatrixXd& expecte
                    const std::string& context, double least_scale = 0) {
   ASSERT_EQ(actual.rows(), expected.rows()) << context << ": " << what;
   ASSERT_EQ(actual.cols(), expected.cols()) << context << ": " << what;
-  const double scale = std::max(least_scale, expected.size() == 0 ? 0.0 : expected.cwiseAbs().maxCoeff());
+  const double scale =
+      std::max({1.0, least_scale, expected.size() == 0 ? 0.0 : expected.cwiseAbs().maxCoeff()});
   for (Eigen::Index i = 0; i < expected.rows(); ++i) {
     for (Eigen::Index j = 0; j < expected.cols(); ++j) {
       EXPECT_LE(std::abs(actual(i, j) - expected(i, j)),
@@ -68,7 +70,8 @@ bool CompareWithAutoDiff(const UncertainConstraint& constraint, const Eigen::Vec
       EXPECT_FALSE(AllFinite(fast)) << where << ": finite where AutoDiff is not";
       return false;
     }
-    EXPECT_LE(std::abs(fast.norm - reference.norm), kRelativeTolerance * reference.norm) << where << ": norm";
+    EXPECT_LE(std::abs(fast.norm - reference.norm), kRelativeTolerance * std::max(1.0, reference.norm))
+        << where << ": norm";
     ExpectMatches(fast.grad_xi, reference.grad_xi, "grad_xi", where);
     ExpectMatches(fast.mixed, reference.mixed, "mixed", where);
     ExpectMatches(fast.grad_x, reference.grad_x, "grad_x", where);
