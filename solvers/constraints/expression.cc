@@ -1,7 +1,8 @@
 // CompiledExpression: Compile hands the text to the compiler
 // (expression_compiler.cc), Evaluate runs the program on a stack of any
-// scalar (the arithmetic is expression_dual_internal.h), and HessianInX /
-// GradientInX run the jet pass (expression_jets.cc).
+// scalar (the arithmetic is expression_dual_internal.h), HessianInX /
+// GradientInX run the jet pass (expression_jets.cc), and GradientNormInX
+// the jet pass with derivatives in xi (expression_gradient_norm_jets.cc).
 
 #include "solvers/constraints/expression.h"
 
@@ -116,6 +117,24 @@ ConstraintGradientInX CompiledExpression::GradientInX(const Eigen::VectorXd& x, 
   out.grad_x.resize(n);
   double* gradient = out.grad_x.data();
   out.value = internal::EvaluateJets<false>(program_, x, xi, gradient, nullptr);
+  return out;
+}
+
+GradientNormInX CompiledExpression::GradientNormInX(const Eigen::VectorXd& x, const Eigen::VectorXd& xi,
+                                                    bool with_hessian) const {
+  assert(x.size() >= max_x_index() && xi.size() >= max_xi_index());
+  const Eigen::Index n = x.size(), m = xi.size();
+  drc::GradientNormInX out;
+  out.grad_xi = Eigen::VectorXd::Zero(m);
+  out.mixed = Eigen::MatrixXd::Zero(m, n);
+  out.grad_x = Eigen::VectorXd::Zero(n);
+  if (with_hessian) out.hess_x = Eigen::MatrixXd::Zero(n, n);
+  if (m == 0) return out;
+  if (with_hessian) {
+    internal::EvaluateGradientNormJets<true>(program_, x, xi, out);
+  } else {
+    internal::EvaluateGradientNormJets<false>(program_, x, xi, out);
+  }
   return out;
 }
 
