@@ -11,11 +11,11 @@ mkdir -p "$out"
 # sweep backend scenarios horizon p50_ms, e.g. "scenarios sqp 100 10 0.41"
 jq -r '.benchmarks[] | (.name | capture("ScaledStep/(?<sweep>[a-z]+)_(?<backend>[a-z]+)/")) as $n
        | [$n.sweep, $n.backend, .scenarios, .horizon, .p50_ms] | @tsv' "$out/step-scaling.json" > "$out/step-scaling.tsv"
-select() { awk -v s="$1" -v b="$2" -v c="$3" '$1 == s && $2 == b { print $c, $5 }' "$out/step-scaling.tsv"; }
-select scenarios sqp 3 > "$out/scenarios-sqp.dat"
-select scenarios ipopt 3 > "$out/scenarios-ipopt.dat"
-select horizon sqp 4 > "$out/horizon-sqp.dat"
-select horizon ipopt 4 > "$out/horizon-ipopt.dat"
+series() { awk -v s="$1" -v b="$2" -v c="$3" '$1 == s && $2 == b { print $c, $5 }' "$out/step-scaling.tsv"; }
+series scenarios sqp 3 > "$out/scenarios-sqp.dat"
+series scenarios ipopt 3 > "$out/scenarios-ipopt.dat"
+series horizon sqp 4 > "$out/horizon-sqp.dat"
+series horizon ipopt 4 > "$out/horizon-ipopt.dat"
 gnuplot <<GNUPLOT
 set terminal pngcairo size 1100,450
 set output "$out/step-scaling.png"
