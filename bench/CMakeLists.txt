@@ -9,8 +9,12 @@ add_executable(benchmark_problems_test benchmark_problems_test.cc)
 target_link_libraries(benchmark_problems_test PRIVATE drc_bench_problems GTest::gmock_main)
 gtest_discover_tests(benchmark_problems_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The timed closed loop of the step benchmarks.
+add_library(drc_bench_steps STATIC closed_loop_steps.cc)
+target_link_libraries(drc_bench_steps PUBLIC drc_solvers_mpc benchmark::benchmark)
+
 add_executable(step_benchmark step_benchmark.cc)
-target_link_libraries(step_benchmark PRIVATE drc_solvers_mpc benchmark::benchmark)
+target_link_libraries(step_benchmark PRIVATE drc_bench_steps)
 
 add_executable(closed_loop_benchmark closed_loop_benchmark.cc)
 target_link_libraries(closed_loop_benchmark PRIVATE drc_solvers_mpc benchmark::benchmark)
@@ -29,4 +33,4 @@ target_compile_definitions(http_benchmark PRIVATE DRC_DRCD_PATH="$<TARGET_FILE:d
 add_dependencies(http_benchmark drcd)
 
 add_executable(scaling_benchmark scaling_benchmark.cc)
-target_link_libraries(scaling_benchmark PRIVATE drc_solvers_mpc benchmark::benchmark)
+target_link_libraries(scaling_benchmark PRIVATE drc_bench_steps)

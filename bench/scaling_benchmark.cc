@@ -5,16 +5,12 @@
 // over the warm steps. bench/plot_scaling.sh plots the figures.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
-#include <vector>
-
+#include "bench/closed_loop_steps.h"
 #include "common/percentile.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::bench {
 namespace {
-
-constexpr int kStepsPerLoop = 20;
 
 void ScaledStep(benchmark::State& state, SolverChoice solver) {
   const int scenario_count = static_cast<int>(state.range(0));
@@ -27,44 +23,13 @@ void ScaledStep(benchmark::State& state, SolverChoice solver) {
     return;
   }
   spec->controller.horizon = horizon;
-  auto gains = SolveDare(spec->controller.system, spec->controller.cost);
-  auto scenarios =
-      ErrorScenarios::Sample(gains->closed_loop, spec->noise, ErrorScenarioOptions{scenario_count, 40, 1});
-  auto controller = TubeController::Create(spec->controller, *scenarios);
-  if (!controller.ok()) {
-    state.SkipWithError(controller.status().ToString().c_str());
-    return;
-  }
-  const Eigen::Vector2d x0(10, 0);
-  Eigen::VectorXd x = x0;
-  const Eigen::Matrix2d plant = spec->controller.system.A + 0.1 * Eigen::Matrix2d::Identity();
-  std::vector<double> warm_times_ms;
-  int k = 0, failed_steps = 0;
-  for (auto _ : state) {
-    if (k == kStepsPerLoop) {
-      state.PauseTiming();
-      (void)(*controller)->Reset(x0);
-      x = x0;
-      k = 0;
-      state.ResumeTiming();
-    }
-    const auto start = std::chrono::steady_clock::now();
-    StatusOr<ControlStep> step = (*controller)->Step(x);
-    const double elapsed_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    if (!step.ok()) {
-      state.SkipWithError(step.status().ToString().c_str());
-      return;
-    }
-    if (step->status != SolveStatus::kOptimal) ++failed_steps;
-    if (k > 0) warm_times_ms.push_back(elapsed_ms);
-    x = plant * x + spec->controller.system.B * step->u;
-    ++k;
-  }
+  std::unique_ptr<TubeController> controller = BenchmarkController(state, *spec, scenario_count);
+  StepTimes times;
+  if (controller == nullptr || !TimeClosedLoopSteps(state, *spec, controller.get(), &times)) return;
   state.counters["scenarios"] = scenario_count;
   state.counters["horizon"] = horizon;
-  state.counters["p50_ms"] = Percentile(warm_times_ms, 0.50);
-  state.counters["failed_steps"] = failed_steps;
+  state.counters["p50_ms"] = Percentile(times.warm_ms, 0.50);
+  state.counters["failed_steps"] = times.failed_steps;
 }
 
 void ScenarioSweep(benchmark::internal::Benchmark* benchmark) {

@@ -14,12 +14,11 @@
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
 #include "common/percentile.h"
+#include "bench/closed_loop_steps.h"
 #include "solvers/mpc/paper_experiment.h"
 
 namespace drc::bench {
 namespace {
-
-constexpr int kStepsPerLoop = 20;
 
 void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool box, SolverChoice solver) {
   PaperExperiment experiment;
@@ -38,48 +37,14 @@ void Step(benchmark::State& state, RobustMethodKind kind, double epsilon, bool b
       spec->controller.constraints.push_back({std::move(*half), method});
     }
   }
-  auto gains = SolveDare(spec->controller.system, spec->controller.cost);
-  auto scenarios = ErrorScenarios::Sample(gains->closed_loop, spec->noise, ErrorScenarioOptions{34, 40, 1});
-  auto controller = TubeController::Create(spec->controller, *scenarios);
-  if (!controller.ok()) {
-    state.SkipWithError(controller.status().ToString().c_str());
-    return;
-  }
-  const Eigen::Vector2d x0(10, 0);
-  Eigen::VectorXd x = x0;
-  const Eigen::Matrix2d plant = spec->controller.system.A + 0.1 * Eigen::Matrix2d::Identity();
-  int k = 0;
-  std::vector<double> times_ms, warm_times_ms;
-  int failed_steps = 0;
-  double iterations = 0;
-  for (auto _ : state) {
-    if (k == kStepsPerLoop) {
-      state.PauseTiming();
-      (void)(*controller)->Reset(x0);
-      x = x0;
-      k = 0;
-      state.ResumeTiming();
-    }
-    const auto start = std::chrono::steady_clock::now();
-    StatusOr<ControlStep> step = (*controller)->Step(x);
-    const double elapsed_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    if (!step.ok()) {
-      state.SkipWithError(step.status().ToString().c_str());
-      return;
-    }
-    if (step->status != SolveStatus::kOptimal) ++failed_steps;
-    iterations += step->iterations;
-    times_ms.push_back(elapsed_ms);
-    if (k > 0) warm_times_ms.push_back(elapsed_ms);
-    x = plant * x + spec->controller.system.B * step->u;
-    ++k;
-  }
-  state.counters["p50_ms"] = Percentile(times_ms, 0.50);
-  state.counters["p99_ms"] = Percentile(times_ms, 0.99);
-  state.counters["p95_warm_ms"] = Percentile(warm_times_ms, 0.95);
-  state.counters["failed_steps"] = failed_steps;
-  state.counters["iterations"] = iterations / static_cast<double>(times_ms.size());
+  std::unique_ptr<TubeController> controller = BenchmarkController(state, *spec, 34);
+  StepTimes times;
+  if (controller == nullptr || !TimeClosedLoopSteps(state, *spec, controller.get(), &times)) return;
+  state.counters["p50_ms"] = Percentile(times.all_ms, 0.50);
+  state.counters["p99_ms"] = Percentile(times.all_ms, 0.99);
+  state.counters["p95_warm_ms"] = Percentile(times.warm_ms, 0.95);
+  state.counters["failed_steps"] = times.failed_steps;
+  state.counters["iterations"] = times.mean_iterations;
 }
 
 // Whole 20-step loops, so that the percentiles weigh cold and warm steps as

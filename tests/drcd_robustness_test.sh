@@ -33,16 +33,28 @@ readyz_workers_alive() {
 step_fields='{step, u, v, nominal_state, predicted_nominal, status, objective, iterations, fallback}'
 
 # ---- 1. A deadline: 504 at once, and the daemon answers normally after ----
-# Kernel DRC tightening at 100 points: about 1.6 s on one core here.
-jq '.points = [range(100) | [10 - (. * 0.01), 2]]' "$source/examples/tighten-kernel.json" > "$work/slow-tighten.json"
+# A Kernel DRC tightening at enough points to take about 1.5 s: the count is
+# calibrated from a first request of 100 points (0.05 s on one core here
+# with the SQP, 1.6 s with Ipopt; several times that under the sanitizers).
+slow_points=100
+slow_tighten_file() {
+  jq --argjson count "$slow_points" '.points = [range($count) | [10 - (. * 0.01 / ($count / 100)), 2]]' \
+    "$source/examples/tighten-kernel.json" > "$work/slow-tighten.json"
+}
+slow_tighten_file
 start_drcd main --workers 2
 request GET /readyz; expect_code 200 readyz
 [ "$(jq -r .workers_alive <<<"$body")" = 2 ] || fail "readyz at start: $body"
 request POST /v1/tighten "$work/slow-tighten.json"; expect_code 200 "slow tighten"
+if check "$elapsed < 1.0"; then
+  slow_points=$(awk -v t="$elapsed" 'BEGIN { n = int(100 * 1.5 / (t > 0.005 ? t : 0.005)); print (n > 30000 ? 30000 : n) }')
+  slow_tighten_file
+  request POST /v1/tighten "$work/slow-tighten.json"; expect_code 200 "slow tighten at $slow_points points"
+fi
 slow_answer=$(jq -S . <<<"$body")
 slow_seconds=$elapsed
-[ "$(jq '.points | length' <<<"$body")" = 100 ] || fail "slow tighten points"
-note "the slow request (Kernel DRC tighten, 100 points) takes ${slow_seconds} s"
+[ "$(jq '.points | length' <<<"$body")" = "$slow_points" ] || fail "slow tighten points"
+note "the slow request (Kernel DRC tighten, $slow_points points) takes ${slow_seconds} s"
 check "$slow_seconds >= 0.6" || fail "the slow request took only $slow_seconds s; make it slower (more points)"
 
 restarts_before=$(metric drcd_worker_restarts_total)
@@ -58,7 +70,8 @@ request POST /v1/tighten "$work/slow-tighten.json"; expect_code 200 "tighten aft
 # Every worker killed for its deadline is restarted: /readyz gets back to 2.
 recovered=""
 for _ in $(seq 1 100); do
-  kills=$(grep -c 'was killed: job' "$log" || true)
+  # Killed at deadline + grace, or to cancel the job the 504 withdrew.
+  kills=$(grep -c -E 'was killed: job|was killed to cancel' "$log" || true)
   restarts=$(metric drcd_worker_restarts_total)
   if [ "$restarts" = $((restarts_before + kills)) ] && [ "$(readyz_workers_alive)" = 2 ]; then recovered=1; break; fi
   sleep 0.1
@@ -260,7 +273,9 @@ owners=$(grep '^{' "$log" | jq -r 'select(.owner != null) | .owner' | sort -u | 
 note "two tokens: 401 without, 404 across owners, tokens absent from the log"
 
 # ---- 5. An experiment interrupted by kill -9 of drcd resumes ----
-jq '.runs = 30' "$source/examples/experiment-small.json" > "$work/experiment-30.json"
+# On Ipopt (about 4 ms a step; the SQP would finish the 30 runs before the
+# kill), so that the experiment is still running when drcd dies.
+jq '.runs = 30 | .options = {"solver": "ipopt"}' "$source/examples/experiment-small.json" > "$work/experiment-30.json"
 start_drcd experiments --workers 2
 request POST /v1/experiments "$work/experiment-30.json"; expect_code 202 "experiment"
 experiment=$(jq -r .id <<<"$body")

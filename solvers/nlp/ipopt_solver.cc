@@ -222,13 +222,7 @@ bool ProgramAdapter::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index it
   return Clock::now() < deadline_;
 }
 
-IpoptSolver::IpoptSolver() : application_(std::make_unique<IpoptApplicationHolder>()) {}
-IpoptSolver::~IpoptSolver() = default;
-
-Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& options,
-                          const NlpWarmStart* warm_start, NlpSolution* solution) {
-  const Clock::time_point start = Clock::now();
-  if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
+Status CheckProgramAndWarmStart(const NonlinearProgram& program, const NlpWarmStart* warm_start) {
   const int n = program.num_variables(), m = program.num_constraints();
   if (n <= 0) return Status::Invalid("", "the program has no variables");
   if (warm_start != nullptr &&
@@ -236,6 +230,18 @@ Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& o
        warm_start->bound_upper_multipliers.size() != n || warm_start->constraint_multipliers.size() != m)) {
     return Status(StatusCode::kInternal, "warm start does not match the program's sizes");
   }
+  return Status();
+}
+
+IpoptSolver::IpoptSolver() : application_(std::make_unique<IpoptApplicationHolder>()) {}
+IpoptSolver::~IpoptSolver() = default;
+
+Status IpoptSolver::Solve(const NonlinearProgram& program, const IpoptOptions& options,
+                          const NlpWarmStart* warm_start, NlpSolution* solution) {
+  const Clock::time_point start = Clock::now();
+  if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
+  DRC_RETURN_IF_ERROR(CheckProgramAndWarmStart(program, warm_start));
+  const int n = program.num_variables();
 
   Ipopt::IpoptApplication& app = *application_->application;
   if (!application_->initialized) {

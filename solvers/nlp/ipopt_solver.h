@@ -64,6 +64,11 @@ struct NlpSolution {
   NlpWarmStart AsWarmStart() const;
 };
 
+/// What every backend checks before a solve: the program has variables
+/// (kInvalidArgument otherwise) and a warm start, if given, has its sizes
+/// (kInternal otherwise: a caller's programming error).
+Status CheckProgramAndWarmStart(const NonlinearProgram& program, const NlpWarmStart* warm_start);
+
 class IpoptApplicationHolder;
 
 /// Solves NonlinearPrograms with Ipopt (exact Hessians, MUMPS). Holds one

@@ -66,13 +66,8 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
                         NlpSolution* solution) {
   const Clock::time_point start = Clock::now();
   if (Status valid = options.Validate(); !valid.ok()) return valid.WithFieldPrefix("/options");
-  const int n = program.num_variables(), m = program.num_constraints();
-  if (n <= 0) return Status::Invalid("", "the program has no variables");
-  if (warm_start != nullptr &&
-      (warm_start->w.size() != n || warm_start->bound_lower_multipliers.size() != n ||
-       warm_start->bound_upper_multipliers.size() != n || warm_start->constraint_multipliers.size() != m)) {
-    return Status(StatusCode::kInternal, "warm start does not match the program's sizes");
-  }
+  DRC_RETURN_IF_ERROR(CheckProgramAndWarmStart(program, warm_start));
+  const int m = program.num_constraints();
   if (workspace_ == nullptr || !workspace_->subproblem.Matches(program)) {
     workspace_ = std::make_unique<SqpWorkspace>(program);
   } else {

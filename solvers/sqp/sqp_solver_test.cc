@@ -104,6 +104,24 @@ DenseProgram QuadraticProgram(const Eigen::MatrixXd& P, const Eigen::VectorXd& q
   return program;
 }
 
+// min x1 + x2 s.t. x1^2 + x2^2 = 2, from (-0.5, -0.2): x = (-1, -1).
+DenseProgram CircleEquality() {
+  DenseProgram program;
+  program.n = 2;
+  program.m = 1;
+  program.w_lower = Eigen::Vector2d::Constant(-kInfinity);
+  program.w_upper = Eigen::Vector2d::Constant(kInfinity);
+  program.g_lower = program.g_upper = Eigen::VectorXd::Constant(1, 2);
+  program.start = Eigen::Vector2d(-0.5, -0.2);
+  program.f = [](const Eigen::VectorXd& w) { return w.sum(); };
+  program.gradient = [](const Eigen::VectorXd&) -> Eigen::VectorXd { return Eigen::Vector2d::Ones(); };
+  program.objective_hessian = [](const Eigen::VectorXd&) { return Eigen::MatrixXd(Eigen::Matrix2d::Zero()); };
+  program.g = [](const Eigen::VectorXd& w) { return Eigen::VectorXd::Constant(1, w.squaredNorm()); };
+  program.jacobian = [](const Eigen::VectorXd& w) { return Eigen::MatrixXd(2 * w.transpose()); };
+  program.row_hessian = [](const Eigen::VectorXd&, int) { return Eigen::MatrixXd(2 * Eigen::Matrix2d::Identity()); };
+  return program;
+}
+
 NlpSolution SolveWithSqp(const NonlinearProgram& program, SqpOptions options = {}) {
   SqpSolver solver;
   NlpSolution solution;
@@ -149,20 +167,7 @@ TEST(SqpSolver, ProjectionOntoTheUnitDiscHasTheClosedForm) {
 }
 
 TEST(SqpSolver, NonlinearEqualityConvergesToTheMinimizer) {
-  // min x1 + x2 s.t. x1^2 + x2^2 = 2, from (0.5, -0.2): x = (-1, -1).
-  DenseProgram program;
-  program.n = 2;
-  program.m = 1;
-  program.w_lower = Eigen::Vector2d::Constant(-kInfinity);
-  program.w_upper = Eigen::Vector2d::Constant(kInfinity);
-  program.g_lower = program.g_upper = Eigen::VectorXd::Constant(1, 2);
-  program.start = Eigen::Vector2d(-0.5, -0.2);
-  program.f = [](const Eigen::VectorXd& w) { return w.sum(); };
-  program.gradient = [](const Eigen::VectorXd&) -> Eigen::VectorXd { return Eigen::Vector2d::Ones(); };
-  program.objective_hessian = [](const Eigen::VectorXd&) { return Eigen::MatrixXd(Eigen::Matrix2d::Zero()); };
-  program.g = [](const Eigen::VectorXd& w) { return Eigen::VectorXd::Constant(1, w.squaredNorm()); };
-  program.jacobian = [](const Eigen::VectorXd& w) { return Eigen::MatrixXd(2 * w.transpose()); };
-  program.row_hessian = [](const Eigen::VectorXd&, int) { return Eigen::MatrixXd(2 * Eigen::Matrix2d::Identity()); };
+  const DenseProgram program = CircleEquality();
   const NlpSolution solution = SolveWithSqp(program);
   ASSERT_EQ(solution.status, SolveStatus::kOptimal) << solution.backend_status;
   EXPECT_NEAR(solution.w[0], -1, 1e-8);
@@ -275,19 +280,7 @@ TEST(SqpSolver, ContradictoryLinearRowsAreInfeasible) {
 }
 
 TEST(SqpSolver, RealTimeIterationStopsAfterTheGivenCountWithItsResidual) {
-  DenseProgram program;
-  program.n = 2;
-  program.m = 1;
-  program.w_lower = Eigen::Vector2d::Constant(-kInfinity);
-  program.w_upper = Eigen::Vector2d::Constant(kInfinity);
-  program.g_lower = program.g_upper = Eigen::VectorXd::Constant(1, 2);
-  program.start = Eigen::Vector2d(-0.5, -0.2);
-  program.f = [](const Eigen::VectorXd& w) { return w.sum(); };
-  program.gradient = [](const Eigen::VectorXd&) -> Eigen::VectorXd { return Eigen::Vector2d::Ones(); };
-  program.objective_hessian = [](const Eigen::VectorXd&) { return Eigen::MatrixXd(Eigen::Matrix2d::Zero()); };
-  program.g = [](const Eigen::VectorXd& w) { return Eigen::VectorXd::Constant(1, w.squaredNorm()); };
-  program.jacobian = [](const Eigen::VectorXd& w) { return Eigen::MatrixXd(2 * w.transpose()); };
-  program.row_hessian = [](const Eigen::VectorXd&, int) { return Eigen::MatrixXd(2 * Eigen::Matrix2d::Identity()); };
+  const DenseProgram program = CircleEquality();
   SqpOptions options;
   options.real_time_iterations = 1;
   const NlpSolution one = SolveWithSqp(program, options);
