@@ -77,7 +77,7 @@ void LayOutGradient(const ProgramConstraint& constraint, const Eigen::VectorXd& 
   const int num_scenarios = static_cast<int>(robust.scenarios().rows());
   // C(x, xi_j) + s <= 0 and eps ||grad_xi C(x, xi_l)|| - s <= 0.
   double largest_norm = 0;
-  for (int l = 0; l < num_scenarios; ++l) {
+  for (int l = 0; start.size() > 0 && l < num_scenarios; ++l) {
     largest_norm = std::max(largest_norm, EvalGradientNorm(c, start, robust.scenarios().row(l).transpose(), false).norm);
   }
   const int s = layout->AddAuxiliaries(1, 0, kInfinity, robust.method().epsilon * largest_norm);
@@ -97,7 +97,8 @@ void LayOutKernel(const ProgramConstraint& constraint, const Eigen::VectorXd& st
   const RobustCounterpart& robust = *constraint.robust;
   const KernelBasis& basis = *robust.kernel_basis();
   const int num_scenarios = static_cast<int>(robust.scenarios().rows());
-  const int f0 = layout->AddAuxiliaries(1, -kInfinity, kInfinity, robust.ConstraintAtSupport(start).maxCoeff() + 1e-3);
+  const double f0_start = start.size() > 0 ? robust.ConstraintAtSupport(start).maxCoeff() + 1e-3 : 0.0;
+  const int f0 = layout->AddAuxiliaries(1, -kInfinity, kInfinity, f0_start);
   layout->AddAuxiliaries(num_scenarios, -kInfinity, kInfinity, 0);
   const int tau = layout->AddAuxiliaries(1, 0, kInfinity, 1);
   std::vector<int> f0_beta, beta;

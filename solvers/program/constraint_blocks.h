@@ -71,7 +71,9 @@ struct ConstraintBlocks {
 /// - kernel: f0, beta (one per scenario) and tau >= 0; h(xi_j) + eps tau
 ///   <= 0, C(x, z_s) - h(z_s) <= 0 at the support points, ||beta|| - tau <= 0.
 /// `start` holds the cold start of the constraint's variables (in the order
-/// of constraint.variables); it only sets the auxiliaries' starts. Pure: the
+/// of constraint.variables); it only sets the auxiliaries' starts, and empty
+/// leaves them at 0 (for a caller that keeps its own, such as an update:
+/// the starts cost a gradient norm per scenario or C at every support point). Pure: the
 /// blocks point at the constraint's UncertainConstraint, nothing else.
 ConstraintBlocks LayOutConstraint(const ProgramConstraint& constraint, const Eigen::VectorXd& start, int first_row,
                                   int first_auxiliary);

@@ -78,8 +78,9 @@ Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& c
   const bool last = position + 1 == constraint_starts_.size();
   const size_t end_block = last ? blocks_.size() : constraint_starts_[position + 1].first;
   const int end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
-  ConstraintBlocks laid_out = LayOutConstraint(constraint, Gather(InitialGuess(), constraint.variables),
-                                               blocks_[first_block].first_row, first_auxiliary);
+  // The auxiliaries keep their starts, so none are computed.
+  ConstraintBlocks laid_out =
+      LayOutConstraint(constraint, Eigen::VectorXd(), blocks_[first_block].first_row, first_auxiliary);
   bool same = laid_out.blocks.size() == end_block - first_block &&
               laid_out.num_auxiliaries() == end_auxiliary - first_auxiliary;
   for (size_t k = 0; same && k < laid_out.blocks.size(); ++k) same = SameStructure(laid_out.blocks[k], blocks_[first_block + k]);

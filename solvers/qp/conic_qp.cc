@@ -188,13 +188,15 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
   const double dual_scale = 1 + InfinityNorm(qp.q);
   const double degree = shape.degree();
   NesterovToddScaling scaling(shape);
-  Eigen::VectorXd dx, dy, dz, ds, scaled_ds, scaled_dz, w_squared_dz, w_t;
+  Eigen::VectorXd dx, dy, dz, ds, scaled_ds, scaled_dz, w_squared_dz, w_t, r_x, r_y, r_z;
+  ConicQpProducts products;
   for (int iteration = 0;; ++iteration) {
-    const Eigen::VectorXd px = qp.P.selfadjointView<Eigen::Upper>() * out.x;
-    const Eigen::VectorXd dual_terms = qp.A.transpose() * out.y + qp.G.transpose() * out.z;
-    const Eigen::VectorXd r_x = px + qp.q + dual_terms;
-    const Eigen::VectorXd r_y = qp.A * out.x - qp.b;
-    const Eigen::VectorXd r_z = qp.G * out.x + out.s - qp.h;
+    ComputeProducts(qp, out.x, out.y, out.z, &products);
+    const Eigen::VectorXd& px = products.px;
+    const Eigen::VectorXd& dual_terms = products.dual_terms;
+    r_x = px + qp.q + dual_terms;
+    r_y = products.ax - qp.b;
+    r_z = products.gx + out.s - qp.h;
     out.iterations = iteration;
     out.gap = out.s.dot(out.z);
     out.primal_residual = std::max(InfinityNorm(r_y), InfinityNorm(r_z));
@@ -214,23 +216,23 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     // (y, z) along a ray with A'y + G'z -> 0 and b'y + h'z < 0 while the
     // primal residual stays; an unbounded one drives x along a ray with
     // Px, Ax -> 0, -Gx in K and q'x < 0 while the dual residual stays.
-    const double ray = -(qp.b.dot(out.y) + qp.h.dot(out.z));
-    if (ray > 0 && InfinityNorm(dual_terms) <= settings_.infeasibility_tolerance * ray &&
-        out.primal_residual > 1e-6 * primal_scale) {
+    // (The residual tests come first: they are free, the rays are not.)
+    const double ray = out.primal_residual > 1e-6 * primal_scale ? -(qp.b.dot(out.y) + qp.h.dot(out.z)) : 0.0;
+    if (ray > 0 && InfinityNorm(dual_terms) <= settings_.infeasibility_tolerance * ray) {
       const double norm = std::max(InfinityNorm(out.y), InfinityNorm(out.z));
       out.y /= norm;
       out.z /= norm;
       return finish(ConicQpStatus::kPrimalInfeasible);
     }
     for (const Eigen::VectorXd* candidate : {&out.x, &dx}) {
-      if (candidate->size() != n) continue;
+      if (candidate->size() != n || !(out.dual_residual > 1e-6 * dual_scale)) continue;
       const double descent = -qp.q.dot(*candidate);
       if (!(descent > 0)) continue;
       const Eigen::VectorXd g_ray = -(qp.G * *candidate);
       const double residual =
           std::max({InfinityNorm(qp.P.selfadjointView<Eigen::Upper>() * *candidate),
                     InfinityNorm(qp.A * *candidate), qp_internal::ConeViolation(shape, g_ray)});
-      if (residual <= settings_.infeasibility_tolerance * descent && out.dual_residual > 1e-6 * dual_scale) {
+      if (residual <= settings_.infeasibility_tolerance * descent) {
         out.x = *candidate / InfinityNorm(*candidate);
         return finish(ConicQpStatus::kDualInfeasible);
       }

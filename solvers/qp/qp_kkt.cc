@@ -7,6 +7,38 @@ namespace drc {
 using qp_internal::ConeShape;
 using qp_internal::NesterovToddScaling;
 
+void ComputeProducts(const ConicQp& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                     const Eigen::VectorXd& z, ConicQpProducts* out) {
+  const int n = problem.num_variables();
+  out->px.setZero(n);
+  out->dual_terms.setZero(n);
+  out->ax.setZero(problem.A.rows());
+  out->gx.setZero(problem.G.rows());
+  for (int col = 0; col < n; ++col) {
+    for (int k = problem.P.outerIndexPtr()[col]; k < problem.P.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.P.innerIndexPtr()[k];
+      if (row > col) continue;
+      const double value = problem.P.valuePtr()[k];
+      out->px[row] += value * x[col];
+      if (row != col) out->px[col] += value * x[row];
+    }
+    double dual = 0;
+    for (int k = problem.A.outerIndexPtr()[col]; k < problem.A.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.A.innerIndexPtr()[k];
+      const double value = problem.A.valuePtr()[k];
+      dual += value * y[row];
+      out->ax[row] += value * x[col];
+    }
+    for (int k = problem.G.outerIndexPtr()[col]; k < problem.G.outerIndexPtr()[col + 1]; ++k) {
+      const int row = problem.G.innerIndexPtr()[k];
+      const double value = problem.G.valuePtr()[k];
+      dual += value * z[row];
+      out->gx[row] += value * x[col];
+    }
+    out->dual_terms[col] = dual;
+  }
+}
+
 namespace {
 
 // Linear rows with at most this many entries are eliminated into the
@@ -245,44 +277,18 @@ void ConicQpKkt::SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution
 
 void ConicQpKkt::Multiply(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& v,
                           Eigen::VectorXd* out) const {
-  out->setZero(v.size());
-  const double* x = v.data();
-  const double* y = x + n_;
-  const double* z = y + p_;
-  double* out_x = out->data();
-  double* out_y = out_x + n_;
-  double* out_z = out_y + p_;
-  // P's upper triangle, mirrored.
-  for (int col = 0; col < n_; ++col) {
-    for (int k = problem.P.outerIndexPtr()[col]; k < problem.P.outerIndexPtr()[col + 1]; ++k) {
-      const int row = problem.P.innerIndexPtr()[k];
-      if (row > col) continue;
-      const double value = problem.P.valuePtr()[k];
-      out_x[row] += value * x[col];
-      if (row != col) out_x[col] += value * x[row];
-    }
-  }
-  for (int col = 0; col < n_; ++col) {
-    for (int k = problem.A.outerIndexPtr()[col]; k < problem.A.outerIndexPtr()[col + 1]; ++k) {
-      const int row = problem.A.innerIndexPtr()[k];
-      const double value = problem.A.valuePtr()[k];
-      out_x[col] += value * y[row];
-      out_y[row] += value * x[col];
-    }
-    for (int k = problem.G.outerIndexPtr()[col]; k < problem.G.outerIndexPtr()[col + 1]; ++k) {
-      const int row = problem.G.innerIndexPtr()[k];
-      const double value = problem.G.valuePtr()[k];
-      out_x[col] += value * z[row];
-      out_z[row] += value * x[col];
-    }
-  }
+  const Eigen::Map<const Eigen::VectorXd> x(v.data(), n_), y(v.data() + n_, p_), z(v.data() + n_ + p_, m_);
+  scaled_input_ = z;
+  ComputeProducts(problem, x, y, scaled_input_, &products_);
+  out->resize(v.size());
+  out->head(n_) = products_.px + products_.dual_terms;
+  out->segment(n_, p_) = products_.ax;
   if (scaling == nullptr) {
-    for (int r = 0; r < m_; ++r) out_z[r] -= z[r];
+    out->tail(m_) = products_.gx - scaled_input_;
     return;
   }
-  scaled_input_ = v.tail(m_);
   scaling->ApplyWSquared(scaled_input_, &scaled_);
-  for (int r = 0; r < m_; ++r) out_z[r] -= scaled_[r];
+  out->tail(m_) = products_.gx - scaled_;
 }
 
 void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& rhs,

@@ -32,6 +32,20 @@
 
 namespace drc {
 
+/// The products every interior-point iteration needs, by loops over the
+/// stored entries (Eigen's sparse-times-dense products allocate a zeroed
+/// temporary per call, which at these sizes costs more than the arithmetic).
+struct ConicQpProducts {
+  Eigen::VectorXd px;          ///< P x (P's upper triangle, mirrored)
+  Eigen::VectorXd dual_terms;  ///< A'y + G'z
+  Eigen::VectorXd ax;          ///< A x
+  Eigen::VectorXd gx;          ///< G x
+};
+
+/// Fills `out` (resized) for `problem` at (x, y, z).
+void ComputeProducts(const ConicQp& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                     const Eigen::VectorXd& z, ConicQpProducts* out);
+
 class ConicQpKkt {
  public:
   /// Analyses the pattern of `problem` (whose matrices keep this pattern for
@@ -83,6 +97,7 @@ class ConicQpKkt {
   std::vector<double> base_values_;  // P + dI, A, G_c, -dI: the part no scaling changes
   Eigen::VectorXd work_rhs_, work_solution_, refinement_;
   mutable Eigen::VectorXd scaled_input_, scaled_;
+  mutable ConicQpProducts products_;
 };
 
 }  // namespace drc
