@@ -12,6 +12,7 @@
 #include "operations/worker_operations.h"
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/mpc/dare.h"
+#include "solvers/mpc/tube_controller_test_support.h"
 
 namespace drc::operations {
 namespace {
@@ -52,21 +53,12 @@ api::ControllerCreateRequest DoubleIntegrator(api::MethodSpec method) {
   return request;
 }
 
-// The same controller built by hand, as solvers/mpc/tube_controller_test.cc does.
+// The same controller built by hand (the tube controller tests' double
+// integrator), with the request's input bounds |u| <= 10.
 TubeControllerSpec DirectSpec(RobustMethod method) {
-  TubeControllerSpec spec;
-  spec.system.A = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
-  spec.system.B = Eigen::Vector2d(0.5, 1);
-  spec.cost.Q = Eigen::Matrix2d::Identity();
-  spec.cost.R = Eigen::MatrixXd::Identity(1, 1);
-  spec.horizon = 10;
-  auto constraint = ExpressionConstraint::Create(kExpConstraint, 2, 2);
-  EXPECT_TRUE(constraint.ok());
-  spec.constraints.push_back({std::move(*constraint), method});
+  TubeControllerSpec spec = testing_support::DoubleIntegrator(method);
   spec.input_lower = Eigen::VectorXd::Constant(1, -10);
   spec.input_upper = Eigen::VectorXd::Constant(1, 10);
-  spec.initial_state = Eigen::Vector2d(10, 0);
-  spec.options.tolerance = 1e-10;
   return spec;
 }
 
@@ -401,7 +393,9 @@ TEST(ControllerCache, KeepsAtMostItsCapacityLeastRecentlyUsedOut) {
 }
 
 TEST(ControllerCache, DeadlineStopsTheSolve) {
-  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  // Kernel DRC: its cold solve takes about 200 ms on the SQP, far beyond the
+  // 5 ms left below (the gradient method's 4 ms no longer were).
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("kernel", 0.1));
   StatusOr<BuiltController> built = BuildController(request);
   ASSERT_TRUE(built.ok());
   const Persisted persisted = Persist(request, *built);
