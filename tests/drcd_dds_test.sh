@@ -158,7 +158,11 @@ kill -0 "$drcd_pid" || fail "drcd died"
 echo "oversized x (10^6 and 4*10^6 numbers): dropped, drcd $rss_before -> $rss_after kB, still answering"
 
 # 7. drcd restarted while the client runs (40 steps; restart after step 10).
-long=(--controller "$controller" --steps 40 --runs 1 --lambda 0.1 --seed 9)
+# The long loop steps on Ipopt (milliseconds a step): on the SQP the 40
+# steps could all be answered before drcd is stopped or killed, leaving
+# nothing to republish.
+jq '.options = ((.options // {}) + {"solver": "ipopt"})' "$controller" > "$work/controller-ipopt.json"
+long=(--controller "$work/controller-ipopt.json" --steps 40 --runs 1 --lambda 0.1 --seed 9)
 # start_long_client NAME: the 40-step client in the background, output in
 # $work/NAME.json and .err; returns once it has done 10 steps (client_pid).
 start_long_client() {
