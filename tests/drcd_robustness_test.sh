@@ -86,8 +86,10 @@ done
 request -H 'Drc-Deadline-Ms: 30000' POST /v1/radius "$source/examples/radius.json"; expect_code 200 "a generous deadline"
 
 # ---- 3. A worker killed with SIGKILL in the middle of a controller step ----
-# Twin Kernel DRC controllers (same body and seed): a cold step takes ~1 s.
-jq '.constraints[0].method = {"name": "kernel", "epsilon": 0.1}' "$source/examples/controller-pexp.json" \
+# Twin Kernel DRC controllers (same body and seed) on Ipopt, whose cold step
+# takes ~1 s (the SQP's, ~0.2 s, could end before the kill).
+jq '.constraints[0].method = {"name": "kernel", "epsilon": 0.1} | .options.solver = "ipopt"' \
+  "$source/examples/controller-pexp.json" \
   > "$work/controller-kernel.json"
 request POST /v1/controllers "$work/controller-kernel.json"; expect_code 201 "kernel controller"
 victim=$(jq -r .id <<<"$body")

@@ -58,6 +58,13 @@ class NonlinearProgram {
   virtual bool Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values) const = 0;
   /// Values of the Jacobian entries, in JacobianStructure order.
   virtual bool JacobianValues(const Eigen::VectorXd& w, double* values) const = 0;
+  /// g(w) and the Jacobian's values at one point, for a backend that needs
+  /// both (the SQP). The default calls Constraints and JacobianValues; a
+  /// program whose rows compute their value on the way to their gradient
+  /// overrides it with one pass.
+  virtual bool ConstraintsAndJacobian(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const {
+    return Constraints(w, values) && JacobianValues(w, jacobian);
+  }
   /// Values of objective_factor * Hess f + sum_i multipliers_i Hess g_i, in
   /// HessianStructure order.
   virtual bool HessianValues(const Eigen::VectorXd& w, double objective_factor,

@@ -211,57 +211,63 @@ bool ScenarioNlp::ObjectiveGradient(const Eigen::VectorXd& w, Eigen::VectorXd* g
 }
 
 bool ScenarioNlp::Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values) const {
-  values->resize(num_rows_);
-  for (const RowBlock& block : blocks_) {
-    const Eigen::VectorXd x = Gather(w, block.variables);
-    const Eigen::VectorXd aux = Gather(w, block.linear_variables);
-    for (int r = 0; r < block.num_rows(); ++r) {
-      double value = block.linear.cols() > 0 ? block.linear.row(r).dot(aux) : 0.0;
-      switch (block.function) {
-        case RowBlock::Function::kNone: break;
-        case RowBlock::Function::kValue:
-          value += block.constraint->Eval(x, block.points.row(r).transpose());
-          break;
-        case RowBlock::Function::kGradientNorm:
-          value += block.scale * EvalGradientNorm(*block.constraint, x, block.points.row(r).transpose(), false).norm;
-          break;
-        case RowBlock::Function::kNorm:
-          value += SmoothedNorm(x);
-          break;
-      }
-      (*values)[block.first_row + r] = value;
-    }
-  }
+  EvaluateRows(w, values, nullptr);
   return true;
 }
 
 bool ScenarioNlp::JacobianValues(const Eigen::VectorXd& w, double* values) const {
+  EvaluateRows(w, nullptr, values);
+  return true;
+}
+
+bool ScenarioNlp::ConstraintsAndJacobian(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const {
+  EvaluateRows(w, values, jacobian);
+  return true;
+}
+
+void ScenarioNlp::EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const {
+  if (values != nullptr) values->resize(num_rows_);
+  Eigen::VectorXd xi;  // one row's point, reused: a row expression would allocate per call
   for (const RowBlock& block : blocks_) {
     const Eigen::VectorXd x = Gather(w, block.variables);
+    const Eigen::VectorXd aux = values != nullptr ? Gather(w, block.linear_variables) : Eigen::VectorXd();
     for (int r = 0; r < block.num_rows(); ++r) {
+      if (block.points.cols() > 0) xi = block.points.row(r).transpose();
+      double value = 0;
+      auto put_gradient = [&jacobian](const Eigen::VectorXd& gradient, double scale) {
+        for (Eigen::Index i = 0; i < gradient.size(); ++i) *jacobian++ = scale * gradient[i];
+      };
       switch (block.function) {
         case RowBlock::Function::kNone: break;
-        case RowBlock::Function::kValue: {
-          const Eigen::VectorXd g = EvalGradientInX(*block.constraint, x, block.points.row(r).transpose()).grad_x;
-          values = std::copy(g.data(), g.data() + g.size(), values);
+        case RowBlock::Function::kValue:
+          if (jacobian == nullptr) {
+            value = block.constraint->Eval(x, xi);
+          } else {
+            const ConstraintGradientInX row = EvalGradientInX(*block.constraint, x, xi);
+            value = row.value;
+            put_gradient(row.grad_x, 1.0);
+          }
           break;
-        }
         case RowBlock::Function::kGradientNorm: {
-          const Eigen::VectorXd g =
-              block.scale * EvalGradientNorm(*block.constraint, x, block.points.row(r).transpose(), false).grad_x;
-          values = std::copy(g.data(), g.data() + g.size(), values);
+          const GradientNormInX row = EvalGradientNorm(*block.constraint, x, xi, false);
+          value = block.scale * row.norm;
+          if (jacobian != nullptr) put_gradient(row.grad_x, block.scale);
           break;
         }
-        case RowBlock::Function::kNorm: {
-          const Eigen::VectorXd g = SmoothedNormGradient(x);
-          values = std::copy(g.data(), g.data() + g.size(), values);
+        case RowBlock::Function::kNorm:
+          value = SmoothedNorm(x);
+          if (jacobian != nullptr) put_gradient(x, 1 / value);
           break;
-        }
       }
-      for (Eigen::Index a = 0; a < block.linear.cols(); ++a) *values++ = block.linear(r, a);
+      if (jacobian != nullptr) {
+        for (Eigen::Index a = 0; a < block.linear.cols(); ++a) *jacobian++ = block.linear(r, a);
+      }
+      if (values != nullptr) {
+        if (block.linear.cols() > 0) value += block.linear.row(r).dot(aux);
+        (*values)[block.first_row + r] = value;
+      }
     }
   }
-  return true;
 }
 
 bool ScenarioNlp::HessianValues(const Eigen::VectorXd& w, double objective_factor,

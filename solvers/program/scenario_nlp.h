@@ -32,6 +32,8 @@ class ScenarioNlp final : public NonlinearProgram {
   bool ObjectiveGradient(const Eigen::VectorXd& w, Eigen::VectorXd* gradient) const override;
   bool Constraints(const Eigen::VectorXd& w, Eigen::VectorXd* values) const override;
   bool JacobianValues(const Eigen::VectorXd& w, double* values) const override;
+  /// One pass over the rows: each value comes with its gradient.
+  bool ConstraintsAndJacobian(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const override;
   bool HessianValues(const Eigen::VectorXd& w, double objective_factor, const Eigen::VectorXd& multipliers,
                      double* values) const override;
 
@@ -62,6 +64,9 @@ class ScenarioNlp final : public NonlinearProgram {
 
  private:
   void AppendAuxiliaries(const AuxiliaryVariables& auxiliaries);
+  /// The rows' values into `values` and their Jacobian entries into
+  /// `jacobian` (JacobianStructure order); either may be null.
+  void EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const;
 
   const ScenarioProgram& program_;
   Eigen::VectorXd lower_, upper_, initial_, linear_;

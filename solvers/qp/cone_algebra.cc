@@ -189,6 +189,14 @@ double DistanceOutside(const ConeShape& shape, const Eigen::VectorXd& u) {
   return distance;
 }
 
+void MoveInside(const ConeShape& shape, double margin, Eigen::VectorXd* u) {
+  for (int i = 0; i < shape.num_linear; ++i) (*u)[i] = std::max((*u)[i], margin);
+  for (size_t c = 0; c < shape.cone_sizes.size(); ++c) {
+    const int start = shape.cone_starts[c], size = shape.cone_sizes[c];
+    (*u)[start] = std::max((*u)[start], u->segment(start + 1, size - 1).norm() + margin);
+  }
+}
+
 double ConeViolation(const ConeShape& shape, const Eigen::VectorXd& u) {
   return std::max(0.0, DistanceOutside(shape, u));
 }

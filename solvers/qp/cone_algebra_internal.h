@@ -61,6 +61,9 @@ Eigen::VectorXd ConeIdentity(const ConeShape& shape);
 double MaxStep(const ConeShape& shape, const Eigen::VectorXd& u, const Eigen::VectorXd& d, double cap);
 /// inf { alpha : u + alpha e in K } (negative when u is strictly inside).
 double DistanceOutside(const ConeShape& shape, const Eigen::VectorXd& u);
+/// Moves each block of u into K's interior by at least `margin`: a linear
+/// entry to max(u_i, margin), a cone's u0 to at least ||u1|| + margin.
+void MoveInside(const ConeShape& shape, double margin, Eigen::VectorXd* u);
 /// max over blocks of how far u lies outside K (0 when inside).
 double ConeViolation(const ConeShape& shape, const Eigen::VectorXd& u);
 

@@ -132,6 +132,24 @@ Status ConicQpSolver::UpdateMatrices(const Eigen::SparseMatrix<double>& P, const
   return Status();
 }
 
+Status ConicQpSolver::WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y, const Eigen::VectorXd& z,
+                                const Eigen::VectorXd& s, double margin) {
+  if (kkt_ == nullptr) return Status(StatusCode::kInternal, "the solver is not set up");
+  const Eigen::Index n = problem_.q.size(), p = problem_.b.size(), m = problem_.h.size();
+  if (x.size() != n || !x.allFinite()) return Status::Invalid("/x", "must have n entries, all finite");
+  if (y.size() != p || !y.allFinite()) return Status::Invalid("/y", "must have p entries, all finite");
+  if (z.size() != m || !z.allFinite()) return Status::Invalid("/z", "must have m entries, all finite");
+  if (s.size() != m || !s.allFinite()) return Status::Invalid("/s", "must have m entries, all finite");
+  if (!(margin > 0) || !std::isfinite(margin)) return Status::Invalid("/margin", "must be positive and finite");
+  warm_start_.x = x;
+  warm_start_.y = y;
+  warm_start_.z = z;
+  warm_start_.s = s;
+  warm_margin_ = margin;
+  has_warm_start_ = true;
+  return Status();
+}
+
 Status ConicQpSolver::UpdateSettings(const ConicQpSettings& settings) {
   DRC_RETURN_IF_ERROR(settings.Validate());
   settings_ = settings;
@@ -151,37 +169,48 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     out.objective = 0.5 * out.x.dot(qp.P.selfadjointView<Eigen::Upper>() * out.x) + qp.q.dot(out.x);
     return Status();
   };
-  if (!kkt_->Factor(nullptr)) return finish(ConicQpStatus::kNumericalError);
-
-  // Starting point (as CVXOPT's coneqp): the least-squares primal and dual
-  // points of the system with W = I, shifted into the interior of K.
+  const Eigen::VectorXd identity = qp_internal::ConeIdentity(shape);
+  const bool warm = has_warm_start_ && m > 0;
+  has_warm_start_ = false;
   Eigen::VectorXd rhs(n + p + m), direction;
-  rhs << Eigen::VectorXd::Zero(n), qp.b, qp.h;
-  kkt_->Solve(qp, nullptr, rhs, refinement, &direction);
-  out.x = direction.head(n);
-  out.s = -direction.tail(m);
-  rhs << -qp.q, Eigen::VectorXd::Zero(p + m);
-  kkt_->Solve(qp, nullptr, rhs, refinement, &direction);
-  out.y = direction.segment(n, p);
-  out.z = direction.tail(m);
-  if (m == 0) {
-    // Only equalities: the first solve's x and the second's y are not one
-    // point; solve the system once more for both.
-    rhs << -qp.q, qp.b;
+  if (warm) {
+    // The given point, with s and z moved inside K.
+    out.x = std::move(warm_start_.x);
+    out.y = std::move(warm_start_.y);
+    out.z = std::move(warm_start_.z);
+    out.s = std::move(warm_start_.s);
+    qp_internal::MoveInside(shape, warm_margin_, &out.s);
+    qp_internal::MoveInside(shape, warm_margin_, &out.z);
+  } else {
+    // Starting point (as CVXOPT's coneqp): the least-squares primal and dual
+    // points of the system with W = I, shifted into the interior of K.
+    if (!kkt_->Factor(nullptr)) return finish(ConicQpStatus::kNumericalError);
+    rhs << Eigen::VectorXd::Zero(n), qp.b, qp.h;
     kkt_->Solve(qp, nullptr, rhs, refinement, &direction);
     out.x = direction.head(n);
+    out.s = -direction.tail(m);
+    rhs << -qp.q, Eigen::VectorXd::Zero(p + m);
+    kkt_->Solve(qp, nullptr, rhs, refinement, &direction);
     out.y = direction.segment(n, p);
-    out.primal_residual = InfinityNorm(qp.A * out.x - qp.b);
-    out.dual_residual =
-        InfinityNorm(qp.P.selfadjointView<Eigen::Upper>() * out.x + qp.q + qp.A.transpose() * out.y);
-    const bool solved = out.primal_residual <= settings_.tolerance * (1 + InfinityNorm(qp.b)) &&
-                        out.dual_residual <= settings_.tolerance * (1 + InfinityNorm(qp.q));
-    return finish(solved ? ConicQpStatus::kOptimal : ConicQpStatus::kNumericalError);
-  }
-  const Eigen::VectorXd identity = qp_internal::ConeIdentity(shape);
-  for (Eigen::VectorXd* point : {&out.s, &out.z}) {
-    const double outside = qp_internal::DistanceOutside(shape, *point);
-    if (outside >= -1e-8) *point += (1 + outside) * identity;
+    out.z = direction.tail(m);
+    if (m == 0) {
+      // Only equalities: the first solve's x and the second's y are not one
+      // point; solve the system once more for both.
+      rhs << -qp.q, qp.b;
+      kkt_->Solve(qp, nullptr, rhs, refinement, &direction);
+      out.x = direction.head(n);
+      out.y = direction.segment(n, p);
+      out.primal_residual = InfinityNorm(qp.A * out.x - qp.b);
+      out.dual_residual =
+          InfinityNorm(qp.P.selfadjointView<Eigen::Upper>() * out.x + qp.q + qp.A.transpose() * out.y);
+      const bool solved = out.primal_residual <= settings_.tolerance * (1 + InfinityNorm(qp.b)) &&
+                          out.dual_residual <= settings_.tolerance * (1 + InfinityNorm(qp.q));
+      return finish(solved ? ConicQpStatus::kOptimal : ConicQpStatus::kNumericalError);
+    }
+    for (Eigen::VectorXd* point : {&out.s, &out.z}) {
+      const double outside = qp_internal::DistanceOutside(shape, *point);
+      if (outside >= -1e-8) *point += (1 + outside) * identity;
+    }
   }
 
   const double primal_scale = 1 + std::max(InfinityNorm(qp.b), InfinityNorm(qp.h));

@@ -130,8 +130,21 @@ class ConicQpSolver {
   /// takes effect at the next Setup.
   Status UpdateSettings(const ConicQpSettings& settings);
 
-  /// Runs the method from its own starting point. Fails only when not set
-  /// up; every verdict on the problem is solution->status.
+  /// A starting point for the next Solve only (x of length n, y of p, z and
+  /// s of m), such as the previous solution of a nearby problem. Solve moves
+  /// s and z into the interior of K by at least `margin` (> 0; the smaller,
+  /// the closer the start stays to the given point and the fewer iterations
+  /// a good guess needs, the larger, the better centred a poor guess is).
+  /// A problem without inequality rows is solved directly and ignores it.
+  /// Fails with kInvalidArgument (the member named) on a wrong length, a
+  /// non-finite number or a bad margin; nothing is kept then.
+  Status WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y, const Eigen::VectorXd& z,
+                   const Eigen::VectorXd& s, double margin);
+
+  /// Runs the method from the warm start given since the last Solve, or
+  /// from its own starting point (the least-squares point, as CVXOPT's).
+  /// Fails only when not set up; every verdict on the problem is
+  /// solution->status.
   Status Solve(ConicQpSolution* solution);
 
   const ConicQp& problem() const { return problem_; }
@@ -141,6 +154,10 @@ class ConicQpSolver {
   ConicQpSettings settings_;
   std::unique_ptr<qp_internal::ConeShape> shape_;
   std::unique_ptr<ConicQpKkt> kkt_;
+  // The next Solve's start (x, y, z, s), empty for the cold start.
+  ConicQpSolution warm_start_;
+  double warm_margin_ = 0;
+  bool has_warm_start_ = false;
 };
 
 }  // namespace drc

@@ -238,6 +238,105 @@ TEST(ConicQp, UpdatesOfTheSameStructureSolveTheNewProblem) {
   EXPECT_EQ(solver.UpdateMatrices(Sparse(dense), problem.A, problem.G).field(), "/P");
 }
 
+// A problem with narrow and wide linear rows and a cone, all active or
+// inactive in places: min 0.5 x'Px + q'x s.t. C x <= 0.5, ||(x1, x2)|| <= 1.
+ConicQp MixedProblem(std::mt19937* random, int n) {
+  std::normal_distribution<double> normal;
+  const Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(*random); });
+  const Eigen::MatrixXd P = M * M.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return 3 * normal(*random); });
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(2 * n, n);
+  for (int r = 0; r < n; ++r) C.row(r) = Eigen::RowVectorXd::NullaryExpr(n, [&] { return normal(*random); });
+  for (int r = 0; r < n; ++r) C(n + r, r) = 1;
+  ConicQp problem = Problem(P, q);
+  AddInequalities(C, Eigen::VectorXd::Constant(2 * n, -std::numeric_limits<double>::infinity()),
+                  Eigen::VectorXd::Constant(2 * n, 0.5), &problem);
+  Eigen::MatrixXd G = Eigen::MatrixXd(problem.G);
+  G.conservativeResize(G.rows() + 3, n);
+  G.bottomRows(3).setZero();
+  G(G.rows() - 2, 0) = -1;
+  G(G.rows() - 1, 1) = -1;
+  Eigen::VectorXd h(problem.h.size() + 3);
+  h << problem.h, 1, 0, 0;
+  problem.G = Sparse(G);
+  problem.h = h;
+  problem.cone_sizes = {3};
+  return problem;
+}
+
+TEST(ConicQp, WarmStartFromANearbySolutionReachesTheColdSolutionInFewerIterations) {
+  std::mt19937 random(5);
+  std::normal_distribution<double> normal;
+  int cold_iterations = 0, warm_iterations = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const ConicQp first = MixedProblem(&random, 6 + trial);
+    ConicQp second = first;
+    for (Eigen::Index i = 0; i < second.q.size(); ++i) second.q[i] += 1e-3 * normal(random);
+    const ConicQpSolution nearby = SolveOrDie(first);
+    const ConicQpSolution cold = SolveOrDie(second);
+    ASSERT_EQ(nearby.status, ConicQpStatus::kOptimal);
+    ASSERT_EQ(cold.status, ConicQpStatus::kOptimal);
+    ConicQpSolver solver;
+    ASSERT_TRUE(solver.Setup(second, {}).ok());
+    ASSERT_TRUE(solver.WarmStart(nearby.x, nearby.y, nearby.z, nearby.s, 1e-4).ok());
+    ConicQpSolution warm;
+    ASSERT_TRUE(solver.Solve(&warm).ok());
+    ASSERT_EQ(warm.status, ConicQpStatus::kOptimal) << trial;
+    // One optimum (P is positive definite): the objectives agree to the
+    // gap's tolerance, the points to its square root (strong convexity).
+    EXPECT_NEAR(warm.objective, cold.objective, 1e-9 * (1 + std::abs(cold.objective))) << trial;
+    EXPECT_LT((warm.x - cold.x).lpNorm<Eigen::Infinity>(), 1e-5) << trial;
+    cold_iterations += cold.iterations;
+    warm_iterations += warm.iterations;
+    // The warm start served one solve: the next starts cold again.
+    ConicQpSolution again;
+    ASSERT_TRUE(solver.Solve(&again).ok());
+    EXPECT_EQ(again.iterations, cold.iterations) << trial;
+  }
+  EXPECT_LT(warm_iterations, cold_iterations * 3 / 4) << warm_iterations << " vs " << cold_iterations;
+}
+
+TEST(ConicQp, WarmStartFromAPointOutsideTheConeStillConverges) {
+  std::mt19937 random(9);
+  std::normal_distribution<double> normal;
+  const ConicQp problem = MixedProblem(&random, 8);
+  const ConicQpSolution cold = SolveOrDie(problem);
+  ASSERT_EQ(cold.status, ConicQpStatus::kOptimal);
+  const Eigen::Index n = problem.q.size(), m = problem.h.size();
+  ConicQpSolver solver;
+  ASSERT_TRUE(solver.Setup(problem, {}).ok());
+  // Negative slacks and duals, a cone vector far outside: moved inside.
+  const Eigen::VectorXd s = Eigen::VectorXd::NullaryExpr(m, [&] { return 5 * normal(random); });
+  const Eigen::VectorXd z = Eigen::VectorXd::NullaryExpr(m, [&] { return 5 * normal(random); });
+  ASSERT_TRUE(solver.WarmStart(Eigen::VectorXd::Constant(n, 3), Eigen::VectorXd(), z, s, 1e-4).ok());
+  ConicQpSolution warm;
+  ASSERT_TRUE(solver.Solve(&warm).ok());
+  ASSERT_EQ(warm.status, ConicQpStatus::kOptimal);
+  EXPECT_NEAR(warm.objective, cold.objective, 1e-9 * (1 + std::abs(cold.objective)));
+  EXPECT_LT((warm.x - cold.x).lpNorm<Eigen::Infinity>(), 1e-5);
+}
+
+TEST(ConicQp, WarmStartRefusesWrongLengthsNamingTheMember) {
+  std::mt19937 random(3);
+  const ConicQp problem = MixedProblem(&random, 4);
+  const Eigen::Index n = problem.q.size(), m = problem.h.size();
+  ConicQpSolver solver;
+  const Eigen::VectorXd x = Eigen::VectorXd::Zero(n), z = Eigen::VectorXd::Ones(m);
+  EXPECT_EQ(solver.WarmStart(x, Eigen::VectorXd(), z, z, 1e-4).code(), StatusCode::kInternal);
+  ASSERT_TRUE(solver.Setup(problem, {}).ok());
+  EXPECT_EQ(solver.WarmStart(Eigen::VectorXd::Zero(n + 1), Eigen::VectorXd(), z, z, 1e-4).field(), "/x");
+  EXPECT_EQ(solver.WarmStart(x, Eigen::VectorXd::Zero(1), z, z, 1e-4).field(), "/y");
+  EXPECT_EQ(solver.WarmStart(x, Eigen::VectorXd(), Eigen::VectorXd::Ones(m - 1), z, 1e-4).field(), "/z");
+  Eigen::VectorXd bad = z;
+  bad[0] = std::nan("");
+  EXPECT_EQ(solver.WarmStart(x, Eigen::VectorXd(), z, bad, 1e-4).field(), "/s");
+  EXPECT_EQ(solver.WarmStart(x, Eigen::VectorXd(), z, z, 0).field(), "/margin");
+  // Nothing was kept: the solve starts cold and matches a fresh solver's.
+  ConicQpSolution solution;
+  ASSERT_TRUE(solver.Solve(&solution).ok());
+  EXPECT_EQ(solution.iterations, SolveOrDie(problem).iterations);
+}
+
 TEST(ConicQp, InvalidProblemsNameTheMember) {
   ConicQp problem = Problem(Eigen::Matrix2d::Identity(), Eigen::Vector2d(1, 1));
   problem.cone_sizes = {2};

@@ -22,6 +22,10 @@ using Clock = std::chrono::steady_clock;
 // Armijo's sufficient-decrease fraction and the line search's floor.
 constexpr double kArmijo = 1e-4;
 constexpr double kSmallestStep = 1e-8;
+// How far into the cone's interior a QP's warm start is moved: small, so
+// that the start stays near the solution it comes from (1e-2 and 1e-3 cost
+// one more iteration on an MPC step, 1e-5 gave more outliers).
+constexpr double kWarmStartMargin = 1e-4;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -106,6 +110,9 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
     point.constraints = Eigen::VectorXd::Zero(m);
     return finish(SolveStatus::kNumericalError, "not_finite_at_start", KktMeasure{});
   }
+  // Multipliers that mean something: a warm start's, then every QP's.
+  bool multipliers_known = warm_start != nullptr && warm_start->constraint_multipliers.size() == m;
+  Eigen::VectorXd warm_x, warm_y, warm_z;
   const int iteration_cap = options.real_time_iterations > 0 ? options.real_time_iterations : options.max_iterations;
   double penalty = 0;
   for (int iteration = 0;; ++iteration) {
@@ -136,7 +143,20 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
         DRC_RETURN_IF_ERROR(workspace_->qp.UpdateVectors(qp.q, qp.b, qp.h));
         DRC_RETURN_IF_ERROR(workspace_->qp.UpdateMatrices(qp.P, qp.A, qp.G));
       }
+      const bool warm = options.warm_start_qp && multipliers_known;
+      if (warm) {
+        // d = 0 leaves the linearization's slacks at h.
+        subproblem.QpDualsFrom(multipliers, &warm_y, &warm_z);
+        warm_x.setZero(qp.q.size());
+        DRC_RETURN_IF_ERROR(workspace_->qp.WarmStart(warm_x, warm_y, warm_z, qp.h, kWarmStartMargin));
+      }
       DRC_RETURN_IF_ERROR(workspace_->qp.Solve(&step));
+      if (warm && step.status != ConicQpStatus::kOptimal && step.status != ConicQpStatus::kTimeLimit) {
+        if (options.print_level > 0) {
+          AppendLog(&log, "    qp %s from the warm start, solved again cold\n", ConicQpStatusName(step.status));
+        }
+        DRC_RETURN_IF_ERROR(workspace_->qp.Solve(&step));
+      }
       if (step.status != ConicQpStatus::kDualInfeasible && step.status != ConicQpStatus::kNumericalError) break;
     }
     ++solution->iterations;
@@ -156,6 +176,7 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
         return finish(SolveStatus::kNumericalError, ConicQpStatusName(step.status), measure);
     }
     const Multipliers target = subproblem.MultipliersFrom(step);
+    multipliers_known = true;
 
     // l1 merit f + penalty * infeasibility, the penalty above every
     // multiplier so that the QP's step is a descent direction for it.

@@ -3,6 +3,7 @@
 #include <functional>
 #include <limits>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -268,6 +269,55 @@ TEST(SqpSolver, RandomSecondOrderConeProgramsMatchIpoptsSmoothedForm) {
     EXPECT_NEAR(sqp.objective, ipopt.objective, 1e-6) << trial;
     EXPECT_LT((sqp.w - ipopt.w).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
   }
+}
+
+// The QP iterations an SQP log (print_level > 0) records.
+int QpIterationsInLog(const std::string& log) {
+  int total = 0;
+  for (size_t at = log.find(" after "); at != std::string::npos; at = log.find(" after ", at + 1)) {
+    if (log.compare(at >= 7 ? at - 7 : 0, 7, "optimal") == 0) total += std::stoi(log.substr(at + 7));
+  }
+  return total;
+}
+
+TEST(SqpSolver, WarmStartedSubproblemsGiveTheColdAnswerInFewerQpIterations) {
+  // A QP with many inequality rows, solved once, then perturbed and solved
+  // again from the first answer: with the QP started from its multipliers
+  // (warm_start_qp) and from the QP's own cold start, the same optimum.
+  std::mt19937 random(17);
+  std::normal_distribution<double> normal;
+  int warm_total = 0, cold_total = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const int n = 6 + trial, rows = 30;
+    const Eigen::MatrixXd M = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(random); });
+    const Eigen::MatrixXd P = M * M.transpose() + 0.05 * Eigen::MatrixXd::Identity(n, n);
+    const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return 3 * normal(random); });
+    const Eigen::MatrixXd C = Eigen::MatrixXd::NullaryExpr(rows, n, [&] { return normal(random); });
+    const Eigen::VectorXd lower = Eigen::VectorXd::Constant(rows, -kInfinity), upper = Eigen::VectorXd::Ones(rows);
+    const NlpSolution first = SolveWithSqp(QuadraticProgram(P, q, C, lower, upper));
+    ASSERT_EQ(first.status, SolveStatus::kOptimal) << trial;
+    const Eigen::VectorXd nearby_q = q + 0.01 * Eigen::VectorXd::NullaryExpr(n, [&] { return normal(random); });
+    const DenseProgram program = QuadraticProgram(P, nearby_q, C, lower, upper);
+    const NlpWarmStart warm_start = first.AsWarmStart();
+    NlpSolution answers[2];
+    for (bool warm : {true, false}) {
+      SqpSolver solver;
+      SqpOptions options;
+      options.warm_start_qp = warm;
+      options.print_level = 1;
+      ASSERT_TRUE(solver.Solve(program, options, &warm_start, &answers[warm ? 0 : 1]).ok());
+    }
+    const NlpSolution ipopt = SolveWithIpopt(program);
+    for (const NlpSolution& answer : answers) {
+      ASSERT_EQ(answer.status, SolveStatus::kOptimal) << trial << " " << answer.backend_status;
+      EXPECT_NEAR(answer.objective, ipopt.objective, 1e-7 * (1 + std::abs(ipopt.objective))) << trial;
+      EXPECT_LT((answer.w - ipopt.w).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+    }
+    warm_total += QpIterationsInLog(answers[0].log);
+    cold_total += QpIterationsInLog(answers[1].log);
+  }
+  EXPECT_GT(cold_total, 0);
+  EXPECT_LT(warm_total, cold_total) << warm_total << " vs " << cold_total;
 }
 
 TEST(SqpSolver, ContradictoryLinearRowsAreInfeasible) {

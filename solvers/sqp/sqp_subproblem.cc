@@ -206,8 +206,8 @@ bool SqpSubproblem::Evaluate(const NonlinearProgram& program, const Eigen::Vecto
   point->jacobian_values.resize(static_cast<Eigen::Index>(jacobian_structure_.size()));
   return program.Objective(w, &point->objective) && std::isfinite(point->objective) &&
          program.ObjectiveGradient(w, &point->gradient) && point->gradient.allFinite() &&
-         program.Constraints(w, &point->constraints) && point->constraints.allFinite() &&
-         program.JacobianValues(w, point->jacobian_values.data()) && point->jacobian_values.allFinite();
+         program.ConstraintsAndJacobian(w, &point->constraints, point->jacobian_values.data()) &&
+         point->constraints.allFinite() && point->jacobian_values.allFinite();
 }
 
 bool SqpSubproblem::FillHessian(const NonlinearProgram& program, const PointEvaluation& point,
@@ -331,6 +331,24 @@ Multipliers SqpSubproblem::MultipliersFrom(const ConicQpSolution& solution) cons
     out.constraints[cones_[c].row] = out.cones.back()[0];
   }
   return out;
+}
+
+void SqpSubproblem::QpDualsFrom(const Multipliers& multipliers, Eigen::VectorXd* y, Eigen::VectorXd* z) const {
+  y->setZero(qp_.b.size());
+  z->setZero(qp_.h.size());
+  for (int r = 0; r < m_; ++r) {
+    const size_t row = static_cast<size_t>(r);
+    const double lambda = multipliers.constraints[r];
+    if (equality_row_[row] >= 0) (*y)[equality_row_[row]] = lambda;
+    if (upper_row_[row] >= 0) (*z)[upper_row_[row]] = std::max(lambda, 0.0);
+    if (lower_row_[row] >= 0) (*z)[lower_row_[row]] = std::max(-lambda, 0.0);
+  }
+  for (int i = 0; i < n_; ++i) {
+    const size_t index = static_cast<size_t>(i);
+    if (bound_upper_row_[index] >= 0) (*z)[bound_upper_row_[index]] = multipliers.bound_upper[i];
+    if (bound_lower_row_[index] >= 0) (*z)[bound_lower_row_[index]] = multipliers.bound_lower[i];
+  }
+  for (size_t c = 0; c < cones_.size(); ++c) z->segment(cone_first_row_[c], qp_.cone_sizes[c]) = multipliers.cones[c];
 }
 
 Multipliers SqpSubproblem::InitialMultipliers(const NlpWarmStart* warm_start, const Eigen::VectorXd& w) const {

@@ -66,6 +66,9 @@ class SqpSubproblem {
   void FillConstraints(const PointEvaluation& point);
   /// The NLP multipliers from a QP solution.
   Multipliers MultipliersFrom(const ConicQpSolution& solution) const;
+  /// The QP's duals (y of A's rows, z of G's) that `multipliers` stand for:
+  /// the start of a QP whose solution should be near them.
+  void QpDualsFrom(const Multipliers& multipliers, Eigen::VectorXd* y, Eigen::VectorXd* z) const;
   /// The zero multipliers, or those of a warm start.
   Multipliers InitialMultipliers(const NlpWarmStart* warm_start, const Eigen::VectorXd& w) const;
 
