@@ -78,25 +78,26 @@ bool NesterovToddScaling::Compute(const Eigen::VectorXd& s, const Eigen::VectorX
     w[c] = (s_bar + z_bar) / (2 * gamma);
     eta[c] = std::pow(s_residual / z_residual, 0.25);
   }
-  Eigen::VectorXd scaled;
-  ApplyW(z, &scaled);
-  lambda_.tail(s.size() - l) = scaled.tail(s.size() - l);
+  // The cones' lambda = W z (the linear part's is above).
+  for (size_t c = 0; c < cones; ++c) ApplyConeW(c, z, &lambda_);
   return true;
+}
+
+void NesterovToddScaling::ApplyConeW(size_t c, const Eigen::VectorXd& v, Eigen::VectorXd* out) const {
+  const int start = shape_.cone_starts[c], k = shape_.cone_sizes[c] - 1;
+  const Eigen::VectorXd& wc = w[c];
+  const double v0 = v[start];
+  const auto v1 = v.segment(start + 1, k);
+  const double w1v1 = wc.tail(k).dot(v1);
+  (*out)[start] = eta[c] * (wc[0] * v0 + w1v1);
+  out->segment(start + 1, k) = eta[c] * (v1 + (v0 + w1v1 / (1 + wc[0])) * wc.tail(k));
 }
 
 void NesterovToddScaling::ApplyW(const Eigen::VectorXd& v, Eigen::VectorXd* out) const {
   const int l = shape_.num_linear;
   out->resize(v.size());
   out->head(l) = linear_w.cwiseProduct(v.head(l));
-  for (size_t c = 0; c < w.size(); ++c) {
-    const int start = shape_.cone_starts[c], k = shape_.cone_sizes[c] - 1;
-    const Eigen::VectorXd& wc = w[c];
-    const double v0 = v[start];
-    const auto v1 = v.segment(start + 1, k);
-    const double w1v1 = wc.tail(k).dot(v1);
-    (*out)[start] = eta[c] * (wc[0] * v0 + w1v1);
-    out->segment(start + 1, k) = eta[c] * (v1 + (v0 + w1v1 / (1 + wc[0])) * wc.tail(k));
-  }
+  for (size_t c = 0; c < w.size(); ++c) ApplyConeW(c, v, out);
 }
 
 void NesterovToddScaling::ApplyWInverse(const Eigen::VectorXd& v, Eigen::VectorXd* out) const {
@@ -115,9 +116,15 @@ void NesterovToddScaling::ApplyWInverse(const Eigen::VectorXd& v, Eigen::VectorX
 }
 
 void NesterovToddScaling::ApplyWSquared(const Eigen::VectorXd& v, Eigen::VectorXd* out) const {
-  Eigen::VectorXd once;
-  ApplyW(v, &once);
-  ApplyW(once, out);
+  const int l = shape_.num_linear;
+  out->resize(v.size());
+  out->head(l) = linear_w.cwiseAbs2().cwiseProduct(v.head(l));
+  if (w.empty()) return;
+  cone_work_.resize(v.size());
+  for (size_t c = 0; c < w.size(); ++c) {
+    ApplyConeW(c, v, &cone_work_);
+    ApplyConeW(c, cone_work_, out);
+  }
 }
 
 double NesterovToddScaling::WSquaredEntry(int block_start, int i, int j, int cone) const {

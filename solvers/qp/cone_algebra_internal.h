@@ -47,8 +47,12 @@ class NesterovToddScaling {
   std::vector<Eigen::VectorXd> w;
 
  private:
+  /// W v on cone c's block of v, into the same block of out.
+  void ApplyConeW(size_t c, const Eigen::VectorXd& v, Eigen::VectorXd* out) const;
+
   const ConeShape& shape_;
   Eigen::VectorXd lambda_;
+  mutable Eigen::VectorXd cone_work_;  // ApplyWSquared's W v
 };
 
 /// u o v (Jordan product), blockwise.

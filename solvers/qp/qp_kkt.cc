@@ -65,6 +65,7 @@ ConicQpKkt::ConicQpKkt(const ConicQp& problem, const ConeShape& shape, double re
       eliminated_rows_.push_back(r);
     } else {
       reduced_index_[static_cast<size_t>(r)] = n_ + p_ + kept_++;
+      kept_rows_.push_back(r);
       if (r < linear_) kept_linear_rows_.push_back(r);
     }
   }
@@ -254,10 +255,7 @@ void ConicQpKkt::SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution
     const double scaled = inverse_weights_[i] * r_z[eliminated_rows_[static_cast<size_t>(i)]];
     for (int k = starts[i]; k < starts[i + 1]; ++k) reduced[columns[k]] += values[k] * scaled;
   }
-  for (int r = 0; r < m_; ++r) {
-    const int index = reduced_index_[static_cast<size_t>(r)];
-    if (index >= 0) reduced[index] = r_z[r];
-  }
+  for (int r : kept_rows_) reduced[reduced_index_[static_cast<size_t>(r)]] = r_z[r];
   factor_.Solve(&work_rhs_);
   solution->resize(rhs.size());
   double* out = solution->data();
@@ -269,10 +267,7 @@ void ConicQpKkt::SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution
     for (int k = starts[i]; k < starts[i + 1]; ++k) product += values[k] * reduced[columns[k]];
     dz[row] = inverse_weights_[i] * (product - r_z[row]);
   }
-  for (int r = 0; r < m_; ++r) {
-    const int index = reduced_index_[static_cast<size_t>(r)];
-    if (index >= 0) dz[r] = reduced[index];
-  }
+  for (int r : kept_rows_) dz[r] = reduced[reduced_index_[static_cast<size_t>(r)]];
 }
 
 void ConicQpKkt::Multiply(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& v,
@@ -294,15 +289,14 @@ void ConicQpKkt::Multiply(const ConicQp& problem, const NesterovToddScaling* sca
 void ConicQpKkt::Solve(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& rhs,
                        int refinement_steps, Eigen::VectorXd* solution) {
   SolveOnce(rhs, solution);
-  Eigen::VectorXd product, correction;
   for (int step = 0; step < refinement_steps; ++step) {
-    Multiply(problem, scaling, *solution, &product);
-    correction = rhs - product;
+    Multiply(problem, scaling, *solution, &refinement_product_);
+    correction_ = rhs - refinement_product_;
     // The regularization's error is of its own size relative to the
     // solution; one round usually brings it to rounding, more are spent only
     // on an ill-conditioned system (late iterations, weights 1e-12..1e12).
-    if (correction.lpNorm<Eigen::Infinity>() <= 1e-12 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
-    SolveOnce(correction, &refinement_);
+    if (correction_.lpNorm<Eigen::Infinity>() <= 1e-12 * (1 + rhs.lpNorm<Eigen::Infinity>())) break;
+    SolveOnce(correction_, &refinement_);
     *solution += refinement_;
   }
 }

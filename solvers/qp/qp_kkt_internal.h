@@ -75,6 +75,7 @@ class ConicQpKkt {
   // Per G row: its index in the reduced matrix, or -1 when eliminated.
   std::vector<int> reduced_index_;
   std::vector<int> eliminated_rows_;  // G rows eliminated, ascending
+  std::vector<int> kept_rows_;        // G rows kept in the reduced matrix, ascending
   double regularization_ = 0;
   Eigen::SparseMatrix<double> matrix_;  // reduced, upper triangle, (n + p + kept) square
   QuasidefiniteLdl factor_;
@@ -95,7 +96,7 @@ class ConicQpKkt {
   };
   std::vector<ConeEntry> cone_entries_;
   std::vector<double> base_values_;  // P + dI, A, G_c, -dI: the part no scaling changes
-  Eigen::VectorXd work_rhs_, work_solution_, refinement_;
+  Eigen::VectorXd work_rhs_, work_solution_, refinement_, refinement_product_, correction_;
   mutable Eigen::VectorXd scaled_input_, scaled_;
   mutable ConicQpProducts products_;
 };
