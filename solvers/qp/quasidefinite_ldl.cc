@@ -57,7 +57,7 @@ void QuasidefiniteLdl::Analyse(const Eigen::SparseMatrix<double>& upper, std::ve
 
   // Elimination tree and the column counts of L.
   parent_.assign(static_cast<size_t>(size_), -1);
-  l_counts_.assign(static_cast<size_t>(size_), 0);
+  std::vector<int> counts(static_cast<size_t>(size_), 0);
   work_flags_.assign(static_cast<size_t>(size_), -1);
   for (int col = 0; col < size_; ++col) {
     work_flags_[static_cast<size_t>(col)] = col;
@@ -65,7 +65,7 @@ void QuasidefiniteLdl::Analyse(const Eigen::SparseMatrix<double>& upper, std::ve
       int i = row_indices_[static_cast<size_t>(p)];
       while (i < col && work_flags_[static_cast<size_t>(i)] != col) {
         if (parent_[static_cast<size_t>(i)] == -1) parent_[static_cast<size_t>(i)] = col;
-        ++l_counts_[static_cast<size_t>(i)];
+        ++counts[static_cast<size_t>(i)];
         work_flags_[static_cast<size_t>(i)] = col;
         i = parent_[static_cast<size_t>(i)];
       }
@@ -73,54 +73,71 @@ void QuasidefiniteLdl::Analyse(const Eigen::SparseMatrix<double>& upper, std::ve
   }
   l_column_starts_.assign(static_cast<size_t>(size_ + 1), 0);
   for (int i = 0; i < size_; ++i) {
-    l_column_starts_[static_cast<size_t>(i + 1)] = l_column_starts_[static_cast<size_t>(i)] + l_counts_[static_cast<size_t>(i)];
+    l_column_starts_[static_cast<size_t>(i + 1)] = l_column_starts_[static_cast<size_t>(i)] + counts[static_cast<size_t>(i)];
   }
   l_rows_.assign(static_cast<size_t>(l_column_starts_.back()), 0);
   l_values_.assign(static_cast<size_t>(l_column_starts_.back()), 0.0);
   diagonal_.assign(static_cast<size_t>(size_), 0.0);
   work_values_.assign(static_cast<size_t>(size_), 0.0);
-  work_pattern_.assign(static_cast<size_t>(size_), 0);
   work_solve_.resize(size_);
+
+  // Row k of L's pattern, in the order the up-looking solve must visit it
+  // (the reach of column k's entries in the elimination tree, each path
+  // stacked in reverse), and the slot each entry takes in its column: the
+  // pattern is fixed, so Factor only does arithmetic.
+  std::vector<int> pattern(static_cast<size_t>(size_)), next_slot(l_column_starts_.begin(), l_column_starts_.end() - 1);
+  std::fill(work_flags_.begin(), work_flags_.end(), -1);
+  row_starts_.assign(1, 0);
+  row_columns_.clear();
+  row_slots_.clear();
+  row_columns_.reserve(l_rows_.size());
+  row_slots_.reserve(l_rows_.size());
+  for (int row = 0; row < size_; ++row) {
+    int top = size_;
+    work_flags_[static_cast<size_t>(row)] = row;
+    for (int p = column_starts_[static_cast<size_t>(row)]; p < column_starts_[static_cast<size_t>(row + 1)]; ++p) {
+      int i = row_indices_[static_cast<size_t>(p)];
+      int length = 0;
+      while (work_flags_[static_cast<size_t>(i)] != row) {
+        pattern[static_cast<size_t>(length++)] = i;
+        work_flags_[static_cast<size_t>(i)] = row;
+        i = parent_[static_cast<size_t>(i)];
+      }
+      while (length > 0) pattern[static_cast<size_t>(--top)] = pattern[static_cast<size_t>(--length)];
+    }
+    for (; top < size_; ++top) {
+      const int column = pattern[static_cast<size_t>(top)];
+      const int slot = next_slot[static_cast<size_t>(column)]++;
+      l_rows_[static_cast<size_t>(slot)] = row;
+      row_columns_.push_back(column);
+      row_slots_.push_back(slot);
+    }
+    row_starts_.push_back(static_cast<int>(row_columns_.size()));
+  }
 }
 
 int QuasidefiniteLdl::Factor(const double* values) {
   for (size_t k = 0; k < value_targets_.size(); ++k) permuted_values_[static_cast<size_t>(value_targets_[k])] = values[k];
   int regularized = 0;
-  std::fill(work_flags_.begin(), work_flags_.end(), -1);
-  std::fill(l_counts_.begin(), l_counts_.end(), 0);
   // Up-looking: row k of L from a sparse triangular solve with the rows
-  // above, its pattern the reach of column k's entries in the tree.
+  // above, over the pattern Analyse laid out.
   for (int k = 0; k < size_; ++k) {
-    int top = size_;
-    work_flags_[static_cast<size_t>(k)] = k;
-    work_values_[static_cast<size_t>(k)] = 0;
     for (int p = column_starts_[static_cast<size_t>(k)]; p < column_starts_[static_cast<size_t>(k + 1)]; ++p) {
-      int i = row_indices_[static_cast<size_t>(p)];
-      work_values_[static_cast<size_t>(i)] += permuted_values_[static_cast<size_t>(p)];
-      int length = 0;
-      while (work_flags_[static_cast<size_t>(i)] != k) {
-        work_pattern_[static_cast<size_t>(length++)] = i;
-        work_flags_[static_cast<size_t>(i)] = k;
-        i = parent_[static_cast<size_t>(i)];
-      }
-      while (length > 0) work_pattern_[static_cast<size_t>(--top)] = work_pattern_[static_cast<size_t>(--length)];
+      work_values_[static_cast<size_t>(row_indices_[static_cast<size_t>(p)])] += permuted_values_[static_cast<size_t>(p)];
     }
     double d = work_values_[static_cast<size_t>(k)];
     work_values_[static_cast<size_t>(k)] = 0;
-    for (; top < size_; ++top) {
-      const int i = work_pattern_[static_cast<size_t>(top)];
+    for (int e = row_starts_[static_cast<size_t>(k)]; e < row_starts_[static_cast<size_t>(k + 1)]; ++e) {
+      const int i = row_columns_[static_cast<size_t>(e)];
+      const int slot = row_slots_[static_cast<size_t>(e)];
       const double yi = work_values_[static_cast<size_t>(i)];
       work_values_[static_cast<size_t>(i)] = 0;
-      const int start = l_column_starts_[static_cast<size_t>(i)];
-      const int end = start + l_counts_[static_cast<size_t>(i)];
-      for (int p = start; p < end; ++p) {
+      for (int p = l_column_starts_[static_cast<size_t>(i)]; p < slot; ++p) {
         work_values_[static_cast<size_t>(l_rows_[static_cast<size_t>(p)])] -= l_values_[static_cast<size_t>(p)] * yi;
       }
       const double l_ki = yi / diagonal_[static_cast<size_t>(i)];
       d -= l_ki * yi;
-      l_rows_[static_cast<size_t>(end)] = k;
-      l_values_[static_cast<size_t>(end)] = l_ki;
-      ++l_counts_[static_cast<size_t>(i)];
+      l_values_[static_cast<size_t>(slot)] = l_ki;
     }
     const int sign = signs_[static_cast<size_t>(k)];
     if (!(sign * d > kDynamicEpsilon)) {

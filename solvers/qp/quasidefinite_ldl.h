@@ -43,11 +43,14 @@ class QuasidefiniteLdl {
   std::vector<double> permuted_values_;
   std::vector<int> signs_;  // in permuted order
   // The factor: L strictly lower by columns, D.
-  std::vector<int> parent_, l_column_starts_, l_rows_, l_counts_;
+  std::vector<int> parent_, l_column_starts_, l_rows_;
   std::vector<double> l_values_, diagonal_;
-  // Work arrays of Factor.
+  // Row k of L: the columns of its entries in solve order (row_columns_
+  // from row_starts_[k]) and each entry's slot in l_rows_/l_values_.
+  std::vector<int> row_starts_, row_columns_, row_slots_;
+  // Work arrays of Analyse and Factor.
   std::vector<double> work_values_;
-  std::vector<int> work_flags_, work_pattern_;
+  std::vector<int> work_flags_;
   mutable Eigen::VectorXd work_solve_;
 };
 
