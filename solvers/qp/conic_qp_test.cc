@@ -40,6 +40,22 @@ void AddInequalities(const Eigen::MatrixXd& C, const Eigen::VectorXd& lower, con
   problem->num_linear = static_cast<int>(G.rows());
 }
 
+// Appends the cone ||(x1, x2)|| <= 1 after the linear rows (G's rows
+// (0, 0..), (-1, 0, ..), (0, -1, ..), h = (1, 0, 0)).
+void AppendUnitDiscCone(ConicQp* problem) {
+  const Eigen::Index n = problem->q.size();
+  Eigen::MatrixXd G = Eigen::MatrixXd(problem->G);
+  G.conservativeResize(G.rows() + 3, n);
+  G.bottomRows(3).setZero();
+  G(G.rows() - 2, 0) = -1;
+  G(G.rows() - 1, 1) = -1;
+  Eigen::VectorXd h(problem->h.size() + 3);
+  h << problem->h, 1, 0, 0;
+  problem->G = Sparse(G);
+  problem->h = h;
+  problem->cone_sizes = {3};
+}
+
 ConicQpSolution SolveOrDie(const ConicQp& problem, ConicQpSettings settings = {}) {
   ConicQpSolver solver;
   Status setup = solver.Setup(problem, settings);
@@ -195,17 +211,9 @@ TEST(ConicQp, WideRowsKeptInTheKktSystemAndNarrowOnesEliminatedGiveTheSameKktPoi
   ConicQp problem = Problem(P, q);
   AddInequalities(C, Eigen::VectorXd::Constant(12, -std::numeric_limits<double>::infinity()),
                   Eigen::VectorXd::Constant(12, 0.5), &problem);
-  // The cone ||(x1, x2)|| <= 1 after the linear rows.
-  Eigen::MatrixXd G = Eigen::MatrixXd(problem.G);
-  G.conservativeResize(G.rows() + 3, n);
-  G.bottomRows(3).setZero();
-  G(G.rows() - 2, 0) = -1;
-  G(G.rows() - 1, 1) = -1;
-  Eigen::VectorXd h(problem.h.size() + 3);
-  h << problem.h, 1, 0, 0;
-  problem.G = Sparse(G);
-  problem.h = h;
-  problem.cone_sizes = {3};
+  AppendUnitDiscCone(&problem);
+  const Eigen::MatrixXd G = Eigen::MatrixXd(problem.G);
+  const Eigen::VectorXd h = problem.h;
   const ConicQpSolution solution = SolveOrDie(problem);
   ASSERT_EQ(solution.status, ConicQpStatus::kOptimal);
   const Eigen::VectorXd stationarity = P * solution.x + q + G.transpose() * solution.z;
@@ -251,16 +259,7 @@ ConicQp MixedProblem(std::mt19937* random, int n) {
   ConicQp problem = Problem(P, q);
   AddInequalities(C, Eigen::VectorXd::Constant(2 * n, -std::numeric_limits<double>::infinity()),
                   Eigen::VectorXd::Constant(2 * n, 0.5), &problem);
-  Eigen::MatrixXd G = Eigen::MatrixXd(problem.G);
-  G.conservativeResize(G.rows() + 3, n);
-  G.bottomRows(3).setZero();
-  G(G.rows() - 2, 0) = -1;
-  G(G.rows() - 1, 1) = -1;
-  Eigen::VectorXd h(problem.h.size() + 3);
-  h << problem.h, 1, 0, 0;
-  problem.G = Sparse(G);
-  problem.h = h;
-  problem.cone_sizes = {3};
+  AppendUnitDiscCone(&problem);
   return problem;
 }
 
