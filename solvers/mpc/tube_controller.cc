@@ -227,6 +227,33 @@ NlpWarmStart TubeController::ShiftedPlan(const NlpWarmStart& plan) const {
   const Eigen::VectorXd terminal = old.segment(ZIndex(horizon), n);
   shifted.w.segment(VIndex(horizon - 1), m) = gains_.K * terminal;
   shifted.w.segment(ZIndex(horizon), n) = (spec_.system.A + spec_.system.B * gains_.K) * terminal;
+  // The bounds' multipliers follow their variables.
+  for (Eigen::VectorXd* bound : {&shifted.bound_lower_multipliers, &shifted.bound_upper_multipliers}) {
+    const Eigen::VectorXd before = *bound;
+    for (int i = 0; i + 1 < horizon; ++i) bound->segment(VIndex(i), m) = before.segment(VIndex(i + 1), m);
+    for (int i = 1; i < horizon; ++i) bound->segment(ZIndex(i), n) = before.segment(ZIndex(i + 1), n);
+  }
+  // Stage i's rows take stage i + 1's multipliers and auxiliaries.
+  const int per_stage = static_cast<int>(spec_.constraints.size());
+  auto take = [&](int to_index, int from_index) {
+    const StatusOr<ScenarioNlp::ConstraintSpan> to = nlp_->SpanOf(to_index), from = nlp_->SpanOf(from_index);
+    if (!to.ok() || !from.ok() || to->num_rows != from->num_rows || to->num_auxiliaries != from->num_auxiliaries) return;
+    shifted.constraint_multipliers.segment(to->first_row, to->num_rows) =
+        plan.constraint_multipliers.segment(from->first_row, from->num_rows);
+    const Eigen::Index a = to->first_auxiliary, b = from->first_auxiliary, count = to->num_auxiliaries;
+    shifted.w.segment(a, count) = plan.w.segment(b, count);
+    shifted.bound_lower_multipliers.segment(a, count) = plan.bound_lower_multipliers.segment(b, count);
+    shifted.bound_upper_multipliers.segment(a, count) = plan.bound_upper_multipliers.segment(b, count);
+  };
+  for (int i = 0; i + 1 < horizon; ++i) {
+    for (int r = 0; r < n; ++r) take(first_dynamics_index_ + i * n + r, first_dynamics_index_ + (i + 1) * n + r);
+  }
+  for (int i = 1; i < horizon; ++i) {
+    for (int c = 0; c < per_stage; ++c) {
+      take(robust_indices_[static_cast<size_t>((i - 1) * per_stage + c)],
+           robust_indices_[static_cast<size_t>(i * per_stage + c)]);
+    }
+  }
   return shifted;
 }
 

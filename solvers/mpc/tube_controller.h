@@ -127,6 +127,16 @@ class TubeController {
   /// e.g. a request's remaining deadline. Only ends solves that would run
   /// longer; the step then reports time_limit and falls back.
   void SetTimeLimit(double seconds) { spec_.options.time_limit_s = seconds; }
+  /// The warm start a step makes of the last plan (state().plan, sized as
+  /// this controller's NLP): `plan` one stage on, v_i = v_(i+1),
+  /// z_i = z_(i+1), then the terminal law v_(N-1) = K z_N,
+  /// z_N = (A + B K) z_N; each stage's rows (the dynamics into z_(i+1), the
+  /// robust constraints on z_i, whose scenario time k + i was stage i + 1's)
+  /// take the next stage's multipliers and auxiliaries (a kernel majorant's
+  /// f0, beta, tau; a gradient epigraph), the bounds' multipliers follow
+  /// their variables, and the last stage keeps its own (a warm start need
+  /// only be close).
+  NlpWarmStart ShiftedPlan(const NlpWarmStart& plan) const;
 
  private:
   TubeController() = default;
@@ -140,10 +150,6 @@ class TubeController {
   int ScenarioTime(int stage) const;
   Status UpdateParameters(const Eigen::VectorXd& e0);
 
-  /// `plan` one stage on: v_i = v_(i+1), z_i = z_(i+1), then the terminal
-  /// law v_(N-1) = K z_N, z_N = (A + B K) z_N; auxiliaries and multipliers
-  /// as they were (a warm start needs only be close).
-  NlpWarmStart ShiftedPlan(const NlpWarmStart& plan) const;
 
   int VIndex(int stage) const { return stage * num_inputs_; }
   int ZIndex(int stage) const { return spec_.horizon * num_inputs_ + (stage - 1) * num_states_; }

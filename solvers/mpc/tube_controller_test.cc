@@ -1,6 +1,8 @@
 #include "solvers/mpc/tube_controller.h"
 
 #include <cmath>
+#include <algorithm>
+#include <string>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -141,6 +143,45 @@ TEST_P(TubeControllerOnEachBackend, WarmStartedStepEqualsColdSolve) {
   EXPECT_EQ(warm_step->solver, GetParam().name);
   EXPECT_NEAR(warm_step->u[0], cold_step->u[0], 1e-6);
   EXPECT_NEAR((warm_step->predicted_nominal - cold_step->predicted_nominal).cwiseAbs().maxCoeff(), 0, 1e-5);
+}
+
+TEST(TubeController, ShiftedPlanMovesEachStagesMultipliersAndAuxiliariesOneStage) {
+  // Gradient regularization over time-varying scenarios: the NLP is
+  // w = [v_0..v_9 (1 each) | z_1..z_10 (2 each) | s_1..s_10], rows = the 20
+  // dynamics rows (two per stage), then per stage i = 1..10 one block of
+  // scenario rows C + s <= 0 and gradient-norm rows, the same count each.
+  const TubeControllerSpec spec = DoubleIntegrator(testing_support::Method(RobustMethodKind::kGradient, 0.1));
+  auto gains = SolveDare(spec.system, spec.cost);
+  ASSERT_TRUE(gains.ok());
+  auto scenarios = ErrorScenarios::Sample(gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
+                                          ErrorScenarioOptions{20, 30, 7});
+  ASSERT_TRUE(scenarios.ok());
+  auto controller = TubeController::Create(spec, *scenarios);
+  ASSERT_TRUE(controller.ok());
+  ASSERT_TRUE((*controller)->Step(Eigen::Vector2d(10, 0)).ok());
+  const NlpWarmStart& plan = (*controller)->state().plan;
+  const int horizon = 10, dynamics_rows = 20, first_auxiliary = 30;
+  ASSERT_EQ(plan.w.size(), 40);
+  const int robust_rows = static_cast<int>(plan.constraint_multipliers.size()) - dynamics_rows;
+  ASSERT_EQ(robust_rows % horizon, 0);
+  const int rows_per_stage = robust_rows / horizon;
+  ASSERT_GT(rows_per_stage, 30);  // the scenario rows and the gradient-norm rows
+  const NlpWarmStart shifted = (*controller)->ShiftedPlan(plan);
+  for (int i = 0; i < horizon; ++i) {
+    const int from = std::min(i + 1, horizon - 1);  // the last stage keeps its own
+    SCOPED_TRACE("stage index " + std::to_string(i));
+    EXPECT_EQ(shifted.w[first_auxiliary + i], plan.w[first_auxiliary + from]);
+    EXPECT_EQ(shifted.constraint_multipliers.segment(2 * i, 2), plan.constraint_multipliers.segment(2 * from, 2));
+    EXPECT_EQ(shifted.constraint_multipliers.segment(dynamics_rows + i * rows_per_stage, rows_per_stage),
+              plan.constraint_multipliers.segment(dynamics_rows + from * rows_per_stage, rows_per_stage));
+    EXPECT_EQ(shifted.bound_lower_multipliers[first_auxiliary + i], plan.bound_lower_multipliers[first_auxiliary + from]);
+  }
+  // Inputs and states move one stage; the terminal law closes the plan.
+  EXPECT_EQ(shifted.w[0], plan.w[1]);
+  EXPECT_EQ(shifted.w.segment(10, 2), plan.w.segment(12, 2));
+  const Eigen::Vector2d terminal = plan.w.segment(28, 2);
+  EXPECT_NEAR(shifted.w[9], (gains->K * terminal)[0], 1e-12);
+  EXPECT_LT((shifted.w.segment(28, 2) - gains->closed_loop * terminal).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST_P(TubeControllerOnEachBackend, InfeasibleStepFallsBackWithoutThrowing) {

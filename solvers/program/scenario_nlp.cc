@@ -69,6 +69,23 @@ void ScenarioNlp::AppendAuxiliaries(const AuxiliaryVariables& auxiliaries) {
   num_variables_ += count;
 }
 
+StatusOr<ScenarioNlp::ConstraintSpan> ScenarioNlp::SpanOf(int index) const {
+  if (index < 0 || index >= static_cast<int>(constraint_starts_.size())) {
+    return Status(StatusCode::kInternal, "no constraint " + std::to_string(index));
+  }
+  const size_t position = static_cast<size_t>(index);
+  const auto [first_block, first_auxiliary] = constraint_starts_[position];
+  const bool last = position + 1 == constraint_starts_.size();
+  const int end_row = last ? num_rows_ : blocks_[constraint_starts_[position + 1].first].first_row;
+  const int end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
+  ConstraintSpan span;
+  span.first_row = blocks_[first_block].first_row;
+  span.num_rows = end_row - span.first_row;
+  span.first_auxiliary = first_auxiliary;
+  span.num_auxiliaries = end_auxiliary - first_auxiliary;
+  return span;
+}
+
 Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& constraint) {
   if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || !constraint.robust) {
     return Status(StatusCode::kInternal, "no robust constraint " + std::to_string(index) + " to update");

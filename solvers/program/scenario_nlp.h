@@ -42,6 +42,16 @@ class ScenarioNlp final : public NonlinearProgram {
 
   const std::vector<RowBlock>& blocks() const { return blocks_; }
 
+  /// Where one program constraint lies in the NLP: its rows and its
+  /// auxiliary variables, each a consecutive range.
+  struct ConstraintSpan {
+    int first_row = 0, num_rows = 0;
+    int first_auxiliary = 0, num_auxiliaries = 0;
+  };
+  /// The span of program constraint `index` (0 <= index < the program's
+  /// constraint count; kInternal otherwise).
+  StatusOr<ConstraintSpan> SpanOf(int index) const;
+
   // Parameters a repeated solve (an MPC step) changes without changing the
   // structure, so that one Ipopt setup and warm start serve every solve.
   // Failures are kInternal: they are the caller's programming errors.

@@ -188,6 +188,34 @@ TEST(ScenarioNlp, UpdatesRobustDataInPlaceAndRefusesNewStructure) {
   EXPECT_EQ(nlp.num_constraints(), 2);
 }
 
+TEST(ScenarioNlp, SpansGiveEachConstraintsRowsAndAuxiliaries) {
+  // A scenario-method constraint (2 rows, no auxiliary), then a gradient
+  // one (its epigraph s: 2 scenario rows and 2 gradient-norm rows), over
+  // x in R^2: w = [x1, x2, s], rows 0-1 and 2-5.
+  ScenarioProgram program = DistanceProgram();
+  auto constraint = Expression("x1 + xi1 - 1", 1, 1);
+  for (RobustMethodKind kind : {RobustMethodKind::kScenario, RobustMethodKind::kGradient}) {
+    ASSERT_TRUE(program.AddRobustConstraint(*RobustCounterpart::Create(constraint, OneDimensionalScenarios(),
+                                                                       Method(kind, 0.2)),
+                                            {0})
+                    .ok());
+  }
+  ScenarioNlp nlp(program);
+  ASSERT_EQ(nlp.num_variables(), 3);
+  ASSERT_EQ(nlp.num_constraints(), 6);
+  auto scenario = nlp.SpanOf(0), gradient = nlp.SpanOf(1);
+  ASSERT_TRUE(scenario.ok() && gradient.ok());
+  EXPECT_EQ(scenario->first_row, 0);
+  EXPECT_EQ(scenario->num_rows, 2);
+  EXPECT_EQ(scenario->num_auxiliaries, 0);
+  EXPECT_EQ(gradient->first_row, 2);
+  EXPECT_EQ(gradient->num_rows, 4);
+  EXPECT_EQ(gradient->first_auxiliary, 2);
+  EXPECT_EQ(gradient->num_auxiliaries, 1);
+  EXPECT_EQ(nlp.SpanOf(2).status().code(), StatusCode::kInternal);
+  EXPECT_EQ(nlp.SpanOf(-1).status().code(), StatusCode::kInternal);
+}
+
 TEST(ScenarioProgram, RejectsBadDescriptions) {
   ScenarioProgram program(2);
   EXPECT_EQ(program.SetBounds(Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1)).field(), "/upper/0");
