@@ -49,6 +49,9 @@ TubeControllerSpec Spec(const ProblemCase& problem, const Backend& backend) {
   spec.input_upper = Eigen::VectorXd::Constant(1, 10);
   spec.stationary = true;
   spec.options.solver = backend.choice;
+  // These tests are about answers, not speed: under the sanitizers a cold
+  // Kernel DRC step (0.1-0.3 s in Release) takes 10-20 times as long.
+  spec.options.time_limit_s = 60;
   return spec;
 }
 

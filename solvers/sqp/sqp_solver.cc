@@ -26,6 +26,13 @@ constexpr double kSmallestStep = 1e-8;
 // that the start stays near the solution it comes from (1e-2 and 1e-3 cost
 // one more iteration on an MPC step, 1e-5 gave more outliers).
 constexpr double kWarmStartMargin = 1e-4;
+// The largest constraint violation at which a QP starts from the SQP's
+// multipliers: from a point that far off feasibility the step is long and the
+// QP's own start (its least-squares point) needs half the iterations (far
+// starts of Kernel DRC, violated by 4 to 1e3, took 203 iterations cold and
+// 353 warm). P-exp's MPC steps start feasible to rounding; Kernel DRC's are
+// 0.04-1.7 off (the new last stage) and would gain only 4 % more.
+constexpr double kWarmStartViolation = 1e-2;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -143,7 +150,7 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
         DRC_RETURN_IF_ERROR(workspace_->qp.UpdateVectors(qp.q, qp.b, qp.h));
         DRC_RETURN_IF_ERROR(workspace_->qp.UpdateMatrices(qp.P, qp.A, qp.G));
       }
-      const bool warm = options.warm_start_qp && multipliers_known;
+      const bool warm = options.warm_start_qp && multipliers_known && measure.violation <= kWarmStartViolation;
       if (warm) {
         // d = 0 leaves the linearization's slacks at h.
         subproblem.QpDualsFrom(multipliers, &warm_y, &warm_z);

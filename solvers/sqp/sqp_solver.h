@@ -35,9 +35,10 @@ struct SqpOptions {
   int real_time_iterations = 0;
   /// Starts each QP from the multipliers the SQP holds (those of the warm
   /// start, then of the last QP) with the step d = 0, instead of the QP's
-  /// own cold start; a QP that does not end optimal from there is solved
-  /// again cold. A QP from the shifted plan of an MPC step needs 5 rather
-  /// than 8-10 interior-point iterations. The first QP of a solve without
+  /// own cold start, when the current point violates no constraint by more
+  /// than 1e-2; a QP that does not end optimal from there is solved again
+  /// cold. A QP from the shifted plan of an MPC step needs 5 rather than
+  /// 8-10 interior-point iterations. The first QP of a solve without
   /// warm-start multipliers always starts cold.
   bool warm_start_qp = true;
   /// > 0 writes one line per iteration into NlpSolution::log.
