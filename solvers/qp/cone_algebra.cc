@@ -137,34 +137,33 @@ double NesterovToddScaling::WSquaredEntry(int block_start, int i, int j, int con
   return e2 * value;
 }
 
-Eigen::VectorXd JordanProduct(const ConeShape& shape, const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
-  Eigen::VectorXd out(u.size());
+void JordanProduct(const ConeShape& shape, const Eigen::VectorXd& u, const Eigen::VectorXd& v, Eigen::VectorXd* out) {
+  out->resize(u.size());
   const int l = shape.num_linear;
-  out.head(l) = u.head(l).cwiseProduct(v.head(l));
+  out->head(l) = u.head(l).cwiseProduct(v.head(l));
   for (size_t c = 0; c < shape.cone_sizes.size(); ++c) {
     const int start = shape.cone_starts[c], size = shape.cone_sizes[c];
     const auto uc = u.segment(start, size);
     const auto vc = v.segment(start, size);
-    out[start] = uc.dot(vc);
-    out.segment(start + 1, size - 1) = uc[0] * vc.tail(size - 1) + vc[0] * uc.tail(size - 1);
+    (*out)[start] = uc.dot(vc);
+    out->segment(start + 1, size - 1) = uc[0] * vc.tail(size - 1) + vc[0] * uc.tail(size - 1);
   }
-  return out;
 }
 
-Eigen::VectorXd JordanDivide(const ConeShape& shape, const Eigen::VectorXd& lambda, const Eigen::VectorXd& r) {
-  Eigen::VectorXd out(r.size());
+void JordanDivide(const ConeShape& shape, const Eigen::VectorXd& lambda, const Eigen::VectorXd& r,
+                  Eigen::VectorXd* out) {
+  out->resize(r.size());
   const int l = shape.num_linear;
-  out.head(l) = r.head(l).cwiseQuotient(lambda.head(l));
+  out->head(l) = r.head(l).cwiseQuotient(lambda.head(l));
   for (size_t c = 0; c < shape.cone_sizes.size(); ++c) {
     const int start = shape.cone_starts[c], k = shape.cone_sizes[c] - 1;
     const double l0 = lambda[start], r0 = r[start];
     const auto l1 = lambda.segment(start + 1, k);
     const auto r1 = r.segment(start + 1, k);
     const double x0 = (l0 * r0 - l1.dot(r1)) / Residual(lambda.segment(start, k + 1));
-    out[start] = x0;
-    out.segment(start + 1, k) = (r1 - x0 * l1) / l0;
+    (*out)[start] = x0;
+    out->segment(start + 1, k) = (r1 - x0 * l1) / l0;
   }
-  return out;
 }
 
 Eigen::VectorXd ConeIdentity(const ConeShape& shape) {

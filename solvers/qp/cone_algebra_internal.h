@@ -56,9 +56,12 @@ class NesterovToddScaling {
 };
 
 /// u o v (Jordan product), blockwise.
-Eigen::VectorXd JordanProduct(const ConeShape& shape, const Eigen::VectorXd& u, const Eigen::VectorXd& v);
+/// `out` (resized; not u or v) = u o v.
+void JordanProduct(const ConeShape& shape, const Eigen::VectorXd& u, const Eigen::VectorXd& v, Eigen::VectorXd* out);
 /// x with lambda o x = r (lambda strictly inside K).
-Eigen::VectorXd JordanDivide(const ConeShape& shape, const Eigen::VectorXd& lambda, const Eigen::VectorXd& r);
+/// (`out` resized; not lambda or r.)
+void JordanDivide(const ConeShape& shape, const Eigen::VectorXd& lambda, const Eigen::VectorXd& r,
+                  Eigen::VectorXd* out);
 /// The identity e of K (1 on linear rows, (1, 0, ..) per cone).
 Eigen::VectorXd ConeIdentity(const ConeShape& shape);
 /// The largest alpha (capped at `cap`) with u + alpha d in K, for u inside K.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "solvers/qp/cone_algebra_internal.h"
 #include "solvers/qp/qp_kkt_internal.h"
@@ -91,6 +92,15 @@ const char* ConicQpStatusName(ConicQpStatus status) {
   return "unknown";
 }
 
+/// The interior-point iteration's vectors, kept between solves.
+struct ConicQpSolver::IterationWork {
+  explicit IterationWork(const ConeShape& shape) : scaling(std::make_unique<NesterovToddScaling>(shape)) {}
+  std::unique_ptr<NesterovToddScaling> scaling;
+  Eigen::VectorXd rhs, direction, dx, dy, dz, ds, scaled_ds, scaled_dz, w_squared_dz, w_t, r_x, r_y, r_z;
+  Eigen::VectorXd lambda_squared, second_order, target, divided;
+  ConicQpProducts products;
+};
+
 ConicQpSolver::ConicQpSolver() = default;
 ConicQpSolver::~ConicQpSolver() = default;
 
@@ -105,6 +115,7 @@ Status ConicQpSolver::Setup(const ConicQp& problem, const ConicQpSettings& setti
   settings_ = settings;
   shape_ = std::make_unique<qp_internal::ConeShape>(problem_.num_linear, problem_.cone_sizes);
   kkt_ = std::make_unique<ConicQpKkt>(problem_, *shape_, settings_.regularization);
+  work_ = std::make_unique<IterationWork>(*shape_);
   return Status();
 }
 
@@ -162,7 +173,10 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
   const ConeShape& shape = *shape_;
   const int n = qp.num_variables(), p = static_cast<int>(qp.A.rows()), m = static_cast<int>(qp.G.rows());
   const int refinement = settings_.refinement_steps;
-  *solution = ConicQpSolution{};
+  // The vectors keep their storage (reused by a caller that solves again).
+  solution->status = ConicQpStatus::kNumericalError;
+  solution->objective = solution->primal_residual = solution->dual_residual = solution->gap = 0;
+  solution->iterations = 0;
   ConicQpSolution& out = *solution;
   auto finish = [&](ConicQpStatus status) {
     out.status = status;
@@ -172,7 +186,12 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
   const Eigen::VectorXd identity = qp_internal::ConeIdentity(shape);
   const bool warm = has_warm_start_ && m > 0;
   has_warm_start_ = false;
-  Eigen::VectorXd rhs(n + p + m), direction;
+  // Work vectors live in the solver between solves: at 10^4 rows fresh
+  // ones cost page faults on every solve.
+  IterationWork& work = *work_;
+  Eigen::VectorXd& rhs = work.rhs;
+  Eigen::VectorXd& direction = work.direction;
+  rhs.resize(n + p + m);
   if (warm) {
     // The given point, with s and z moved inside K.
     out.x = std::move(warm_start_.x);
@@ -216,9 +235,14 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
   const double primal_scale = 1 + std::max(InfinityNorm(qp.b), InfinityNorm(qp.h));
   const double dual_scale = 1 + InfinityNorm(qp.q);
   const double degree = shape.degree();
-  NesterovToddScaling scaling(shape);
-  Eigen::VectorXd dx, dy, dz, ds, scaled_ds, scaled_dz, w_squared_dz, w_t, r_x, r_y, r_z;
-  ConicQpProducts products;
+  NesterovToddScaling& scaling = *work.scaling;
+  Eigen::VectorXd &dx = work.dx, &dy = work.dy, &dz = work.dz, &ds = work.ds;
+  Eigen::VectorXd &scaled_ds = work.scaled_ds, &scaled_dz = work.scaled_dz, &w_squared_dz = work.w_squared_dz;
+  Eigen::VectorXd &w_t = work.w_t, &r_x = work.r_x, &r_y = work.r_y, &r_z = work.r_z;
+  Eigen::VectorXd &lambda_squared = work.lambda_squared, &second_order = work.second_order;
+  Eigen::VectorXd &target = work.target, &divided = work.divided;
+  ConicQpProducts& products = work.products;
+  dx.resize(0);  // the unboundedness test below reads dx only once a step has set it
   for (int iteration = 0;; ++iteration) {
     ComputeProducts(qp, out.x, out.y, out.z, &products);
     const Eigen::VectorXd& px = products.px;
@@ -287,9 +311,11 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     // Corrector: Mehrotra's second-order term and the centring sigma mu.
     scaling.ApplyWInverse(ds, &scaled_ds);
     scaling.ApplyW(dz, &scaled_dz);
-    const Eigen::VectorXd target = -qp_internal::JordanProduct(shape, lambda, lambda) -
-                                   qp_internal::JordanProduct(shape, scaled_ds, scaled_dz) + sigma * mu * identity;
-    scaling.ApplyW(qp_internal::JordanDivide(shape, lambda, target), &w_t);
+    qp_internal::JordanProduct(shape, lambda, lambda, &lambda_squared);
+    qp_internal::JordanProduct(shape, scaled_ds, scaled_dz, &second_order);
+    target = -lambda_squared - second_order + sigma * mu * identity;
+    qp_internal::JordanDivide(shape, lambda, target, &divided);
+    scaling.ApplyW(divided, &w_t);
     rhs << -r_x, -r_y, -r_z - w_t;
     kkt_->Solve(qp, &scaling, rhs, refinement, &direction);
     dx = direction.head(n);

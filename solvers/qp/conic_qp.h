@@ -154,6 +154,8 @@ class ConicQpSolver {
   ConicQpSettings settings_;
   std::unique_ptr<qp_internal::ConeShape> shape_;
   std::unique_ptr<ConicQpKkt> kkt_;
+  struct IterationWork;
+  std::unique_ptr<IterationWork> work_;
   // The next Solve's start (x, y, z, s), empty for the cold start.
   ConicQpSolution warm_start_;
   double warm_margin_ = 0;

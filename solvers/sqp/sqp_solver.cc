@@ -122,6 +122,7 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
   Eigen::VectorXd warm_x, warm_y, warm_z;
   const int iteration_cap = options.real_time_iterations > 0 ? options.real_time_iterations : options.max_iterations;
   double penalty = 0;
+  ConicQpSolution step;  // outside the loop: its vectors are reused
   for (int iteration = 0;; ++iteration) {
     const KktMeasure measure = subproblem.Measure(point, multipliers);
     if (options.print_level > 0) {
@@ -135,7 +136,6 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
     // The subproblem; an unbounded or singular one (curvature the
     // convexification left at zero along a free direction) is retried with
     // a growing proximal shift.
-    ConicQpSolution step;
     subproblem.FillConstraints(point);
     for (double shift : {0.0, 1e-3, 1e-1, 10.0}) {
       if (!subproblem.FillHessian(program, point, multipliers, shift)) {
