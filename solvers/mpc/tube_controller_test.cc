@@ -28,6 +28,12 @@ class TubeControllerOnEachBackend : public ::testing::TestWithParam<Backend> {
   }
 };
 
+// 30 Gaussian error trajectories (noise 0.1 I) of 20 steps, seed 7.
+StatusOr<ErrorScenarios> SampledScenarios(const DareSolution& gains) {
+  return ErrorScenarios::Sample(gains.closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
+                                ErrorScenarioOptions{20, 30, 7});
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, TubeControllerOnEachBackend,
                          ::testing::Values(testing_support::kSqpBackend, testing_support::kIpoptBackend),
                          testing_support::BackendName);
@@ -119,8 +125,7 @@ TEST_P(TubeControllerOnEachBackend, WarmStartedStepEqualsColdSolve) {
   const TubeControllerSpec spec = Spec(method);
   auto gains = SolveDare(spec.system, spec.cost);
   ASSERT_TRUE(gains.ok());
-  auto scenarios = ErrorScenarios::Sample(gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
-                                          ErrorScenarioOptions{20, 30, 7});
+  auto scenarios = SampledScenarios(*gains);
   ASSERT_TRUE(scenarios.ok());
   auto warm = TubeController::Create(spec, *scenarios);
   auto cold = TubeController::Create(spec, *scenarios);
@@ -153,8 +158,7 @@ TEST(TubeController, ShiftedPlanMovesEachStagesMultipliersAndAuxiliariesOneStage
   const TubeControllerSpec spec = DoubleIntegrator(testing_support::Method(RobustMethodKind::kGradient, 0.1));
   auto gains = SolveDare(spec.system, spec.cost);
   ASSERT_TRUE(gains.ok());
-  auto scenarios = ErrorScenarios::Sample(gains->closed_loop, NoiseModel::Gaussian(0.1 * Eigen::Matrix2d::Identity()),
-                                          ErrorScenarioOptions{20, 30, 7});
+  auto scenarios = SampledScenarios(*gains);
   ASSERT_TRUE(scenarios.ok());
   auto controller = TubeController::Create(spec, *scenarios);
   ASSERT_TRUE(controller.ok());
