@@ -69,20 +69,27 @@ void ScenarioNlp::AppendAuxiliaries(const AuxiliaryVariables& auxiliaries) {
   num_variables_ += count;
 }
 
+ScenarioNlp::ConstraintRange ScenarioNlp::RangeOf(size_t position) const {
+  const bool last = position + 1 == constraint_starts_.size();
+  ConstraintRange range;
+  range.first_block = constraint_starts_[position].first;
+  range.end_block = last ? blocks_.size() : constraint_starts_[position + 1].first;
+  range.first_auxiliary = constraint_starts_[position].second;
+  range.end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
+  return range;
+}
+
 StatusOr<ScenarioNlp::ConstraintSpan> ScenarioNlp::SpanOf(int index) const {
   if (index < 0 || index >= static_cast<int>(constraint_starts_.size())) {
     return Status(StatusCode::kInternal, "no constraint " + std::to_string(index));
   }
-  const size_t position = static_cast<size_t>(index);
-  const auto [first_block, first_auxiliary] = constraint_starts_[position];
-  const bool last = position + 1 == constraint_starts_.size();
-  const int end_row = last ? num_rows_ : blocks_[constraint_starts_[position + 1].first].first_row;
-  const int end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
+  const ConstraintRange range = RangeOf(static_cast<size_t>(index));
+  const int end_row = range.end_block == blocks_.size() ? num_rows_ : blocks_[range.end_block].first_row;
   ConstraintSpan span;
-  span.first_row = blocks_[first_block].first_row;
+  span.first_row = blocks_[range.first_block].first_row;
   span.num_rows = end_row - span.first_row;
-  span.first_auxiliary = first_auxiliary;
-  span.num_auxiliaries = end_auxiliary - first_auxiliary;
+  span.first_auxiliary = range.first_auxiliary;
+  span.num_auxiliaries = range.end_auxiliary - range.first_auxiliary;
   return span;
 }
 
@@ -90,11 +97,7 @@ Status ScenarioNlp::UpdateRobustConstraint(int index, const ProgramConstraint& c
   if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || !constraint.robust) {
     return Status(StatusCode::kInternal, "no robust constraint " + std::to_string(index) + " to update");
   }
-  const size_t position = static_cast<size_t>(index);
-  const auto [first_block, first_auxiliary] = constraint_starts_[position];
-  const bool last = position + 1 == constraint_starts_.size();
-  const size_t end_block = last ? blocks_.size() : constraint_starts_[position + 1].first;
-  const int end_auxiliary = last ? num_variables_ : constraint_starts_[position + 1].second;
+  const auto [first_block, end_block, first_auxiliary, end_auxiliary] = RangeOf(static_cast<size_t>(index));
   // The auxiliaries keep their starts, so none are computed.
   ConstraintBlocks laid_out =
       LayOutConstraint(constraint, Eigen::VectorXd(), blocks_[first_block].first_row, first_auxiliary);
@@ -245,15 +248,15 @@ bool ScenarioNlp::ConstraintsAndJacobian(const Eigen::VectorXd& w, Eigen::Vector
 void ScenarioNlp::EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const {
   if (values != nullptr) values->resize(num_rows_);
   Eigen::VectorXd xi;  // one row's point, reused: a row expression would allocate per call
+  auto put_gradient = [&jacobian](const Eigen::VectorXd& gradient, double scale) {
+    for (Eigen::Index i = 0; i < gradient.size(); ++i) *jacobian++ = scale * gradient[i];
+  };
   for (const RowBlock& block : blocks_) {
     const Eigen::VectorXd x = Gather(w, block.variables);
     const Eigen::VectorXd aux = values != nullptr ? Gather(w, block.linear_variables) : Eigen::VectorXd();
     for (int r = 0; r < block.num_rows(); ++r) {
       if (block.points.cols() > 0) xi = block.points.row(r).transpose();
       double value = 0;
-      auto put_gradient = [&jacobian](const Eigen::VectorXd& gradient, double scale) {
-        for (Eigen::Index i = 0; i < gradient.size(); ++i) *jacobian++ = scale * gradient[i];
-      };
       switch (block.function) {
         case RowBlock::Function::kNone: break;
         case RowBlock::Function::kValue:

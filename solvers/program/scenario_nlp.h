@@ -74,6 +74,13 @@ class ScenarioNlp final : public NonlinearProgram {
 
  private:
   void AppendAuxiliaries(const AuxiliaryVariables& auxiliaries);
+  /// Constraint `position`'s blocks [first_block, end_block) and auxiliary
+  /// variables [first_auxiliary, end_auxiliary).
+  struct ConstraintRange {
+    size_t first_block = 0, end_block = 0;
+    int first_auxiliary = 0, end_auxiliary = 0;
+  };
+  ConstraintRange RangeOf(size_t position) const;
   /// The rows' values into `values` and their Jacobian entries into
   /// `jacobian` (JacobianStructure order); either may be null.
   void EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const;

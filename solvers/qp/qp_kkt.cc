@@ -7,8 +7,9 @@ namespace drc {
 using qp_internal::ConeShape;
 using qp_internal::NesterovToddScaling;
 
-void ComputeProducts(const ConicQp& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
-                     const Eigen::VectorXd& z, ConicQpProducts* out) {
+void ComputeProducts(const ConicQp& problem, const Eigen::Ref<const Eigen::VectorXd>& x,
+                     const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& z,
+                     ConicQpProducts* out) {
   const int n = problem.num_variables();
   out->px.setZero(n);
   out->dual_terms.setZero(n);
@@ -273,15 +274,15 @@ void ConicQpKkt::SolveOnce(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution
 void ConicQpKkt::Multiply(const ConicQp& problem, const NesterovToddScaling* scaling, const Eigen::VectorXd& v,
                           Eigen::VectorXd* out) const {
   const Eigen::Map<const Eigen::VectorXd> x(v.data(), n_), y(v.data() + n_, p_), z(v.data() + n_ + p_, m_);
-  scaled_input_ = z;
-  ComputeProducts(problem, x, y, scaled_input_, &products_);
+  ComputeProducts(problem, x, y, z, &products_);
   out->resize(v.size());
   out->head(n_) = products_.px + products_.dual_terms;
   out->segment(n_, p_) = products_.ax;
   if (scaling == nullptr) {
-    out->tail(m_) = products_.gx - scaled_input_;
+    out->tail(m_) = products_.gx - z;
     return;
   }
+  scaled_input_ = z;
   scaling->ApplyWSquared(scaled_input_, &scaled_);
   out->tail(m_) = products_.gx - scaled_;
 }

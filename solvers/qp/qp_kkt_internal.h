@@ -43,8 +43,9 @@ struct ConicQpProducts {
 };
 
 /// Fills `out` (resized) for `problem` at (x, y, z).
-void ComputeProducts(const ConicQp& problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
-                     const Eigen::VectorXd& z, ConicQpProducts* out);
+void ComputeProducts(const ConicQp& problem, const Eigen::Ref<const Eigen::VectorXd>& x,
+                     const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& z,
+                     ConicQpProducts* out);
 
 class ConicQpKkt {
  public:
