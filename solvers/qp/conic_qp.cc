@@ -298,8 +298,12 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     const double mu = out.gap / degree;
 
     // Predictor: the affine-scaling direction (complementarity target 0).
+    // It only sets the centring and the second-order term, so the error of
+    // the static regularization (relative 1e-9) does not matter and it is
+    // not refined; the corrector is. A factor with cancelled pivots
+    // regularized is off by more, and then both are refined.
     rhs << -r_x, -r_y, -r_z + out.s;
-    kkt_->Solve(qp, &scaling, rhs, refinement, &direction);
+    kkt_->Solve(qp, &scaling, rhs, kkt_->regularized_pivots() > 0 ? refinement : 0, &direction);
     dz = direction.tail(m);
     scaling.ApplyWSquared(dz, &w_squared_dz);
     ds = -out.s - w_squared_dz;

@@ -235,7 +235,7 @@ bool ConicQpKkt::Factor(const NesterovToddScaling* scaling) {
     values[entry.position] = -(value + (entry.i == entry.j ? regularization_ : 0.0));
   }
   if (!Eigen::Map<const Eigen::VectorXd>(values, matrix_.nonZeros()).allFinite()) return false;
-  factor_.Factor(values);
+  regularized_pivots_ = factor_.Factor(values);
   return true;
 }
 

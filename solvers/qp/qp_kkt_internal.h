@@ -58,6 +58,9 @@ class ConicQpKkt {
   /// Builds the reduced matrix for `scaling` (W = I when null) and factors
   /// it. False when a value is not finite.
   bool Factor(const qp_internal::NesterovToddScaling* scaling);
+  /// The pivots the last Factor regularized (cancelled ones: duplicate
+  /// rows, a zero Hessian), beyond the static regularization.
+  int regularized_pivots() const { return regularized_pivots_; }
   /// Solves the full system for `rhs` (n + p + m entries) with up to
   /// `refinement_steps` rounds of iterative refinement.
   void Solve(const ConicQp& problem, const qp_internal::NesterovToddScaling* scaling, const Eigen::VectorXd& rhs,
@@ -78,6 +81,7 @@ class ConicQpKkt {
   std::vector<int> eliminated_rows_;  // G rows eliminated, ascending
   std::vector<int> kept_rows_;        // G rows kept in the reduced matrix, ascending
   double regularization_ = 0;
+  int regularized_pivots_ = 0;
   Eigen::SparseMatrix<double> matrix_;  // reduced, upper triangle, (n + p + kept) square
   QuasidefiniteLdl factor_;
   // G's eliminated rows by row (row i of linear_rows_ is G row

@@ -11,15 +11,33 @@
 // against the true matrix removes the perturbation. Written here because
 // Eigen's SimplicialLDLT fails on such pivots and no Debian package offers
 // QDLDL.
+//
+// The factor is supernodal: consecutive columns (in elimination order)
+// whose columns of L share one pattern below them form a supernode, stored
+// as one dense column-major block, so the arithmetic runs as dense
+// matrix-vector and matrix-matrix products rather than one scattered entry
+// at a time. Two kinds of runs share a pattern: a chain of the elimination
+// tree (a dense block, Kernel DRC's majorant rows after f0 has coupled
+// them) and siblings that do not touch each other (a stage's scenario rows
+// over the same variables, whose block between them is zero and stays
+// zero). A supernode is at most kLargestSupernode columns wide, which
+// bounds its zero block and the work buffers. The pivot order and the
+// regularization are those of the scalar elimination; only the order of
+// the additions differs.
 
 #include <vector>
 
+#include <Eigen/Dense>
 #include <Eigen/SparseCore>
 
 namespace drc {
 
 class QuasidefiniteLdl {
  public:
+  /// The widest supernode (columns), which bounds a run of siblings' zero
+  /// block (its square) and the update panels (rows x this).
+  static constexpr int kLargestSupernode = 64;
+
   /// Analyses the pattern of `upper` (square, upper triangle stored,
   /// compressed, every diagonal entry present); signs[i] is +1 or -1, the
   /// sign row i's pivot must have.
@@ -32,26 +50,47 @@ class QuasidefiniteLdl {
   /// Solves in place for the last factored matrix.
   void Solve(Eigen::VectorXd* rhs) const;
 
-  /// Entries of L below the diagonal (the fill the ordering left).
-  int factor_nonzeros() const { return l_column_starts_.empty() ? 0 : l_column_starts_.back(); }
+  /// Entries of L below the diagonal that the elimination can make nonzero
+  /// (the fill the ordering left), not counting the zero blocks between
+  /// sibling columns that a supernode stores.
+  int factor_nonzeros() const { return factor_nonzeros_; }
+
+  /// The number of supernodes (columns of the factor grouped as one block).
+  int supernodes() const { return static_cast<int>(first_column_.size()) - 1; }
 
  private:
+  // One supernode's contribution to a later one: the rows of its pattern
+  // (below its own columns) from `first` on, `columns` of which are columns
+  // of `target`; their positions in target's block rows start at
+  // target_positions_[positions] (consecutive when `contiguous`).
+  struct Update {
+    int target, first, columns, positions;
+    bool contiguous;
+  };
+
   int size_ = 0;
+  int factor_nonzeros_ = 0;
   std::vector<int> permutation_;  // permuted index -> original
-  // The permuted upper triangle and where each original value goes.
-  std::vector<int> column_starts_, row_indices_, value_targets_;
-  std::vector<double> permuted_values_;
-  std::vector<int> signs_;  // in permuted order
-  // The factor: L strictly lower by columns, D.
-  std::vector<int> parent_, l_column_starts_, l_rows_;
-  std::vector<double> l_values_, diagonal_;
-  // Row k of L: the columns of its entries in solve order (row_columns_
-  // from row_starts_[k]) and each entry's slot in l_rows_/l_values_.
-  std::vector<int> row_starts_, row_columns_, row_slots_;
-  // Work arrays of Analyse and Factor.
-  std::vector<double> work_values_;
-  std::vector<int> work_flags_;
-  mutable Eigen::VectorXd work_solve_;
+  std::vector<int> signs_;        // in permuted order
+  // Supernode s: columns first_column_[s] .. first_column_[s + 1] - 1; its
+  // rows (its own columns, then its pattern below them, ascending)
+  // rows_[row_starts_[s] ..]; its block (rows x columns, column-major)
+  // blocks_[block_starts_[s] ..].
+  std::vector<int> first_column_, row_starts_, rows_, block_starts_;
+  std::vector<double> blocks_;
+  // Whether supernode s's columns are siblings (its own block is the
+  // identity: L has no entries between them).
+  std::vector<bool> independent_;
+  std::vector<double> diagonal_;  // D, in permuted order
+  // Where each of the input's values goes in blocks_.
+  std::vector<int> value_targets_;
+  std::vector<int> update_starts_;  // supernode s's updates: updates_[update_starts_[s] ..]
+  std::vector<Update> updates_;
+  std::vector<int> target_positions_;
+  // Work buffers (sized in Analyse for the largest supernode).
+  Eigen::VectorXd work_column_;
+  Eigen::MatrixXd work_scaled_, work_panel_;
+  mutable Eigen::VectorXd work_solve_, work_gather_;
 };
 
 }  // namespace drc
