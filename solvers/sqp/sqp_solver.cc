@@ -26,6 +26,11 @@ constexpr double kSmallestStep = 1e-8;
 // that the start stays near the solution it comes from (1e-2 and 1e-3 cost
 // one more iteration on an MPC step, 1e-5 gave more outliers).
 constexpr double kWarmStartMargin = 1e-4;
+// A cold solve's QP tolerance (SqpOptions::inexact_cold_qps): this times
+// the KKT residual, at most this, and exact below a residual of
+// kExactQpsBelow.
+constexpr double kLoosestQpTolerance = 1e-2;
+constexpr double kExactQpsBelow = 1e-3;
 // The largest constraint violation at which a QP starts from the SQP's
 // multipliers: from a point that far off feasibility the step is long and the
 // QP's own start (its least-squares point) needs half the iterations (far
@@ -119,6 +124,10 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
   }
   // Multipliers that mean something: a warm start's, then every QP's.
   bool multipliers_known = warm_start != nullptr && warm_start->constraint_multipliers.size() == m;
+  // (Real-time iterations stop after a fixed count: their QPs are exact.)
+  bool inexact_qps = options.inexact_cold_qps && !multipliers_known && options.real_time_iterations == 0;
+  const double exact_qp_tolerance = qp_settings.tolerance;
+  Eigen::VectorXd last_jacobian, last_hessian;  // the model of the last iteration (for inexact_qps)
   Eigen::VectorXd warm_x, warm_y, warm_z;
   const int iteration_cap = options.real_time_iterations > 0 ? options.real_time_iterations : options.max_iterations;
   double penalty = 0;
@@ -141,6 +150,23 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
       if (!subproblem.FillHessian(program, point, multipliers, shift)) {
         return finish(SolveStatus::kNumericalError, "hessian_not_finite", measure);
       }
+      if (inexact_qps && shift == 0.0) {
+        // A model that did not change from the last iteration (linear
+        // constraints, a quadratic objective) is the problem itself: its
+        // exact QP ends the solve.
+        if (iteration > 0 && point.jacobian_values == last_jacobian && subproblem.hessian_values() == last_hessian) {
+          inexact_qps = false;
+        } else {
+          last_jacobian = point.jacobian_values;
+          last_hessian = subproblem.hessian_values();
+        }
+      }
+      // Loose far away; exact once the residual is small (the last QPs
+      // decide how close the answer is to the boundary of its cones).
+      qp_settings.tolerance =
+          inexact_qps && measure.overall > kExactQpsBelow
+              ? std::clamp(kLoosestQpTolerance * measure.overall, exact_qp_tolerance, kLoosestQpTolerance)
+              : exact_qp_tolerance;
       ConicQp& qp = subproblem.qp();
       if (!workspace_->qp_ready) {
         DRC_RETURN_IF_ERROR(workspace_->qp.Setup(qp, qp_settings));
@@ -168,8 +194,9 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
     }
     ++solution->iterations;
     if (options.print_level > 0) {
-      AppendLog(&log, "    qp %s after %d iterations (residuals %.1e %.1e, gap %.1e)\n", ConicQpStatusName(step.status),
-                step.iterations, step.primal_residual, step.dual_residual, step.gap);
+      AppendLog(&log, "    qp %s after %d iterations (tolerance %.0e; residuals %.1e %.1e, gap %.1e)\n",
+                ConicQpStatusName(step.status), step.iterations, qp_settings.tolerance, step.primal_residual,
+                step.dual_residual, step.gap);
     }
     switch (step.status) {
       case ConicQpStatus::kOptimal:

@@ -41,6 +41,18 @@ struct SqpOptions {
   /// 8-10 interior-point iterations. The first QP of a solve without
   /// warm-start multipliers always starts cold.
   bool warm_start_qp = true;
+  /// In a solve that starts without multipliers (a cold one), while the
+  /// KKT residual r exceeds 1e-3 each QP is solved to 1e-2 r (at most 1e-2)
+  /// rather than to the QP's tolerance: far from the solution an exact
+  /// subproblem costs interior-point iterations its step does not repay
+  /// (Kernel DRC's cold MPC step: 48 -> 30). Below that residual the QPs
+  /// are exact (the last ones decide how close the answer is to its
+  /// cones' boundary), and so they are once the model is seen not to
+  /// change between iterations (linear constraints, a quadratic objective:
+  /// the QP is the problem). A warm-started solve (an MPC step, which one
+  /// exact QP usually ends) and the real-time mode (a fixed number of
+  /// iterations, each of which has to count) solve every QP exactly.
+  bool inexact_cold_qps = true;
   /// > 0 writes one line per iteration into NlpSolution::log.
   int print_level = 0;
 

@@ -320,6 +320,45 @@ TEST(SqpSolver, WarmStartedSubproblemsGiveTheColdAnswerInFewerQpIterations) {
   EXPECT_LT(warm_total, cold_total) << warm_total << " vs " << cold_total;
 }
 
+TEST(SqpSolver, InexactColdSubproblemsReachTheExactAnswerInFewerQpIterations) {
+  // min sum exp(w_i) + q'w subject to 30 random rows C w <= 1, from w = 0:
+  // a nonlinear objective, so the SQP takes several iterations. Its QPs
+  // solved to 1e-2 of the KKT residual (inexact_cold_qps) or exactly, the
+  // same optimum as Ipopt's.
+  std::mt19937 random(23);
+  std::normal_distribution<double> normal;
+  int inexact_total = 0, exact_total = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int n = 5 + trial, rows = 30;
+    DenseProgram program = QuadraticProgram(Eigen::MatrixXd::Zero(n, n), Eigen::VectorXd::Zero(n),
+                                            Eigen::MatrixXd::NullaryExpr(rows, n, [&] { return normal(random); }),
+                                            Eigen::VectorXd::Constant(rows, -kInfinity), Eigen::VectorXd::Ones(rows));
+    const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return 4 * normal(random); });
+    program.f = [q](const Eigen::VectorXd& w) { return w.array().exp().sum() + q.dot(w); };
+    program.gradient = [q](const Eigen::VectorXd& w) -> Eigen::VectorXd { return w.array().exp().matrix() + q; };
+    program.objective_hessian = [](const Eigen::VectorXd& w) -> Eigen::MatrixXd {
+      return w.array().exp().matrix().asDiagonal();
+    };
+    NlpSolution answers[2];
+    for (bool inexact : {true, false}) {
+      SqpOptions options;
+      options.inexact_cold_qps = inexact;
+      options.print_level = 1;
+      answers[inexact ? 0 : 1] = SolveWithSqp(program, options);
+    }
+    const NlpSolution ipopt = SolveWithIpopt(program);
+    ASSERT_EQ(ipopt.status, SolveStatus::kOptimal) << trial;
+    for (const NlpSolution& answer : answers) {
+      ASSERT_EQ(answer.status, SolveStatus::kOptimal) << trial << " " << answer.backend_status << answer.log;
+      EXPECT_NEAR(answer.objective, ipopt.objective, 1e-7 * (1 + std::abs(ipopt.objective))) << trial;
+      EXPECT_LT((answer.w - ipopt.w).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+    }
+    inexact_total += QpIterationsInLog(answers[0].log);
+    exact_total += QpIterationsInLog(answers[1].log);
+  }
+  EXPECT_LT(inexact_total, exact_total) << inexact_total << " vs " << exact_total;
+}
+
 TEST(SqpSolver, ContradictoryLinearRowsAreInfeasible) {
   Eigen::MatrixXd C(2, 1);
   C << 1, 1;

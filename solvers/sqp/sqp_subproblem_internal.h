@@ -62,6 +62,9 @@ class SqpSubproblem {
   /// holds them exactly), into the QP's P.
   bool FillHessian(const NonlinearProgram& program, const PointEvaluation& point, const Multipliers& multipliers,
                    double shift);
+  /// The Lagrangian Hessian's values (HessianStructure order, before the
+  /// convexification) of the last FillHessian.
+  const Eigen::VectorXd& hessian_values() const { return hessian_values_; }
   /// The QP's vectors and constraint matrices at `point`.
   void FillConstraints(const PointEvaluation& point);
   /// The NLP multipliers from a QP solution.
