@@ -13,6 +13,10 @@ namespace {
 using qp_internal::ConeShape;
 using qp_internal::NesterovToddScaling;
 
+// The corrector's direction is refined once the gap is below this,
+// relative to 1 + |cost| (see Solve).
+constexpr double kRefineBelowGap = 1e-4;
+
 bool AllFinite(const Eigen::SparseMatrix<double>& matrix) {
   return Eigen::Map<const Eigen::VectorXd>(matrix.valuePtr(), matrix.nonZeros()).allFinite();
 }
@@ -320,8 +324,14 @@ Status ConicQpSolver::Solve(ConicQpSolution* solution) {
     target = -lambda_squared - second_order + sigma * mu * identity;
     qp_internal::JordanDivide(shape, lambda, target, &divided);
     scaling.ApplyW(divided, &w_t);
+    // Refined once the gap is small (the weights then span 1e-12..1e12 and
+    // the static regularization's error grows with them) or when pivots
+    // were regularized; before that the error is far below the iterate's
+    // own residuals (the same iterations on every benchmark problem, with
+    // half the solves).
     rhs << -r_x, -r_y, -r_z - w_t;
-    kkt_->Solve(qp, &scaling, rhs, refinement, &direction);
+    const bool refine = kkt_->regularized_pivots() > 0 || out.gap <= kRefineBelowGap * (1 + std::abs(primal_cost));
+    kkt_->Solve(qp, &scaling, rhs, refine ? refinement : 0, &direction);
     dx = direction.head(n);
     dy = direction.segment(n, p);
     dz = direction.tail(m);
