@@ -30,6 +30,9 @@ SolverOptions Tight(SolverChoice solver = SolverChoice::kIpopt, double tolerance
   SolverOptions options;
   options.solver = solver;
   options.tolerance = tolerance;
+  // Agreement, not speed: Ipopt's Kernel DRC solve (0.8 s alone) passed the
+  // default 10 s under a loaded test run.
+  options.time_limit_s = 120;
   return options;
 }
 

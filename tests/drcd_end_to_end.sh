@@ -109,6 +109,16 @@ jq -e '.result.satisfaction >= 0 and .result.satisfaction <= 1' <<<"$body" >/dev
 request GET /metrics; expect_code 200 metrics
 grep -q '^drcd_http_requests_total{' <<<"$body" || fail "metrics lack drcd_http_requests_total"
 grep -q '^drcd_workers_alive 2' <<<"$body" || fail "metrics lack drcd_workers_alive 2"
+# Where a step's time goes: the whole operation, its store write, its job's
+# queue wait (each part within the whole).
+metric() { awk -v name="$1" '$1 == name {print $2}' <<<"$body"; }
+steps=$(metric 'drcd_controller_operation_duration_seconds_count{operation="controller.step"}')
+[ "${steps:-0}" -ge 1 ] || fail "metrics lack the step histogram"
+whole=$(metric 'drcd_controller_operation_duration_seconds_sum{operation="controller.step"}')
+write=$(metric 'drcd_store_write_seconds_sum{operation="controller.step"}')
+wait=$(metric 'drcd_queue_wait_seconds_sum{operation="controller.step"}')
+awk -v w="$write" -v q="$wait" -v t="$whole" 'BEGIN {exit !(w > 0 && q >= 0 && w + q < t)}' \
+  || fail "step parts (write $write, queue $wait) not within the whole ($whole)"
 
 stop_drcd
 grep -q "stopped" "$log" || fail "no shutdown line"

@@ -199,6 +199,7 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
     std::chrono::steady_clock::time_point deadline, const std::optional<std::string>& idempotency_key,
     const std::function<StatusOr<nlohmann::json>(const nlohmann::json& reply)>& answer_of) {
   if (idempotency_key.has_value()) DRC_RETURN_IF_ERROR(CheckIdempotencyKey(*idempotency_key));
+  const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
   StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
@@ -227,7 +228,13 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   StatusOr<nlohmann::json> body = answer_of(*reply);
   if (!body.ok()) return body.status();
   if (keyed.has_value()) keyed->answer_json = body->dump();
+  const auto write_start = std::chrono::steady_clock::now();
   DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state"), keyed.has_value() ? &*keyed : nullptr));
+  const auto end = std::chrono::steady_clock::now();
+  http::DrcdMetrics& metrics = runner_.metrics();
+  metrics.store_write_seconds.Observe({operation}, std::chrono::duration<double>(end - write_start).count());
+  metrics.controller_operation_duration_seconds.Observe({operation},
+                                                        std::chrono::duration<double>(end - start).count());
   return ControllerAnswer{std::move(*body), false};
 }
 

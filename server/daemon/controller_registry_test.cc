@@ -139,6 +139,26 @@ TEST_F(RegistryFixture, AKeyedStepRepeatedIsTheStoredAnswerAlsoAfterARestart) {
             StatusCode::kNotFound);
 }
 
+TEST_F(RegistryFixture, EachStepIsTimedWhereItsTimeGoes) {
+  // Three steps and a replayed one: three of each controller histogram (a
+  // replay runs nothing), each part within the whole, the worker's queue
+  // wait and solve counted per job.
+  const std::string id = Create();
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(registry_->Step(kOwner, id, {{"x", {10, 0}}}, Soon()).ok());
+  ASSERT_TRUE(registry_->IdempotentStep(kOwner, id, {{"x", {9, 0}}}, Soon(), "k-0").ok());
+  ASSERT_TRUE(registry_->IdempotentStep(kOwner, id, {{"x", {9, 0}}}, Soon(), "k-0")->replayed);
+  const http::LabelValues step = {"controller.step"};
+  EXPECT_EQ(metrics_.store_write_seconds.Count(step), 4u);
+  EXPECT_EQ(metrics_.controller_operation_duration_seconds.Count(step), 4u);
+  EXPECT_GE(metrics_.queue_wait_seconds.Count(step), 4u);
+  EXPECT_EQ(metrics_.queue_wait_seconds.Count(step), metrics_.solve_duration_seconds.Count(step));
+  const double whole = metrics_.controller_operation_duration_seconds.Sum(step);
+  EXPECT_GT(metrics_.store_write_seconds.Sum(step), 0);
+  EXPECT_LT(metrics_.store_write_seconds.Sum(step) + metrics_.solve_duration_seconds.Sum(step) +
+                metrics_.queue_wait_seconds.Sum(step),
+            whole);
+}
+
 TEST_F(RegistryFixture, AKeyedResetIsAppliedOnce) {
   const std::string id = Create();
   int observed = 0;

@@ -37,7 +37,10 @@ StatusOr<nlohmann::json> JobRunner::RunPayload(std::string payload, const std::s
   }
   pool::JobOutcome outcome = ticket.outcome.get();
   Stats();
-  if (outcome.worker >= 0) metrics_.solve_duration_seconds.Observe({operation}, outcome.run_ms / 1000.0);
+  if (outcome.worker >= 0) {
+    metrics_.solve_duration_seconds.Observe({operation}, outcome.run_ms / 1000.0);
+    metrics_.queue_wait_seconds.Observe({operation}, outcome.queue_ms / 1000.0);
+  }
   if (!outcome.status.ok()) {
     const bool refused_by_pool = outcome.worker < 0 && outcome.payload.empty();
     if (refused_by_pool && outcome.status.code() == StatusCode::kResourceExhausted) {

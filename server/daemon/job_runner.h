@@ -57,6 +57,10 @@ class JobRunner {
   /// The pool's counters, and it brings the restart counter up to date.
   pool::PoolStats Stats();
 
+  /// The metric families this runner reports into (for its callers' own
+  /// timings).
+  http::DrcdMetrics& metrics() { return metrics_; }
+
  private:
   StatusOr<nlohmann::json> RunPayload(std::string payload, const std::string& operation,
                                       const JobPlacement& placement, std::atomic<std::uint64_t>* job_id);

@@ -178,6 +178,12 @@ size_t HistogramFamily::Count(const LabelValues& labels) const {
   return found == series_.end() ? 0 : found->second.count;
 }
 
+double HistogramFamily::Sum(const LabelValues& labels) const {
+  std::lock_guard lock(mutex_);
+  auto found = series_.find(labels);
+  return found == series_.end() ? 0 : found->second.sum;
+}
+
 void HistogramFamily::Render(std::string* out) const {
   RenderHeader(out, "histogram");
   std::lock_guard lock(mutex_);
@@ -200,6 +206,12 @@ void HistogramFamily::Render(std::string* out) const {
 
 std::vector<double> HttpLatencyBuckets() {
   return {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10};
+}
+
+// From 50 us: a queue wait or a store write of a fast step is well under a
+// millisecond.
+std::vector<double> FineLatencyBuckets() {
+  return {0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 1};
 }
 
 std::vector<double> SolveDurationBuckets() {
@@ -255,6 +267,16 @@ DrcdMetrics::DrcdMetrics(MetricsRegistry& registry)
       solve_duration_seconds(registry.AddHistogram("drcd_solve_duration_seconds",
                                                    "Solve time on a worker by operation, in seconds.",
                                                    {"operation"}, SolveDurationBuckets())),
+      queue_wait_seconds(registry.AddHistogram("drcd_queue_wait_seconds",
+                                               "Time a job waited for a worker, by operation, in seconds.",
+                                               {"operation"}, FineLatencyBuckets())),
+      store_write_seconds(registry.AddHistogram(
+          "drcd_store_write_seconds", "Durable write of a controller's new state, by operation, in seconds.",
+          {"operation"}, FineLatencyBuckets())),
+      controller_operation_duration_seconds(registry.AddHistogram(
+          "drcd_controller_operation_duration_seconds",
+          "A whole controller operation in drcd (store read, worker job, store write), in seconds.", {"operation"},
+          SolveDurationBuckets())),
       queue_depth(registry.AddGauge("drcd_queue_depth", "Requests waiting for a worker, by priority.",
                                     {"priority"})),
       workers_alive(registry.AddGauge("drcd_workers_alive", "Solver worker processes alive.")),

@@ -111,6 +111,8 @@ class HistogramFamily final : public MetricFamily {
   void Observe(const LabelValues& labels, double value);
   /// Number of observations of `labels`.
   size_t Count(const LabelValues& labels = {}) const;
+  /// Sum of the observations of `labels` (0 when none).
+  double Sum(const LabelValues& labels = {}) const;
   /// See MetricFamily::Render: cumulative `_bucket{le=..}`, `_sum`, `_count`.
   void Render(std::string* out) const override;
 
@@ -128,6 +130,8 @@ class HistogramFamily final : public MetricFamily {
 std::vector<double> HttpLatencyBuckets();
 /// Buckets for solve durations, in seconds (1 ms .. 60 s).
 std::vector<double> SolveDurationBuckets();
+/// Buckets for a queue wait or a store write, in seconds (50 us .. 1 s).
+std::vector<double> FineLatencyBuckets();
 
 /// Owns metric families and renders them in registration order.
 class MetricsRegistry {
@@ -173,6 +177,15 @@ struct DrcdMetrics {
   HistogramFamily& http_request_duration_seconds;
   /// Solve time by operation ("tighten", "step", ...), seconds (the pool).
   HistogramFamily& solve_duration_seconds;
+  /// Time a job waited for a worker, by operation, seconds (JobRunner).
+  HistogramFamily& queue_wait_seconds;
+  /// The durable write of a controller's new state, by operation ("step",
+  /// "reset"), seconds (ControllerRegistry).
+  HistogramFamily& store_write_seconds;
+  /// A whole controller operation in drcd (store read, worker job, store
+  /// write), by operation, seconds (ControllerRegistry): with the three
+  /// above it shows where a step's time goes.
+  HistogramFamily& controller_operation_duration_seconds;
   /// Requests waiting for a worker, by priority ("interactive", "batch").
   GaugeFamily& queue_depth;
   /// Solver worker processes alive.

@@ -186,6 +186,9 @@ TEST(DrcdMetricsTest, DeclaresTheIssueFamilies) {
   metrics.http_requests_total.Increment({"/v1/controllers/{id}/step", "POST", "200"});
   metrics.http_request_duration_seconds.Observe({"/v1/controllers/{id}/step"}, 0.02);
   metrics.solve_duration_seconds.Observe({"step"}, 0.015);
+  metrics.queue_wait_seconds.Observe({"step"}, 0.0002);
+  metrics.store_write_seconds.Observe({"step"}, 0.0007);
+  metrics.controller_operation_duration_seconds.Observe({"step"}, 0.02);
   metrics.queue_depth.Set({"interactive"}, 1);
   metrics.workers_alive.Set(2);
   metrics.worker_restarts_total.Increment();
@@ -194,6 +197,9 @@ TEST(DrcdMetricsTest, DeclaresTheIssueFamilies) {
   EXPECT_EQ(parsed.types["drcd_http_requests_total"], "counter");
   EXPECT_EQ(parsed.types["drcd_http_request_duration_seconds"], "histogram");
   EXPECT_EQ(parsed.types["drcd_solve_duration_seconds"], "histogram");
+  EXPECT_EQ(parsed.types["drcd_queue_wait_seconds"], "histogram");
+  EXPECT_EQ(parsed.types["drcd_store_write_seconds"], "histogram");
+  EXPECT_EQ(parsed.types["drcd_controller_operation_duration_seconds"], "histogram");
   EXPECT_EQ(parsed.types["drcd_queue_depth"], "gauge");
   EXPECT_EQ(parsed.types["drcd_workers_alive"], "gauge");
   EXPECT_EQ(parsed.types["drcd_worker_restarts_total"], "counter");
@@ -204,6 +210,11 @@ TEST(DrcdMetricsTest, DeclaresTheIssueFamilies) {
   EXPECT_EQ(parsed.samples["drcd_worker_restarts_total"], "1");
   EXPECT_EQ(parsed.samples["drcd_controllers"], "3");
   EXPECT_EQ(parsed.samples[R"(drcd_solve_duration_seconds_bucket{operation="step",le="0.025"})"], "1");
+  // The fine buckets resolve a sub-millisecond wait and write.
+  EXPECT_EQ(parsed.samples[R"(drcd_queue_wait_seconds_bucket{operation="step",le="1e-04"})"], "0");
+  EXPECT_EQ(parsed.samples[R"(drcd_queue_wait_seconds_bucket{operation="step",le="0.00025"})"], "1");
+  EXPECT_EQ(parsed.samples[R"(drcd_store_write_seconds_bucket{operation="step",le="5e-04"})"], "0");
+  EXPECT_EQ(parsed.samples[R"(drcd_store_write_seconds_bucket{operation="step",le="0.001"})"], "1");
   // A second DrcdMetrics (e.g. the pool's) shares the families.
   DrcdMetrics again(registry);
   EXPECT_EQ(&again.workers_alive, &metrics.workers_alive);
