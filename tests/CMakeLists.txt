@@ -38,6 +38,17 @@ drcd_script_test(drcd_robustness drcd_robustness_test.sh)
 # quotas, a full disk (a tmpfs filled; skipped without root), a deleted lock.
 drcd_script_test(drcd_store drcd_store_test.sh)
 
+# The kill -9 tests again with --durability process (no fsync per step):
+# what an acknowledged step survives there is every process's death.
+foreach(script_test drcd_end_to_end drcd_robustness drcd_store)
+  set(script ${script_test}_test.sh)
+  if(script_test STREQUAL "drcd_end_to_end")
+    set(script drcd_end_to_end.sh)
+  endif()
+  drcd_script_test(${script_test}_process ${script})
+  set_tests_properties(${script_test}_process PROPERTIES ENVIRONMENT "DRC_TEST_DURABILITY=process")
+endforeach()
+
 # The DDS endpoint: drcd and the drc-dds plant client as two processes on
 # loopback; closed loop over DDS = in process, tightening over DDS = HTTP,
 # bad data, an unknown controller, a hostile seq 2^64-1 then an HTTP reset,

@@ -10,6 +10,8 @@ work=$(mktemp -d)
 source "$(dirname "$0")/lib/drcd_harness.sh"
 
 start_drcd data --workers 2
+# The durability this run asked for (DRC_TEST_DURABILITY) is the one drcd uses.
+grep -q "(durability ${DRC_TEST_DURABILITY:-power})" "$log" || fail "drcd does not report durability ${DRC_TEST_DURABILITY:-power}"
 request GET /healthz; expect_code 200 healthz
 [ "$(jq -r .status <<<"$body")" = ok ] || fail "healthz body $body"
 request GET /readyz; expect_code 200 readyz

@@ -81,7 +81,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   StatusOr<std::unique_ptr<pool::WorkerPool>> pool = pool::WorkerPool::Start(pool_options);
   if (!pool.ok()) return fail("cannot start the solver workers", pool.status());
 
-  StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(options.data_dir);
+  store::StoreOptions store_options;
+  store_options.durability = options.durability;
+  StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(options.data_dir, store_options);
   if (!store.ok()) return fail("cannot open the store", store.status());
 
   http::MetricsRegistry registry;
@@ -175,7 +177,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
   if (!port.ok()) return fail("cannot serve HTTP", port.status());
   log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
-      ", data dir " + options.data_dir + ", " + std::to_string(options.workers) + " workers");
+      ", data dir " + options.data_dir + " (durability " +
+      (options.durability == store::Durability::kPower ? "power" : "process") + "), " +
+      std::to_string(options.workers) + " workers");
 
   sigset_t signals;
   sigemptyset(&signals);

@@ -71,6 +71,13 @@ const std::vector<Setting>& Settings() {
          options->data_dir = text;
          return Status();
        }},
+      {"--durability", "DRCD_DURABILITY", "power|process",
+       "default power: an acknowledged step survives power loss (an fsync each); process: kill -9 only, faster",
+       [](const std::string& text, DaemonOptions* options) -> Status {
+         if (text != "power" && text != "process") return Problem("must be power or process, got '" + text + "'");
+         options->durability = text == "power" ? store::Durability::kPower : store::Durability::kProcess;
+         return Status();
+       }},
       IntegerSetting("--workers", "DRCD_WORKERS", "1|2", "default 2 solver worker processes", 1, 2,
                      [](long long v, DaemonOptions* o) { o->workers = int(v); }),
       IntegerSetting("--queue", "DRCD_QUEUE", "N", "default 64 waiting jobs; beyond: 503 + Retry-After", 1, 100000,

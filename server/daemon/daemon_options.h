@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/store/durability.h"
 
 namespace drc::daemon {
 
@@ -19,6 +20,10 @@ struct DaemonOptions {
   std::string listen_host = "127.0.0.1";  ///< --listen HOST:PORT, DRCD_LISTEN
   int listen_port = 8080;                 ///< 0 picks a free port (printed at start)
   std::string data_dir = "./drcd-data";   ///< --data-dir, DRCD_DATA_DIR: the SQLite store
+  /// --durability power|process, DRCD_DURABILITY: what an acknowledged step
+  /// survives (store::Durability): power loss (an fsync per step, the
+  /// default) or kill -9 of any process only (no fsync).
+  store::Durability durability = store::Durability::kPower;
   int workers = 2;                        ///< --workers 1|2, DRCD_WORKERS: solver processes
   int queue_capacity = 64;                ///< --queue, DRCD_QUEUE: jobs waiting, beyond running ones
   std::string tokens_file;                ///< --tokens FILE, DRCD_TOKENS; empty: no auth, loopback only

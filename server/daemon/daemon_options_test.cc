@@ -32,6 +32,21 @@ TEST(DaemonOptions, DefaultsAreLoopbackAndTwoWorkers) {
   EXPECT_TRUE(options->dds_enabled);
   EXPECT_EQ(options->dds_domain, 0);
   EXPECT_EQ(options->dds_config, "") << "empty: the embedded loopback configuration";
+  EXPECT_EQ(options->durability, store::Durability::kPower);
+}
+
+TEST(DaemonOptions, DurabilityIsPowerOrProcess) {
+  StatusOr<DaemonOptions> flag = ParseDaemonOptions({"--durability", "process"}, Environment({}));
+  ASSERT_TRUE(flag.ok()) << flag.status().ToString();
+  EXPECT_EQ(flag->durability, store::Durability::kProcess);
+  StatusOr<DaemonOptions> variable = ParseDaemonOptions({}, Environment({{"DRCD_DURABILITY", "process"}}));
+  ASSERT_TRUE(variable.ok());
+  EXPECT_EQ(variable->durability, store::Durability::kProcess);
+  StatusOr<DaemonOptions> overridden =
+      ParseDaemonOptions({"--durability=power"}, Environment({{"DRCD_DURABILITY", "process"}}));
+  ASSERT_TRUE(overridden.ok());
+  EXPECT_EQ(overridden->durability, store::Durability::kPower);
+  EXPECT_NE(DaemonUsage().find("DRCD_DURABILITY"), std::string::npos);
 }
 
 TEST(DaemonOptions, DdsSettingsComeFromFlagsAndEnvironment) {
@@ -93,6 +108,8 @@ TEST(DaemonOptions, BadValuesNameTheFlag) {
                                          {{"--data-dir", ""}, {}, "--data-dir"},
                                          {{"--deadline-ms", "0"}, {}, "--deadline-ms"},
                                          {{"--dds", "maybe"}, {}, "--dds"},
+                                         {{"--durability", "fsync"}, {}, "--durability"},
+                                         {{}, {{"DRCD_DURABILITY", "POWER"}}, "--durability"},
                                          {{"--dds-domain", "231"}, {}, "--dds-domain"},
                                          {{"--max-deadline-ms", "3600001"}, {}, "--max-deadline-ms"},
                                          {{"--deadline-ms", "70000"}, {}, "--max-deadline-ms"},

@@ -103,17 +103,21 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& data_dir, const 
                     "store " + path + ": SQLite refused WAL mode (journal_mode is '" + *journal_mode +
                         "'; is the data dir on a network file system?)");
     }
-    // FULL, not NORMAL: in WAL mode NORMAL already survives kill -9 (the WAL
-    // is in the page cache), but it skips the fsync at each commit, so after
-    // a power loss or kernel panic the last commits can vanish. A step's
-    // answer is a promise the client acts on (it applies u to its plant), so
-    // the commit must be on the disk before the answer leaves; FULL fsyncs
-    // the WAL at every commit.
-    DRC_RETURN_IF_ERROR(AboutFile(db->Execute("PRAGMA synchronous = FULL"), path));
+    // FULL by default, not NORMAL: in WAL mode NORMAL already survives
+    // kill -9 (the WAL is in the page cache), but it skips the fsync at each
+    // commit, so after a power loss or kernel panic the last commits can
+    // vanish. A step's answer is a promise the client acts on (it applies u
+    // to its plant), so by default the commit is on the disk before the
+    // answer leaves; FULL fsyncs the WAL at every commit. kProcess trades
+    // that for a commit of tens of microseconds instead of milliseconds.
+    const bool power = options.durability == Durability::kPower;
+    DRC_RETURN_IF_ERROR(
+        AboutFile(db->Execute(power ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL"), path));
     // Off by default in SQLite; the cascades from controllers to their state
     // and from experiments to their runs depend on it.
     DRC_RETURN_IF_ERROR(AboutFile(db->Execute("PRAGMA foreign_keys = ON"), path));
-    for (const auto& [pragma, expected] : {std::pair{"PRAGMA synchronous", "2"}, std::pair{"PRAGMA foreign_keys", "1"}}) {
+    for (const auto& [pragma, expected] :
+         {std::pair{"PRAGMA synchronous", power ? "2" : "1"}, std::pair{"PRAGMA foreign_keys", "1"}}) {
       StatusOr<std::string> value = db->QueryText(pragma);
       if (!value.ok()) return AboutFile(value.status(), path);
       if (*value != expected) {

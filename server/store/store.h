@@ -5,10 +5,15 @@
 // and experiment runner call it; HTTP and DDS never see it.
 //
 // Durability contract: every method that writes returns only after its
-// transaction is committed and fsync'd (synchronous=FULL), so the daemon may
-// send a step's answer as soon as UpdateControllerState returns ok. After
-// kill -9, power loss or a kernel panic, a reopened store holds every write
-// that returned ok, and possibly none of the one in flight.
+// transaction is committed, so the daemon may send a step's answer as soon
+// as UpdateControllerState returns ok. What a commit survives is
+// StoreOptions::durability: with Durability::kPower (the default) the WAL
+// is fsync'd at every commit (synchronous=FULL), and after kill -9, power
+// loss or a kernel panic a reopened store holds every write that returned
+// ok, and possibly none of the one in flight. With Durability::kProcess
+// (synchronous=NORMAL) a commit is in the WAL in the page cache: it survives
+// kill -9 of any process, but the last commits may vanish with the machine
+// (power loss, kernel panic).
 //
 // Ownership: `owner` is an opaque key chosen by the daemon (a hash of the
 // bearer token, never the token itself; any string, empty included, e.g. the
@@ -20,9 +25,10 @@
 //
 // Threads: a Store may be shared by any number of threads; one mutex
 // serializes all calls on its single connection (SQLite has one writer per
-// file anyway). A durable state write costs about 4 ms here, nearly all of
-// it the WAL fsync (20-40 us with synchronous=NORMAL), so one Store
-// sustains roughly 250 step writes per second across all controllers.
+// file anyway). With Durability::kPower a state write costs 0.2-4 ms
+// here, nearly all of it the WAL fsync, so one Store sustains a few hundred
+// to a few thousand step writes per second across all controllers; with
+// kProcess it costs 20-50 us.
 //
 // Errors: no exception leaves a method. kInvalidArgument (with a JSON
 // pointer into the argument) for values the store refuses; kNotFound for
@@ -43,6 +49,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/store/durability.h"
 
 namespace drc::store {
 
@@ -173,12 +180,15 @@ struct StoredAnswer {
   bool operator==(const StoredAnswer&) const = default;
 };
 
-/// Limits of a store, beyond the disk's own.
+/// Limits and durability of a store, beyond the disk's own.
 struct StoreOptions {
   /// The database file grows to at most this many bytes (rounded down to
   /// whole pages, SQLite's max_page_count); a write past it fails as a full
   /// disk does (kInsufficientStorage). 0: no limit but the disk's.
   std::int64_t max_database_bytes = 0;
+  /// What a commit survives (durability.h); kPower unless the operator
+  /// chooses speed.
+  Durability durability = Durability::kPower;
 };
 
 class SqliteDatabase;

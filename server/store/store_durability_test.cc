@@ -67,9 +67,9 @@ bool ReadAck(int fd, std::int64_t& value) {
 // In a forked child: open the store, step the controller from
 // `start_revision` on as fast as possible, and after each acknowledged write
 // send its revision down `ack_fd`. Never returns; the parent kills it.
-[[noreturn]] void StepUntilKilled(const std::string& data_dir, const std::string& id, std::int64_t start_revision,
-                                  int ack_fd) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir);
+[[noreturn]] void StepUntilKilled(const std::string& data_dir, const StoreOptions& options, const std::string& id,
+                                  std::int64_t start_revision, int ack_fd) {
+  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir, options);
   if (!store.ok()) _exit(2);
   std::int64_t revision = start_revision;
   for (int i = 0; i < 1'000'000; ++i) {
@@ -81,11 +81,22 @@ bool ReadAck(int fd, std::int64_t& value) {
   _exit(5);
 }
 
-TEST(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
+// Both durabilities survive kill -9 of the writing process (kProcess gives
+// up only power loss, which a test cannot cause).
+class StoreDurabilityTest : public ::testing::TestWithParam<Durability> {
+ protected:
+  StoreOptions Options() const {
+    StoreOptions options;
+    options.durability = GetParam();
+    return options;
+  }
+};
+
+TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
   TempDir dir;
   std::string id;
   {
-    StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+    StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(2, 1));
     ASSERT_TRUE(created.ok()) << created.status().ToString();
@@ -103,7 +114,7 @@ TEST(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
     ASSERT_GE(child, 0);
     if (child == 0) {
       ::close(ack_pipe[0]);
-      StepUntilKilled(dir.path(), id, stored_revision, ack_pipe[1]);
+      StepUntilKilled(dir.path(), Options(), id, stored_revision, ack_pipe[1]);
     }
     ::close(ack_pipe[1]);
 
@@ -127,7 +138,7 @@ TEST(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
     ASSERT_EQ(WTERMSIG(wait_status), SIGKILL);
     ASSERT_EQ(acks, acks_before_kill);
 
-    StatusOr<std::unique_ptr<Store>> reopened = Store::Open(dir.path());
+    StatusOr<std::unique_ptr<Store>> reopened = Store::Open(dir.path(), Options());
     ASSERT_TRUE(reopened.ok()) << reopened.status().ToString();
     StatusOr<ControllerRecord> read = (*reopened)->GetController(id, kOwner);
     ASSERT_TRUE(read.ok()) << read.status().ToString();
@@ -145,9 +156,9 @@ TEST(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
 // The cost of one durable step write on this machine. Disabled: a number to
 // report, not a property to assert. Run with
 //   drc_store_test --gtest_also_run_disabled_tests --gtest_filter='*Latency*'
-TEST(StoreDurabilityTest, DISABLED_UpdateControllerStateLatency) {
+TEST_P(StoreDurabilityTest, DISABLED_UpdateControllerStateLatency) {
   TempDir dir;
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
   ASSERT_TRUE(store.ok());
   // A realistic scenario set, which steps must not rewrite.
   StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(1000, 4));
@@ -167,10 +178,16 @@ TEST(StoreDurabilityTest, DISABLED_UpdateControllerStateLatency) {
   std::sort(microseconds.begin(), microseconds.end());
   double total = 0;
   for (double value : microseconds) total += value;
-  std::printf("UpdateControllerState x%d (synchronous=FULL): mean %.1f us, median %.1f us, p95 %.1f us, max %.1f us\n",
-              kUpdates, total / kUpdates, microseconds[kUpdates / 2], microseconds[kUpdates * 95 / 100],
+  std::printf("UpdateControllerState x%d (synchronous=%s): mean %.1f us, median %.1f us, p95 %.1f us, max %.1f us\n",
+              kUpdates, GetParam() == Durability::kPower ? "FULL" : "NORMAL", total / kUpdates, microseconds[kUpdates / 2], microseconds[kUpdates * 95 / 100],
               microseconds.back());
 }
+
+INSTANTIATE_TEST_SUITE_P(Durabilities, StoreDurabilityTest,
+                         ::testing::Values(Durability::kPower, Durability::kProcess),
+                         [](const ::testing::TestParamInfo<Durability>& info) {
+                           return info.param == Durability::kPower ? "power" : "process";
+                         });
 
 }  // namespace
 }  // namespace drc::store

@@ -122,7 +122,7 @@ start_drcd() {
   log=$work/$name-$harness_starts.log
   : > "$log"
   "$build/drcd" --listen 127.0.0.1:0 --data-dir "$work/$name" ${harness_sanitizer_flags[@]+"${harness_sanitizer_flags[@]}"} \
-    ${dds_flags[@]+"${dds_flags[@]}"} "$@" 2>>"$log" &
+    ${DRC_TEST_DURABILITY:+--durability "$DRC_TEST_DURABILITY"} ${dds_flags[@]+"${dds_flags[@]}"} "$@" 2>>"$log" &
   drcd_pid=$!
   port=""
   for _ in $(seq 1 300); do
