@@ -36,5 +36,12 @@ TEST(HttpContractTest, HoldsForMetricsAfterOddRequests) {
               HoldsContract());
 }
 
+TEST(HttpContractTest, APathWhoseEscapedFormSpellsTheTokenIsNotALeak) {
+  // A form feed before "uzz-token": the 404's detail quotes the path
+  // JSON-escaped, "\fuzz-token", which spells the token without showing it
+  // (a fuzzer's finding, fuzz/regressions/http_application/).
+  EXPECT_THAT(CheckHttpContract("GET /v1/openap" + std::string(23, '\f') + "uzz-token\n\n"), HoldsContract());
+}
+
 }  // namespace
 }  // namespace drc::fuzz
