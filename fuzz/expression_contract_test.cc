@@ -33,5 +33,14 @@ TEST(ExpressionContractTest, HoldsForTextsTheCompilerRefuses) {
   EXPECT_THAT(CheckExpressionContract(ExpressionInput(1, 0, 0, std::string(5000, '1'))), HoldsContract());
 }
 
+TEST(ExpressionContractTest, AbsOfNegativeZeroIsPositiveZeroOnEveryPath) {
+  // -0^x1 at x1 = 0.5 is -0; |-0| must be +0 for the Hessian's jets as for
+  // Evaluate<double>, or 1/|-0| is -inf on one path and +inf on the other
+  // (a fuzzer's finding, fuzz/regressions/expression/).
+  EXPECT_THAT(CheckExpressionContract(ExpressionInput(1, 7, 0, "1/abs(-0^x1)")), HoldsContract());
+  EXPECT_THAT(CheckExpressionContract(ExpressionInput(1, 7, 0, "99-abs(-0^--x1)---2/-1^--29/abs(-0^--x1)")),
+              HoldsContract());
+}
+
 }  // namespace
 }  // namespace drc::fuzz

@@ -188,9 +188,20 @@ Dual<S> Sqrt(const Dual<S>& a) {
   return Chain(a, root, Scale(Reciprocal(root), 0.5));
 }
 
+// The innermost value's zero made +0 (the derivatives untouched).
+inline void ClearZeroSign(double* value) {
+  if (*value == 0) *value = 0.0;
+}
+template <typename S>
+void ClearZeroSign(Dual<S>* value) {
+  ClearZeroSign(&value->value());
+}
+
 template <typename S>
 Dual<S> Abs(const Dual<S>& a) {
-  return ValueOf(a) < 0 ? Negate(a) : a;
+  Dual<S> result = ValueOf(a) < 0 ? Negate(a) : a;
+  ClearZeroSign(&result);  // |-0| is +0, as std::abs gives Evaluate<double>
+  return result;
 }
 
 template <typename S>

@@ -351,6 +351,7 @@ double RunGradientNormJets(const ExpressionProgram& program, const Eigen::Vector
         continue;
       case ExpressionOpcode::kAbs:
         if (a < 0) NumberNegate(last, last_constant, shape);
+        last[0] = std::abs(last[0]);  // |-0| is +0, as std::abs gives Evaluate<double>
         continue;
       case ExpressionOpcode::kPowConstant:
       case ExpressionOpcode::kExp:

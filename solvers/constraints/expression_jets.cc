@@ -248,6 +248,7 @@ double RunJets(const ExpressionProgram& program, const Eigen::VectorXd& x, const
         continue;
       case ExpressionOpcode::kAbs:
         if (a < 0) NegateJet(last, last_constant, shape);
+        last[0] = std::abs(last[0]);  // |-0| is +0, as std::abs gives Evaluate<double>
         continue;
       case ExpressionOpcode::kPowConstant:
         unary = PowConstantPartials(a, program.constants[instruction.operand], kWithHessian);
