@@ -320,8 +320,10 @@ Status CheckHttpContract(std::string_view input) {
     const json body = json::parse(request.body, nullptr, /*allow_exceptions=*/false);
     token_elsewhere = token_elsewhere || request.method.find(kFuzzToken) != std::string::npos ||
                       request.path.find(kFuzzToken) != std::string::npos ||
-                      // A problem's detail quotes the path JSON-escaped: a
-                      // form feed before "uzz-token" reads "\fuzz-token".
+                      // A problem's detail quotes the method and path
+                      // JSON-escaped: a form feed before "uzz-token" reads
+                      // "\fuzz-token".
+                      http::DumpJson(json(request.method)).find(kFuzzToken) != std::string::npos ||
                       http::DumpJson(json(request.path)).find(kFuzzToken) != std::string::npos ||
                       request.body.find(kFuzzToken) != std::string::npos ||
                       (!body.is_discarded() && http::DumpJson(body).find(kFuzzToken) != std::string::npos);

@@ -41,6 +41,8 @@ TEST(HttpContractTest, APathWhoseEscapedFormSpellsTheTokenIsNotALeak) {
   // JSON-escaped, "\fuzz-token", which spells the token without showing it
   // (a fuzzer's finding, fuzz/regressions/http_application/).
   EXPECT_THAT(CheckHttpContract("GET /v1/openap" + std::string(23, '\f') + "uzz-token\n\n"), HoldsContract());
+  // The same in a method (no space before the form feeds).
+  EXPECT_THAT(CheckHttpContract("GE\xb3\xfep" + std::string(12, '\f') + "uzz-token /v1/x\n\n"), HoldsContract());
 }
 
 }  // namespace
