@@ -29,6 +29,21 @@ bool SameBits(const ControllerStateSnapshot& left, const ControllerStateSnapshot
          SameBits(left.plan, right.plan);
 }
 
+// FNV-1a's 64-bit parameters.
+constexpr std::uint64_t kDigestOffset = 14695981039346656037ull;
+constexpr std::uint64_t kDigestPrime = 1099511628211ull;
+
+void Mix(std::uint64_t word, std::uint64_t* digest) { *digest = (*digest ^ word) * kDigestPrime; }
+
+void Mix(const std::vector<double>& values, std::uint64_t* digest) {
+  Mix(values.size(), digest);
+  for (double value : values) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &value, sizeof(bits));
+    Mix(bits, digest);
+  }
+}
+
 void Append(const Eigen::VectorXd& vector, std::vector<double>* out) {
   out->insert(out->end(), vector.data(), vector.data() + vector.size());
 }
@@ -252,6 +267,15 @@ api::StepResponse ToStepResponse(const ControlStep& step) {
 
 // ---- the cache ---------------------------------------------------------------
 
+std::uint64_t StateDigest(const ControllerStateSnapshot& state) {
+  std::uint64_t digest = kDigestOffset;
+  Mix(static_cast<std::uint64_t>(state.step), &digest);
+  Mix(state.has_plan ? 1 : 0, &digest);
+  Mix(state.nominal, &digest);
+  Mix(state.plan, &digest);
+  return digest;
+}
+
 ControllerCache::ControllerCache(std::size_t capacity) : capacity_(std::max<std::size_t>(capacity, 1)) {}
 
 ControllerCache::Entry* ControllerCache::Find(const std::string& controller_id, std::int64_t revision) {
@@ -261,10 +285,15 @@ ControllerCache::Entry* ControllerCache::Find(const std::string& controller_id, 
   return &entries_.front();
 }
 
+bool ControllerCache::Holds(const std::string& controller_id, std::int64_t revision, std::uint64_t digest) const {
+  auto found = index_.find(controller_id);
+  return found != index_.end() && found->second->next_revision == revision && found->second->digest == digest;
+}
+
 ControllerCache::Entry* ControllerCache::Insert(std::string controller_id, std::unique_ptr<TubeController> controller) {
   Forget(controller_id);
   const double own_time_limit_s = controller->spec().options.time_limit_s;
-  entries_.push_front(Entry{controller_id, 0, std::move(controller), own_time_limit_s});
+  entries_.push_front(Entry{controller_id, 0, std::nullopt, std::move(controller), own_time_limit_s});
   index_[controller_id] = entries_.begin();
   while (entries_.size() > capacity_) {
     index_.erase(entries_.back().id);
@@ -289,6 +318,7 @@ StatusOr<ControllerCache::Entry*> ControllerCache::Acquire(const std::string& co
   } else if (auto found = index_.find(controller_id); found != index_.end()) {
     Entry& entry = *found->second;
     if (entry.next_revision == revision && SameBits(SnapshotState(entry.controller->state()), *state)) {
+      entry.digest = StateDigest(*state);
       return Find(controller_id, revision);
     }
     // Stale: another worker stepped it since. The stored state is all that
@@ -296,6 +326,7 @@ StatusOr<ControllerCache::Entry*> ControllerCache::Acquire(const std::string& co
     StatusOr<TubeControllerState> parsed = ParseSnapshot(*state);
     if (parsed.ok() && entry.controller->RestoreState(std::move(*parsed)).ok()) {
       entry.next_revision = revision;
+      entry.digest = StateDigest(*state);
       *restored = true;
       return Find(controller_id, revision);
     }
@@ -315,14 +346,22 @@ StatusOr<ControllerCache::Entry*> ControllerCache::Acquire(const std::string& co
     }
   }
   *rebuilt = true;
-  return Insert(controller_id, std::move(*controller));
+  Entry* entry = Insert(controller_id, std::move(*controller));
+  if (state != nullptr) entry->digest = StateDigest(*state);
+  return entry;
 }
 
 StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, std::int64_t revision,
-                                            const StoredController* stored, const ControllerStateSnapshot& state,
+                                            const StoredController* stored, const ControllerStateSnapshot* state,
                                             const Eigen::VectorXd& x, Deadline deadline) {
   StepOutcome outcome;
-  StatusOr<Entry*> entry = Acquire(controller_id, revision, stored, &state, &outcome.rebuilt, &outcome.restored);
+  StatusOr<Entry*> entry = Status(StatusCode::kInternal, "controller " + controller_id + " at revision " +
+                                                             std::to_string(revision) + " was stepped without its state");
+  if (state != nullptr) {
+    entry = Acquire(controller_id, revision, stored, state, &outcome.rebuilt, &outcome.restored);
+  } else if (Entry* held = Find(controller_id, revision); held != nullptr && held->digest.has_value()) {
+    entry = held;
+  }
   if (!entry.ok()) return entry.status();
   TubeController& controller = *(*entry)->controller;
   double time_limit = (*entry)->own_time_limit_s;
@@ -342,6 +381,7 @@ StatusOr<StepOutcome> ControllerCache::Step(const std::string& controller_id, st
   (*entry)->next_revision = revision + 1;
   outcome.response = ToStepResponse(*step);
   outcome.state = SnapshotState(controller.state());
+  (*entry)->digest = StateDigest(outcome.state);
   return outcome;
 }
 
@@ -361,7 +401,9 @@ StatusOr<ResetOutcome> ControllerCache::Reset(const std::string& controller_id, 
     return InRequestTerms(status);
   }
   (*entry)->next_revision = revision + 1;
-  return ResetOutcome{DescribeController(controller, controller_id), SnapshotState(controller.state())};
+  ResetOutcome outcome{DescribeController(controller, controller_id), SnapshotState(controller.state())};
+  (*entry)->digest = StateDigest(outcome.state);
+  return outcome;
 }
 
 void ControllerCache::Forget(const std::string& controller_id) {

@@ -92,6 +92,12 @@ struct ControllerStateSnapshot {
 
 /// `state` in the store layout.
 ControllerStateSnapshot SnapshotState(const TubeControllerState& state);
+/// A 64-bit digest of every bit of `state` (FNV-1a over its step, has_plan
+/// and the doubles' bit patterns, word by word). drcd sends it instead of
+/// the state when it asks a worker to step a controller the worker may hold
+/// (ControllerCache::Holds): equal digests at one revision of one controller
+/// mean the same state but for a 2^-64 chance.
+std::uint64_t StateDigest(const ControllerStateSnapshot& state);
 /// Inverse of SnapshotState; bit-exact. Fails with kInvalidArgument at
 /// "/state/..." when the layout does not hold together (the controller's
 /// RestoreState then checks that the sizes fit its program).
@@ -171,15 +177,17 @@ class ControllerCache {
 
 
   /// One control step of controller `controller_id` whose stored state is
-  /// `state` at `revision`, at measurement `x`. `stored` may be null only
-  /// when Contains is true. Every solve stops at `deadline` (status
+  /// `state` at `revision`, at measurement `x`. `state` may be null only
+  /// when Holds(controller_id, revision, digest of the stored state) is
+  /// true (the cached controller's own state is the stored one); `stored`
+  /// may be null only when Contains is true. Every solve stops at `deadline` (status
   /// time_limit, with the documented fallback); a deadline already passed
   /// fails with kDeadlineExceeded before solving. Errors: kInvalidArgument
   /// at "/x" for a bad measurement; kInternal when the stored parts do not
   /// rebuild (they were valid at create); the stored parts' own problems
   /// otherwise.
   StatusOr<StepOutcome> Step(const std::string& controller_id, std::int64_t revision, const StoredController* stored,
-                             const ControllerStateSnapshot& state, const Eigen::VectorXd& x, Deadline deadline = {});
+                             const ControllerStateSnapshot* state, const Eigen::VectorXd& x, Deadline deadline = {});
 
   /// Starts controller `controller_id` again from `initial_state` (k = 0,
   /// z(0) = x0, no plan; the scenarios stay). `stored` may be null only
@@ -202,11 +210,19 @@ class ControllerCache {
   /// determines its next step, instead of being rebuilt: steps of one
   /// controller may alternate between workers at the cost of a state copy.
   bool Contains(const std::string& controller_id) const { return index_.count(controller_id) != 0; }
+  /// Whether the cached `controller_id` holds the state stored at
+  /// `revision` whose StateDigest is `digest`: the state this cache's last
+  /// step or reset of it produced, which the daemon then stored as
+  /// `revision`. Then a step needs neither the state nor the stored parts.
+  bool Holds(const std::string& controller_id, std::int64_t revision, std::uint64_t digest) const;
 
  private:
   struct Entry {
     std::string id;
     std::int64_t next_revision = 0;
+    /// StateDigest of the controller's state, once known (a step, a reset
+    /// or a job's state set it).
+    std::optional<std::uint64_t> digest;
     std::unique_ptr<TubeController> controller;
     double own_time_limit_s = 0;  // the spec's limit; a job's deadline may lower it per step
   };

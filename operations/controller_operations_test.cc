@@ -240,10 +240,13 @@ Persisted Persist(const api::ControllerCreateRequest& request, const BuiltContro
   return persisted;
 }
 
-ControllerStateSnapshot ThroughJson(const ControllerStateSnapshot& state) {
-  StatusOr<nlohmann::json> parsed = drc::ParseJson(EncodeState(state).dump());
+// Through the bytes drcd and a worker exchange.
+ControllerStateSnapshot ThroughMessage(const ControllerStateSnapshot& state) {
+  WorkerMessage message;
+  message.body["state"] = EncodeState(state, &message.numbers);
+  StatusOr<WorkerMessage> parsed = DecodeWorkerMessage(EncodeWorkerMessage(message), JsonLimits{});
   EXPECT_TRUE(parsed.ok());
-  StatusOr<ControllerStateSnapshot> decoded = DecodeState(*parsed);
+  StatusOr<ControllerStateSnapshot> decoded = DecodeState(parsed->body["state"], parsed->numbers);
   EXPECT_TRUE(decoded.ok()) << decoded.status().ToString();
   return *decoded;
 }
@@ -257,7 +260,7 @@ TEST(Snapshot, RoundTripsBitExactly) {
   state.plan.bound_lower_multipliers = Eigen::Vector3d(1, 2, 3);
   state.plan.bound_upper_multipliers = Eigen::Vector3d(4, 5, 6);
   state.plan.constraint_multipliers = Eigen::Vector2d(7, 8);
-  const ControllerStateSnapshot snapshot = ThroughJson(SnapshotState(state));
+  const ControllerStateSnapshot snapshot = ThroughMessage(SnapshotState(state));
   EXPECT_EQ(snapshot.plan.size(), 2u + 9 + 2);
   EXPECT_EQ(snapshot.plan[0], 3);
   EXPECT_EQ(snapshot.plan[1], 2);
@@ -287,8 +290,8 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
     SCOPED_TRACE(persisted.state.step);
     ControllerCache fresh;  // a restarted worker: nothing cached
     StatusOr<StepOutcome> rebuilt =
-        fresh.Step("c-1", persisted.revision, &persisted.stored, persisted.state, x);
-    StatusOr<StepOutcome> kept = cached.Step("c-1", persisted.revision, &persisted.stored, persisted.state, x);
+        fresh.Step("c-1", persisted.revision, &persisted.stored, &persisted.state, x);
+    StatusOr<StepOutcome> kept = cached.Step("c-1", persisted.revision, &persisted.stored, &persisted.state, x);
     ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
     ASSERT_TRUE(kept.ok()) << kept.status().ToString();
     EXPECT_TRUE(rebuilt->rebuilt);
@@ -297,7 +300,7 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
     ExpectSameStep(kept->response, rebuilt->response);
     ExpectSameState(kept->state, rebuilt->state);
     // The daemon stores the new state (through JSON) as revision + 1.
-    persisted.state = ThroughJson(kept->state);
+    persisted.state = ThroughMessage(kept->state);
     ++persisted.revision;
     EXPECT_TRUE(cached.Contains("c-1"));
   }
@@ -323,26 +326,66 @@ TEST(ControllerCache, AStaleControllerTakesTheStoredStateAndStepsAsTheOtherWorke
     const bool cached = worker.Contains("c-1");
     EXPECT_EQ(cached, k >= 2) << "each worker builds once, then only takes states";
     StatusOr<StepOutcome> step = worker.Step("c-1", persisted.revision, cached ? nullptr : &persisted.stored,
-                                             persisted.state, measurements[k]);
+                                             &persisted.state, measurements[k]);
     StatusOr<StepOutcome> expected =
-        reference.Step("c-1", persisted.revision, &persisted.stored, persisted.state, measurements[k]);
+        reference.Step("c-1", persisted.revision, &persisted.stored, &persisted.state, measurements[k]);
     ASSERT_TRUE(step.ok()) << step.status().ToString();
     ASSERT_TRUE(expected.ok());
     EXPECT_EQ(step->rebuilt, k < 2);
     EXPECT_EQ(step->restored, k >= 2);
     ExpectSameStep(step->response, expected->response);
     ExpectSameState(step->state, expected->state);
-    persisted.state = ThroughJson(step->state);
+    persisted.state = ThroughMessage(step->state);
     ++persisted.revision;
   }
   // A bad measurement is the user's, names /x, and leaves the entry usable.
-  StatusOr<StepOutcome> bad = first_worker.Step("c-1", persisted.revision, nullptr, persisted.state, Eigen::Vector3d(1, 2, 3));
+  StatusOr<StepOutcome> bad = first_worker.Step("c-1", persisted.revision, nullptr, &persisted.state, Eigen::Vector3d(1, 2, 3));
   EXPECT_EQ(bad.status().field(), "/x");
   EXPECT_TRUE(first_worker.Contains("c-1"));
   // Not cached and nothing to rebuild from is the daemon's bug.
   ControllerCache empty;
-  EXPECT_EQ(empty.Step("c-1", 1, nullptr, persisted.state, Eigen::Vector2d(10, 0)).status().code(),
+  EXPECT_EQ(empty.Step("c-1", 1, nullptr, &persisted.state, Eigen::Vector2d(10, 0)).status().code(),
             StatusCode::kInternal);
+}
+
+TEST(ControllerCache, AHeldStateStepsWithoutBeingSentAndOnlyTheStateItProduced) {
+  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  StatusOr<BuiltController> built = BuildController(request);
+  ASSERT_TRUE(built.ok());
+  Persisted persisted = Persist(request, *built);
+  ControllerCache cache, reference;
+  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, &persisted.state, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(first.ok());
+  const std::uint64_t digest = StateDigest(first->state);
+  EXPECT_TRUE(cache.Holds("c-1", 2, digest));
+  EXPECT_FALSE(cache.Holds("c-1", 1, digest)) << "another revision";
+  EXPECT_FALSE(cache.Holds("c-2", 2, digest)) << "another controller";
+  EXPECT_FALSE(cache.Holds("c-1", 2, digest ^ 1)) << "another state stored at that revision";
+  // Held: the step without the state equals the one given it, bit for bit.
+  StatusOr<StepOutcome> held = cache.Step("c-1", 2, nullptr, nullptr, Eigen::Vector2d(9, -1));
+  StatusOr<StepOutcome> given =
+      reference.Step("c-1", 2, &persisted.stored, &first->state, Eigen::Vector2d(9, -1));
+  ASSERT_TRUE(held.ok()) << held.status().ToString();
+  ASSERT_TRUE(given.ok());
+  EXPECT_FALSE(held->rebuilt);
+  EXPECT_FALSE(held->restored);
+  ExpectSameStep(held->response, given->response);
+  ExpectSameState(held->state, given->state);
+  EXPECT_TRUE(cache.Holds("c-1", 3, StateDigest(held->state)));
+  // A rejected measurement keeps the held state at its revision.
+  EXPECT_EQ(cache.Step("c-1", 3, nullptr, nullptr, Eigen::Vector3d(1, 2, 3)).status().field(), "/x");
+  EXPECT_TRUE(cache.Holds("c-1", 3, StateDigest(held->state)));
+  // Without a held state, a step without its state is the daemon's bug.
+  EXPECT_EQ(cache.Step("c-1", 4, nullptr, nullptr, Eigen::Vector2d(8, -1)).status().code(), StatusCode::kInternal);
+  // The digest sees every bit: -0 is not +0.
+  ControllerStateSnapshot zero = held->state, negative_zero = held->state;
+  zero.plan.back() = 0.0;
+  negative_zero.plan.back() = -0.0;
+  EXPECT_NE(StateDigest(zero), StateDigest(negative_zero));
+  // A reset's state is held too.
+  StatusOr<ResetOutcome> reset = cache.Reset("c-1", 3, nullptr, Eigen::Vector2d(10, 0));
+  ASSERT_TRUE(reset.ok());
+  EXPECT_TRUE(cache.Holds("c-1", 4, StateDigest(reset->state)));
 }
 
 TEST(ControllerCache, ResetStartsAgainWithTheSameScenarios) {
@@ -351,9 +394,9 @@ TEST(ControllerCache, ResetStartsAgainWithTheSameScenarios) {
   ASSERT_TRUE(built.ok());
   Persisted persisted = Persist(request, *built);
   ControllerCache cache;
-  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, persisted.state, Eigen::Vector2d(10, 0));
+  StatusOr<StepOutcome> first = cache.Step("c-1", 1, &persisted.stored, &persisted.state, Eigen::Vector2d(10, 0));
   ASSERT_TRUE(first.ok());
-  StatusOr<StepOutcome> second = cache.Step("c-1", 2, nullptr, first->state, Eigen::Vector2d(9, -1));
+  StatusOr<StepOutcome> second = cache.Step("c-1", 2, nullptr, &first->state, Eigen::Vector2d(9, -1));
   ASSERT_TRUE(second.ok());
 
   StatusOr<ResetOutcome> reset = cache.Reset("c-1", 3, nullptr, Eigen::Vector2d(10, 0));
@@ -363,7 +406,7 @@ TEST(ControllerCache, ResetStartsAgainWithTheSameScenarios) {
   EXPECT_EQ(reset->controller.scenario_count, 34);
   ExpectSameState(reset->state, built->state);
   // After the reset the first step comes again, bit for bit.
-  StatusOr<StepOutcome> again = cache.Step("c-1", 4, nullptr, reset->state, Eigen::Vector2d(10, 0));
+  StatusOr<StepOutcome> again = cache.Step("c-1", 4, nullptr, &reset->state, Eigen::Vector2d(10, 0));
   ASSERT_TRUE(again.ok()) << again.status().ToString();
   EXPECT_FALSE(again->rebuilt);
   ExpectSameStep(again->response, first->response);
@@ -404,20 +447,20 @@ TEST(ControllerCache, DeadlineStopsTheSolve) {
   // 300 us leave no solve time once the answer's reserve (at least 20 ms)
   // is kept; 25 ms leave about 5 ms, less than the cold solve needs.
   const auto too_close = std::chrono::steady_clock::now() + std::chrono::microseconds(300);
-  EXPECT_EQ(cache.Step("c-1", 2, nullptr, persisted.state, Eigen::Vector2d(10, 0), too_close).status().code(),
+  EXPECT_EQ(cache.Step("c-1", 2, nullptr, &persisted.state, Eigen::Vector2d(10, 0), too_close).status().code(),
             StatusCode::kDeadlineExceeded);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(25);
-  StatusOr<StepOutcome> step = cache.Step("c-1", 2, nullptr, persisted.state, Eigen::Vector2d(10, 0), deadline);
+  StatusOr<StepOutcome> step = cache.Step("c-1", 2, nullptr, &persisted.state, Eigen::Vector2d(10, 0), deadline);
   ASSERT_TRUE(step.ok()) << step.status().ToString();
   EXPECT_EQ(step->response.status, "time_limit");
   EXPECT_TRUE(step->response.fallback);
   EXPECT_EQ(step->state.step, 1);
 
   const auto passed = std::chrono::steady_clock::now() - std::chrono::milliseconds(1);
-  EXPECT_EQ(cache.Step("c-1", 3, nullptr, step->state, Eigen::Vector2d(10, 0), passed).status().code(),
+  EXPECT_EQ(cache.Step("c-1", 3, nullptr, &step->state, Eigen::Vector2d(10, 0), passed).status().code(),
             StatusCode::kDeadlineExceeded);
   // Without a deadline the controller's own limit applies again.
-  StatusOr<StepOutcome> unlimited = cache.Step("c-1", 3, nullptr, step->state, Eigen::Vector2d(10, 0));
+  StatusOr<StepOutcome> unlimited = cache.Step("c-1", 3, nullptr, &step->state, Eigen::Vector2d(10, 0));
   ASSERT_TRUE(unlimited.ok());
   EXPECT_EQ(unlimited->response.status, "optimal");
 }

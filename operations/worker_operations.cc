@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <initializer_list>
 #include <string>
 
 #include "api/controller_codec.h"
@@ -50,25 +52,13 @@ StatusOr<Job> ReadJob(const json& value) {
   return job;
 }
 
-ScenarioMatrix ReadScenarioMatrix(const Reader& reader) {
-  ScenarioMatrix matrix;
-  if (!reader.StrictObject({"rows", "cols", "values"})) return matrix;
-  reader.Required("rows").ReadInteger(&matrix.rows, api::json_reader::kPositiveInteger);
-  reader.Required("cols").ReadInteger(&matrix.cols, api::json_reader::kPositiveInteger);
-  reader.Required("values").ReadNumbers(&matrix.values, api::json_reader::kNonEmpty);
-  return matrix;
-}
-
-json EncodeScenarioMatrix(const ScenarioMatrix& matrix) {
-  return json::object({{"rows", matrix.rows}, {"cols", matrix.cols}, {"values", matrix.values}});
-}
-
-void ReadStateFields(const Reader& reader, ControllerStateSnapshot* state) {
-  if (!reader.StrictObject({"step", "nominal", "has_plan", "plan"})) return;
-  reader.Required("step").ReadInteger(&state->step, api::json_reader::IntegerRange{0, INT32_MAX});
-  reader.Required("nominal").ReadNumbers(&state->nominal, api::json_reader::kNonEmpty);
-  reader.Required("has_plan").ReadBoolean(&state->has_plan);
-  reader.Required("plan").ReadNumbers(&state->plan, api::json_reader::kAnySize);
+// The reference-holding JSON of a message must have exactly `keys`.
+bool HasExactly(const json& value, std::initializer_list<const char*> keys) {
+  if (!value.is_object() || value.size() != keys.size()) return false;
+  for (const char* key : keys) {
+    if (!value.contains(key)) return false;
+  }
+  return true;
 }
 
 // The controller fields of a step or reset job.
@@ -77,26 +67,39 @@ struct ControllerJob {
   std::int64_t revision = 0;
   std::optional<StoredController> stored;
   std::optional<ControllerStateSnapshot> state;
+  std::optional<std::uint64_t> state_digest;  // instead of the state: the worker may hold it
 };
 
-StatusOr<ControllerJob> ReadControllerJob(const json& value, bool state_required) {
+StatusOr<ControllerJob> ReadControllerJob(const WorkerMessage& message, bool state_required) {
+  const json& value = message.body;
   ControllerJob job;
   api::json_reader::DecodeContext context(api::json_reader::NumberPolicy::kFinite);
   Reader reader(&value, "", &context);
   reader.Required("controller_id").ReadString(&job.id);
   reader.Required("revision").ReadInteger(&job.revision, api::json_reader::IntegerRange{0, INT64_MAX});
-  Reader state = state_required ? reader.Required("state") : reader.Field("state");
-  state.Decode(&job.state, ReadStateFields);
   if (reader.Has("spec_json") != reader.Has("scenarios")) {
     reader.Field(reader.Has("spec_json") ? "scenarios" : "spec_json").Fail("is required with the other stored part");
   }
-  if (reader.Has("spec_json")) {
-    StoredController stored;
-    reader.Field("spec_json").ReadString(&stored.spec_json);
-    stored.scenarios = ReadScenarioMatrix(reader.Field("scenarios"));
-    job.stored = std::move(stored);
+  std::string spec_json;
+  if (reader.Has("spec_json")) reader.Field("spec_json").ReadString(&spec_json);
+  if (state_required && reader.Has("state") == reader.Has("state_digest")) {
+    reader.Field("state").Fail("a step needs exactly one of state and state_digest");
   }
   if (context.failed()) return BadJob(context.status());
+  if (auto digest = value.find("state_digest"); digest != value.end()) {
+    if (!digest->is_number_unsigned()) return BadJob(Status::Invalid("/state_digest", "must be a 64-bit digest"));
+    job.state_digest = digest->get<std::uint64_t>();
+  }
+  if (auto state = value.find("state"); state != value.end()) {
+    StatusOr<ControllerStateSnapshot> decoded = DecodeState(*state, message.numbers);
+    if (!decoded.ok()) return decoded.status();
+    job.state = std::move(*decoded);
+  }
+  if (auto scenarios = value.find("scenarios"); scenarios != value.end()) {
+    StatusOr<ScenarioMatrix> matrix = DecodeScenarioMatrix(*scenarios, message.numbers);
+    if (!matrix.ok()) return matrix.status();
+    job.stored = StoredController{std::move(spec_json), std::move(*matrix)};
+  }
   return job;
 }
 
@@ -119,7 +122,7 @@ json WithTimeLimit(const json& request, double seconds_left) {
   return capped;
 }
 
-StatusOr<json> RunCreate(const json& job, const Job& envelope) {
+StatusOr<WorkerMessage> RunCreate(const json& job, const Job& envelope) {
   StatusOr<api::ControllerCreateRequest> request = api::DecodeControllerCreateRequest(*envelope.request);
   if (!request.ok()) return request.status();
   std::string id;
@@ -130,42 +133,50 @@ StatusOr<json> RunCreate(const json& job, const Job& envelope) {
   StatusOr<BuiltController> built = BuildController(*request);
   if (!built.ok()) return built.status();
   built->view.id = id;
-  return json::object({{"controller", api::Encode(built->view)},
-                       {"scenarios", EncodeScenarioMatrix(built->scenarios)},
-                       {"state", EncodeState(built->state)}});
+  WorkerMessage reply;
+  reply.body = json::object({{"controller", api::Encode(built->view)}});
+  reply.body["scenarios"] = EncodeScenarioMatrix(built->scenarios, &reply.numbers);
+  reply.body["state"] = EncodeState(built->state, &reply.numbers);
+  return reply;
 }
 
 const json kCacheMiss = json::object({{"cache_miss", true}});
 
-StatusOr<json> RunStep(WorkerState& worker, const json& job, const Job& envelope) {
+StatusOr<WorkerMessage> RunStep(WorkerState& worker, const WorkerMessage& job, const Job& envelope) {
   StatusOr<api::StepRequest> request = api::DecodeStepRequest(*envelope.request);
   if (!request.ok()) return request.status();
   StatusOr<ControllerJob> controller = ReadControllerJob(job, /*state_required=*/true);
   if (!controller.ok()) return controller.status();
-  if (!controller->stored && !worker.controllers.Contains(controller->id)) {
-    return kCacheMiss;
-  }
-  StatusOr<StepOutcome> outcome =
-      worker.controllers.Step(controller->id, controller->revision, controller->stored ? &*controller->stored : nullptr,
-                              *controller->state, ToEigen(request->x), envelope.deadline);
+  const bool held = controller->state_digest.has_value() &&
+                    worker.controllers.Holds(controller->id, controller->revision, *controller->state_digest);
+  const bool buildable = controller->stored.has_value() || worker.controllers.Contains(controller->id);
+  if (!held && (!controller->state.has_value() || !buildable)) return WorkerMessage{kCacheMiss, {}};
+  StatusOr<StepOutcome> outcome = worker.controllers.Step(
+      controller->id, controller->revision, controller->stored ? &*controller->stored : nullptr,
+      held ? nullptr : &*controller->state, ToEigen(request->x), envelope.deadline);
   if (!outcome.ok()) return outcome.status();
-  return json::object({{"response", api::Encode(outcome->response)},
-                       {"state", EncodeState(outcome->state)},
-                       {"rebuilt", outcome->rebuilt},
-                       {"restored", outcome->restored}});
+  WorkerMessage reply;
+  reply.body = json::object({{"response", api::Encode(outcome->response)},
+                             {"rebuilt", outcome->rebuilt},
+                             {"restored", outcome->restored}});
+  reply.body["state"] = EncodeState(outcome->state, &reply.numbers);
+  return reply;
 }
 
-StatusOr<json> RunReset(WorkerState& worker, const json& job, const Job& envelope) {
+StatusOr<WorkerMessage> RunReset(WorkerState& worker, const WorkerMessage& job, const Job& envelope) {
   StatusOr<api::ResetRequest> request = api::DecodeResetRequest(*envelope.request);
   if (!request.ok()) return request.status();
   StatusOr<ControllerJob> controller = ReadControllerJob(job, /*state_required=*/false);
   if (!controller.ok()) return controller.status();
-  if (!controller->stored && !worker.controllers.Contains(controller->id)) return kCacheMiss;
+  if (!controller->stored && !worker.controllers.Contains(controller->id)) return WorkerMessage{kCacheMiss, {}};
   StatusOr<ResetOutcome> outcome =
       worker.controllers.Reset(controller->id, controller->revision,
                                controller->stored ? &*controller->stored : nullptr, ToEigen(request->initial_state));
   if (!outcome.ok()) return outcome.status();
-  return json::object({{"controller", api::Encode(outcome->controller)}, {"state", EncodeState(outcome->state)}});
+  WorkerMessage reply;
+  reply.body = json::object({{"controller", api::Encode(outcome->controller)}});
+  reply.body["state"] = EncodeState(outcome->state, &reply.numbers);
+  return reply;
 }
 
 StatusOr<json> RunChunk(const json& job, const Job& envelope) {
@@ -194,7 +205,27 @@ StatusOr<json> RunChunk(const json& job, const Job& envelope) {
 
 }  // namespace
 
-StatusOr<json> RunWorkerOperation(WorkerState& worker, const json& job) {
+StatusOr<ScenarioMatrix> DecodeScenarioMatrix(const json& value, const std::vector<double>& numbers) {
+  if (!HasExactly(value, {"rows", "cols", "values"}) || !value.at("rows").is_number_unsigned() ||
+      !value.at("cols").is_number_unsigned() || value.at("rows").get<std::uint64_t>() > INT32_MAX ||
+      value.at("cols").get<std::uint64_t>() > INT32_MAX) {
+    return Status(StatusCode::kInternal, "malformed worker message: scenarios is not {rows, cols, values}");
+  }
+  ScenarioMatrix matrix;
+  matrix.rows = value.at("rows").get<int>();
+  matrix.cols = value.at("cols").get<int>();
+  StatusOr<std::vector<double>> values = ReadNumbers(value.at("values"), numbers, "scenarios/values");
+  if (!values.ok()) return values.status();
+  matrix.values = std::move(*values);
+  return matrix;
+}
+
+json EncodeScenarioMatrix(const ScenarioMatrix& matrix, std::vector<double>* numbers) {
+  return json::object({{"rows", matrix.rows}, {"cols", matrix.cols}, {"values", AppendNumbers(matrix.values, numbers)}});
+}
+
+StatusOr<WorkerMessage> RunWorkerOperation(WorkerState& worker, const WorkerMessage& message) {
+  const json& job = message.body;
   StatusOr<Job> envelope = ReadJob(job);
   if (!envelope.ok()) return envelope.status();
   if (envelope->deadline && envelope->seconds_left <= 0) {
@@ -202,30 +233,55 @@ StatusOr<json> RunWorkerOperation(WorkerState& worker, const json& job) {
   }
   const std::string& op = envelope->op;
   if (IsJsonOperation(op)) {
-    if (op == "solve" && envelope->deadline) {
-      return RunJsonOperation(worker.service, op, WithTimeLimit(*envelope->request, envelope->seconds_left));
-    }
-    return RunJsonOperation(worker.service, op, *envelope->request);
+    StatusOr<json> answer =
+        op == "solve" && envelope->deadline
+            ? RunJsonOperation(worker.service, op, WithTimeLimit(*envelope->request, envelope->seconds_left))
+            : RunJsonOperation(worker.service, op, *envelope->request);
+    if (!answer.ok()) return answer.status();
+    return WorkerMessage{std::move(*answer), {}};
   }
-  StatusOr<json> answer = BadJob(Status::Invalid("/op", "unknown operation '" + op + "'"));
+  StatusOr<WorkerMessage> answer = BadJob(Status::Invalid("/op", "unknown operation '" + op + "'"));
   if (op == "controller.create") answer = RunCreate(job, *envelope);
-  if (op == "controller.step") answer = RunStep(worker, job, *envelope);
-  if (op == "controller.reset") answer = RunReset(worker, job, *envelope);
-  if (op == "experiment.chunk") answer = RunChunk(job, *envelope);
+  if (op == "controller.step") answer = RunStep(worker, message, *envelope);
+  if (op == "controller.reset") answer = RunReset(worker, message, *envelope);
+  if (op == "experiment.chunk") {
+    StatusOr<json> chunk = RunChunk(job, *envelope);
+    if (!chunk.ok()) return chunk.status();
+    answer = WorkerMessage{std::move(*chunk), {}};
+  }
   // JSON operations pass the same guard inside RunJsonOperation.
-  if (answer.ok()) DRC_RETURN_IF_ERROR(api::RequireFiniteNumbers(*answer));
+  if (answer.ok()) {
+    DRC_RETURN_IF_ERROR(api::RequireFiniteNumbers(answer->body));
+    for (double number : answer->numbers) {
+      if (!std::isfinite(number)) return Status(StatusCode::kInternal, "a worker answer held a number that is not finite");
+    }
+  }
   return answer;
 }
 
-json EncodeState(const ControllerStateSnapshot& state) {
-  return json::object(
-      {{"step", state.step}, {"nominal", state.nominal}, {"has_plan", state.has_plan}, {"plan", state.plan}});
+json EncodeState(const ControllerStateSnapshot& state, std::vector<double>* numbers) {
+  json encoded = json::object({{"step", state.step}, {"has_plan", state.has_plan}});
+  encoded["nominal"] = AppendNumbers(state.nominal, numbers);
+  encoded["plan"] = AppendNumbers(state.plan, numbers);
+  return encoded;
 }
 
-StatusOr<ControllerStateSnapshot> DecodeState(const json& value) {
-  return api::json_reader::DecodeDocument<ControllerStateSnapshot>(value, "/state",
-                                                                   api::json_reader::NumberPolicy::kFinite,
-                                                                   ReadStateFields);
+StatusOr<ControllerStateSnapshot> DecodeState(const json& value, const std::vector<double>& numbers) {
+  if (!HasExactly(value, {"step", "nominal", "has_plan", "plan"}) || !value.at("step").is_number_unsigned() ||
+      value.at("step").get<std::uint64_t>() > INT32_MAX || !value.at("has_plan").is_boolean()) {
+    return Status(StatusCode::kInternal, "malformed worker message: state is not {step, nominal, has_plan, plan}");
+  }
+  ControllerStateSnapshot state;
+  state.step = value.at("step").get<std::int64_t>();
+  state.has_plan = value.at("has_plan").get<bool>();
+  StatusOr<std::vector<double>> nominal = ReadNumbers(value.at("nominal"), numbers, "state/nominal");
+  if (!nominal.ok()) return nominal.status();
+  if (nominal->empty()) return Status(StatusCode::kInternal, "malformed worker message: state/nominal is empty");
+  StatusOr<std::vector<double>> plan = ReadNumbers(value.at("plan"), numbers, "state/plan");
+  if (!plan.ok()) return plan.status();
+  state.nominal = std::move(*nominal);
+  state.plan = std::move(*plan);
+  return state;
 }
 
 json EncodeWorkerReply(const StatusOr<json>& outcome) {

@@ -2,9 +2,14 @@
 
 // The one entry point of a solver worker process (drcd runs solves in a pool
 // of forked, single-threaded workers): the
-// daemon sends a job as JSON, the worker runs it with RunWorkerOperation
-// and sends back the reply. Transport-free; the framing between the
-// processes is the daemon's.
+// daemon sends a job as a WorkerMessage (JSON with its long numeric arrays
+// as binary, worker_message.h), the worker runs it with RunWorkerOperation
+// and sends back the reply the same way. Transport-free; the framing
+// between the processes is the daemon's.
+//
+// Below, NUMBERS means a reference {"offset", "count"} into the message's
+// binary numbers (a JSON array of numbers in a job written by hand, as in
+// tests, is not accepted there: only references).
 //
 // ---- job ---------------------------------------------------------------------
 //   {"op": OP, "request": {...}, "deadline_ms": D, ...op-specific fields}
@@ -24,18 +29,23 @@
 //   "controller.create"          fields: "controller_id" (optional string)
 //       reply: {"controller": Controller (id = controller_id, or "" for the
 //                daemon to fill in once the store has assigned one),
-//               "scenarios": {"rows": R, "cols": C, "values": [R*C numbers]},
+//               "scenarios": {"rows": R, "cols": C, "values": NUMBERS (R*C)},
 //               "state": STATE}
 //   "controller.step"            request: StepRequest
 //       fields: "controller_id" (string), "revision" (integer, the stored
-//               state's), "state": STATE (the stored state),
-//               "spec_json" (string, the stored create request text) and
-//               "scenarios" {"rows","cols","values"} -- both or neither
+//               state's), and either "state_digest" (the StateDigest of the
+//               stored state, an unsigned 64-bit integer) or "state": STATE
+//               (the stored state); optionally "spec_json" (string, the
+//               stored create request text) and "scenarios"
+//               {"rows","cols","values"} -- both or neither
 //       reply: {"response": StepResponse, "state": STATE (to store as
-//               revision + 1), "rebuilt": bool}
-//          or  {"cache_miss": true} when spec_json/scenarios were left out
-//               and this worker does not hold the controller at that
-//               revision and state: send the job again with them.
+//               revision + 1), "rebuilt": bool, "restored": bool}
+//          or  {"cache_miss": true} when this worker does not hold that
+//               state (ControllerCache::Holds) and the job left out the
+//               state, or left out spec_json/scenarios for a controller
+//               it has not built: send the job again with all three. The
+//               usual step (the same worker as the last one, its answer
+//               stored) sends only the digest and the measurement.
 //   "controller.reset"           request: ResetRequest
 //       fields: "controller_id", "revision", optional "spec_json" + "scenarios"
 //       reply: {"controller": Controller (id = controller_id), "state": STATE}
@@ -47,7 +57,8 @@
 //               DecodeClosedLoopRun's JSON; complete is false when the
 //               deadline cut the chunk short (the runs given are exact; run
 //               the rest in another job).
-// STATE is {"step": k, "nominal": [n], "has_plan": bool, "plan": [..]} with
+// STATE is {"step": k, "nominal": NUMBERS (n), "has_plan": bool, "plan":
+// NUMBERS} with
 // the plan layout of ControllerStateSnapshot (controller_operations.h), the
 // store's ControllerStateRecord field for field.
 //
@@ -64,6 +75,7 @@
 
 #include "operations/controller_operations.h"
 #include "operations/drc_service.h"
+#include "operations/worker_message.h"
 
 namespace drc::operations {
 
@@ -74,7 +86,7 @@ struct WorkerState {
 };
 
 /// Runs one job (see the file comment for the shapes).
-StatusOr<nlohmann::json> RunWorkerOperation(WorkerState& worker, const nlohmann::json& job);
+StatusOr<WorkerMessage> RunWorkerOperation(WorkerState& worker, const WorkerMessage& job);
 
 /// {"result": reply} or {"error": {"code", "message", "field"}}.
 nlohmann::json EncodeWorkerReply(const StatusOr<nlohmann::json>& outcome);
@@ -82,9 +94,16 @@ nlohmann::json EncodeWorkerReply(const StatusOr<nlohmann::json>& outcome);
 /// Inverse of EncodeWorkerReply; a reply of neither shape is kInternal.
 StatusOr<nlohmann::json> DecodeWorkerReply(const nlohmann::json& reply);
 
-/// The STATE JSON of a snapshot.
-nlohmann::json EncodeState(const ControllerStateSnapshot& state);
-/// Reads STATE; errors are kInvalidArgument at pointers under "/state".
-StatusOr<ControllerStateSnapshot> DecodeState(const nlohmann::json& value);
+/// The "scenarios" JSON of a job or reply, its values appended to `numbers`.
+nlohmann::json EncodeScenarioMatrix(const ScenarioMatrix& matrix, std::vector<double>* numbers);
+/// Reads "scenarios" with its values from `numbers`, bit-exact; a malformed
+/// one is kInternal.
+StatusOr<ScenarioMatrix> DecodeScenarioMatrix(const nlohmann::json& value, const std::vector<double>& numbers);
+
+/// The STATE JSON of a snapshot, its arrays appended to `numbers`.
+nlohmann::json EncodeState(const ControllerStateSnapshot& state, std::vector<double>* numbers);
+/// Reads STATE with its arrays from `numbers`, bit-exact; a malformed one is
+/// kInternal (a message is always drcd's or its worker's own).
+StatusOr<ControllerStateSnapshot> DecodeState(const nlohmann::json& value, const std::vector<double>& numbers);
 
 }  // namespace drc::operations

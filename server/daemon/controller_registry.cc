@@ -1,6 +1,7 @@
 #include "server/daemon/controller_registry.h"
 
 #include "api/json_codec.h"
+#include "operations/worker_operations.h"
 #include "server/http/bearer_auth.h"
 
 namespace drc::daemon {
@@ -11,20 +12,21 @@ namespace {
 constexpr const char* kRequestKey = "request";
 constexpr const char* kViewKey = "controller";
 
-nlohmann::json StateJson(const store::ControllerStateRecord& state) {
-  return {{"step", state.step}, {"nominal", state.nominal}, {"has_plan", state.has_plan}, {"plan", state.plan}};
+operations::ControllerStateSnapshot Snapshot(const store::ControllerStateRecord& state) {
+  return operations::ControllerStateSnapshot{state.step, state.nominal, state.has_plan, state.plan};
 }
 
-StatusOr<store::ControllerStateRecord> StateRecord(const nlohmann::json& state) {
+// The "state" of a worker's reply, as the store keeps it.
+StatusOr<store::ControllerStateRecord> StateRecord(const operations::WorkerMessage& reply) {
+  auto state = reply.body.find("state");
+  if (state == reply.body.end()) return Status(StatusCode::kInternal, "malformed worker reply: it has no state");
+  StatusOr<operations::ControllerStateSnapshot> snapshot = operations::DecodeState(*state, reply.numbers);
+  if (!snapshot.ok()) return snapshot.status();
   store::ControllerStateRecord record;
-  try {
-    record.step = state.at("step").get<std::int64_t>();
-    record.nominal = state.at("nominal").get<std::vector<double>>();
-    record.has_plan = state.at("has_plan").get<bool>();
-    record.plan = state.at("plan").get<std::vector<double>>();
-  } catch (const nlohmann::json::exception& error) {
-    return Status(StatusCode::kInternal, std::string("malformed worker state: ") + error.what());
-  }
+  record.step = snapshot->step;
+  record.nominal = std::move(snapshot->nominal);
+  record.has_plan = snapshot->has_plan;
+  record.plan = std::move(snapshot->plan);
   return record;
 }
 
@@ -90,21 +92,22 @@ StatusOr<nlohmann::json> ControllerRegistry::Create(const std::string& owner, co
   if (Status quota = store_.CheckControllerQuota(owner, controller_quota_.limit); !quota.ok()) {
     return quota.code() == StatusCode::kQuotaExceeded ? controller_quota_.Rejected(quota) : quota;
   }
-  StatusOr<nlohmann::json> reply =
-      runner_.Run({{"op", "controller.create"}, {"request", request}}, {pool::JobPriority::kInteractive, deadline, ""});
+  StatusOr<operations::WorkerMessage> reply = runner_.RunMessage(
+      {{{"op", "controller.create"}, {"request", request}}, {}}, {pool::JobPriority::kInteractive, deadline, ""});
   if (!reply.ok()) return reply.status();
   store::ControllerRecord draft;
   draft.owner = owner;
-  try {
-    const nlohmann::json& scenarios = reply->at("scenarios");
-    draft.scenario_rows = scenarios.at("rows").get<std::int64_t>();
-    draft.scenario_cols = scenarios.at("cols").get<std::int64_t>();
-    draft.scenarios = scenarios.at("values").get<std::vector<double>>();
-    draft.spec_json = nlohmann::json{{kRequestKey, request}, {kViewKey, reply->at("controller")}}.dump();
-  } catch (const nlohmann::json::exception& error) {
-    return Status(StatusCode::kInternal, std::string("malformed controller.create reply: ") + error.what());
+  const nlohmann::json& body = reply->body;
+  if (!body.contains("scenarios") || !body.contains("controller")) {
+    return Status(StatusCode::kInternal, "malformed controller.create reply: no scenarios or controller");
   }
-  StatusOr<store::ControllerStateRecord> state = StateRecord(reply->at("state"));
+  StatusOr<operations::ScenarioMatrix> scenarios = operations::DecodeScenarioMatrix(body.at("scenarios"), reply->numbers);
+  if (!scenarios.ok()) return scenarios.status();
+  draft.scenario_rows = scenarios->rows;
+  draft.scenario_cols = scenarios->cols;
+  draft.scenarios = std::move(scenarios->values);
+  draft.spec_json = nlohmann::json{{kRequestKey, request}, {kViewKey, body.at("controller")}}.dump();
+  StatusOr<store::ControllerStateRecord> state = StateRecord(*reply);
   if (!state.ok()) return state.status();
   draft.state = *state;
   StatusOr<store::ControllerRecord> stored = store_.CreateController(draft, controller_quota_.limit);
@@ -113,7 +116,7 @@ StatusOr<nlohmann::json> ControllerRegistry::Create(const std::string& owner, co
                                                                  : stored.status();
   }
   ++count_;
-  return View(reply->at("controller"), stored->id, stored->state.step, &stored->state.nominal);
+  return View(body.at("controller"), stored->id, stored->state.step, &stored->state.nominal);
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::List(const std::string& owner) {
@@ -160,7 +163,11 @@ StatusOr<ControllerAnswer> ControllerRegistry::IdempotentStep(const std::string&
                                                               std::chrono::steady_clock::time_point deadline,
                                                               const std::optional<std::string>& idempotency_key) {
   return Advance("controller.step", owner, id, request, deadline, idempotency_key,
-                 [](const nlohmann::json& reply) -> StatusOr<nlohmann::json> { return reply.at("response"); });
+                 [](const operations::WorkerMessage& reply) -> StatusOr<nlohmann::json> {
+                   auto response = reply.body.find("response");
+                   if (response == reply.body.end()) return Status(StatusCode::kInternal, "malformed worker reply: no response");
+                   return *response;
+                 });
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::StepAnyOwner(const std::string& id, const nlohmann::json& request,
@@ -184,10 +191,12 @@ StatusOr<ControllerAnswer> ControllerRegistry::IdempotentReset(const std::string
                                                                const std::optional<std::string>& idempotency_key) {
   StatusOr<ControllerAnswer> answer =
       Advance("controller.reset", owner, id, request, deadline, idempotency_key,
-              [&id](const nlohmann::json& reply) -> StatusOr<nlohmann::json> {
-                StatusOr<store::ControllerStateRecord> state = StateRecord(reply.at("state"));
+              [&id](const operations::WorkerMessage& reply) -> StatusOr<nlohmann::json> {
+                StatusOr<store::ControllerStateRecord> state = StateRecord(reply);
                 if (!state.ok()) return state.status();
-                return View(reply.at("controller"), id, state->step, &state->nominal);
+                auto controller = reply.body.find("controller");
+                if (controller == reply.body.end()) return Status(StatusCode::kInternal, "malformed worker reply: no controller");
+                return View(*controller, id, state->step, &state->nominal);
               });
   // A replayed reset was not applied now: what observes resets saw it when it was.
   if (answer.ok() && !answer->replayed && reset_observer_) reset_observer_(id);
@@ -197,7 +206,7 @@ StatusOr<ControllerAnswer> ControllerRegistry::IdempotentReset(const std::string
 StatusOr<ControllerAnswer> ControllerRegistry::Advance(
     const std::string& operation, const std::string& owner, const std::string& id, const nlohmann::json& request,
     std::chrono::steady_clock::time_point deadline, const std::optional<std::string>& idempotency_key,
-    const std::function<StatusOr<nlohmann::json>(const nlohmann::json& reply)>& answer_of) {
+    const std::function<StatusOr<nlohmann::json>(const operations::WorkerMessage& reply)>& answer_of) {
   if (idempotency_key.has_value()) DRC_RETURN_IF_ERROR(CheckIdempotencyKey(*idempotency_key));
   const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<std::mutex> lock = LockFor(id);
@@ -223,13 +232,13 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
     }
     keyed = store::StoredAnswer{*idempotency_key, digest, ""};
   }
-  StatusOr<nlohmann::json> reply = RunOnController(operation, *record, request, deadline);
+  StatusOr<operations::WorkerMessage> reply = RunOnController(operation, *record, request, deadline);
   if (!reply.ok()) return reply.status();
   StatusOr<nlohmann::json> body = answer_of(*reply);
   if (!body.ok()) return body.status();
   if (keyed.has_value()) keyed->answer_json = body->dump();
   const auto write_start = std::chrono::steady_clock::now();
-  DRC_RETURN_IF_ERROR(WriteState(*record, reply->at("state"), keyed.has_value() ? &*keyed : nullptr));
+  DRC_RETURN_IF_ERROR(WriteState(*record, *reply, keyed.has_value() ? &*keyed : nullptr));
   const auto end = std::chrono::steady_clock::now();
   http::DrcdMetrics& metrics = runner_.metrics();
   metrics.store_write_seconds.Observe({operation}, std::chrono::duration<double>(end - write_start).count());
@@ -238,28 +247,31 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   return ControllerAnswer{std::move(*body), false};
 }
 
-StatusOr<nlohmann::json> ControllerRegistry::RunOnController(const std::string& operation,
-                                                             const store::ControllerRecord& record,
-                                                             const nlohmann::json& request,
-                                                             std::chrono::steady_clock::time_point deadline) {
-  nlohmann::json job = {{"op", operation},
-                        {"request", request},
-                        {"controller_id", record.id},
-                        {"revision", record.state.revision},
-                        {"state", StateJson(record.state)}};
+StatusOr<operations::WorkerMessage> ControllerRegistry::RunOnController(
+    const std::string& operation, const store::ControllerRecord& record, const nlohmann::json& request,
+    std::chrono::steady_clock::time_point deadline) {
+  const operations::ControllerStateSnapshot state = Snapshot(record.state);
+  operations::WorkerMessage job;
+  job.body = {{"op", operation}, {"request", request}, {"controller_id", record.id}, {"revision", record.state.revision}};
+  if (operation == "controller.step") job.body["state_digest"] = operations::StateDigest(state);
   const JobPlacement placement{pool::JobPriority::kInteractive, deadline, record.id};
-  StatusOr<nlohmann::json> reply = runner_.Run(job, placement);
-  if (!reply.ok() || !reply->value("cache_miss", false)) return reply;
+  StatusOr<operations::WorkerMessage> reply = runner_.RunMessage(job, placement);
+  if (!reply.ok() || !reply->body.value("cache_miss", false)) return reply;
   StatusOr<nlohmann::json> spec = StoredSpec(record);
   if (!spec.ok()) return spec.status();
-  job["spec_json"] = (*spec)[kRequestKey].dump();
-  job["scenarios"] = {{"rows", record.scenario_rows}, {"cols", record.scenario_cols}, {"values", record.scenarios}};
-  return runner_.Run(job, placement);
+  job.body.erase("state_digest");
+  if (operation == "controller.step") job.body["state"] = operations::EncodeState(state, &job.numbers);
+  job.body["spec_json"] = (*spec)[kRequestKey].dump();
+  job.body["scenarios"] = operations::EncodeScenarioMatrix(
+      operations::ScenarioMatrix{static_cast<int>(record.scenario_rows), static_cast<int>(record.scenario_cols),
+                                 record.scenarios},
+      &job.numbers);
+  return runner_.RunMessage(job, placement);
 }
 
-Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const nlohmann::json& state,
+Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const operations::WorkerMessage& reply,
                                       const store::StoredAnswer* answer) {
-  StatusOr<store::ControllerStateRecord> next = StateRecord(state);
+  StatusOr<store::ControllerStateRecord> next = StateRecord(reply);
   if (!next.ok()) return next.status();
   StatusOr<std::int64_t> revision =
       store_.UpdateControllerState(record.id, record.owner, record.state.revision, *next, answer);

@@ -4,9 +4,24 @@
 
 namespace drc::daemon {
 
+namespace {
+
+// The body of a reply, for the callers that want no numbers.
+StatusOr<nlohmann::json> Body(StatusOr<operations::WorkerMessage> reply) {
+  if (!reply.ok()) return reply.status();
+  return std::move(reply->body);
+}
+
+}  // namespace
+
 StatusOr<nlohmann::json> JobRunner::Run(const nlohmann::json& job, const JobPlacement& placement,
                                         std::atomic<std::uint64_t>* job_id) {
-  return RunPayload(job.dump(), job.value("op", "unknown"), placement, job_id);
+  return Body(RunPayload(job.dump(), job.value("op", "unknown"), placement, job_id));
+}
+
+StatusOr<operations::WorkerMessage> JobRunner::RunMessage(const operations::WorkerMessage& job,
+                                                          const JobPlacement& placement) {
+  return RunPayload(operations::EncodeWorkerMessage(job), job.body.value("op", "unknown"), placement, nullptr);
 }
 
 StatusOr<nlohmann::json> JobRunner::RunRequest(const std::string& operation, const std::string& request_text,
@@ -15,10 +30,10 @@ StatusOr<nlohmann::json> JobRunner::RunRequest(const std::string& operation, con
   payload.reserve(payload.size() + request_text.size() + 1);
   payload += request_text;
   payload += '}';
-  return RunPayload(std::move(payload), operation, placement, nullptr);
+  return Body(RunPayload(std::move(payload), operation, placement, nullptr));
 }
 
-StatusOr<nlohmann::json> JobRunner::RunPayload(std::string payload, const std::string& operation,
+StatusOr<operations::WorkerMessage> JobRunner::RunPayload(std::string payload, const std::string& operation,
                                                const JobPlacement& placement, std::atomic<std::uint64_t>* job_id) {
   pool::JobSpec spec;
   spec.payload = std::move(payload);
@@ -48,9 +63,12 @@ StatusOr<nlohmann::json> JobRunner::RunPayload(std::string payload, const std::s
     }
     return outcome.status;
   }
-  StatusOr<nlohmann::json> reply = drc::ParseJson(outcome.payload, outcome.payload.size() + 1);
-  if (!reply.ok()) return Status(StatusCode::kInternal, "malformed worker reply: " + reply.status().message());
-  return reply;
+  // The worker's own message: its arrays (stored scenarios) may be longer
+  // than any request's, its text no longer than the payload.
+  drc::JsonLimits limits;
+  limits.max_bytes = outcome.payload.size() + 1;
+  limits.max_depth = drc::kMaxJsonDepth + 1;
+  return operations::DecodeWorkerMessage(outcome.payload, limits);
 }
 
 pool::PoolStats JobRunner::Stats() {

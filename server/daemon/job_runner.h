@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "operations/worker_message.h"
 #include "server/http/metrics.h"
 #include "server/pool/worker_pool.h"
 #include "common/status.h"
@@ -27,8 +28,8 @@ struct JobPlacement {
   std::string affinity_key;
 };
 
-/// Submits worker jobs (core/worker_operations.h shapes) and waits for their
-/// replies. Thread-safe; `pool` and `metrics` must outlive it.
+/// Submits worker jobs (operations/worker_operations.h shapes) and waits
+/// for their replies. Thread-safe; `pool` and `metrics` must outlive it.
 class JobRunner {
  public:
   JobRunner(pool::WorkerPool& pool, http::DrcdMetrics& metrics) : pool_(pool), metrics_(metrics) {}
@@ -43,6 +44,10 @@ class JobRunner {
   /// Cancel from another thread (0 when the job was refused).
   StatusOr<nlohmann::json> Run(const nlohmann::json& job, const JobPlacement& placement,
                                std::atomic<std::uint64_t>* job_id = nullptr);
+
+  /// Run for a job with binary numbers (a controller's state and
+  /// scenarios); the whole reply, with its numbers. Failures as for Run.
+  StatusOr<operations::WorkerMessage> RunMessage(const operations::WorkerMessage& job, const JobPlacement& placement);
 
   /// Runs the stateless operation `operation` ("tighten", ...) on
   /// `request_text`, the request body's text, which must be one strict JSON
@@ -62,8 +67,8 @@ class JobRunner {
   http::DrcdMetrics& metrics() { return metrics_; }
 
  private:
-  StatusOr<nlohmann::json> RunPayload(std::string payload, const std::string& operation,
-                                      const JobPlacement& placement, std::atomic<std::uint64_t>* job_id);
+  StatusOr<operations::WorkerMessage> RunPayload(std::string payload, const std::string& operation,
+                                                 const JobPlacement& placement, std::atomic<std::uint64_t>* job_id);
 
   pool::WorkerPool& pool_;
   http::DrcdMetrics& metrics_;
