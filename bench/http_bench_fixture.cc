@@ -40,14 +40,21 @@ StatusOr<std::string> ReadFile(const std::string& path) {
 
 std::string ExamplePath(const std::string& name) { return std::string(DRC_EXAMPLES_DIR) + "/" + name; }
 
-const char* StoreName(Store store) { return store == Store::kDisk ? "disk" : "shm"; }
+const char* StoreName(Store store) {
+  switch (store) {
+    case Store::kPower: return "power";
+    case Store::kProcess: return "process";
+    case Store::kShm: return "shm";
+  }
+  return "unknown";
+}
 
 // One drcd at a time, started on first use of a (workers, store) pair and
 // kept while consecutive benchmarks want the same one.
 namespace {
 struct DaemonSlot {
   int workers = 0;
-  Store store = Store::kDisk;
+  Store store = Store::kPower;
   std::unique_ptr<DrcdProcess> process;
 };
 DaemonSlot& Slot() {
@@ -71,13 +78,15 @@ StatusOr<DrcdProcess*> Daemon(int workers, Store store) {
   options.workers = workers;
   options.extra_arguments = {"--dds-domain", std::to_string(DdsDomain())};
   if (store == Store::kShm) options.scratch_parent = "/dev/shm";
+  options.extra_arguments.push_back("--durability");
+  options.extra_arguments.push_back(store == Store::kProcess ? "process" : "power");
   StatusOr<std::unique_ptr<DrcdProcess>> started = DrcdProcess::Start(options);
   if (!started.ok()) return started.status();
   struct statfs filesystem {};
-  if (store == Store::kDisk && statfs((*started)->scratch_dir().c_str(), &filesystem) == 0 &&
+  if (store != Store::kShm && statfs((*started)->scratch_dir().c_str(), &filesystem) == 0 &&
       filesystem.f_type == TMPFS_MAGIC) {
     return Status(StatusCode::kInvalidArgument, (*started)->scratch_dir() +
-                                                    " is on a tmpfs, so the disk variant would not fsync: "
+                                                    " is on a tmpfs, so a disk variant would not be one: "
                                                     "point TMPDIR at a disk");
   }
   slot.process = std::move(*started);
@@ -115,11 +124,20 @@ std::string StepBody(const Eigen::VectorXd& x) {
 }
 
 StatusOr<Problem> LoadProblem(const std::string& name) {
-  StatusOr<std::string> body = ReadFile(ExamplePath("controller-" + name + ".json"));
+  // "<example>-kernel": the example's constraint with Kernel DRC (eps 0.1),
+  // a step whose solve, not drcd, is most of its cost.
+  const std::string suffix = "-kernel";
+  const bool kernel = name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  const std::string example = kernel ? name.substr(0, name.size() - suffix.size()) : name;
+  StatusOr<std::string> body = ReadFile(ExamplePath("controller-" + example + ".json"));
   if (!body.ok()) return body.status();
   json parsed = json::parse(*body, nullptr, /*allow_exceptions=*/false);
-  if (parsed.is_discarded() || !parsed.contains("system") || !parsed.contains("initial_state")) {
-    return Status::Invalid("", "controller-" + name + ".json is not a controller body");
+  if (parsed.is_discarded() || !parsed.contains("system") || !parsed.contains("initial_state") ||
+      !parsed.contains("constraints")) {
+    return Status::Invalid("", "controller-" + example + ".json is not a controller body");
+  }
+  if (kernel) {
+    for (json& constraint : parsed["constraints"]) constraint["method"] = {{"name", "kernel"}, {"epsilon", 0.1}};
   }
   // The examples ask for {"level": 0.85, "beta": 0.15}, which is 35
   // scenarios (34.54 rounded up); the paper, the P-exp / P-box benchmark data and

@@ -49,17 +49,20 @@ StatusOr<std::string> ReadFile(const std::string& path);
 /// examples/<name> in the source tree.
 std::string ExamplePath(const std::string& name);
 
-/// Where drcd's store lives: a disk (each step's fsync included) or
-/// /dev/shm (a tmpfs whose fsync costs nothing).
-enum class Store { kDisk, kShm };
+/// Where drcd's store lives and what its commits survive:
+enum class Store {
+  kPower,    ///< "power": on a disk, --durability power (an fsync per commit, shared by concurrent steps)
+  kProcess,  ///< "process": on a disk, --durability process (no fsync; survives kill -9, not power loss)
+  kShm,      ///< "shm": --durability power on /dev/shm, a tmpfs whose fsync costs nothing (what fsync costs)
+};
 
-/// "disk" or "shm", as in the benchmark names.
+/// "power", "process" or "shm", as in the benchmark names.
 const char* StoreName(Store store);
 
 /// The drcd with `workers` workers and `store`, started (on DdsDomain())
 /// when the running one differs; valid until the next call or StopDaemon.
-/// Fails when it cannot start, or when the disk variant's directory is on
-/// a tmpfs (point TMPDIR at a disk).
+/// Fails when it cannot start, or when a disk variant's directory is on a
+/// tmpfs (point TMPDIR at a disk).
 StatusOr<DrcdProcess*> Daemon(int workers, Store store);
 
 /// Stops the running drcd, if any; how it ended.

@@ -10,10 +10,11 @@
 // The timed part of a step is one client round trip: the body's JSON, the
 // POST /v1/controllers/{id}/step and the parse of the answer. Inside drcd
 // that is: HTTP, the store's read of the controller, the job to a solver
-// worker and back over a pipe, the solve, and the durable write of the new
-// state (SQLite WAL, synchronous=FULL: an fsync per step) before the answer.
-// <store> is "disk" (the data dir under $TMPDIR or /tmp) or "shm" (/dev/shm,
-// a tmpfs whose fsync costs nothing), so that disk minus shm is the fsync.
+// worker and back over a socket, the solve, and the write of the new state
+// (SQLite WAL) before the answer. <store> is "power" (the data dir under
+// $TMPDIR or /tmp, --durability power: an fsync per commit), "process" (the
+// same disk, --durability process: no fsync) or "shm" (power on /dev/shm, a
+// tmpfs whose fsync costs nothing), so that power minus shm is the fsync.
 //
 // BM_DdsStep/<problem>/<store>: the same loop against the same drcd, each
 // step one DDS round trip (publish drc_state, wait for the drc_control
@@ -32,7 +33,9 @@
 // threads (4, or 2 for one P-box case), each with its own connection,
 // against drcd --workers W; "step_<problem>": each
 // thread steps its own controller 40 times (the loop above, the reset after
-// step 20 counted as a request too); "tighten": each posts
+// step 20 counted as a request too; "pexp-kernel" is P-exp with Kernel DRC,
+// eps 0.1, whose solve is most of a step, where a second worker can show);
+// "tighten": each posts
 // examples/tighten-kernel.json (kernel DRC on C_exp, no store write) 50
 // times. Reports requests per second of wall time (req_per_s) and the
 // per-request latency seen by the clients, queueing included, and

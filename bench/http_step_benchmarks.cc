@@ -241,7 +241,7 @@ void RegisterStepBenchmarks() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(kStepIterations);
   }
-  for (Store store : {Store::kDisk, Store::kShm}) {
+  for (Store store : {Store::kPower, Store::kProcess, Store::kShm}) {
     for (const char* name : {"pexp", "pbox"}) {
       benchmark::RegisterBenchmark((std::string("BM_HttpStep/") + name + "/" + StoreName(store)).c_str(),
                                    BM_HttpStep, std::string(name), store)

@@ -202,9 +202,11 @@ void RegisterThroughputBenchmarks() {
     int clients;
     Store store;
   };
-  for (const Case& c : {Case{Workload::kStep, "pbox", 4, Store::kDisk}, Case{Workload::kStep, "pbox", 4, Store::kShm},
-                        Case{Workload::kStep, "pbox", 2, Store::kDisk}, Case{Workload::kStep, "pexp", 4, Store::kDisk},
-                        Case{Workload::kTighten, "", 4, Store::kDisk}}) {
+  for (const Case& c : {Case{Workload::kStep, "pbox", 4, Store::kPower}, Case{Workload::kStep, "pbox", 4, Store::kProcess},
+                        Case{Workload::kStep, "pbox", 2, Store::kPower}, Case{Workload::kStep, "pexp", 4, Store::kPower},
+                        Case{Workload::kStep, "pexp", 4, Store::kProcess},
+                        Case{Workload::kStep, "pexp-kernel", 4, Store::kProcess},
+                        Case{Workload::kTighten, "", 4, Store::kPower}}) {
     for (int workers : {1, 2}) {
       const std::string what =
           (c.workload == Workload::kStep ? std::string("step_") + c.problem : std::string("tighten")) + "/clients:" +
@@ -214,7 +216,7 @@ void RegisterThroughputBenchmarks() {
                                    std::string(c.problem), c.clients, workers, c.store)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime()
-          ->Iterations(std::string(c.problem) == "pexp" ? 2 : 5);  // P-exp: ~10 s a round
+          ->Iterations(std::string(c.problem) == "pbox" || c.workload == Workload::kTighten ? 5 : 2);
     }
   }
 }

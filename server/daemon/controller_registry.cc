@@ -211,8 +211,8 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
-  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
-  if (!record.ok()) return record.status();
+  StatusOr<store::ControllerStateRecord> state = store_.GetControllerState(id, owner);
+  if (!state.ok()) return state.status();
   std::optional<store::StoredAnswer> keyed;
   if (idempotency_key.has_value()) {
     // Under the controller's lock, so that two repeats racing each other
@@ -232,13 +232,13 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
     }
     keyed = store::StoredAnswer{*idempotency_key, digest, ""};
   }
-  StatusOr<operations::WorkerMessage> reply = RunOnController(operation, *record, request, deadline);
+  StatusOr<operations::WorkerMessage> reply = RunOnController(operation, id, owner, *state, request, deadline);
   if (!reply.ok()) return reply.status();
   StatusOr<nlohmann::json> body = answer_of(*reply);
   if (!body.ok()) return body.status();
   if (keyed.has_value()) keyed->answer_json = body->dump();
   const auto write_start = std::chrono::steady_clock::now();
-  DRC_RETURN_IF_ERROR(WriteState(*record, *reply, keyed.has_value() ? &*keyed : nullptr));
+  DRC_RETURN_IF_ERROR(WriteState(id, owner, state->revision, *reply, keyed.has_value() ? &*keyed : nullptr));
   const auto end = std::chrono::steady_clock::now();
   http::DrcdMetrics& metrics = runner_.metrics();
   metrics.store_write_seconds.Observe({operation}, std::chrono::duration<double>(end - write_start).count());
@@ -248,34 +248,37 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
 }
 
 StatusOr<operations::WorkerMessage> ControllerRegistry::RunOnController(
-    const std::string& operation, const store::ControllerRecord& record, const nlohmann::json& request,
+    const std::string& operation, const std::string& id, const std::string& owner,
+    const store::ControllerStateRecord& stored_state, const nlohmann::json& request,
     std::chrono::steady_clock::time_point deadline) {
-  const operations::ControllerStateSnapshot state = Snapshot(record.state);
+  const operations::ControllerStateSnapshot state = Snapshot(stored_state);
   operations::WorkerMessage job;
-  job.body = {{"op", operation}, {"request", request}, {"controller_id", record.id}, {"revision", record.state.revision}};
+  job.body = {{"op", operation}, {"request", request}, {"controller_id", id}, {"revision", stored_state.revision}};
   if (operation == "controller.step") job.body["state_digest"] = operations::StateDigest(state);
-  const JobPlacement placement{pool::JobPriority::kInteractive, deadline, record.id};
+  const JobPlacement placement{pool::JobPriority::kInteractive, deadline, id};
   StatusOr<operations::WorkerMessage> reply = runner_.RunMessage(job, placement);
   if (!reply.ok() || !reply->body.value("cache_miss", false)) return reply;
-  StatusOr<nlohmann::json> spec = StoredSpec(record);
+  // The worker lacks them: the spec and scenarios from the store (the
+  // state stays the one read under this controller's lock).
+  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
+  if (!record.ok()) return record.status();
+  StatusOr<nlohmann::json> spec = StoredSpec(*record);
   if (!spec.ok()) return spec.status();
   job.body.erase("state_digest");
   if (operation == "controller.step") job.body["state"] = operations::EncodeState(state, &job.numbers);
   job.body["spec_json"] = (*spec)[kRequestKey].dump();
   job.body["scenarios"] = operations::EncodeScenarioMatrix(
-      operations::ScenarioMatrix{static_cast<int>(record.scenario_rows), static_cast<int>(record.scenario_cols),
-                                 record.scenarios},
+      operations::ScenarioMatrix{static_cast<int>(record->scenario_rows), static_cast<int>(record->scenario_cols),
+                                 std::move(record->scenarios)},
       &job.numbers);
   return runner_.RunMessage(job, placement);
 }
 
-Status ControllerRegistry::WriteState(const store::ControllerRecord& record, const operations::WorkerMessage& reply,
-                                      const store::StoredAnswer* answer) {
+Status ControllerRegistry::WriteState(const std::string& id, const std::string& owner, std::int64_t revision,
+                                      const operations::WorkerMessage& reply, const store::StoredAnswer* answer) {
   StatusOr<store::ControllerStateRecord> next = StateRecord(reply);
   if (!next.ok()) return next.status();
-  StatusOr<std::int64_t> revision =
-      store_.UpdateControllerState(record.id, record.owner, record.state.revision, *next, answer);
-  return revision.status();
+  return store_.UpdateControllerState(id, owner, revision, *next, answer).status();
 }
 
 std::shared_ptr<std::mutex> ControllerRegistry::LockFor(const std::string& id) {

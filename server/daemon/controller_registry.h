@@ -111,19 +111,20 @@ class ControllerRegistry {
       const nlohmann::json& request, std::chrono::steady_clock::time_point deadline,
       const std::optional<std::string>& idempotency_key,
       const std::function<StatusOr<nlohmann::json>(const operations::WorkerMessage& reply)>& answer_of);
-  /// Runs a controller.step or controller.reset job for `record`: first
-  /// with only the digest of the stored state (a step) and without the
-  /// stored parts, since the worker that stepped the controller last holds
-  /// them; on a cache miss again with the state, spec and scenarios.
-  /// Returns the reply.
-  StatusOr<operations::WorkerMessage> RunOnController(const std::string& operation,
-                                                      const store::ControllerRecord& record,
+  /// Runs a controller.step or controller.reset job for controller `id`
+  /// at `stored_state`: first with only the digest of the stored state (a
+  /// step) and without the stored parts, since the worker that stepped the
+  /// controller last holds them; on a cache miss again with the state, and
+  /// the spec and scenarios read from the store. Returns the reply.
+  StatusOr<operations::WorkerMessage> RunOnController(const std::string& operation, const std::string& id,
+                                                      const std::string& owner,
+                                                      const store::ControllerStateRecord& stored_state,
                                                       const nlohmann::json& request,
                                                       std::chrono::steady_clock::time_point deadline);
-  /// Stores the reply's "state" as the next revision of `record`, with
-  /// `answer` when not null.
-  Status WriteState(const store::ControllerRecord& record, const operations::WorkerMessage& reply,
-                    const store::StoredAnswer* answer);
+  /// Stores the reply's "state" as the revision after `revision` of
+  /// controller `id`, with `answer` when not null.
+  Status WriteState(const std::string& id, const std::string& owner, std::int64_t revision,
+                    const operations::WorkerMessage& reply, const store::StoredAnswer* answer);
   /// The mutex that orders the steps of controller `id`.
   std::shared_ptr<std::mutex> LockFor(const std::string& id);
 

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "api/controller_codec.h"
+#include "operations/controller_operations.h"
 #include "server/http/metrics.h"
 #include "server/pool/worker_pool.h"
 
@@ -185,6 +187,43 @@ TEST_F(RegistryFixture, AFailedKeyedStepIsNotStoredAndItsRepeatRunsAgain) {
   ASSERT_TRUE(right.ok()) << right.status().ToString();
   EXPECT_FALSE(right->replayed);
   EXPECT_EQ(right->body.at("step"), 0);
+}
+
+TEST_F(RegistryFixture, StepsAlternatingBetweenWorkersAreTheInProcessSteps) {
+  // A second registry on the same store with a worker of its own: its
+  // steps find the first worker's copy stale and the first worker then
+  // finds its own stale, so every step after the first two goes through a
+  // cache miss and the stored state. The inputs must equal, bit for bit,
+  // those of one controller stepped in process.
+  pool::WorkerPoolOptions options;
+  options.workers = 1;
+  options.worker_argv = {DRC_DRCD, "--worker"};
+  StatusOr<std::unique_ptr<pool::WorkerPool>> other_pool = pool::WorkerPool::Start(options);
+  ASSERT_TRUE(other_pool.ok()) << other_pool.status().ToString();
+  JobRunner other_runner(**other_pool, metrics_);
+  ControllerRegistry other(*store_, other_runner, Quota{0, [] {}});
+
+  StatusOr<api::ControllerCreateRequest> request = api::DecodeControllerCreateRequest(ControllerRequest());
+  ASSERT_TRUE(request.ok());
+  StatusOr<operations::BuiltController> in_process = operations::BuildController(*request);
+  ASSERT_TRUE(in_process.ok()) << in_process.status().ToString();
+  const std::string id = Create();
+  Eigen::Vector2d x(10, 0);
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
+  const Eigen::Vector2d B(0.5, 1);
+  for (int k = 0; k < 6; ++k) {
+    SCOPED_TRACE(k);
+    ControllerRegistry& registry = k % 2 == 0 ? *registry_ : other;
+    StatusOr<nlohmann::json> remote = registry.Step(kOwner, id, {{"x", {x[0], x[1]}}}, Soon());
+    ASSERT_TRUE(remote.ok()) << remote.status().ToString();
+    StatusOr<ControlStep> local = in_process->controller->Step(x);
+    ASSERT_TRUE(local.ok());
+    ASSERT_EQ(remote->at("step"), k);
+    const double u = remote->at("u").at(0).get<double>();
+    EXPECT_EQ(u, local->u[0]) << "the stored state must step exactly as the in-memory one";
+    x = A * x + B * u;
+  }
+  (*other_pool)->Shutdown(std::chrono::seconds(5));
 }
 
 TEST_F(RegistryFixture, TheControllerQuotaRefusesAndCountsItsRefusals) {

@@ -25,10 +25,19 @@
 //
 // Threads: a Store may be shared by any number of threads; one mutex
 // serializes all calls on its single connection (SQLite has one writer per
-// file anyway). With Durability::kPower a state write costs 0.2-4 ms
-// here, nearly all of it the WAL fsync, so one Store sustains a few hundred
-// to a few thousand step writes per second across all controllers; with
-// kProcess it costs 20-50 us.
+// file anyway). With Durability::kPower a commit costs 0.2-4 ms here,
+// nearly all of it the WAL fsync; with kProcess 20-50 us.
+//
+// Group commit: concurrent UpdateControllerState calls share commits. A
+// call that finds other calls waiting for the store leaves its write in
+// the open transaction and waits; the last of a run of waiting calls (or
+// the kLargestCommitGroup-th) commits them all with one fsync, and each
+// returns once that commit is done: its write is as durable as if it had
+// committed alone, and a failed commit fails every call of the group (none
+// of their writes is stored). A call alone commits at once, so grouping
+// adds no latency without concurrency. Every other method first commits
+// an open group, so it never sees, nor rolls back, a write not yet
+// acknowledged.
 //
 // Errors: no exception leaves a method. kInvalidArgument (with a JSON
 // pointer into the argument) for values the store refuses; kNotFound for
@@ -41,6 +50,8 @@
 // UpdateControllerState). Messages name the data dir or file when the
 // failure is about them.
 
+#include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -215,6 +226,10 @@ class Store {
   /// the newest ones; an older key is forgotten (its repeat is a new step).
   static constexpr std::int64_t kAnswersKeptPerController = 32;
 
+  /// The most state writes one commit carries (group commit): bounds how
+  /// long the first of a group waits behind the others.
+  static constexpr int kLargestCommitGroup = 64;
+
   /// Closes the connection (checkpointing the WAL) and releases the data
   /// dir lock. Must not run while another thread is inside a method.
   ~Store();
@@ -248,6 +263,12 @@ class Store {
 
   /// The controller `id` of `owner`, bit-exact as last written.
   StatusOr<ControllerRecord> GetController(const std::string& id, const std::string& owner);
+
+  /// Only the state (with its revision) of controller `id` of `owner`, as
+  /// GetController has it: what a step reads when the worker already holds
+  /// the spec and scenarios (tens of kilobytes it does not need). kNotFound
+  /// as GetController.
+  StatusOr<ControllerStateRecord> GetControllerState(const std::string& id, const std::string& owner);
 
   /// The owner key of controller `id`, for a transport whose access control
   /// is not a bearer token (DDS: the domain's, e.g. DDS Security); kNotFound.
@@ -347,6 +368,15 @@ class Store {
   /// experiment stays as it was).
   StatusOr<ExperimentRecord> CancelExperiment(const std::string& id, const std::string& owner);
 
+  /// State writes committed (UpdateControllerState calls that returned ok)
+  /// and the commits that carried them; fewer commits than writes means
+  /// group commit shared fsyncs (see the file comment).
+  struct CommitCounts {
+    std::uint64_t writes = 0;
+    std::uint64_t commits = 0;
+  };
+  CommitCounts commit_counts();
+
   /// For daemon start: the experiments of every owner still queued or
   /// running, oldest first. A previous daemon died while they were live;
   /// nothing is marked here. The daemon requeues each (skipping the runs
@@ -358,10 +388,29 @@ class Store {
   Store(std::string data_dir, std::unique_ptr<DataDirLock> lock, std::unique_ptr<SqliteDatabase> db,
         std::unique_ptr<PreparedStatements> statements);
 
-  // Runs `body` under the mutex, turning any escaping exception into a
-  // Status, so that no public method throws.
+  // Runs `body` under the mutex, after committing an open commit group,
+  // turning any escaping exception into a Status, so that no public method
+  // throws.
   template <typename Body>
   auto Locked(Body&& body) -> decltype(body());
+
+  // The writes of one group commit (see the file comment).
+  struct CommitGroup {
+    int writes = 0;       // written and waiting for the commit
+    bool ended = false;   // committed or rolled back
+    Status status;        // the commit's, once ended
+  };
+  // Commits (or, failing, rolls back) the open group and wakes its
+  // writers. Under the mutex.
+  void EndGroupLocked();
+
+  // Group commit: the open group (null when no transaction is open), the
+  // writers waiting for the mutex, and where a group's writers wait.
+  std::shared_ptr<CommitGroup> group_;
+  std::atomic<int> writers_arriving_{0};
+  std::condition_variable group_ended_;
+  std::uint64_t group_commits_ = 0;
+  std::uint64_t grouped_writes_ = 0;
 
   StatusOr<ExperimentRecord> ExperimentById(const std::string& id);
   StatusOr<ExperimentRecord> FinishLocked(const std::string& id, ExperimentStatus status,

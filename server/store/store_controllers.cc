@@ -125,6 +125,26 @@ StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std
   });
 }
 
+StatusOr<ControllerStateRecord> Store::GetControllerState(const std::string& id, const std::string& owner) {
+  return Locked([&]() -> StatusOr<ControllerStateRecord> {
+    SqliteStatement& select = statements_->select_state;
+    ScopedReset reset(select);
+    DRC_RETURN_IF_ERROR(select.BindText(1, id));
+    DRC_RETURN_IF_ERROR(select.BindText(2, owner));
+    StatusOr<std::optional<ControllerStateRecord>> state =
+        ReadOne<ControllerStateRecord>(select, [&id](const SqliteStatement& statement) -> StatusOr<ControllerStateRecord> {
+          RowReader row(statement);
+          ControllerStateRecord read;
+          ReadStateColumns(row, 0, id, &read);
+          if (!row.status().ok()) return row.status();
+          return read;
+        });
+    if (!state.ok()) return state.status();
+    if (!state->has_value()) return ControllerNotFound(id);
+    return std::move(**state);
+  });
+}
+
 StatusOr<std::string> Store::ControllerOwner(const std::string& id) {
   return Locked([&]() -> StatusOr<std::string> {
     SqliteStatement& select = statements_->select_controller_owner;
@@ -177,9 +197,8 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
   if (answer != nullptr && (answer->key.empty() || answer->key.size() > 64)) {
     return Status::Invalid("/key", "must be 1 to 64 characters");
   }
-  return Locked([&]() -> StatusOr<std::int64_t> {
-    WriteTransaction transaction(*db_, *statements_);
-    DRC_RETURN_IF_ERROR(transaction.Begin());
+  // The write, inside the open group's transaction.
+  auto write = [&]() -> StatusOr<std::int64_t> {
     std::optional<std::int64_t> new_revision;
     {
       SqliteStatement& update = statements_->update_state;
@@ -236,9 +255,90 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
       DRC_RETURN_IF_ERROR(forget.BindInt64(2, kAnswersKeptPerController));
       DRC_RETURN_IF_ERROR(forget.Run());
     }
-    DRC_RETURN_IF_ERROR(transaction.Commit());
     return *new_revision;
-  });
+  };
+  auto run = [](SqliteStatement& statement) {
+    ScopedReset reset(statement);
+    return statement.Run();
+  };
+  writers_arriving_.fetch_add(1);
+  std::unique_lock<std::mutex> lock(mutex_);
+  writers_arriving_.fetch_sub(1);
+  // Ends the group when no other writer is on its way to join it (or it is
+  // full, or broken); otherwise leaves that to the last of them.
+  auto end_if_last = [this](const CommitGroup& group) {
+    if (writers_arriving_.load() == 0 || group.writes >= kLargestCommitGroup || !group.status.ok()) EndGroupLocked();
+  };
+  try {
+    if (group_ == nullptr) {
+      // A rollback that failed can leave a transaction open; start clean.
+      if (!db_->InAutocommit()) (void)run(statements_->rollback);
+      DRC_RETURN_IF_ERROR(run(statements_->begin));
+      group_ = std::make_shared<CommitGroup>();
+    }
+    const std::shared_ptr<CommitGroup> group = group_;
+    const Status saved = run(statements_->savepoint);
+    StatusOr<std::int64_t> written = saved.ok() ? write() : StatusOr<std::int64_t>(saved);
+    if (saved.ok()) {
+      if (!written.ok()) {
+        // SQLite may have rolled the whole transaction back by itself (a
+        // full disk, an I/O error): then the group's earlier writes are
+        // gone too, and they must fail with this write's error.
+        if (db_->InAutocommit()) {
+          group->status = written.status();
+        } else if (Status undone = run(statements_->rollback_to_savepoint); !undone.ok()) {
+          group->status = undone;
+        }
+      }
+      if (!db_->InAutocommit()) {
+        if (Status released = run(statements_->release_savepoint); !released.ok() && group->status.ok()) {
+          group->status = released;
+        }
+      }
+    }
+    if (written.ok()) ++group->writes;
+    end_if_last(*group);
+    if (!written.ok()) return written;
+    group_ended_.wait(lock, [&group] { return group->ended; });
+    if (!group->status.ok()) return group->status;
+    return written;
+  } catch (const std::bad_alloc&) {
+    if (group_ != nullptr) {
+      group_->status = Status(StatusCode::kUnavailable, "out of memory");
+      EndGroupLocked();
+    }
+    return Status(StatusCode::kUnavailable, "out of memory");
+  } catch (const std::exception& e) {
+    if (group_ != nullptr) {
+      group_->status = Status(StatusCode::kInternal, std::string("store: ") + e.what());
+      EndGroupLocked();
+    }
+    return Status(StatusCode::kInternal, std::string("store: ") + e.what());
+  }
+}
+
+void Store::EndGroupLocked() {
+  const std::shared_ptr<CommitGroup> group = std::move(group_);
+  group_.reset();
+  if (group->status.ok()) {
+    ScopedReset reset(statements_->commit);
+    group->status = statements_->commit.Run();
+  }
+  if (!group->status.ok() && !db_->InAutocommit()) {
+    ScopedReset reset(statements_->rollback);
+    (void)statements_->rollback.Run();
+  }
+  if (group->status.ok() && group->writes > 0) {
+    ++group_commits_;
+    grouped_writes_ += static_cast<std::uint64_t>(group->writes);
+  }
+  group->ended = true;
+  group_ended_.notify_all();
+}
+
+Store::CommitCounts Store::commit_counts() {
+  std::lock_guard<std::mutex> guard(mutex_);
+  return CommitCounts{grouped_writes_, group_commits_};
 }
 
 StatusOr<std::optional<StoredAnswer>> Store::FindAnswer(const std::string& id, const std::string& owner,

@@ -93,6 +93,14 @@ TEST(StoreTest, ACreatedControllerReadsBackBitExact) {
   ExpectSameController(*read, *created);
   EXPECT_EQ(Bits(read->scenarios), Bits(draft.scenarios));
   EXPECT_EQ(read->spec_json, draft.spec_json);
+  // The state alone reads back as the whole record has it.
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(created->id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(state->revision, 1);
+  EXPECT_EQ(state->step, read->state.step);
+  EXPECT_EQ(state->has_plan, read->state.has_plan);
+  EXPECT_EQ(Bits(state->nominal), Bits(draft.state.nominal));
+  EXPECT_EQ(Bits(state->plan), Bits(draft.state.plan));
 }
 
 TEST(StoreTest, AnEmptyPlanIsNotNoPlan) {
@@ -174,6 +182,7 @@ TEST(StoreTest, AnotherOwnersControllerLooksExactlyLikeAMissingOne) {
   StatusOr<ControllerRecord> as_bob = store->GetController(id, kBob);
   ASSERT_FALSE(as_bob.ok());
   EXPECT_EQ(as_bob.status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(store->GetControllerState(id, kBob).status().message(), as_bob.status().message());
   EXPECT_EQ(store->UpdateControllerState(id, kBob, 1, StateAfter(1)).status().code(), StatusCode::kNotFound);
   EXPECT_EQ(store->DeleteController(id, kBob).code(), StatusCode::kNotFound);
   EXPECT_THAT(store->ListControllers(kBob).value(), SizeIs(0));

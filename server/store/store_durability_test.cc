@@ -8,7 +8,9 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <latch>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -150,6 +152,150 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
     EXPECT_EQ(Bits(read->state.nominal), Bits(expected.nominal));
     EXPECT_EQ(Bits(read->state.plan), Bits(expected.plan));
     stored_revision = read->state.revision;
+  }
+}
+
+// In a forked child: step each of `ids` from revision `start` on, one
+// thread per controller, all at once (so that their writes share commits),
+// and after each acknowledged write send (index, revision) down `ack_fd`
+// in one write (atomic on a pipe). Never returns; the parent kills it.
+[[noreturn]] void StepConcurrentlyUntilKilled(const std::string& data_dir, const StoreOptions& options,
+                                              const std::vector<std::string>& ids, std::int64_t start, int ack_fd) {
+  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir, options);
+  if (!store.ok()) _exit(2);
+  std::vector<std::thread> writers;
+  for (std::size_t index = 0; index < ids.size(); ++index) {
+    writers.emplace_back([&, index] {
+      std::int64_t revision = start;
+      for (int i = 0; i < 1'000'000; ++i) {
+        StatusOr<std::int64_t> next =
+            (*store)->UpdateControllerState(ids[index], kOwner, revision, StateOfRevision(revision + 1));
+        if (!next.ok()) _exit(3);
+        revision = *next;
+        const std::int64_t ack[2] = {static_cast<std::int64_t>(index), revision};
+        if (::write(ack_fd, ack, sizeof ack) != static_cast<ssize_t>(sizeof ack)) _exit(4);
+      }
+    });
+  }
+  for (std::thread& writer : writers) writer.join();
+  _exit(5);
+}
+
+TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStepOfConcurrentControllers) {
+  // Group commit: the acknowledgements of writes that shared a commit are
+  // sent only after that commit, so none may be missing after the kill.
+  TempDir dir;
+  std::vector<std::string> ids;
+  {
+    StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
+    ASSERT_TRUE(store.ok()) << store.status().ToString();
+    for (int i = 0; i < 4; ++i) {
+      StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(2, 1));
+      ASSERT_TRUE(created.ok()) << created.status().ToString();
+      ids.push_back(created->id);
+    }
+  }
+  int ack_pipe[2];
+  ASSERT_EQ(::pipe(ack_pipe), 0);
+  std::fflush(nullptr);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(ack_pipe[0]);
+    StepConcurrentlyUntilKilled(dir.path(), Options(), ids, 1, ack_pipe[1]);
+  }
+  ::close(ack_pipe[1]);
+  std::vector<std::int64_t> last_ack(ids.size(), 1);
+  std::int64_t ack[2];
+  auto read_ack = [&]() {
+    std::int64_t index = 0, revision = 0;
+    if (!ReadAck(ack_pipe[0], index) || !ReadAck(ack_pipe[0], revision)) return false;
+    ack[0] = index;
+    ack[1] = revision;
+    return true;
+  };
+  for (int acks = 0; acks < 200 && read_ack(); ++acks) last_ack[static_cast<std::size_t>(ack[0])] = ack[1];
+  ASSERT_EQ(::kill(child, SIGKILL), 0);
+  while (read_ack()) last_ack[static_cast<std::size_t>(ack[0])] = ack[1];
+  ::close(ack_pipe[0]);
+  int wait_status = 0;
+  ASSERT_EQ(::waitpid(child, &wait_status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(wait_status)) << "child exited with " << WEXITSTATUS(wait_status);
+
+  StatusOr<std::unique_ptr<Store>> reopened = Store::Open(dir.path(), Options());
+  ASSERT_TRUE(reopened.ok()) << reopened.status().ToString();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    SCOPED_TRACE(i);
+    StatusOr<ControllerRecord> read = (*reopened)->GetController(ids[i], kOwner);
+    ASSERT_TRUE(read.ok()) << read.status().ToString();
+    // Every acknowledged write is there; at most the one in flight beyond.
+    EXPECT_GE(read->state.revision, last_ack[i]);
+    EXPECT_LE(read->state.revision, last_ack[i] + 1);
+    EXPECT_EQ(Bits(read->state.plan), Bits(StateOfRevision(read->state.revision).plan));
+  }
+}
+
+TEST_P(StoreDurabilityTest, ConcurrentStepsShareCommitsAndAFailedOneFailsAlone) {
+  TempDir dir;
+  constexpr int kControllers = 8, kWrites = 25;
+  std::vector<std::string> ids;
+  {
+    std::unique_ptr<Store> store = testing::OpenOrDie(dir.path(), Options());
+    for (int i = 0; i < kControllers; ++i) {
+      StatusOr<ControllerRecord> created = store->CreateController(DraftController(2, 1));
+      ASSERT_TRUE(created.ok());
+      ids.push_back(created->id);
+    }
+    const Store::CommitCounts before = store->commit_counts();
+    std::latch start(kControllers);
+    std::vector<std::string> failures(kControllers);
+    std::vector<int> conflicts(kControllers, 0);
+    std::vector<std::thread> writers;
+    for (int c = 0; c < kControllers; ++c) {
+      writers.emplace_back([&, c] {
+        start.arrive_and_wait();
+        std::int64_t revision = 1;
+        for (int i = 0; i < kWrites; ++i) {
+          // Controller 0 also sends a stale revision each time: that write
+          // fails with its conflict, inside whatever group it joined, and
+          // takes no other write with it.
+          if (c == 0) {
+            StatusOr<std::int64_t> stale =
+                store->UpdateControllerState(ids[0], kOwner, revision - 1, StateOfRevision(revision));
+            if (!stale.ok() && stale.status().code() == StatusCode::kAborted) ++conflicts[0];
+          }
+          StatusOr<std::int64_t> next =
+              store->UpdateControllerState(ids[static_cast<std::size_t>(c)], kOwner, revision, StateOfRevision(revision + 1));
+          if (!next.ok()) {
+            failures[static_cast<std::size_t>(c)] = next.status().ToString();
+            return;
+          }
+          revision = *next;
+        }
+      });
+    }
+    for (std::thread& writer : writers) writer.join();
+    for (int c = 0; c < kControllers; ++c) EXPECT_EQ(failures[static_cast<std::size_t>(c)], "") << c;
+    EXPECT_EQ(conflicts[0], kWrites);
+    const Store::CommitCounts after = store->commit_counts();
+    EXPECT_EQ(after.writes - before.writes, static_cast<std::uint64_t>(kControllers * kWrites));
+    // Eight threads contending for one store: with an fsync per commit some
+    // of them share commits (without one a commit is too short for others
+    // to pile up behind it, and sharing is rare).
+    if (GetParam() == Durability::kPower) {
+      EXPECT_LT(after.commits - before.commits, after.writes - before.writes);
+    }
+    EXPECT_GE((after.commits - before.commits) * Store::kLargestCommitGroup, after.writes - before.writes);
+    std::printf("%d concurrent state writes in %llu commits\n", kControllers * kWrites,
+                static_cast<unsigned long long>(after.commits - before.commits));
+  }
+  // All of it is on the disk, bit for bit.
+  std::unique_ptr<Store> reopened = testing::OpenOrDie(dir.path(), Options());
+  for (const std::string& id : ids) {
+    StatusOr<ControllerRecord> read = reopened->GetController(id, kOwner);
+    ASSERT_TRUE(read.ok());
+    EXPECT_EQ(read->state.revision, kWrites + 1);
+    EXPECT_EQ(Bits(read->state.plan), Bits(StateOfRevision(kWrites + 1).plan));
   }
 }
 

@@ -57,13 +57,17 @@ StatusOr<ControllerRecord> ReadController(const SqliteStatement& statement) {
                                    static_cast<std::size_t>(record.scenario_rows * record.scenario_cols));
   }
   record.created_unix_ms = row.Int(6);
-  record.state.step = row.Int(7);
-  record.state.nominal = row.Doubles(8, "nominal state of controller " + record.id);
-  record.state.has_plan = !row.IsNull(9);
-  if (record.state.has_plan) record.state.plan = row.Doubles(9, "plan of controller " + record.id);
-  record.state.revision = row.Int(10);
+  ReadStateColumns(row, 7, record.id, &record.state);
   if (!row.status().ok()) return row.status();
   return record;
+}
+
+void ReadStateColumns(RowReader& row, int first, const std::string& id, ControllerStateRecord* state) {
+  state->step = row.Int(first);
+  state->nominal = row.Doubles(first + 1, "nominal state of controller " + id);
+  state->has_plan = !row.IsNull(first + 2);
+  if (state->has_plan) state->plan = row.Doubles(first + 2, "plan of controller " + id);
+  state->revision = row.Int(first + 3);
 }
 
 // Decodes a row selected with kExperimentColumns.
@@ -111,6 +115,9 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
       {&s.begin, "BEGIN IMMEDIATE"},
       {&s.commit, "COMMIT"},
       {&s.rollback, "ROLLBACK"},
+      {&s.savepoint, "SAVEPOINT state_write"},
+      {&s.release_savepoint, "RELEASE state_write"},
+      {&s.rollback_to_savepoint, "ROLLBACK TO state_write"},
       {&s.insert_controller,
        "INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, created_unix_ms) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
@@ -118,6 +125,9 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
        "VALUES (?1, ?2, ?3, ?4, 1, ?5)"},
       {&s.select_controller, controller_select + "WHERE c.id = ?1 AND c.owner = ?2"},
+      {&s.select_state,
+       "SELECT s.step, s.nominal, s.plan, s.revision FROM controllers AS c "
+       "JOIN controller_states AS s ON s.controller_id = c.id WHERE c.id = ?1 AND c.owner = ?2"},
       {&s.select_controller_owner, "SELECT owner FROM controllers WHERE id = ?1"},
       {&s.select_all_controllers, controller_select + "ORDER BY c.created_unix_ms, c.id"},
       {&s.list_controllers,

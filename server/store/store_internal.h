@@ -29,10 +29,15 @@ struct PreparedStatements {
   SqliteStatement begin;
   SqliteStatement commit;
   SqliteStatement rollback;
+  // One state write inside a commit group, undone alone when it fails.
+  SqliteStatement savepoint;
+  SqliteStatement release_savepoint;
+  SqliteStatement rollback_to_savepoint;
 
   SqliteStatement insert_controller;
   SqliteStatement insert_state;
   SqliteStatement select_controller;
+  SqliteStatement select_state;
   SqliteStatement select_controller_owner;
   SqliteStatement select_all_controllers;
   SqliteStatement list_controllers;
@@ -116,6 +121,9 @@ class RowReader {
 /// Decodes a row of the statements that select a controller with its state;
 /// kInternal for a corrupt row.
 StatusOr<ControllerRecord> ReadController(const SqliteStatement& statement);
+/// Reads the state columns step, nominal, plan, revision from column
+/// `first` on into `state` (failures kept in `row`).
+void ReadStateColumns(RowReader& row, int first, const std::string& id, ControllerStateRecord* state);
 
 /// Decodes a row of the statements that select an experiment; kInternal for
 /// a corrupt row (an unknown status among them).
@@ -195,6 +203,7 @@ template <typename Body>
 auto Store::Locked(Body&& body) -> decltype(body()) {
   try {
     std::lock_guard<std::mutex> guard(mutex_);
+    if (group_ != nullptr) EndGroupLocked();
     return body();
   } catch (const std::bad_alloc&) {
     return Status(StatusCode::kUnavailable, "out of memory");
