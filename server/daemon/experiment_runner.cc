@@ -1,5 +1,9 @@
 #include "server/daemon/experiment_runner.h"
 
+#include <optional>
+#include <thread>
+#include <vector>
+
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 #include "operations/controller_operations.h"
@@ -62,8 +66,12 @@ StatusOr<nlohmann::json> ExperimentJson(const store::ExperimentRecord& record) {
   return view;
 }
 
-ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota)
-    : store_(store), runner_(runner), run_quota_(std::move(run_quota)) {}
+ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota,
+                                   std::chrono::milliseconds quiet_before_second_chunk)
+    : store_(store),
+      runner_(runner),
+      run_quota_(std::move(run_quota)),
+      quiet_before_second_chunk_(quiet_before_second_chunk) {}
 
 ExperimentRunner::~ExperimentRunner() { Stop(); }
 
@@ -80,16 +88,20 @@ Status ExperimentRunner::Start() {
 }
 
 void ExperimentRunner::Stop() {
-  std::uint64_t job = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stopping_ && !thread_.joinable()) return;
     stopping_ = true;
-    job = current_job_.load();
   }
   wake_.notify_all();
-  if (job != 0) runner_.Cancel(job);
+  CancelCurrentJobs();
   if (thread_.joinable()) thread_.join();
+}
+
+void ExperimentRunner::CancelCurrentJobs() {
+  for (std::atomic<std::uint64_t>& job : current_jobs_) {
+    if (const std::uint64_t id = job.load(); id != 0) runner_.Cancel(id);
+  }
 }
 
 StatusOr<nlohmann::json> ExperimentRunner::Create(const std::string& owner, const nlohmann::json& request,
@@ -140,13 +152,13 @@ StatusOr<nlohmann::json> ExperimentRunner::List(const std::string& owner) {
 StatusOr<nlohmann::json> ExperimentRunner::Cancel(const std::string& owner, const std::string& id) {
   StatusOr<store::ExperimentRecord> record = store_.CancelExperiment(id, owner);
   if (!record.ok()) return record.status();
-  std::uint64_t job = 0;
+  bool current = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     cancelled_.insert(id);
-    if (current_id_ == id) job = current_job_.load();
+    current = current_id_ == id;
   }
-  if (job != 0) runner_.Cancel(job);
+  if (current) CancelCurrentJobs();
   return ExperimentJson(*record);
 }
 
@@ -189,56 +201,78 @@ void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
     runs.push_back(std::move(*decoded));
   }
   std::string result_json = record.result_json;
+  std::vector<std::int64_t> missing;
   for (std::int64_t run = 0; run < record.runs_total; ++run) {
-    if (recorded.count(run) != 0) continue;
+    if (recorded.count(run) == 0) missing.push_back(run);
+  }
+  const JobPlacement placement{pool::JobPriority::kBatch, std::chrono::steady_clock::now() + kChunkDeadline, ""};
+  auto chunk_job = [&request](std::int64_t run) {
+    return nlohmann::json{{"op", "experiment.chunk"}, {"request", *request}, {"first_run", run}, {"run_count", 1}};
+  };
+  for (std::size_t next = 0; next < missing.size();) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (stopping_) return;  // stays live in the store: resumed at the next start
       if (cancelled_.count(record.id) != 0) return;
       current_id_ = record.id;
-      current_job_ = 0;
+      current_jobs_[0] = current_jobs_[1] = 0;
     }
-    const nlohmann::json job = {{"op", "experiment.chunk"}, {"request", *request}, {"first_run", run}, {"run_count", 1}};
-    // Run publishes the pool's job id in current_job_ right after Submit,
-    // so that Cancel and Stop can withdraw the running chunk.
-    StatusOr<nlohmann::json> reply =
-        runner_.Run(job, {pool::JobPriority::kBatch, std::chrono::steady_clock::now() + kChunkDeadline, ""},
-                    &current_job_);
+    const bool pair = next + 1 < missing.size() && runner_.Stats().workers_alive >= 2 &&
+                      std::chrono::steady_clock::now() - runner_.LastInteractiveSubmit() >= quiet_before_second_chunk_;
+    const std::size_t count = pair ? 2 : 1;
+    // Run publishes each chunk's pool job id in current_jobs_ right after
+    // Submit, so that Cancel and Stop can withdraw the running chunks.
+    std::optional<StatusOr<nlohmann::json>> replies[2];
+    std::thread second;
+    if (pair) {
+      second = std::thread([&] { replies[1] = runner_.Run(chunk_job(missing[next + 1]), placement, &current_jobs_[1]); });
+    }
+    replies[0] = runner_.Run(chunk_job(missing[next]), placement, &current_jobs_[0]);
+    if (second.joinable()) second.join();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      current_job_ = 0;
+      current_jobs_[0] = current_jobs_[1] = 0;
       current_id_.clear();
       if (stopping_) return;
       if (cancelled_.count(record.id) != 0) return;
     }
-    if (!reply.ok()) {
-      // A request that cannot run fails the experiment; an unavailable pool
-      // (shutdown, a crashed worker) is retried at the next start.
-      if (reply.status().code() == StatusCode::kUnavailable) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        queue_.push_back(record);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::int64_t run = missing[next + i];
+      const StatusOr<nlohmann::json>& reply = *replies[i];
+      if (!reply.ok()) {
+        // A request that cannot run fails the experiment; an unavailable
+        // pool (shutdown, a crashed worker) is retried at the next start.
+        if (reply.status().code() == StatusCode::kUnavailable) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          queue_.push_back(record);
+          return;
+        }
+        (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
+                                      ProblemText(reply.status()));
         return;
       }
-      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
-                                    ProblemText(reply.status()));
-      return;
+      static const nlohmann::json kNoRuns;
+      const auto found = reply->find("runs");
+      const nlohmann::json& chunk = found != reply->end() ? *found : kNoRuns;
+      const bool one_run = chunk.is_array() && chunk.size() == 1;
+      StatusOr<api::ClosedLoopRunModel> decoded =
+          one_run ? api::DecodeClosedLoopRun(chunk[0])
+                  : StatusOr<api::ClosedLoopRunModel>(Status::Invalid("/runs", "not one run"));
+      if (!decoded.ok()) {
+        (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
+                                      ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
+        return;
+      }
+      StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, chunk[0].dump());
+      if (!after.ok() || store::IsTerminal(after->status)) return;
+      runs.push_back(std::move(*decoded));
+      if (StatusOr<std::string> partial = Aggregate(runs); partial.ok()) {
+        result_json = *partial;
+        (void)store_.UpdateExperimentProgress(record.id, result_json);
+      }
     }
-    const nlohmann::json& chunk = (*reply)["runs"];
-    const bool one_run = chunk.is_array() && chunk.size() == 1;
-    StatusOr<api::ClosedLoopRunModel> decoded =
-        one_run ? api::DecodeClosedLoopRun(chunk[0]) : StatusOr<api::ClosedLoopRunModel>(Status::Invalid("/runs", "not one run"));
-    if (!decoded.ok()) {
-      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
-                                    ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
-      return;
-    }
-    StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, chunk[0].dump());
-    if (!after.ok() || store::IsTerminal(after->status)) return;
-    runs.push_back(std::move(*decoded));
-    if (StatusOr<std::string> partial = Aggregate(runs); partial.ok()) {
-      result_json = *partial;
-      (void)store_.UpdateExperimentProgress(record.id, result_json);
-    }
+    runner_.metrics().experiment_runs_total.Increment({pair ? "2" : "1"}, static_cast<double>(count));
+    next += count;
   }
   // The result is the aggregate over every recorded run. The stored partial
   // result may be one run short: a drcd killed between recording the last

@@ -3,9 +3,15 @@
 // Closed-loop experiments of drcd: accepted at once (202), run in chunks of
 // one run each as batch jobs behind interactive work, every finished run
 // recorded in the store with the partial result, so that a restarted drcd
-// resumes an interrupted experiment where it stopped. One chunk is in
-// flight at a time: with two workers, a controller's step always finds a
-// worker that no experiment holds.
+// resumes an interrupted experiment where it stopped.
+//
+// Two chunks (two runs) are in flight at once, one per worker, only while
+// no interactive job has been submitted for a while (by default
+// kQuietBeforeSecondChunk) and
+// both workers are alive; otherwise one: a control loop stepping its
+// controllers then always finds a worker no experiment holds, and a step
+// that arrives during a pair waits at most for one run (and the next pair
+// waits for the quiet again).
 
 #include <atomic>
 #include <condition_variable>
@@ -25,13 +31,19 @@
 
 namespace drc::daemon {
 
+/// How long interactive work must have been quiet before an experiment
+/// takes the second worker too.
+inline constexpr std::chrono::milliseconds kQuietBeforeSecondChunk{1000};
+
 /// The experiment endpoints and the thread that runs them. Thread-safe;
 /// `store` and `runner` must outlive it.
 class ExperimentRunner {
  public:
   /// `run_quota` limits the runs not yet finished of an owner's live
-  /// experiments (0: no limit).
-  ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota = {});
+  /// experiments (0: no limit); `quiet_before_second_chunk` (>= 0) is how
+  /// long interactive work must have been quiet before a second chunk runs.
+  ExperimentRunner(store::Store& store, JobRunner& runner, Quota run_quota = {},
+                   std::chrono::milliseconds quiet_before_second_chunk = kQuietBeforeSecondChunk);
   /// Stops the thread (see Stop).
   ~ExperimentRunner();
   ExperimentRunner(const ExperimentRunner&) = delete;
@@ -61,18 +73,21 @@ class ExperimentRunner {
 
  private:
   void RunLoop();
-  /// Runs the missing runs of `record` one chunk at a time.
+  /// Runs the missing runs of `record`, one or two chunks at a time.
   void RunExperiment(const store::ExperimentRecord& record);
+  /// Cancels the chunks in flight (Cancel, Stop).
+  void CancelCurrentJobs();
 
   store::Store& store_;
   JobRunner& runner_;
   const Quota run_quota_;
+  const std::chrono::milliseconds quiet_before_second_chunk_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<store::ExperimentRecord> queue_;
   std::set<std::string> cancelled_;
   std::string current_id_;
-  std::atomic<std::uint64_t> current_job_{0};
+  std::atomic<std::uint64_t> current_jobs_[2] = {0, 0};  // pool ids of the chunks in flight, 0: none
   bool stopping_ = false;
   std::thread thread_;
 };

@@ -35,6 +35,9 @@ StatusOr<nlohmann::json> JobRunner::RunRequest(const std::string& operation, con
 
 StatusOr<operations::WorkerMessage> JobRunner::RunPayload(std::string payload, const std::string& operation,
                                                const JobPlacement& placement, std::atomic<std::uint64_t>* job_id) {
+  if (placement.priority == pool::JobPriority::kInteractive) {
+    last_interactive_.store(std::chrono::steady_clock::now().time_since_epoch().count());
+  }
   pool::JobSpec spec;
   spec.payload = std::move(payload);
   spec.priority = placement.priority;
@@ -53,6 +56,8 @@ StatusOr<operations::WorkerMessage> JobRunner::RunPayload(std::string payload, c
   pool::JobOutcome outcome = ticket.outcome.get();
   Stats();
   if (outcome.worker >= 0) {
+    metrics_.worker_jobs_total.Increment(
+        {std::to_string(outcome.worker), placement.priority == pool::JobPriority::kInteractive ? "interactive" : "batch"});
     metrics_.solve_duration_seconds.Observe({operation}, outcome.run_ms / 1000.0);
     metrics_.queue_wait_seconds.Observe({operation}, outcome.queue_ms / 1000.0);
   }

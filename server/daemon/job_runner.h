@@ -62,6 +62,13 @@ class JobRunner {
   /// The pool's counters, and it brings the restart counter up to date.
   pool::PoolStats Stats();
 
+  /// When the last interactive job was submitted (the epoch of
+  /// steady_clock before the first): batch work may take both workers only
+  /// while interactive work is quiet.
+  std::chrono::steady_clock::time_point LastInteractiveSubmit() const {
+    return std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(last_interactive_.load()));
+  }
+
   /// The metric families this runner reports into (for its callers' own
   /// timings).
   http::DrcdMetrics& metrics() { return metrics_; }
@@ -72,6 +79,7 @@ class JobRunner {
 
   pool::WorkerPool& pool_;
   http::DrcdMetrics& metrics_;
+  std::atomic<std::chrono::steady_clock::rep> last_interactive_{0};
   std::mutex restarts_mutex_;
   std::uint64_t restarts_reported_ = 0;
 };

@@ -186,6 +186,12 @@ struct DrcdMetrics {
   /// write), by operation, seconds (ControllerRegistry): with the three
   /// above it shows where a step's time goes.
   HistogramFamily& controller_operation_duration_seconds;
+  /// Jobs a worker ran, by worker ("0", "1") and priority ("interactive",
+  /// "batch") (JobRunner): whether both workers carry the load.
+  CounterFamily& worker_jobs_total;
+  /// Experiment runs computed, by how many chunks were in flight with it
+  /// ("1", or "2": both workers) (ExperimentRunner).
+  CounterFamily& experiment_runs_total;
   /// Requests waiting for a worker, by priority ("interactive", "batch").
   GaugeFamily& queue_depth;
   /// Solver worker processes alive.
