@@ -5,8 +5,12 @@
 
 namespace drc::pool {
 
-JobQueue::JobQueue(int workers, std::size_t capacity, std::size_t remembered_keys)
-    : capacity_(capacity), remembered_keys_(remembered_keys), workers_(static_cast<std::size_t>(std::max(workers, 0))) {}
+JobQueue::JobQueue(int workers, std::size_t capacity, std::size_t remembered_keys,
+                   std::chrono::milliseconds affinity_wait)
+    : capacity_(capacity),
+      remembered_keys_(remembered_keys),
+      affinity_wait_(std::max(affinity_wait, std::chrono::milliseconds(0))),
+      workers_(static_cast<std::size_t>(std::max(workers, 0))) {}
 
 StatusOr<std::uint64_t> JobQueue::Push(PendingJobPtr job) {
   if (size() >= capacity_) {
@@ -20,7 +24,8 @@ StatusOr<std::uint64_t> JobQueue::Push(PendingJobPtr job) {
   return id;
 }
 
-PendingJobPtr JobQueue::TakeFor(int worker) {
+PendingJobPtr JobQueue::TakeFor(int worker, Clock::time_point now, Clock::time_point* recheck) {
+  if (recheck != nullptr) *recheck = Clock::time_point::max();
   for (auto& queue : queues_) {
     for (auto it = queue.begin(); it != queue.end(); ++it) {
       PendingJob& job = **it;
@@ -29,9 +34,15 @@ PendingJobPtr JobQueue::TakeFor(int worker) {
         if (key.running_on >= 0 || key.queued.front() != job.id) continue;
         if (key.last_worker >= 0 && key.last_worker != worker) {
           const Worker& preferred = workers_[static_cast<std::size_t>(key.last_worker)];
-          // The worker holding the key's cache is free and takes the job when
-          // it looks next; a busy or dead one is not waited for.
+          // The worker holding the key's cache takes the job when it looks
+          // next if it is free, and is waited for while busy up to the
+          // affinity wait; a dead one is not waited for.
           if (preferred.alive && preferred.running == nullptr) continue;
+          const Clock::time_point stealable = job.submitted + affinity_wait_;
+          if (preferred.alive && now < stealable) {
+            if (recheck != nullptr) *recheck = std::min(*recheck, stealable);
+            continue;
+          }
         }
         key.queued.pop_front();
         key.running_on = worker;

@@ -11,9 +11,13 @@
 // - Affinity: jobs with the same non-empty key run one at a time in
 //   submission order (across priorities: a batch job blocks a later
 //   interactive job of the same key), on the worker that ran the key last
-//   when that worker is alive and free, else on any free worker. A worker
-//   that died (or was killed) keeps no preference: its replacement has no
-//   cache.
+//   while that worker is alive: a job waits for it while it is busy, up to
+//   `affinity_wait` after the job's submission, and then runs on any free
+//   worker. Why wait: moving a key costs the other worker a cache miss (a
+//   controller's state, spec and scenarios sent and restored, or the
+//   controller rebuilt), more than a short job takes; without the limit a
+//   long job would leave the other worker idle. A worker that died (or was
+//   killed) keeps no preference: its replacement has no cache.
 // - Limit: at most `capacity` jobs wait; running jobs do not count.
 // - Deadline: TakeExpired removes the waiting jobs whose deadline passed.
 //
@@ -63,9 +67,15 @@ class JobQueue {
   /// seen (keys that wait or run are always kept).
   static constexpr std::size_t kDefaultRememberedKeys = 4096;
 
+  /// How long a job waits for its key's busy worker by default.
+  static constexpr std::chrono::milliseconds kDefaultAffinityWait{5};
+
   /// `workers` >= 1 workers, all initially not alive; at most `capacity`
-  /// >= 1 waiting jobs; at most `remembered_keys` idle keys keep a preference.
-  JobQueue(int workers, std::size_t capacity, std::size_t remembered_keys = kDefaultRememberedKeys);
+  /// >= 1 waiting jobs; at most `remembered_keys` idle keys keep a
+  /// preference; a job waits up to `affinity_wait` (>= 0) for its key's busy
+  /// worker.
+  JobQueue(int workers, std::size_t capacity, std::size_t remembered_keys = kDefaultRememberedKeys,
+           std::chrono::milliseconds affinity_wait = kDefaultAffinityWait);
 
   /// Appends `job` at the end of its priority and gives it the next id,
   /// which it returns. kResourceExhausted ("the job queue is full (N jobs
@@ -76,8 +86,12 @@ class JobQueue {
   /// `worker` now under the affinity policy, removed from the queue and
   /// recorded as running there; null when none may (the worker stays free).
   /// `worker` must be free. A job passed over here because it prefers
-  /// another free worker is taken by that worker's next call.
-  PendingJobPtr TakeFor(int worker);
+  /// another free worker is taken by that worker's next call; one passed
+  /// over because it waits for its busy worker may be taken here from
+  /// `*recheck` on (if not null: the earliest such time, or
+  /// Clock::time_point::max() when no job waits so), unless that worker
+  /// takes it first.
+  PendingJobPtr TakeFor(int worker, Clock::time_point now = Clock::now(), Clock::time_point* recheck = nullptr);
 
   /// The job running on `worker` ended. Its key is free for its next job and
   /// remembers `worker` if `worker_alive`; otherwise the worker is marked not
@@ -145,6 +159,7 @@ class JobQueue {
 
   std::size_t capacity_;
   std::size_t remembered_keys_;
+  Clock::duration affinity_wait_;
   std::deque<PendingJobPtr> queues_[2];  // indexed by JobPriority, each in id order
   KeyMap keys_;
   std::vector<Worker> workers_;

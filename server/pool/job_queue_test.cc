@@ -140,11 +140,49 @@ TEST(JobQueueTest, KeyWaitsForItsFreeLastWorker) {
   EXPECT_EQ(TakePayload(queue, 1), "k2");
 }
 
-TEST(JobQueueTest, KeyFallsBackToAnotherWorkerWhenItsLastOneIsBusy) {
+TEST(JobQueueTest, KeyWaitsForItsBusyLastWorkerUpToTheAffinityWaitThenFallsBack) {
   JobQueue queue = QueueWhereKeyRanLastOnWorker1();
   Push(queue, Job("long"));
   EXPECT_EQ(TakePayload(queue, 1), "long");  // worker 1 is now busy
-  Push(queue, Job("k2", JobPriority::kInteractive, "k"));
+  const Clock::time_point submitted = Clock::now();
+  PendingJobPtr k2 = Job("k2", JobPriority::kInteractive, "k");
+  k2->submitted = submitted;
+  Push(queue, std::move(k2));
+  // Within the wait, worker 0 leaves it for worker 1 and says when to look again.
+  Clock::time_point recheck;
+  EXPECT_EQ(queue.TakeFor(0, submitted + std::chrono::milliseconds(4), &recheck), nullptr);
+  EXPECT_EQ(recheck, submitted + JobQueue::kDefaultAffinityWait);
+  // From then on worker 0 takes it.
+  PendingJobPtr taken = queue.TakeFor(0, recheck, &recheck);
+  ASSERT_NE(taken, nullptr);
+  EXPECT_EQ(taken->spec.payload, "k2");
+  EXPECT_EQ(recheck, Clock::time_point::max());
+}
+
+TEST(JobQueueTest, KeyRunsOnItsLastWorkerWhenItFreesUpWithinTheAffinityWait) {
+  JobQueue queue = QueueWhereKeyRanLastOnWorker1();
+  Push(queue, Job("long"));
+  EXPECT_EQ(TakePayload(queue, 1), "long");
+  PendingJobPtr k2 = Job("k2", JobPriority::kInteractive, "k");
+  k2->submitted = Clock::now();
+  Push(queue, std::move(k2));
+  EXPECT_EQ(queue.TakeFor(0, Clock::now()), nullptr);
+  queue.Finish(1, true);
+  EXPECT_EQ(TakePayload(queue, 1), "k2");
+}
+
+TEST(JobQueueTest, WithNoAffinityWaitAKeyFallsBackAtOnce) {
+  JobQueue queue(2, 64, 4096, std::chrono::milliseconds(0));
+  queue.SetAlive(0, true);
+  queue.SetAlive(1, true);
+  Push(queue, Job("k1", JobPriority::kInteractive, "k"));
+  EXPECT_EQ(TakePayload(queue, 1), "k1");
+  queue.Finish(1, true);
+  Push(queue, Job("long"));
+  EXPECT_EQ(TakePayload(queue, 1), "long");
+  PendingJobPtr k2 = Job("k2", JobPriority::kInteractive, "k");
+  k2->submitted = Clock::now();
+  Push(queue, std::move(k2));
   EXPECT_EQ(TakePayload(queue, 0), "k2");
 }
 

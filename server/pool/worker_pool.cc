@@ -60,6 +60,7 @@ Status WorkerPoolOptions::Validate() const {
   if (kill_grace.count() < 0) return reject("kill_grace must not be negative");
   if (restart_backoff.count() < 0) return reject("restart_backoff must not be negative");
   if (start_timeout.count() <= 0) return reject("start_timeout must be positive");
+  if (affinity_wait.count() < 0) return reject("affinity_wait must not be negative");
   return Status();
 }
 
@@ -82,7 +83,9 @@ struct WorkerPool::Impl {
   enum class RunResult { kWorkerHealthy, kWorkerKilled, kWorkerFailed };
 
   explicit Impl(WorkerPoolOptions opts)
-      : options(std::move(opts)), queue(options.workers, static_cast<std::size_t>(options.queue_capacity)) {}
+      : options(std::move(opts)),
+        queue(options.workers, static_cast<std::size_t>(options.queue_capacity), JobQueue::kDefaultRememberedKeys,
+              options.affinity_wait) {}
   ~Impl() {
     for (auto& slot : slots) {
       if (slot->wake_fd >= 0) ::close(slot->wake_fd);
@@ -161,8 +164,8 @@ struct WorkerPool::Impl {
 
   // The first job that may run on `slot` now (JobQueue's policies), recorded
   // as running there; null if none.
-  JobPtr TakeEligibleJobLocked(Slot& slot) {
-    JobPtr taken = queue.TakeFor(slot.index);
+  JobPtr TakeEligibleJobLocked(Slot& slot, Clock::time_point* recheck = nullptr) {
+    JobPtr taken = queue.TakeFor(slot.index, Clock::now(), recheck);
     if (!taken) return nullptr;
     slot.cancel_requested = false;
     // A job passed over for preferring this slot must now go elsewhere.
@@ -249,13 +252,15 @@ struct WorkerPool::Impl {
 
   WaitResult WaitForJob(Slot& slot, const WorkerProcess& worker, JobPtr* job) {
     while (true) {
+      // When a job waiting for its busy worker may come here instead.
+      Clock::time_point recheck = kNoDeadline;
       {
         std::lock_guard lock(mu);
         if (stopping) {
           slot.idle = false;
           return WaitResult::kStop;
         }
-        *job = TakeEligibleJobLocked(slot);
+        *job = TakeEligibleJobLocked(slot, &recheck);
         if (*job) {
           slot.idle = false;
           return WaitResult::kJob;
@@ -263,7 +268,7 @@ struct WorkerPool::Impl {
         slot.idle = true;  // set in the same critical section as the scan: no lost wake-up
       }
       pollfd fds[2] = {{slot.wake_fd, POLLIN, 0}, {worker.fd(), POLLIN, 0}};
-      const int ready = PollUntil(fds, 2, kNoDeadline);
+      const int ready = PollUntil(fds, 2, recheck);
       if (ready > 0 && fds[0].revents != 0) DrainWake(slot);
       // An idle worker has nothing to say: readable means it died (end of
       // stream) or broke the protocol; either way it is replaced.

@@ -25,7 +25,8 @@
 // - Affinity: jobs with the same non-empty key run one at a time in
 //   submission order (across priorities: a batch job blocks a later
 //   interactive job of the same key), on the worker that ran the key last
-//   when that worker is alive and free, else on any free worker.
+//   while it is alive (waiting up to affinity_wait for it while it is busy),
+//   else on any free worker.
 // - Deadline: when it passes the caller gets kDeadlineExceeded at once (an
 //   answer arriving later is discarded). The worker had the deadline with the
 //   job and should stop by itself; if it has not answered by deadline +
@@ -78,6 +79,10 @@ struct WorkerPoolOptions {
   /// Delay before restarting a worker that died unexpectedly (doubling per
   /// consecutive failure, capped at 5 s). >= 0.
   std::chrono::milliseconds restart_backoff{100};
+  /// How long a job with an affinity key waits for the busy worker that ran
+  /// its key last before another free worker takes it (see job_queue.h:
+  /// moving a key costs a cache miss). >= 0.
+  std::chrono::milliseconds affinity_wait{5};
   /// How long a new worker may take from exec to its hello. > 0.
   std::chrono::milliseconds start_timeout{10000};
   /// Each worker's address space limit (RLIMIT_AS) in bytes; 0: none. A
