@@ -254,6 +254,21 @@ NlpWarmStart TubeController::ShiftedPlan(const NlpWarmStart& plan) const {
            robust_indices_[static_cast<size_t>(i * per_stage + c)]);
     }
   }
+  // The last stage keeps its old auxiliaries at the new terminal state and,
+  // with time-varying scenarios, under a new Kernel DRC basis, where they
+  // can violate its rows by as much as the state's own margin; a start that
+  // far off makes the QP start cold (twenty interior-point iterations
+  // instead of five). The constant majorant at the new state is then the
+  // better start.
+  for (int c = 0; c < per_stage; ++c) {
+    const int index = robust_indices_[static_cast<size_t>((horizon - 1) * per_stage + c)];
+    const StatusOr<double> kept = nlp_->RowViolation(index, shifted.w);
+    if (!kept.ok() || *kept <= 0) continue;
+    Eigen::VectorXd refit = shifted.w;
+    if (!nlp_->FitConstantMajorant(index, &refit).ok()) continue;
+    const StatusOr<double> fitted = nlp_->RowViolation(index, refit);
+    if (fitted.ok() && *fitted < *kept) shifted.w = std::move(refit);
+  }
   return shifted;
 }
 

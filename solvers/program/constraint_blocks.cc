@@ -97,7 +97,8 @@ void LayOutKernel(const ProgramConstraint& constraint, const Eigen::VectorXd& st
   const RobustCounterpart& robust = *constraint.robust;
   const KernelBasis& basis = *robust.kernel_basis();
   const int num_scenarios = static_cast<int>(robust.scenarios().rows());
-  const double f0_start = start.size() > 0 ? robust.ConstraintAtSupport(start).maxCoeff() + 1e-3 : 0.0;
+  const double f0_start =
+      start.size() > 0 ? robust.ConstraintAtSupport(start).maxCoeff() + kConstantMajorantMargin : 0.0;
   const int f0 = layout->AddAuxiliaries(1, -kInfinity, kInfinity, f0_start);
   layout->AddAuxiliaries(num_scenarios, -kInfinity, kInfinity, 0);
   const int tau = layout->AddAuxiliaries(1, 0, kInfinity, 1);

@@ -78,4 +78,13 @@ struct ConstraintBlocks {
 ConstraintBlocks LayOutConstraint(const ProgramConstraint& constraint, const Eigen::VectorXd& start, int first_row,
                                   int first_auxiliary);
 
+/// A kernel constraint's blocks in LayOutConstraint's order: h(xi_j) + eps
+/// tau <= 0, then C(x, z_s) - h(z_s) <= 0, then ||beta|| - tau <= 0; its
+/// auxiliaries are f0, beta, tau in that order.
+inline constexpr int kKernelMajorizesBlock = 1;
+
+/// How far above the largest C(x, z_s) a constant majorant starts (f0 =
+/// max_s C + this, beta = 0): strictly feasible for the majorant rows.
+inline constexpr double kConstantMajorantMargin = 1e-3;
+
 }  // namespace drc

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 
 #include "solvers/constraints/constraint_derivatives.h"
 #include "solvers/robust/smoothed_norm.h"
@@ -49,7 +50,8 @@ ScenarioNlp::ScenarioNlp(const ScenarioProgram& program)
   for (const ProgramConstraint& constraint : program.constraints()) {
     constraint_starts_.push_back({blocks_.size(), num_variables_});
     // Only a robust constraint's auxiliaries start from its variables' start.
-    const Eigen::VectorXd start = constraint.robust ? Gather(InitialGuess(), constraint.variables) : Eigen::VectorXd();
+    const Eigen::VectorXd x_start = initial_.cwiseMax(lower_).cwiseMin(upper_);
+    const Eigen::VectorXd start = constraint.robust ? Gather(x_start, constraint.variables) : Eigen::VectorXd();
     ConstraintBlocks laid_out = LayOutConstraint(constraint, start, num_rows_, num_variables_);
     for (const AuxiliaryVariables& auxiliaries : laid_out.auxiliaries) AppendAuxiliaries(auxiliaries);
     num_rows_ += laid_out.num_rows();
@@ -166,7 +168,52 @@ Eigen::VectorXd ScenarioNlp::InitialGuess() const {
   Eigen::VectorXd w(num_variables_);
   w.head(n) = initial_.cwiseMax(lower_).cwiseMin(upper_);
   w.tail(num_variables_ - n) = aux_initial_.head(num_variables_ - n);
+  // A majorant laid out for another start (or for constraint data updated
+  // since) can be far below C at this one; refit it here.
+  for (size_t index = 0; index < constraint_starts_.size(); ++index) {
+    (void)FitConstantMajorant(static_cast<int>(index), &w);
+  }
   return w;
+}
+
+Status ScenarioNlp::FitConstantMajorant(int index, Eigen::VectorXd* w) const {
+  if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || w->size() != num_variables_) {
+    return Status(StatusCode::kInternal, "no constraint " + std::to_string(index) + " to fit a majorant to");
+  }
+  const ProgramConstraint& constraint = program_.constraints()[static_cast<size_t>(index)];
+  if (!constraint.robust || constraint.robust->linear_closed_form() != nullptr ||
+      constraint.robust->method().kind != RobustMethodKind::kKernel) {
+    return Status();
+  }
+  const ConstraintRange range = RangeOf(static_cast<size_t>(index));
+  const RowBlock& majorizes = blocks_[range.first_block + kKernelMajorizesBlock];
+  const Eigen::VectorXd x = Gather(*w, majorizes.variables);
+  double largest = -std::numeric_limits<double>::infinity();
+  for (int r = 0; r < majorizes.num_rows(); ++r) {
+    largest = std::max(largest, majorizes.constraint->Eval(x, majorizes.points.row(r).transpose()));
+  }
+  // f0 and beta; tau is the last auxiliary.
+  w->segment(range.first_auxiliary, range.end_auxiliary - range.first_auxiliary - 1).setZero();
+  (*w)[range.first_auxiliary] = largest + kConstantMajorantMargin;
+  return Status();
+}
+
+StatusOr<double> ScenarioNlp::RowViolation(int index, const Eigen::VectorXd& w) const {
+  if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || w.size() != num_variables_) {
+    return Status(StatusCode::kInternal, "no constraint " + std::to_string(index) + " to measure");
+  }
+  Eigen::VectorXd values;
+  EvaluateRows(w, &values, nullptr);
+  const ConstraintRange range = RangeOf(static_cast<size_t>(index));
+  double violation = 0;
+  for (size_t b = range.first_block; b < range.end_block; ++b) {
+    const RowBlock& block = blocks_[b];
+    for (int r = 0; r < block.num_rows(); ++r) {
+      const double value = values[block.first_row + r];
+      violation = std::max({violation, value - block.upper[r], block.lower[r] - value});
+    }
+  }
+  return violation;
 }
 
 std::vector<SparseEntry> ScenarioNlp::JacobianStructure() const {

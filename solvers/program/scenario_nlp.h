@@ -69,8 +69,22 @@ class ScenarioNlp final : public NonlinearProgram {
   Status SetVariableBounds(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
   /// c and the constant of a quadratic objective (H stays).
   Status SetObjectiveLinear(const Eigen::VectorXd& linear, double constant);
-  /// Starting point of the n decision variables for a cold start.
+  /// Starting point of the n decision variables for a cold start. The
+  /// auxiliaries of Kernel DRC constraints then start from it too (see
+  /// InitialGuess).
   Status SetInitialGuess(const Eigen::VectorXd& initial);
+
+  /// Sets the auxiliaries of program constraint `index`, if it is a Kernel
+  /// DRC constraint, to the constant majorant of its decision variables in
+  /// `*w`: f0 = max_s C(x, z_s) + kConstantMajorantMargin at its current
+  /// support points, beta = 0 (tau keeps its value). That satisfies every
+  /// majorant row, and h(xi_j) + eps tau <= 0 too whenever C is below
+  /// -eps tau at every support point. No-op for other constraints; kInternal
+  /// for an index out of range or a `w` of the wrong size.
+  Status FitConstantMajorant(int index, Eigen::VectorXd* w) const;
+  /// The largest violation of program constraint `index`'s rows at `w`
+  /// (0 when it holds); kInternal as FitConstantMajorant.
+  StatusOr<double> RowViolation(int index, const Eigen::VectorXd& w) const;
 
  private:
   void AppendAuxiliaries(const AuxiliaryVariables& auxiliaries);

@@ -6,6 +6,7 @@
 
 #include "solvers/constraints/expression_constraint.h"
 #include "solvers/constraints/linear_constraint.h"
+#include "solvers/program/constraint_blocks.h"
 #include "solvers/program/scenario_nlp.h"
 
 namespace drc {
@@ -214,6 +215,56 @@ TEST(ScenarioNlp, SpansGiveEachConstraintsRowsAndAuxiliaries) {
   EXPECT_EQ(gradient->num_auxiliaries, 1);
   EXPECT_EQ(nlp.SpanOf(2).status().code(), StatusCode::kInternal);
   EXPECT_EQ(nlp.SpanOf(-1).status().code(), StatusCode::kInternal);
+}
+
+TEST(ScenarioNlp, AKernelStartIsTheConstantMajorantOfItsVariables) {
+  // x1 + xi - 1 <= 0 by Kernel DRC over x in R^2: w = [x1, x2, f0, beta
+  // (4), tau]; its rows h(xi_j) + eps tau <= 0 (4), then C(x, z_s) - h(z_s)
+  // <= 0 at the support points, then ||beta|| - tau <= 0.
+  ScenarioProgram program = DistanceProgram();
+  const Eigen::MatrixXd scenarios = (Eigen::MatrixXd(4, 1) << 0.1, 0.3, -0.2, 0.05).finished();
+  StatusOr<RobustCounterpart> kernel =
+      RobustCounterpart::Create(Expression("x1 + xi1 - 1", 1, 1), scenarios, Method(RobustMethodKind::kKernel, 0.1));
+  ASSERT_TRUE(kernel.ok()) << kernel.status().ToString();
+  const Eigen::MatrixXd support = kernel->kernel_basis()->support_points;
+  ASSERT_TRUE(program.AddRobustConstraint(*kernel, {0}).ok());
+  ASSERT_TRUE(program.AddRobustConstraint(*RobustCounterpart::Create(Expression("x1 + xi1 - 1", 1, 1), scenarios,
+                                                                     Method(RobustMethodKind::kScenario, 0)),
+                                          {0})
+                  .ok());
+  ScenarioNlp nlp(program);
+  ASSERT_EQ(nlp.num_variables(), 2 + 6);
+  const int f0 = 2, tau = 7;
+  // The cold start follows the initial guess: f0 = max_s C + 1e-3, beta = 0.
+  for (double x1 : {0.5, -2.0}) {
+    SCOPED_TRACE(x1);
+    ASSERT_TRUE(nlp.SetInitialGuess(Eigen::Vector2d(x1, 0)).ok());
+    const Eigen::VectorXd w = nlp.InitialGuess();
+    const double largest = x1 + support.maxCoeff() - 1;
+    EXPECT_NEAR(w[f0], largest + kConstantMajorantMargin, 1e-15);
+    EXPECT_EQ(w.segment(f0 + 1, 4), Eigen::VectorXd::Zero(4));
+    EXPECT_EQ(w[tau], 1) << "tau keeps its start";
+    // The majorant rows hold; the constraint's own rows hold exactly when
+    // h + eps tau = f0 + 0.1 <= 0 (at x1 = -2), else they are off by that.
+    StatusOr<double> violation = nlp.RowViolation(0, w);
+    ASSERT_TRUE(violation.ok());
+    EXPECT_NEAR(*violation, std::max(0.0, w[f0] + 0.1 * w[tau]), 1e-14);
+  }
+  // A majorant far below C: the majorant rows are off by the gap, and the
+  // fit repairs them; the scenario-method constraint (index 1) has no
+  // auxiliaries to fit.
+  Eigen::VectorXd w = nlp.InitialGuess();
+  w[f0] = -10;
+  w.segment(f0 + 1, 4).setConstant(0);
+  const double largest = -2.0 + support.maxCoeff() - 1;
+  EXPECT_NEAR(*nlp.RowViolation(0, w), largest + 10, 1e-13);
+  Eigen::VectorXd unchanged = w;
+  ASSERT_TRUE(nlp.FitConstantMajorant(1, &unchanged).ok());
+  EXPECT_EQ(unchanged, w);
+  ASSERT_TRUE(nlp.FitConstantMajorant(0, &w).ok());
+  EXPECT_EQ(*nlp.RowViolation(0, w), 0);
+  EXPECT_EQ(nlp.FitConstantMajorant(2, &w).code(), StatusCode::kInternal);
+  EXPECT_EQ(nlp.RowViolation(-1, w).status().code(), StatusCode::kInternal);
 }
 
 TEST(ScenarioProgram, RejectsBadDescriptions) {
