@@ -13,6 +13,7 @@
 
 #include "api/controller_codec.h"
 #include "operations/controller_operations.h"
+#include "server/daemon/daemon_test_support.h"
 #include "server/http/metrics.h"
 #include "server/pool/worker_pool.h"
 
@@ -21,54 +22,29 @@ namespace {
 
 constexpr const char* kOwner = "owner-hash-alice";
 
-nlohmann::json ControllerRequest() {
-  return nlohmann::json::parse(R"({
-    "system": {"A": [[1, 1], [0, 1]], "B": [[0.5], [1]]},
-    "cost": {"Q": [[1, 0], [0, 1]], "R": [[1]]},
-    "horizon": 5,
-    "constraints": [{"constraint": {"type": "expression", "expr": "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"},
-                     "method": {"name": "scenario"}}],
-    "input_bounds": {"lower": [-10], "upper": [10]},
-    "noise": {"covariance": [[0.1, 0], [0, 0.1]]},
-    "scenarios": {"count": 10},
-    "initial_state": [10, 0],
-    "seed": 1})");
-}
+nlohmann::json ControllerRequest() { return testing::ControllerBody(5, 10); }
 
-std::chrono::steady_clock::time_point Soon() { return std::chrono::steady_clock::now() + std::chrono::seconds(60); }
+using testing::Soon;
 
-// A data dir, a store on it, two workers and the registry, reopened at will
+// A data dir, a store on it, a worker and the registry, reopened at will
 // (as a restarted drcd would), the data dir kept.
 class RegistryFixture : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = ::testing::TempDir() + "drc_registry_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    data_dir_ = pattern;
-    pool::WorkerPoolOptions options;
-    options.workers = 1;
-    options.worker_argv = {DRC_DRCD, "--worker"};
-    StatusOr<std::unique_ptr<pool::WorkerPool>> started = pool::WorkerPool::Start(options);
-    ASSERT_TRUE(started.ok()) << started.status().ToString();
-    pool_ = std::move(*started);
-    runner_ = std::make_unique<JobRunner>(*pool_, metrics_);
+    workers_.Start("drc_registry", 1);
     Open();
   }
   void TearDown() override {
     registry_.reset();
     store_.reset();
-    runner_.reset();
-    if (pool_) pool_->Shutdown(std::chrono::seconds(5));
-    std::error_code ignored;
-    std::filesystem::remove_all(data_dir_, ignored);
   }
   void Open(std::int64_t max_controllers = 0) {
     registry_.reset();
     store_.reset();
-    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(data_dir_);
+    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(workers_.data_dir());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     store_ = std::move(*store);
-    registry_ = std::make_unique<ControllerRegistry>(*store_, *runner_,
+    registry_ = std::make_unique<ControllerRegistry>(*store_, workers_.runner(),
                                                      Quota{max_controllers, [this] { ++rejections_; }});
   }
   std::string Create() {
@@ -77,11 +53,8 @@ class RegistryFixture : public ::testing::Test {
     return created.ok() ? created->at("id").get<std::string>() : "";
   }
 
-  std::string data_dir_;
-  http::MetricsRegistry metrics_registry_;
-  http::DrcdMetrics metrics_{metrics_registry_};
-  std::unique_ptr<pool::WorkerPool> pool_;
-  std::unique_ptr<JobRunner> runner_;
+  testing::WorkersAndDataDir workers_;
+  http::DrcdMetrics& metrics_ = workers_.metrics();
   std::unique_ptr<store::Store> store_;
   std::unique_ptr<ControllerRegistry> registry_;
   int rejections_ = 0;

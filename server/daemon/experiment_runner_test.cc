@@ -2,9 +2,6 @@
 // and two real solver workers (drcd --worker).
 #include "server/daemon/experiment_runner.h"
 
-#include <stdlib.h>
-
-#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -15,8 +12,8 @@
 #include "api/controller_codec.h"
 #include "api/json_codec.h"
 #include "operations/controller_operations.h"
+#include "server/daemon/daemon_test_support.h"
 #include "server/http/metrics.h"
-#include "server/pool/worker_pool.h"
 #include "server/store/store.h"
 
 namespace drc::daemon {
@@ -26,58 +23,35 @@ constexpr const char* kOwner = "owner-hash-alice";
 
 // examples/experiment-small.json with eight runs of six steps.
 nlohmann::json ExperimentRequest() {
-  return nlohmann::json::parse(R"({
-    "system": {"A": [[1, 1], [0, 1]], "B": [[0.5], [1]]},
-    "cost": {"Q": [[1, 0], [0, 1]], "R": [[1]]},
-    "horizon": 10,
-    "constraints": [{"constraint": {"type": "expression", "expr": "-5 + exp(0.1*(x1 + xi1)) - x2 - xi2"},
-                     "method": {"name": "scenario"}}],
-    "input_bounds": {"lower": [-10], "upper": [10]},
-    "noise": {"covariance": [[0.1, 0], [0, 0.1]]},
-    "scenarios": {"count": 34},
-    "initial_state": [10, 0],
-    "seed": 1,
-    "plant": {"mismatch_lambda": 0.1},
-    "runs": 8,
-    "steps": 6})");
+  nlohmann::json request = testing::ControllerBody(10, 34);
+  request["plant"] = {{"mismatch_lambda", 0.1}};
+  request["runs"] = 8;
+  request["steps"] = 6;
+  return request;
 }
 
 class ExperimentFixture : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = ::testing::TempDir() + "drc_experiments_XXXXXX";
-    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
-    data_dir_ = pattern;
-    pool::WorkerPoolOptions options;
-    options.workers = 2;
-    options.worker_argv = {DRC_DRCD, "--worker"};
-    StatusOr<std::unique_ptr<pool::WorkerPool>> started = pool::WorkerPool::Start(options);
-    ASSERT_TRUE(started.ok()) << started.status().ToString();
-    pool_ = std::move(*started);
-    runner_ = std::make_unique<JobRunner>(*pool_, metrics_);
-    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(data_dir_);
+    workers_.Start("drc_experiments", 2);
+    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(workers_.data_dir());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     store_ = std::move(*store);
     Restart(kQuietBeforeSecondChunk);
   }
-  // A runner that pairs chunks after `quiet` without interactive work.
-  void Restart(std::chrono::milliseconds quiet) {
-    experiments_.reset();
-    experiments_ = std::make_unique<ExperimentRunner>(*store_, *runner_, Quota{}, quiet);
-    ASSERT_TRUE(experiments_->Start().ok());
-  }
   void TearDown() override {
     experiments_.reset();
     store_.reset();
-    runner_.reset();
-    if (pool_) pool_->Shutdown(std::chrono::seconds(5));
-    std::error_code ignored;
-    std::filesystem::remove_all(data_dir_, ignored);
+  }
+  // A runner that pairs chunks after `quiet` without interactive work.
+  void Restart(std::chrono::milliseconds quiet) {
+    experiments_.reset();
+    experiments_ = std::make_unique<ExperimentRunner>(*store_, workers_.runner(), Quota{}, quiet);
+    ASSERT_TRUE(experiments_->Start().ok());
   }
   // Creates the experiment and waits for it to end; its final JSON.
   nlohmann::json RunToTheEnd(const nlohmann::json& request) {
-    StatusOr<nlohmann::json> created =
-        experiments_->Create(kOwner, request, std::chrono::steady_clock::now() + std::chrono::seconds(60));
+    StatusOr<nlohmann::json> created = experiments_->Create(kOwner, request, testing::Soon());
     EXPECT_TRUE(created.ok()) << created.status().ToString();
     if (!created.ok()) return {};
     const std::string id = created->at("id");
@@ -94,11 +68,8 @@ class ExperimentFixture : public ::testing::Test {
   }
   double BatchJobsOf(int worker) { return metrics_.worker_jobs_total.Value({std::to_string(worker), "batch"}); }
 
-  std::string data_dir_;
-  http::MetricsRegistry metrics_registry_;
-  http::DrcdMetrics metrics_{metrics_registry_};
-  std::unique_ptr<pool::WorkerPool> pool_;
-  std::unique_ptr<JobRunner> runner_;
+  testing::WorkersAndDataDir workers_;
+  http::DrcdMetrics& metrics_ = workers_.metrics();
   std::unique_ptr<store::Store> store_;
   std::unique_ptr<ExperimentRunner> experiments_;
 };
@@ -150,7 +121,7 @@ TEST_F(ExperimentFixture, WhileInteractiveWorkGoesOnAnExperimentKeepsToOneChunkA
             "scenarios": [[0.1, 0.2], [-0.3, 0.1], [0.2, -0.1]], "method": {"name": "gradient", "epsilon": 0.1}})");
     while (stepping) {
       const auto start = std::chrono::steady_clock::now();
-      StatusOr<nlohmann::json> answer = runner_->Run({{"op", "tighten"}, {"request", tighten}},
+      StatusOr<nlohmann::json> answer = workers_.runner().Run({{"op", "tighten"}, {"request", tighten}},
                                                      {pool::JobPriority::kInteractive,
                                                       std::chrono::steady_clock::now() + std::chrono::seconds(30), ""});
       EXPECT_TRUE(answer.ok()) << answer.status().ToString();
