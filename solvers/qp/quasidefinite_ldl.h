@@ -13,17 +13,20 @@
 // QDLDL.
 //
 // The factor is supernodal: consecutive columns (in elimination order)
-// whose columns of L share one pattern below them form a supernode, stored
-// as one dense column-major block, so the arithmetic runs as dense
-// matrix-vector and matrix-matrix products rather than one scattered entry
-// at a time. Two kinds of runs share a pattern: a chain of the elimination
-// tree (a dense block, Kernel DRC's majorant rows after f0 has coupled
-// them) and siblings that do not touch each other (a stage's scenario rows
-// over the same variables, whose block between them is zero and stays
-// zero). A supernode is at most kLargestSupernode columns wide, which
-// bounds its zero block and the work buffers. The pivot order and the
-// regularization are those of the scalar elimination; only the order of
-// the additions differs.
+// form a supernode when the pattern of the run's last column below the next
+// column lies within that column's own pattern; a supernode is stored as
+// one dense column-major block of the union of their patterns, so the
+// arithmetic runs as dense matrix-vector and matrix-matrix products rather
+// than one scattered entry at a time. Three kinds of runs qualify: a chain
+// of the elimination tree (a dense block, Kernel DRC's majorant rows after
+// f0 has coupled them), siblings that do not touch each other (a stage's
+// scenario rows over the same variables, whose block between them is zero
+// and stays zero), and a cone's block, whose pattern grows by one row (its
+// own variable) per column. A supernode is at most kLargestSupernode
+// columns wide and stores at most kLargestStoredRatio (1.5) entries per
+// true entry of L, which bounds its zeros and the work buffers. The pivot
+// order and the regularization are those of the scalar elimination; only
+// the order of the additions differs.
 
 #include <vector>
 
