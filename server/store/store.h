@@ -226,8 +226,9 @@ class Store {
   /// the newest ones; an older key is forgotten (its repeat is a new step).
   static constexpr std::int64_t kAnswersKeptPerController = 32;
 
-  /// The most state writes one commit carries (group commit): bounds how
-  /// long the first of a group waits behind the others.
+  /// The most state writes one commit carries (group commit; failed ones
+  /// count too): bounds how long the first of a group waits behind the
+  /// others.
   static constexpr int kLargestCommitGroup = 64;
 
   /// Closes the connection (checkpointing the WAL) and releases the data
@@ -396,6 +397,7 @@ class Store {
 
   // The writes of one group commit (see the file comment).
   struct CommitGroup {
+    int joined = 0;       // writers that joined it, their writes failed or not
     int writes = 0;       // written and waiting for the commit
     bool ended = false;   // committed or rolled back
     Status status;        // the commit's, once ended

@@ -267,7 +267,7 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
   // Ends the group when no other writer is on its way to join it (or it is
   // full, or broken); otherwise leaves that to the last of them.
   auto end_if_last = [this](const CommitGroup& group) {
-    if (writers_arriving_.load() == 0 || group.writes >= kLargestCommitGroup || !group.status.ok()) EndGroupLocked();
+    if (writers_arriving_.load() == 0 || group.joined >= kLargestCommitGroup || !group.status.ok()) EndGroupLocked();
   };
   try {
     if (group_ == nullptr) {
@@ -277,6 +277,7 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
       group_ = std::make_shared<CommitGroup>();
     }
     const std::shared_ptr<CommitGroup> group = group_;
+    ++group->joined;
     const Status saved = run(statements_->savepoint);
     StatusOr<std::int64_t> written = saved.ok() ? write() : StatusOr<std::int64_t>(saved);
     if (saved.ok()) {
