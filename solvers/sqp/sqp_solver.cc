@@ -29,7 +29,7 @@ constexpr double kWarmStartMargin = 1e-4;
 // A cold solve's QP tolerance (SqpOptions::inexact_cold_qps): this times
 // the KKT residual, at most this, and exact below a residual of
 // kExactQpsBelow.
-constexpr double kLoosestQpTolerance = 1e-2;
+constexpr double kLoosestQpTolerance = 1e-1;
 constexpr double kExactQpsBelow = 1e-3;
 // The largest constraint violation at which a QP starts from the SQP's
 // multipliers: from a point that far off feasibility the step is long and the

@@ -42,10 +42,11 @@ struct SqpOptions {
   /// warm-start multipliers always starts cold.
   bool warm_start_qp = true;
   /// In a solve that starts without multipliers (a cold one), while the
-  /// KKT residual r exceeds 1e-3 each QP is solved to 1e-2 r (at most 1e-2)
+  /// KKT residual r exceeds 1e-3 each QP is solved to 1e-1 r (at most 1e-1)
   /// rather than to the QP's tolerance: far from the solution an exact
   /// subproblem costs interior-point iterations its step does not repay
-  /// (Kernel DRC's cold MPC step: 48 -> 30). Below that residual the QPs
+  /// (Kernel DRC's cold MPC step: 48 with exact QPs, 33 at 1e-2 r, 28 at
+  /// 1e-1 r; the SQP iterations stay 4). Below that residual the QPs
   /// are exact (the last ones decide how close the answer is to its
   /// cones' boundary), and so they are once the model is seen not to
   /// change between iterations (linear constraints, a quadratic objective:
