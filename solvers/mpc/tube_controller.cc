@@ -261,6 +261,7 @@ NlpWarmStart TubeController::ShiftedPlan(const NlpWarmStart& plan) const {
   // instead of five). The constant majorant at the new state is then the
   // better start.
   for (int c = 0; c < per_stage; ++c) {
+    if (spec_.constraints[static_cast<size_t>(c)].method.kind != RobustMethodKind::kKernel) continue;
     const int index = robust_indices_[static_cast<size_t>((horizon - 1) * per_stage + c)];
     const StatusOr<double> kept = nlp_->RowViolation(index, shifted.w);
     if (!kept.ok() || *kept <= 0) continue;

@@ -202,9 +202,9 @@ StatusOr<double> ScenarioNlp::RowViolation(int index, const Eigen::VectorXd& w) 
   if (index < 0 || index >= static_cast<int>(constraint_starts_.size()) || w.size() != num_variables_) {
     return Status(StatusCode::kInternal, "no constraint " + std::to_string(index) + " to measure");
   }
-  Eigen::VectorXd values;
-  EvaluateRows(w, &values, nullptr);
   const ConstraintRange range = RangeOf(static_cast<size_t>(index));
+  Eigen::VectorXd values(num_rows_);  // only this constraint's rows are filled
+  EvaluateBlocks(range.first_block, range.end_block, w, &values, nullptr);
   double violation = 0;
   for (size_t b = range.first_block; b < range.end_block; ++b) {
     const RowBlock& block = blocks_[b];
@@ -294,11 +294,17 @@ bool ScenarioNlp::ConstraintsAndJacobian(const Eigen::VectorXd& w, Eigen::Vector
 
 void ScenarioNlp::EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const {
   if (values != nullptr) values->resize(num_rows_);
+  EvaluateBlocks(0, blocks_.size(), w, values, jacobian);
+}
+
+void ScenarioNlp::EvaluateBlocks(size_t first_block, size_t end_block, const Eigen::VectorXd& w,
+                                 Eigen::VectorXd* values, double* jacobian) const {
   Eigen::VectorXd xi;  // one row's point, reused: a row expression would allocate per call
   auto put_gradient = [&jacobian](const Eigen::VectorXd& gradient, double scale) {
     for (Eigen::Index i = 0; i < gradient.size(); ++i) *jacobian++ = scale * gradient[i];
   };
-  for (const RowBlock& block : blocks_) {
+  for (size_t b = first_block; b < end_block; ++b) {
+    const RowBlock& block = blocks_[b];
     const Eigen::VectorXd x = Gather(w, block.variables);
     const Eigen::VectorXd aux = values != nullptr ? Gather(w, block.linear_variables) : Eigen::VectorXd();
     for (int r = 0; r < block.num_rows(); ++r) {

@@ -98,6 +98,10 @@ class ScenarioNlp final : public NonlinearProgram {
   /// The rows' values into `values` and their Jacobian entries into
   /// `jacobian` (JacobianStructure order); either may be null.
   void EvaluateRows(const Eigen::VectorXd& w, Eigen::VectorXd* values, double* jacobian) const;
+  /// EvaluateRows for blocks [first_block, end_block) only: their rows of
+  /// `values` (already sized) and their Jacobian entries from `jacobian` on.
+  void EvaluateBlocks(size_t first_block, size_t end_block, const Eigen::VectorXd& w, Eigen::VectorXd* values,
+                      double* jacobian) const;
 
   const ScenarioProgram& program_;
   Eigen::VectorXd lower_, upper_, initial_, linear_;
