@@ -9,6 +9,56 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# The instruction-set level the code is compiled for (-march): by default the
+# level of the machine that configures the build (x86-64-v3 where it has
+# AVX2 and FMA: the interior-point QP's dense factorization kernels run 1.3x
+# faster than on the baseline), so scripts/setup.sh builds what its machine
+# runs. Set it for a binary meant for other machines (x86-64 runs on every
+# 64-bit PC); drcd, drc and drc-dds refuse, naming the extensions, a
+# processor that lacks what they were built for (common/start_check/).
+# Empty: the compiler's default.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(drc_default_cpu x86-64)
+  if(EXISTS /proc/cpuinfo)
+    file(STRINGS /proc/cpuinfo drc_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
+    set(drc_cpu_flags "${drc_cpu_flags} ")
+    set(drc_has_v2 TRUE)
+    foreach(flag pni ssse3 sse4_1 sse4_2 popcnt cx16)
+      if(NOT drc_cpu_flags MATCHES " ${flag} ")
+        set(drc_has_v2 FALSE)
+      endif()
+    endforeach()
+    set(drc_has_v3 ${drc_has_v2})
+    foreach(flag avx avx2 fma bmi1 bmi2 f16c movbe)
+      if(NOT drc_cpu_flags MATCHES " ${flag} ")
+        set(drc_has_v3 FALSE)
+      endif()
+    endforeach()
+    if(drc_has_v3)
+      set(drc_default_cpu x86-64-v3)
+    elseif(drc_has_v2)
+      set(drc_default_cpu x86-64-v2)
+    endif()
+  endif()
+else()
+  set(drc_default_cpu "")
+endif()
+set(DRC_CPU "${drc_default_cpu}" CACHE STRING "Instruction-set level to compile for (-march), e.g. x86-64, x86-64-v3")
+if(DRC_CPU)
+  message(STATUS "drc: compiling for -march=${DRC_CPU}")
+  add_compile_options(-march=${DRC_CPU})
+  # No contraction of a * b + c into one FMA behind the code's back: drc's
+  # own arithmetic rounds as written, the same on every level (and the
+  # hand-written derivatives stay bit-identical to the automatic ones).
+  # Eigen's kernels still use FMA where they ask for it.
+  add_compile_options(-ffp-contract=off)
+  # GCC 12 takes Eigen's 256-bit loads of 2- and 3-vectors, on paths its
+  # run-time size checks never take, for reads past the end.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT DRC_CPU MATCHES "^x86-64(-v2)?$")
+    add_compile_options(-Wno-array-bounds)
+  endif()
+endif()
+
 option(DRC_WERROR "Treat warnings as errors (on in CI)" OFF)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(DRC_WERROR)
@@ -93,7 +143,15 @@ function(drc_add_layer name dir)
 endfunction()
 
 # Bottom to top; each line is one folder and the layers it may use.
-drc_add_layer(drc_common common nlohmann_json::nlohmann_json CLI11::CLI11)
+drc_add_layer(drc_common common nlohmann_json::nlohmann_json CLI11::CLI11 EXCLUDE start_check)
+# The start check and the functions it calls run before the processor is
+# known to have DRC_CPU's extensions: they are compiled for the baseline.
+add_library(drc_start_check OBJECT common/start_check/instruction_set_check.cc)
+target_link_libraries(drc_start_check PUBLIC drc_common)
+if(DRC_CPU AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set_source_files_properties(common/instruction_sets.cc common/start_check/instruction_set_check.cc
+                              PROPERTIES COMPILE_OPTIONS -march=x86-64)
+endif()
 drc_add_layer(drc_solvers_common solvers/common drc_common Eigen3::Eigen)
 drc_add_layer(drc_solvers_kernel solvers/kernel drc_solvers_common)
 drc_add_layer(drc_solvers_nlp solvers/nlp drc_solvers_common PkgConfig::IPOPT)
@@ -135,7 +193,7 @@ target_sources(drc_daemon PRIVATE ${PROJECT_BINARY_DIR}/generated/openapi_docume
 set_source_files_properties(${PROJECT_BINARY_DIR}/generated/openapi_document.cc PROPERTIES
                             COMPILE_OPTIONS -Wno-overlength-strings)
 add_executable(drcd server/daemon/main.cc)
-target_link_libraries(drcd PRIVATE drc_daemon)
+target_link_libraries(drcd PRIVATE drc_daemon drc_start_check)
 # The registry's tests run real solver workers: drcd --worker.
 target_compile_definitions(drc_daemon_test PRIVATE DRC_DRCD="$<TARGET_FILE:drcd>")
 add_dependencies(drc_daemon_test drcd)
@@ -152,8 +210,8 @@ drc_add_layer(drc_cli clients/drc drc_operations drc_http_client drc_solvers_lea
 add_executable(drc clients/drc/main.cc)
 drc_add_layer(drc_dds_client clients/dds drc_operations drc_http_client drc_api_dds)
 add_executable(drc-dds clients/dds/main.cc)
-target_link_libraries(drc-dds PRIVATE drc_dds_client)
-target_link_libraries(drc PRIVATE drc_cli)
+target_link_libraries(drc-dds PRIVATE drc_dds_client drc_start_check)
+target_link_libraries(drc PRIVATE drc_cli drc_start_check)
 
 # The layers above, checked against every include of the tree (and the
 # architecture's rules on top: clients never use server/, nothing below api/
