@@ -121,6 +121,11 @@ write=$(metric 'drcd_store_write_seconds_sum{operation="controller.step"}')
 wait=$(metric 'drcd_queue_wait_seconds_sum{operation="controller.step"}')
 awk -v w="$write" -v q="$wait" -v t="$whole" 'BEGIN {exit !(w > 0 && q >= 0 && w + q < t)}' \
   || fail "step parts (write $write, queue $wait) not within the whole ($whole)"
+# Every step's state write is committed, and no commit carries none.
+writes=$(metric drcd_store_state_writes_total)
+commits=$(metric drcd_store_state_commits_total)
+awk -v w="$writes" -v c="$commits" -v s="$steps" 'BEGIN {exit !(w >= s && c >= 1 && c <= w)}' \
+  || fail "state writes $writes and commits $commits against $steps steps"
 
 stop_drcd
 grep -q "stopped" "$log" || fail "no shutdown line"

@@ -137,6 +137,10 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   metrics.queue_depth.SetCallback({"batch"}, [&runner] { return double(runner.Stats().queued_batch); });
   metrics.workers_alive.SetCallback({}, [&runner] { return double(runner.Stats().workers_alive); });
   metrics.controllers.SetCallback({}, [&controllers] { return double(controllers.count()); });
+  store::Store& state_store = **store;
+  metrics.store_state_writes_total.SetCallback({}, [&state_store] { return double(state_store.commit_counts().writes); });
+  metrics.store_state_commits_total.SetCallback({},
+                                                [&state_store] { return double(state_store.commit_counts().commits); });
 
   if (Status routes = RegisterDrcdRoutes(application, runner, controllers, experiments,
                                          DeadlinePolicy{options.default_deadline, options.max_deadline});

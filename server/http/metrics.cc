@@ -54,6 +54,41 @@ std::string EscapeHelp(std::string_view help) {
   return out;
 }
 
+using SeriesValues = std::map<LabelValues, double>;
+using SeriesCallbacks = std::map<LabelValues, std::function<double()>>;
+
+// A family's values with its callbacks sampled. The maps are copied under
+// `mutex` and the callbacks run outside it: they may take the
+// application's locks.
+SeriesValues SampleSeries(std::mutex& mutex, const SeriesValues& values, const SeriesCallbacks& callbacks) {
+  SeriesValues sampled;
+  SeriesCallbacks samplers;
+  {
+    std::lock_guard lock(mutex);
+    sampled = values;
+    samplers = callbacks;
+  }
+  for (const auto& [labels, sample] : samplers) sampled[labels] = sample();
+  return sampled;
+}
+
+// The value of one series: its callback sampled outside `mutex`, else its
+// value, else 0.
+double SampleOne(std::mutex& mutex, const SeriesValues& values, const SeriesCallbacks& callbacks,
+                 const LabelValues& labels) {
+  std::function<double()> sample;
+  {
+    std::lock_guard lock(mutex);
+    if (auto found = callbacks.find(labels); found != callbacks.end()) {
+      sample = found->second;
+    } else {
+      auto value = values.find(labels);
+      return value == values.end() ? 0 : value->second;
+    }
+  }
+  return sample();
+}
+
 }  // namespace
 
 MetricFamily::MetricFamily(std::string name, std::string help, std::vector<std::string> label_names)
@@ -85,18 +120,23 @@ void CounterFamily::Increment(const LabelValues& labels, double amount) {
   values_[labels] += amount;
 }
 
-double CounterFamily::Value(const LabelValues& labels) const {
+void CounterFamily::SetCallback(const LabelValues& labels, std::function<double()> sample) {
+  if (!HasArity(labels) || !sample) return;
   std::lock_guard lock(mutex_);
-  auto found = values_.find(labels);
-  return found == values_.end() ? 0 : found->second;
+  values_.erase(labels);
+  callbacks_[labels] = std::move(sample);
+}
+
+double CounterFamily::Value(const LabelValues& labels) const {
+  return SampleOne(mutex_, values_, callbacks_, labels);
 }
 
 void CounterFamily::Render(std::string* out) const {
   RenderHeader(out, "counter");
-  std::lock_guard lock(mutex_);
-  // An unlabelled counter is shown from the start, so that rate() sees 0.
-  if (values_.empty() && label_names_.empty()) *out += name_ + " 0\n";
-  for (const auto& [labels, value] : values_) {
+  const SeriesValues values = SampleSeries(mutex_, values_, callbacks_);
+  // An unlabelled family is shown from the start, so that rate() sees 0.
+  if (values.empty() && label_names_.empty()) *out += name_ + " 0\n";
+  for (const auto& [labels, value] : values) {
     *out += name_ + LabelText(labels) + " " + FormatMetricValue(value) + "\n";
   }
 }
@@ -123,31 +163,13 @@ void GaugeFamily::SetCallback(const LabelValues& labels, std::function<double()>
 }
 
 double GaugeFamily::Value(const LabelValues& labels) const {
-  std::function<double()> sample;
-  {
-    std::lock_guard lock(mutex_);
-    if (auto found = callbacks_.find(labels); found != callbacks_.end()) {
-      sample = found->second;
-    } else if (auto value = values_.find(labels); value != values_.end()) {
-      return value->second;
-    } else {
-      return 0;
-    }
-  }
-  return sample();
+  return SampleOne(mutex_, values_, callbacks_, labels);
 }
 
 void GaugeFamily::Render(std::string* out) const {
   RenderHeader(out, "gauge");
-  std::map<LabelValues, double> values;
-  std::map<LabelValues, std::function<double()>> callbacks;
-  {
-    std::lock_guard lock(mutex_);
-    values = values_;
-    callbacks = callbacks_;
-  }
-  // Callbacks run outside the lock: they may take the application's locks.
-  for (const auto& [labels, sample] : callbacks) values[labels] = sample();
+  const SeriesValues values = SampleSeries(mutex_, values_, callbacks_);
+  // An unlabelled family is shown from the start, so that rate() sees 0.
   if (values.empty() && label_names_.empty()) *out += name_ + " 0\n";
   for (const auto& [labels, value] : values) {
     *out += name_ + LabelText(labels) + " " + FormatMetricValue(value) + "\n";
@@ -287,6 +309,11 @@ DrcdMetrics::DrcdMetrics(MetricsRegistry& registry)
       workers_alive(registry.AddGauge("drcd_workers_alive", "Solver worker processes alive.")),
       worker_restarts_total(registry.AddCounter("drcd_worker_restarts_total",
                                                 "Solver worker processes restarted after dying.")),
+      store_state_writes_total(registry.AddCounter("drcd_store_state_writes_total",
+                                                   "Controller state writes committed to the store.")),
+      store_state_commits_total(registry.AddCounter(
+          "drcd_store_state_commits_total",
+          "Store commits that carried the state writes (fewer than writes: group commit).")),
       controllers(registry.AddGauge("drcd_controllers", "Controllers in the store.")) {}
 
 }  // namespace drc::http

@@ -65,13 +65,19 @@ class CounterFamily final : public MetricFamily {
       : MetricFamily(std::move(name), std::move(help), std::move(label_names)) {}
   /// Adds `amount` (ignored unless > 0) to the series `labels`.
   void Increment(const LabelValues& labels = {}, double amount = 1);
-  /// The current value of `labels` (0 when never incremented).
+  /// Samples `sample()` for the series `labels` at every render, for a
+  /// count kept elsewhere (the store's commits); the sample must never
+  /// decrease. Replaces any incremented value of `labels`.
+  void SetCallback(const LabelValues& labels, std::function<double()> sample);
+  /// The current value of `labels` (0 when never incremented; a callback
+  /// is sampled).
   double Value(const LabelValues& labels = {}) const;
-  /// See MetricFamily::Render.
+  /// See MetricFamily::Render; callbacks are sampled outside the lock.
   void Render(std::string* out) const override;
 
  private:
   std::map<LabelValues, double> values_;
+  std::map<LabelValues, std::function<double()>> callbacks_;
 };
 
 /// A value that goes up and down, set directly or sampled by a callback
@@ -198,6 +204,12 @@ struct DrcdMetrics {
   GaugeFamily& workers_alive;
   /// Solver worker processes restarted after dying.
   CounterFamily& worker_restarts_total;
+  /// Controller state writes committed to the store (sampled from
+  /// Store::commit_counts).
+  CounterFamily& store_state_writes_total;
+  /// The commits that carried them: fewer commits than writes is group
+  /// commit sharing transactions (and, with --durability power, fsyncs).
+  CounterFamily& store_state_commits_total;
   /// Controllers in the store.
   GaugeFamily& controllers;
 };

@@ -123,6 +123,20 @@ TEST(MetricsRegistryTest, GaugesSetAddAndCallback) {
   EXPECT_EQ(Parse(registry.RenderPrometheusText()).samples["test_workers_alive"], "0.5");
 }
 
+TEST(MetricsRegistryTest, CountersSampledFromACallback) {
+  MetricsRegistry registry;
+  CounterFamily& commits = registry.AddCounter("test_commits_total", "Commits.");
+  commits.Increment({}, 4);
+  double kept_elsewhere = 10;
+  commits.SetCallback({}, [&kept_elsewhere] { return kept_elsewhere; });
+  ParsedText first = Parse(registry.RenderPrometheusText());
+  EXPECT_EQ(first.types["test_commits_total"], "counter");
+  EXPECT_EQ(first.samples["test_commits_total"], "10");  // the callback replaced the increments
+  kept_elsewhere = 25;
+  EXPECT_EQ(Parse(registry.RenderPrometheusText()).samples["test_commits_total"], "25");
+  EXPECT_EQ(commits.Value(), 25);
+}
+
 TEST(MetricsRegistryTest, HistogramBucketsAreCumulative) {
   MetricsRegistry registry;
   HistogramFamily& latency =
@@ -193,7 +207,11 @@ TEST(DrcdMetricsTest, DeclaresTheIssueFamilies) {
   metrics.workers_alive.Set(2);
   metrics.worker_restarts_total.Increment();
   metrics.controllers.SetCallback({}, [] { return 3.0; });
+  metrics.store_state_writes_total.SetCallback({}, [] { return 12.0; });
+  metrics.store_state_commits_total.SetCallback({}, [] { return 5.0; });
   ParsedText parsed = Parse(registry.RenderPrometheusText());
+  EXPECT_EQ(parsed.types["drcd_store_state_writes_total"], "counter");
+  EXPECT_EQ(parsed.types["drcd_store_state_commits_total"], "counter");
   EXPECT_EQ(parsed.types["drcd_http_requests_total"], "counter");
   EXPECT_EQ(parsed.types["drcd_http_request_duration_seconds"], "histogram");
   EXPECT_EQ(parsed.types["drcd_solve_duration_seconds"], "histogram");
