@@ -24,8 +24,16 @@ constexpr double kArmijo = 1e-4;
 constexpr double kSmallestStep = 1e-8;
 // How far into the cone's interior a QP's warm start is moved: small, so
 // that the start stays near the solution it comes from (1e-2 and 1e-3 cost
-// one more iteration on an MPC step, 1e-5 gave more outliers).
+// one more iteration on an MPC step, 1e-5 gave more outliers), and at least
+// kWarmStartMarginPerViolation times the point's constraint violation. At
+// d = 0 a violated row's slack is h < 0, moved to the margin, while its
+// multiplier is the last QP's: a start that far from the central path
+// needed more iterations than the QP's own cold start. As far inside as the
+// point is infeasible, it needs fewer: the interior-point iterations of the
+// cold MPC steps went 28 -> 22 (Kernel DRC), 21 -> 18 (gradient) and 16 ->
+// 13 (scenario), their second QP now warm (0.2 and 0.5 gave 22-25, 17, 14).
 constexpr double kWarmStartMargin = 1e-4;
+constexpr double kWarmStartMarginPerViolation = 0.3;
 // A cold solve's QP tolerance (SqpOptions::inexact_cold_qps): this times
 // the KKT residual, at most this, and exact below a residual of
 // kExactQpsBelow.
@@ -35,9 +43,9 @@ constexpr double kExactQpsBelow = 1e-3;
 // multipliers: from a point that far off feasibility the step is long and the
 // QP's own start (its least-squares point) needs half the iterations (far
 // starts of Kernel DRC, violated by 4 to 1e3, took 203 iterations cold and
-// 353 warm). P-exp's MPC steps start feasible to rounding; Kernel DRC's are
-// 0.04-1.7 off (the new last stage) and would gain only 4 % more.
-constexpr double kWarmStartViolation = 1e-2;
+// 353 warm). Below it the margin above grows with the violation: the second
+// QP of a cold solve starts 0.26 (Kernel DRC) to 0.49 (gradient) off.
+constexpr double kWarmStartViolation = 1;
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -181,7 +189,8 @@ Status SqpSolver::Solve(const NonlinearProgram& program, const SqpOptions& optio
         // d = 0 leaves the linearization's slacks at h.
         subproblem.QpDualsFrom(multipliers, &warm_y, &warm_z);
         warm_x.setZero(qp.q.size());
-        DRC_RETURN_IF_ERROR(workspace_->qp.WarmStart(warm_x, warm_y, warm_z, qp.h, kWarmStartMargin));
+        const double margin = std::max(kWarmStartMargin, kWarmStartMarginPerViolation * measure.violation);
+        DRC_RETURN_IF_ERROR(workspace_->qp.WarmStart(warm_x, warm_y, warm_z, qp.h, margin));
       }
       DRC_RETURN_IF_ERROR(workspace_->qp.Solve(&step));
       if (warm && step.status != ConicQpStatus::kOptimal && step.status != ConicQpStatus::kTimeLimit) {

@@ -36,9 +36,11 @@ struct SqpOptions {
   /// Starts each QP from the multipliers the SQP holds (those of the warm
   /// start, then of the last QP) with the step d = 0, instead of the QP's
   /// own cold start, when the current point violates no constraint by more
-  /// than 1e-2; a QP that does not end optimal from there is solved again
-  /// cold. A QP from the shifted plan of an MPC step needs 5 rather than
-  /// 8-10 interior-point iterations. The first QP of a solve without
+  /// than 1, moved into the cones' interior by 1e-4 or 0.3 times the
+  /// violation, whichever is larger; a QP that does not end optimal from
+  /// there is solved again cold. A QP from the shifted plan of an MPC step
+  /// needs 5 rather than 8-10 interior-point iterations, the second QP of a
+  /// cold Kernel DRC step 7 rather than 12. The first QP of a solve without
   /// warm-start multipliers always starts cold.
   bool warm_start_qp = true;
   /// In a solve that starts without multipliers (a cold one), while the

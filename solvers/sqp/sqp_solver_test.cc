@@ -320,6 +320,25 @@ TEST(SqpSolver, WarmStartedSubproblemsGiveTheColdAnswerInFewerQpIterations) {
   EXPECT_LT(warm_total, cold_total) << warm_total << " vs " << cold_total;
 }
 
+// Solves `program` with the SQP's option `flag` on (answers[0]) and off
+// (answers[1]), each with its log, and checks both against Ipopt's optimum.
+void SolveWithAndWithout(const DenseProgram& program, bool SqpOptions::*flag, int trial, NlpSolution* answers) {
+  for (bool on : {true, false}) {
+    SqpOptions options;
+    options.*flag = on;
+    options.print_level = 1;
+    answers[on ? 0 : 1] = SolveWithSqp(program, options);
+  }
+  const NlpSolution ipopt = SolveWithIpopt(program);
+  ASSERT_EQ(ipopt.status, SolveStatus::kOptimal) << trial;
+  for (int k = 0; k < 2; ++k) {
+    const NlpSolution& answer = answers[k];
+    ASSERT_EQ(answer.status, SolveStatus::kOptimal) << trial << " " << answer.backend_status << answer.log;
+    EXPECT_NEAR(answer.objective, ipopt.objective, 1e-7 * (1 + std::abs(ipopt.objective))) << trial;
+    EXPECT_LT((answer.w - ipopt.w).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+  }
+}
+
 TEST(SqpSolver, InexactColdSubproblemsReachTheExactAnswerInFewerQpIterations) {
   // min sum exp(w_i) + q'w subject to 30 random rows C w <= 1, from w = 0:
   // a nonlinear objective, so the SQP takes several iterations. Its QPs
@@ -340,23 +359,55 @@ TEST(SqpSolver, InexactColdSubproblemsReachTheExactAnswerInFewerQpIterations) {
       return w.array().exp().matrix().asDiagonal();
     };
     NlpSolution answers[2];
-    for (bool inexact : {true, false}) {
-      SqpOptions options;
-      options.inexact_cold_qps = inexact;
-      options.print_level = 1;
-      answers[inexact ? 0 : 1] = SolveWithSqp(program, options);
-    }
-    const NlpSolution ipopt = SolveWithIpopt(program);
-    ASSERT_EQ(ipopt.status, SolveStatus::kOptimal) << trial;
-    for (const NlpSolution& answer : answers) {
-      ASSERT_EQ(answer.status, SolveStatus::kOptimal) << trial << " " << answer.backend_status << answer.log;
-      EXPECT_NEAR(answer.objective, ipopt.objective, 1e-7 * (1 + std::abs(ipopt.objective))) << trial;
-      EXPECT_LT((answer.w - ipopt.w).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
-    }
+    ASSERT_NO_FATAL_FAILURE(SolveWithAndWithout(program, &SqpOptions::inexact_cold_qps, trial, answers));
     inexact_total += QpIterationsInLog(answers[0].log);
     exact_total += QpIterationsInLog(answers[1].log);
   }
   EXPECT_LT(inexact_total, exact_total) << inexact_total << " vs " << exact_total;
+}
+
+TEST(SqpSolver, ViolatedIteratesStartTheirQpsFromTheMultipliersInFewerQpIterations) {
+  // min 0.5 ||w||^2 + q'w subject to 20 convex rows
+  // sum_j exp(a_rj w_j) <= n + 1, from w = 0 (feasible): a full SQP step leaves the rows' curvature violated, so
+  // later QPs start from points well off feasibility (the second QP of a
+  // cold MPC step's). Started from the SQP's multipliers, moved inside by a
+  // margin that grows with the violation, they reach Ipopt's optimum in at
+  // most two thirds of the QP iterations they take from the QP's own cold
+  // start.
+  std::mt19937 random(31);
+  std::normal_distribution<double> normal;
+  int warm_total = 0, cold_total = 0;
+  double largest_later_violation = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int n = 4 + trial, rows = 20;
+    const Eigen::MatrixXd a = Eigen::MatrixXd::NullaryExpr(rows, n, [&] { return normal(random); });
+    const Eigen::VectorXd q = Eigen::VectorXd::NullaryExpr(n, [&] { return 3 * normal(random); });
+    DenseProgram program = QuadraticProgram(Eigen::MatrixXd::Identity(n, n), q, Eigen::MatrixXd::Zero(rows, n),
+                                            Eigen::VectorXd::Constant(rows, -kInfinity),
+                                            Eigen::VectorXd::Constant(rows, n + 1.0));
+    program.g = [a](const Eigen::VectorXd& w) -> Eigen::VectorXd {
+      return (a.array().rowwise() * w.transpose().array()).exp().rowwise().sum();
+    };
+    program.jacobian = [a](const Eigen::VectorXd& w) -> Eigen::MatrixXd {
+      return a.array() * (a.array().rowwise() * w.transpose().array()).exp();
+    };
+    program.row_hessian = [a](const Eigen::VectorXd& w, int r) -> Eigen::MatrixXd {
+      const Eigen::ArrayXd row = a.row(r).transpose().array();
+      return (row.square() * (row * w.array()).exp()).matrix().asDiagonal();
+    };
+    NlpSolution answers[2];
+    ASSERT_NO_FATAL_FAILURE(SolveWithAndWithout(program, &SqpOptions::warm_start_qp, trial, answers));
+    // The violation of the iterate after the first step ("sqp   1 ... viol").
+    const std::string& log = answers[0].log;
+    if (const size_t line = log.find("sqp   1 "); line != std::string::npos) {
+      largest_later_violation = std::max(largest_later_violation, std::stod(log.substr(log.find("viol ", line) + 5)));
+    }
+    warm_total += QpIterationsInLog(answers[0].log);
+    cold_total += QpIterationsInLog(answers[1].log);
+  }
+  EXPECT_GT(largest_later_violation, 1e-2) << "no later QP started from a violated point";
+  // 97 against 161; with the fixed margin of 1e-4 alone, 110.
+  EXPECT_LE(3 * warm_total, 2 * cold_total) << warm_total << " vs " << cold_total;
 }
 
 TEST(SqpSolver, ContradictoryLinearRowsAreInfeasible) {
