@@ -200,7 +200,7 @@ add_dependencies(drc_daemon_test drcd)
 
 # The fuzzing contracts (fuzz/, tested in every build) and, with DRC_FUZZ,
 # the libFuzzer targets over them.
-drc_add_layer(drc_fuzz fuzz drc_api_dds drc_pool drc_http EXCLUDE targets sanitizer regressions)
+drc_add_layer(drc_fuzz fuzz drc_api_dds drc_operations drc_pool drc_http EXCLUDE targets sanitizer regressions)
 if(DRC_FUZZ)
   add_subdirectory(fuzz/targets)
 endif()

@@ -15,6 +15,7 @@
 #include "fuzz/expression_contract.h"
 #include "fuzz/http_contract.h"
 #include "fuzz/idl_codec_contract.h"
+#include "operations/worker_message.h"
 #include "server/pool/frame.h"
 
 namespace drc::fuzz {
@@ -196,6 +197,32 @@ SeedCorpus FrameSeeds(const std::vector<Example>& examples) {
   return corpus;
 }
 
+// Each example as a job's request with its numeric arrays moved into the
+// binary part (as the step path sends plans and scenarios), and a reply.
+SeedCorpus WorkerMessageSeeds(const std::vector<Example>& examples) {
+  SeedCorpus corpus;
+  for (const Example& example : examples) {
+    operations::WorkerMessage message;
+    message.body = {{"op", example.name}, {"request", example.document}, {"deadline_ms", 10000}};
+    std::vector<double> values;
+    for (const auto& [key, value] : example.document.items()) {
+      if (!value.is_array() || value.empty() || !value[0].is_number()) continue;
+      values.clear();
+      for (const json& entry : value) values.push_back(entry.is_number() ? entry.get<double>() : 0.0);
+      message.body[key] = operations::AppendNumbers(values, &message.numbers);
+    }
+    corpus.inputs.push_back(operations::EncodeWorkerMessage(message));
+  }
+  operations::WorkerMessage reply;
+  reply.body = {{"cache_miss", true}};
+  corpus.inputs.push_back(operations::EncodeWorkerMessage(reply));
+  reply.body = {{"u", operations::AppendNumbers(std::vector<double>{-0.0, 1e308, 5e-324}, &reply.numbers)},
+                {"status", "optimal"}};
+  corpus.inputs.push_back(operations::EncodeWorkerMessage(reply));
+  corpus.dictionary = {"\"offset\":", "\"count\":", std::string(1, '\0'), "\"state_digest\":", "\"cache_miss\":"};
+  return corpus;
+}
+
 SeedCorpus HttpSeeds(const std::vector<Example>& examples) {
   SeedCorpus corpus;
   std::set<std::string> keys, expressions;
@@ -242,6 +269,7 @@ StatusOr<SeedCorpus> BuildSeedCorpus(std::string_view target, const fs::path& ex
   if (target == "idl_codec") return IdlSeeds(*examples);
   if (target == "frame") return FrameSeeds(*examples);
   if (target == "http_application") return HttpSeeds(*examples);
+  if (target == "worker_message") return WorkerMessageSeeds(*examples);
   return Status::Invalid("", "unknown fuzz target '" + std::string(target) + "'");
 }
 

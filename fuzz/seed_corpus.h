@@ -15,8 +15,8 @@
 namespace drc::fuzz {
 
 /// The fuzz targets, as fuzz/targets names them (<name>_fuzzer).
-inline constexpr std::string_view kFuzzTargets[] = {"expression", "json_decoders", "idl_codec", "frame",
-                                                     "http_application"};
+inline constexpr std::string_view kFuzzTargets[] = {"expression", "json_decoders",    "idl_codec",
+                                                     "frame",      "http_application", "worker_message"};
 
 /// One target's seeds.
 struct SeedCorpus {

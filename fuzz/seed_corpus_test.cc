@@ -9,6 +9,7 @@
 #include "fuzz/http_contract.h"
 #include "fuzz/idl_codec_contract.h"
 #include "fuzz/json_decoder_contract.h"
+#include "fuzz/worker_message_contract.h"
 
 namespace drc::fuzz {
 namespace {
@@ -18,6 +19,7 @@ Status Check(std::string_view target, const std::string& input) {
   if (target == "json_decoders") return CheckJsonDecoderContract(input);
   if (target == "idl_codec") return CheckIdlCodecContract(input);
   if (target == "frame") return CheckFrameContract(input);
+  if (target == "worker_message") return CheckWorkerMessageContract(input);
   return CheckHttpContract(input);
 }
 

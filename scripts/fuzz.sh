@@ -16,10 +16,10 @@ cd "$(dirname "$0")/.."
 seconds=${1:-60}
 jobs=${DRC_FUZZ_JOBS:-1}
 build=${DRC_SANITIZE_BUILD:-build-sanitize}
-targets=(expression json_decoders idl_codec frame http_application)
+targets=(expression json_decoders idl_codec frame http_application worker_message)
 
 # The largest input of each target: room for every example, not much more.
-declare -A max_len=([expression]=4200 [json_decoders]=16384 [idl_codec]=8192 [frame]=8192 [http_application]=8192)
+declare -A max_len=([expression]=4200 [json_decoders]=16384 [idl_codec]=8192 [frame]=8192 [http_application]=8192 [worker_message]=8192)
 
 binaries=(drc_fuzz_seeds)
 for target in "${targets[@]}"; do binaries+=("${target}_fuzzer"); done

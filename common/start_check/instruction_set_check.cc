@@ -20,8 +20,8 @@ __attribute__((constructor(101))) void EndOnMissingInstructionSets() {
     return;
   }
   std::fprintf(stderr,
-               "drc: this build uses instructions this processor lacks (%s); rebuild it on this machine with "
-               "scripts/setup.sh, which picks the machine's level, or with cmake -DDRC_CPU=x86-64\n",
+               "drc: this build uses instructions this processor lacks (%s); rebuild it here in a fresh build "
+               "directory (scripts/setup.sh picks this machine's level) or configure it with -DDRC_CPU=x86-64\n",
                missing);
   ::_exit(1);
 }

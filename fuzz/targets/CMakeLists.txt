@@ -12,7 +12,7 @@ set_tests_properties(fuzz_seed_corpus PROPERTIES FIXTURES_SETUP fuzz_seeds)
 
 # Reconfigure when a regression input is added, so that its directory is passed.
 file(GLOB_RECURSE regression_inputs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/regressions/*)
-foreach(target expression json_decoders idl_codec frame http_application)
+foreach(target expression json_decoders idl_codec frame http_application worker_message)
   add_executable(${target}_fuzzer ${target}_fuzzer.cc)
   target_link_libraries(${target}_fuzzer PRIVATE drc_fuzz)
   target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
