@@ -49,8 +49,7 @@ constexpr int kLargestEliminatedRow = 8;
 }  // namespace
 
 ConicQpKkt::ConicQpKkt(const ConicQp& problem, const ConeShape& shape, double regularization)
-    : shape_(shape),
-      n_(problem.num_variables()),
+    : n_(problem.num_variables()),
       p_(static_cast<int>(problem.A.rows())),
       m_(static_cast<int>(problem.G.rows())),
       linear_(shape.num_linear),

@@ -74,7 +74,6 @@ class ConicQpKkt {
   void Multiply(const ConicQp& problem, const qp_internal::NesterovToddScaling* scaling, const Eigen::VectorXd& v,
                 Eigen::VectorXd* out) const;
 
-  const qp_internal::ConeShape& shape_;
   int n_ = 0, p_ = 0, m_ = 0, linear_ = 0, kept_ = 0;
   // Per G row: its index in the reduced matrix, or -1 when eliminated.
   std::vector<int> reduced_index_;
