@@ -17,7 +17,11 @@ endif()
 # 64-bit PC); drcd, drc and drc-dds refuse, naming the extensions, a
 # processor that lacks what they were built for (common/start_check/).
 # Empty: the compiler's default.
+set(drc_x86_64 FALSE)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(drc_x86_64 TRUE)
+endif()
+if(drc_x86_64)
   set(drc_default_cpu x86-64)
   if(EXISTS /proc/cpuinfo)
     file(STRINGS /proc/cpuinfo drc_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
@@ -148,7 +152,7 @@ drc_add_layer(drc_common common nlohmann_json::nlohmann_json CLI11::CLI11 EXCLUD
 # known to have DRC_CPU's extensions: they are compiled for the baseline.
 add_library(drc_start_check OBJECT common/start_check/instruction_set_check.cc)
 target_link_libraries(drc_start_check PUBLIC drc_common)
-if(DRC_CPU AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+if(DRC_CPU AND drc_x86_64)
   set_source_files_properties(common/instruction_sets.cc common/start_check/instruction_set_check.cc
                               PROPERTIES COMPILE_OPTIONS -march=x86-64)
 endif()

@@ -15,14 +15,6 @@ using operations::WorkerMessage;
 
 constexpr std::string_view kMalformed = "malformed worker message: ";
 
-// The limits drcd's job runner and workers decode with, small enough for
-// fuzzing speed; nesting as deep as the codec allows.
-JsonLimits FuzzLimits() {
-  JsonLimits limits;
-  limits.max_bytes = 1 << 16;
-  return limits;
-}
-
 bool IsMalformed(const Status& status) {
   return status.code() == StatusCode::kInternal && status.message().rfind(kMalformed, 0) == 0;
 }
@@ -59,7 +51,7 @@ Status CheckReference(const nlohmann::json& reference, const std::vector<double>
 }  // namespace
 
 Status CheckWorkerMessageContract(std::string_view payload) {
-  const StatusOr<WorkerMessage> message = operations::DecodeWorkerMessage(payload, FuzzLimits());
+  const StatusOr<WorkerMessage> message = operations::DecodeWorkerMessage(payload, operations::WorkerMessageLimits(payload));
   if (!message.ok()) {
     if (!IsMalformed(message.status())) {
       return ContractBroken("DecodeWorkerMessage failed with " + message.status().ToString() +
@@ -68,7 +60,7 @@ Status CheckWorkerMessageContract(std::string_view payload) {
     return Status();
   }
   const std::string encoded = operations::EncodeWorkerMessage(*message);
-  const StatusOr<WorkerMessage> again = operations::DecodeWorkerMessage(encoded, FuzzLimits());
+  const StatusOr<WorkerMessage> again = operations::DecodeWorkerMessage(encoded, operations::WorkerMessageLimits(encoded));
   if (!again.ok()) {
     return ContractBroken("DecodeWorkerMessage refuses what EncodeWorkerMessage wrote: " + again.status().ToString());
   }

@@ -17,6 +17,13 @@ std::string EncodeWorkerMessage(const WorkerMessage& message) {
   return payload;
 }
 
+JsonLimits WorkerMessageLimits(std::string_view payload) {
+  JsonLimits limits;
+  limits.max_bytes = payload.size() + 1;
+  limits.max_depth = kMaxJsonDepth + 1;
+  return limits;
+}
+
 StatusOr<WorkerMessage> DecodeWorkerMessage(std::string_view payload, const JsonLimits& limits) {
   const size_t end = payload.find('\0');
   const std::string_view text = payload.substr(0, end);

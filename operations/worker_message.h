@@ -41,6 +41,11 @@ struct WorkerMessage {
 /// std::bad_alloc.
 std::string EncodeWorkerMessage(const WorkerMessage& message);
 
+/// The limits a payload of drcd's or its worker's own is decoded with: its
+/// whole text (the arrays, stored scenarios among them, may be longer than
+/// any request's) and one level deeper than a request, which a job wraps.
+JsonLimits WorkerMessageLimits(std::string_view payload);
+
 /// Inverse of EncodeWorkerMessage, bit-exact. The text is parsed strictly
 /// within `limits`; the binary part must be a whole number of doubles.
 /// Failures are kInternal ("malformed worker message: ..."): a payload is

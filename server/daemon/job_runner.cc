@@ -68,12 +68,7 @@ StatusOr<operations::WorkerMessage> JobRunner::RunPayload(std::string payload, c
     }
     return outcome.status;
   }
-  // The worker's own message: its arrays (stored scenarios) may be longer
-  // than any request's, its text no longer than the payload.
-  drc::JsonLimits limits;
-  limits.max_bytes = outcome.payload.size() + 1;
-  limits.max_depth = drc::kMaxJsonDepth + 1;
-  return operations::DecodeWorkerMessage(outcome.payload, limits);
+  return operations::DecodeWorkerMessage(outcome.payload, operations::WorkerMessageLimits(outcome.payload));
 }
 
 pool::PoolStats JobRunner::Stats() {

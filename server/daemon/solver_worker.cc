@@ -13,12 +13,8 @@ int RunSolverWorker() {
   operations::WorkerState state;
   return pool::RunWorkerLoop(pool::kWorkerFd, [&state](const pool::WorkerJob& job) -> pool::WorkerReply {
     // The payload is the daemon's own message; a malformed one is its bug.
-    // The job object wraps the request, one level deeper than the adapter
-    // saw it.
-    drc::JsonLimits limits;
-    limits.max_bytes = job.payload.size() + 1;
-    limits.max_depth = drc::kMaxJsonDepth + 1;
-    StatusOr<operations::WorkerMessage> message = operations::DecodeWorkerMessage(job.payload, limits);
+    StatusOr<operations::WorkerMessage> message =
+        operations::DecodeWorkerMessage(job.payload, operations::WorkerMessageLimits(job.payload));
     if (!message.ok()) return {message.status(), ""};
     if (job.deadline != std::chrono::steady_clock::time_point::max()) {
       const auto left = std::chrono::duration<double, std::milli>(job.deadline - std::chrono::steady_clock::now());
