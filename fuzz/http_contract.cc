@@ -305,6 +305,16 @@ Status CheckResponse(const HttpRequest& request, const HttpResponse& response, b
   return Status();
 }
 
+// Whether `text` shows the token as sent, or once JSON-escaped: a
+// problem's detail quotes a method, path or Content-Type in JSON, where a
+// form feed before "uzz-token" reads "\fuzz-token" and the control
+// character 0x0f reads "\u000fuzz-token"; both spell the token without
+// showing it.
+bool SpellsToken(std::string_view text) {
+  return text.find(kFuzzToken) != std::string_view::npos ||
+         http::DumpJson(json(std::string(text))).find(kFuzzToken) != std::string::npos;
+}
+
 }  // namespace
 
 Status CheckHttpContract(std::string_view input) {
@@ -318,20 +328,11 @@ Status CheckHttpContract(std::string_view input) {
 
     // The body may spell the token with JSON escapes that an echo undoes.
     const json body = json::parse(request.body, nullptr, /*allow_exceptions=*/false);
-    token_elsewhere = token_elsewhere || request.method.find(kFuzzToken) != std::string::npos ||
-                      request.path.find(kFuzzToken) != std::string::npos ||
-                      // A problem's detail quotes the method and path
-                      // JSON-escaped: a form feed before "uzz-token" reads
-                      // "\fuzz-token".
-                      http::DumpJson(json(request.method)).find(kFuzzToken) != std::string::npos ||
-                      http::DumpJson(json(request.path)).find(kFuzzToken) != std::string::npos ||
-                      request.body.find(kFuzzToken) != std::string::npos ||
+    token_elsewhere = token_elsewhere || SpellsToken(request.method) || SpellsToken(request.path) ||
+                      SpellsToken(request.body) ||
                       (!body.is_discarded() && http::DumpJson(body).find(kFuzzToken) != std::string::npos);
     for (const auto& [name, value] : request.headers) {
-      if (name.find(kFuzzToken) != std::string::npos ||
-          (name != "authorization" && value.find(kFuzzToken) != std::string::npos)) {
-        token_elsewhere = true;
-      }
+      if (SpellsToken(name) || (name != "authorization" && SpellsToken(value))) token_elsewhere = true;
     }
     application.log.clear();
     const HttpResponse response = application.application->Handle(request);

@@ -45,5 +45,16 @@ TEST(HttpContractTest, APathWhoseEscapedFormSpellsTheTokenIsNotALeak) {
   EXPECT_THAT(CheckHttpContract("GE\xb3\xfep" + std::string(12, '\f') + "uzz-token /v1/x\n\n"), HoldsContract());
 }
 
+TEST(HttpContractTest, AContentTypeWhoseEscapedFormSpellsTheTokenIsNotALeak) {
+  // The 415's detail quotes the Content-Type JSON-escaped: 0x0f reads
+  // "\u000f", a form feed "\f", and either before "uzz-token" spells the
+  // token (a fuzzer's finding, fuzz/regressions/http_application/).
+  for (const char control : {'\x0f', '\f', '\x1f'}) {
+    const std::string input = "POST /v1/controllers\n" + kToken + "content-type: text/" + std::string(1, control) +
+                              "uzz-token\n\n{}";
+    EXPECT_THAT(CheckHttpContract(input), HoldsContract()) << static_cast<int>(control);
+  }
+}
+
 }  // namespace
 }  // namespace drc::fuzz
