@@ -176,6 +176,12 @@ add_library(drc_idl_types STATIC)
 target_link_libraries(drc_idl_types PRIVATE drc_idl_generated PUBLIC CycloneDDS::ddsc)
 target_include_directories(drc_idl_types PUBLIC ${PROJECT_BINARY_DIR})
 drc_add_layer(drc_api_dds api/dds drc_api drc_idl_types CycloneDDS::ddsc)
+# The loopback profile is one file, compiled in (drcd's and the clients'
+# default) and shipped as is in the image (deploy/container/).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/dds/cyclonedds-loopback.xml)
+file(READ ${PROJECT_SOURCE_DIR}/api/dds/cyclonedds-loopback.xml DRC_DDS_LOOPBACK_XML)
+configure_file(api/dds/loopback_config.cc.in ${PROJECT_BINARY_DIR}/generated/loopback_config.cc @ONLY)
+target_sources(drc_api_dds PRIVATE ${PROJECT_BINARY_DIR}/generated/loopback_config.cc)
 # The transport-free operations: a request decoded, run on the solvers and
 # its answer encoded; controllers built and stepped. drcd and drc both run them.
 drc_add_layer(drc_operations operations drc_api)
@@ -187,7 +193,10 @@ target_compile_definitions(drc_pool_test PRIVATE DRC_POOL_TEST_WORKER="$<TARGET_
 add_dependencies(drc_pool_test pool_test_worker)
 drc_add_layer(drc_http server/http drc_common PkgConfig::HTTPLIB OpenSSL::Crypto Threads::Threads)
 drc_add_layer(drc_dds server/dds drc_api_dds Threads::Threads)
-drc_add_layer(drc_daemon server/daemon drc_operations drc_store drc_pool drc_http drc_dds)
+# drcd tells systemd when it is ready and when it stops (sd_notify;
+# server/daemon/service_notifier.h): Debian's libsystemd-dev.
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+drc_add_layer(drc_daemon server/daemon drc_operations drc_store drc_pool drc_http drc_dds PkgConfig::LIBSYSTEMD)
 # drcd serves its contract from memory: api/openapi.yaml compiled in.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/api/openapi.yaml)
 file(READ ${PROJECT_SOURCE_DIR}/api/openapi.yaml DRC_OPENAPI_YAML)
@@ -216,6 +225,9 @@ drc_add_layer(drc_dds_client clients/dds drc_operations drc_http_client drc_api_
 add_executable(drc-dds clients/dds/main.cc)
 target_link_libraries(drc-dds PRIVATE drc_dds_client drc_start_check)
 target_link_libraries(drc PRIVATE drc_cli drc_start_check)
+# `cmake --install build` (prefix /usr/local): the three programs in
+# /usr/local/bin, where deploy/systemd/drcd.service starts drcd.
+install(TARGETS drcd drc drc-dds RUNTIME DESTINATION bin)
 
 # The layers above, checked against every include of the tree (and the
 # architecture's rules on top: clients never use server/, nothing below api/

@@ -17,8 +17,8 @@
 #   sanitizer suite, which takes about 45 minutes on two cores).
 # Environment:
 #   DRC_BARE_WORK=DIR     the root file system tarball and the clone
-#                         (default /var/tmp/drc-bare-bookworm); the tarball
-#                         is kept and reused, delete it for a new one
+#                         (default /var/tmp/drc-bare-bookworm); the base is
+#                         made and kept by deploy/container/base-image.sh
 #   DRC_BARE_CCACHE=DIR   a ccache directory mounted into the container to
 #                         save compile time; ccache is then installed in the
 #                         container before setup.sh (it brings no compiler
@@ -38,7 +38,6 @@ repo=$(pwd)
 default_tests='^(drcd_contract|drcd_end_to_end|drcd_store|drcd_dds|readme_curl|ScenarioProgram\.|TubeController\.|DrcServiceSolve\.)'
 tests=${1:-$default_tests}
 work=${DRC_BARE_WORK:-/var/tmp/drc-bare-bookworm}
-image=localhost/drc-bare-bookworm:minbase
 [ "$(id -u)" -eq 0 ] || { echo "bare-bookworm-check: run as root (mmdebstrap, podman)" >&2; exit 1; }
 
 branch=$(git rev-parse --abbrev-ref HEAD)
@@ -56,26 +55,8 @@ if ((${#tools[@]})); then
 fi
 
 mkdir -p "$work"
-# crun fails on hybrid cgroup hierarchies and podman's default ulimits
-# cannot be set in every host's container; runc and no ulimits work.
-cat > "$work/containers.conf" <<'EOF'
-[containers]
-default_ulimits = []
-[engine]
-runtime = "runc"
-EOF
-export CONTAINERS_CONF=$work/containers.conf
-
-tarball=$work/bookworm-minbase.tar
-if [ ! -s "$tarball" ]; then
-  echo "bare-bookworm-check: mmdebstrap --variant=minbase bookworm"
-  mmdebstrap --variant=minbase bookworm "$tarball.partial" \
-    "deb http://deb.debian.org/debian bookworm main" \
-    "deb http://deb.debian.org/debian bookworm-updates main" \
-    "deb http://deb.debian.org/debian-security bookworm-security main"
-  mv "$tarball.partial" "$tarball"
-fi
-podman image exists "$image" || podman import "$tarball" "$image" >/dev/null
+export CONTAINERS_CONF=$repo/deploy/container/containers.conf
+image=$(DRC_BASE_WORK=$work deploy/container/base-image.sh | tail -n 1)
 
 rm -rf "$work/clone"
 git clone -q --no-local --branch "$branch" "$repo" "$work/clone/drc"

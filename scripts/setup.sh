@@ -1,10 +1,31 @@
 #!/usr/bin/env bash
 # Installs drc's dependencies from Debian's packages (idempotent), then
-# configures and builds into ./build. Usage: scripts/setup.sh [--sanitize]
-# --sanitize also installs clang-14 and its sanitizer and libFuzzer runtimes
-# (libclang-rt-14-dev) for scripts/sanitize-build.sh and scripts/fuzz.sh.
+# configures and builds into ./build.
+# Usage: scripts/setup.sh [--sanitize] [--deploy] [--no-build]
+#   --sanitize  also installs clang-14 and its sanitizer and libFuzzer
+#               runtimes (libclang-rt-14-dev) for scripts/sanitize-build.sh
+#               and scripts/fuzz.sh;
+#   --deploy    also installs what tests/deploy_test.sh needs: podman with
+#               runc, mmdebstrap for the image's Debian base, and systemd's
+#               systemd-analyze for the unit;
+#   --no-build  installs only (deploy/container/Containerfile installs
+#               before it copies the sources, so that the layer is cached).
+# Environment:
+#   DRC_CPU=LEVEL          the instruction-set level to compile for (CMake's
+#                          DRC_CPU, e.g. x86-64 for an image that runs
+#                          anywhere); default: this machine's
+#   DRC_BUILD_TARGETS="T.."  build only these targets (default: all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+sanitize=0 deploy=0 build=1
+for argument in "$@"; do
+  case "$argument" in
+    --sanitize) sanitize=1 ;;
+    --deploy) deploy=1 ;;
+    --no-build) build=0 ;;
+    *) echo "setup: unknown option '$argument' (--sanitize, --deploy, --no-build)" >&2; exit 2 ;;
+  esac
+done
 
 # Everything a minimal Debian bookworm (debootstrap's minbase variant) lacks:
 # Ipopt's pkg-config file links -llapack -lblas, which coinor-libipopt-dev
@@ -15,7 +36,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev coinor-libipopt-dev liblapack-dev libblas-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev libsystemd-dev
   gnuplot-nox curl jq sqlite3 procps ca-certificates ccache
 )
 # Node.js and npm run Spectral and Prism for the contract test. A machine
@@ -24,7 +45,8 @@ packages=(
 # package), which package.json's engines allow.
 command -v node >/dev/null || packages+=(nodejs)
 command -v npm >/dev/null || packages+=(npm)
-if [ "${1:-}" = --sanitize ]; then packages+=(clang-14 libclang-rt-14-dev); fi
+if ((sanitize)); then packages+=(clang-14 libclang-rt-14-dev); fi
+if ((deploy)); then packages+=(podman runc mmdebstrap podman-compose golang-github-containernetworking-plugin-dnsname systemd strace iproute2); fi
 missing=()
 for package in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
@@ -40,6 +62,8 @@ if ((${#missing[@]})); then
   "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+((build)) || exit 0
+
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
 # ccache with the clone's root as its base directory keys the cache by
@@ -47,7 +71,11 @@ werror=OFF
 # built drc before (CI's, a developer's second checkout) recompiles only the
 # files that changed; the directory of the compile is not hashed either.
 launcher="env;CCACHE_BASEDIR=$PWD;CCACHE_NOHASHDIR=1;ccache"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRC_WERROR="$werror" \
+cpu=()
+[ -n "${DRC_CPU:-}" ] && cpu=(-DDRC_CPU="$DRC_CPU")
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRC_WERROR="$werror" "${cpu[@]}" \
   -DCMAKE_CXX_COMPILER_LAUNCHER="$launcher" -DCMAKE_C_COMPILER_LAUNCHER="$launcher" >/dev/null
+targets=()
+for target in ${DRC_BUILD_TARGETS:-}; do targets+=(--target "$target"); done
 # Two cores: Eigen's nested AutoDiff templates are memory-hungry to compile.
-cmake --build build -j 2
+cmake --build build -j 2 "${targets[@]}"

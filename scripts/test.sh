@@ -9,7 +9,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize=${DRC_SANITIZE_TESTS:-1}
-if [ "$sanitize" = 1 ]; then scripts/setup.sh --sanitize; else scripts/setup.sh; fi
+# --deploy: podman, runc, mmdebstrap and systemd-analyze for the deploy/ tests.
+if [ "$sanitize" = 1 ]; then scripts/setup.sh --sanitize --deploy; else scripts/setup.sh --deploy; fi
 ctest --test-dir build --output-on-failure -j 2 --timeout 600
 [ "$sanitize" = 1 ] || exit 0
 
@@ -19,6 +20,9 @@ excluded=(
   # The README's step must answer "optimal" within the controller's 10 s
   # solve time limit; the sanitized first solve takes about that long.
   '^readme_curl$'
+  # deploy/'s image, unit and manifests: the image compiles its own drcd
+  # (the plain build's run is the test); the others read no binary.
+  '^deploy_'
   # Their verdicts are figures of drcd's resident memory and of answers
   # within deadlines, which ASan's shadow memory and quarantine and its
   # slowdown make meaningless; the decoders and the HTTP handling they drive

@@ -56,6 +56,31 @@ endforeach()
 # running client.
 drcd_script_test(drcd_dds drcd_dds_test.sh)
 
+# deploy/'s image built on the bare Debian base and run with podman on
+# 127.0.0.1: health, a read-only root and a non-root user, steps equal to
+# the host's drcd, podman stop and a new container on the same volume.
+# Alone (it compiles in its container), skipped without root.
+drcd_script_test(deploy_image deploy_test.sh)
+set_tests_properties(deploy_image PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+
+# deploy/k8s/ validated offline: every manifest against the Kubernetes API
+# schemas (kubernetes-models, unknown fields refused) and drcd's rules (one
+# replica, the image, the probes, CPU 2 and memory for the workers' RLIMIT_AS,
+# the restrictive securityContext, the DRCD_* settings and their mounts);
+# broken copies must be rejected with the message naming their fault.
+add_test(NAME deploy_k8s_manifests
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/k8s_manifests_test.sh ${PROJECT_SOURCE_DIR})
+# Both may run `npm ci` in the same node_modules: never at once.
+set_tests_properties(deploy_k8s_manifests PROPERTIES TIMEOUT 300 RESOURCE_LOCK drc_node_modules)
+set_tests_properties(drcd_contract PROPERTIES RESOURCE_LOCK drc_node_modules)
+
+# deploy/systemd/: the unit verified and scored (systemd-analyze verify,
+# security --offline <= 1.0), broken copies caught, drcd.env against drcd's
+# settings, drcd's system calls (strace) against the unit's filter and, as
+# root where PID 1 is not systemd, the unit run by a private systemd:
+# READY=1, the sandbox, restart, SIGTERM, tokens as a credential.
+drcd_script_test(deploy_systemd_unit deploy/systemd_unit_test.sh)
+
 # Every curl command of the README's "The daemon" section, read from the
 # README itself, runs against a drcd and must answer as the README says.
 drcd_script_test(readme_curl readme_curl_test.sh)

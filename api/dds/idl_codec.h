@@ -159,7 +159,7 @@ TightenReplyValues DecodeTightenReply(const drc_TightenReply& sample);
 
 /// Cyclone DDS configuration (XML) that pins discovery and data to the
 /// loopback interface without multicast: drcd's and the clients' default,
-/// the same as the project's shared cyclonedds-loopback.xml.
+/// api/dds/cyclonedds-loopback.xml compiled in (the image ships the file).
 const char* LoopbackConfigXml();
 
 }  // namespace drc::api::dds

@@ -12,6 +12,7 @@
 #include "server/daemon/experiment_runner.h"
 #include "server/daemon/job_runner.h"
 #include "server/daemon/memory_releaser.h"
+#include "server/daemon/service_notifier.h"
 #include "server/http/bearer_auth.h"
 #include "server/http/http_application.h"
 #include "server/http/http_server.h"
@@ -180,10 +181,12 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   http::HttpServer server(application, server_options);
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
   if (!port.ok()) return fail("cannot serve HTTP", port.status());
-  log("drcd " + std::string(kVersion) + ": listening on " + options.listen_host + ":" + std::to_string(*port) +
-      ", data dir " + options.data_dir + " (durability " +
+  const std::string listening = "listening on " + options.listen_host + ":" + std::to_string(*port);
+  log("drcd " + std::string(kVersion) + ": " + listening + ", data dir " + options.data_dir + " (durability " +
       (options.durability == store::Durability::kPower ? "power" : "process") + "), " +
       std::to_string(options.workers) + " workers");
+  // Only now is drcd started for systemd (Type=notify): the port answers.
+  NotifyServiceManagerOrLog(ReadyNotification(listening + ", " + std::to_string(options.workers) + " workers"), log);
 
   sigset_t signals;
   sigemptyset(&signals);
@@ -191,7 +194,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   sigaddset(&signals, SIGINT);
   int received = 0;
   sigwait(&signals, &received);
-  log(std::string("drcd: ") + (received == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down");
+  const std::string stopping = std::string(received == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down";
+  log("drcd: " + stopping);
+  NotifyServiceManagerOrLog(StoppingNotification(stopping), log);
   server.Stop();
   if (dds) dds->Stop();
   experiments.Stop();

@@ -18,8 +18,9 @@ const std::string& EmbeddedOpenApiDocument();
 
 /// Runs drcd with `options` until a SIGTERM or SIGINT arrives (they must be
 /// blocked in every thread before the call; RunDaemon waits for them with
-/// sigwait). `on_ready(port)`, if set, is called once the server listens.
-/// `log` receives the start and shutdown lines. Returns the process exit
+/// sigwait). Once the server listens it tells a service manager READY=1
+/// (sd_notify; nothing without NOTIFY_SOCKET), and STOPPING=1 on the
+/// signal. `log` receives the start and shutdown lines. Returns the process exit
 /// code: 0 after a clean shutdown, 1 when something could not start (the
 /// reason is logged).
 int RunDaemon(const DaemonOptions& options, const std::function<void(const std::string&)>& log);
