@@ -3,9 +3,10 @@
 # tags it localhost/drcd:VERSION (CMake's project version) and
 # localhost/drcd:latest; prints the image reference on its last line.
 #
-# No image registry is reachable from drc's machines: the base is Debian
-# bookworm's minimal root file system made by mmdebstrap
-# (deploy/container/base-image.sh, cached after its first 2 minutes). The
+# No image registry is reachable from drc's machines: the bases are Debian
+# bookworm's minimal root file system made by mmdebstrap, as it is for the
+# build and without manuals, documentation and translations for the runtime
+# (deploy/container/base-image.sh, cached after their first 2 minutes each). The
 # build context is the repository's files as Git knows them (tracked, and
 # new ones not ignored), not the build trees beside them. A ccache directory
 # on the host is mounted into the build, so a rebuild compiles only what
@@ -33,19 +34,20 @@ ccache_dir=${DRC_IMAGE_CCACHE:-/var/tmp/drc-image-ccache}
 mkdir -p "$ccache_dir"
 
 base=$(deploy/container/base-image.sh | tail -n 1)
+runtime_base=$(deploy/container/base-image.sh --slim | tail -n 1)
 
 context=$(mktemp -d)
 trap 'rm -rf "$context"' EXIT
 git ls-files -z --cached --others --exclude-standard |
   tar --null --files-from=- --ignore-failed-read -cf - 2>/dev/null | tar -xf - -C "$context"
 
-echo "build: $name:$version from $base" >&2
+echo "build: $name:$version from $base (runtime: $runtime_base)" >&2
 start=$(date +%s)
 # --format docker: OCI image configs have no HEALTHCHECK. Host network for
 # the RUN steps: apt-get reaches Debian's mirrors directly. podman's progress
 # goes to stderr, so that the last line of stdout is the image's name.
 podman build --format docker --network host --layers \
-  --build-arg BASE="$base" --build-arg VERSION="$version" \
+  --build-arg BASE="$base" --build-arg RUNTIME_BASE="$runtime_base" --build-arg VERSION="$version" \
   --volume "$ccache_dir:/ccache" --build-arg CCACHE_MAXSIZE="${DRC_IMAGE_CCACHE_SIZE:-2G}" \
   --file "$context/deploy/container/Containerfile" \
   --tag "$name:$version" --tag "$name:latest" "$context" >&2

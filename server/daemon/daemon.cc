@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstring>
 #include <memory>
 
 #include "api/json_codec.h"
@@ -193,7 +194,13 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   int received = 0;
-  sigwait(&signals, &received);
+  // sigwait fails only for an invalid set (EINVAL), which this one is not;
+  // should it fail anyway, drcd shuts down as on SIGTERM rather than serve
+  // on with no way to stop it.
+  if (const int error = sigwait(&signals, &received); error != 0) {
+    log("drcd: sigwait failed (" + std::string(std::strerror(error)) + "): shutting down");
+    received = SIGTERM;
+  }
   const std::string stopping = std::string(received == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down";
   log("drcd: " + stopping);
   NotifyServiceManagerOrLog(StoppingNotification(stopping), log);
