@@ -24,6 +24,9 @@ services:
       # a network, use the network profile (deploy/dds/network-interface.xml)
       # with the host's network (network_mode: host).
       DRCD_DDS: "off"
+      # podman-compose 1.0.3 ignores stop_grace_period: `down` sends
+      # SIGKILL 10 s after SIGTERM, so drcd's own grace stays below that.
+      DRCD_SHUTDOWN_GRACE_MS: "7000"
     secrets:
       - drcd-tokens
     volumes:

@@ -5,9 +5,11 @@
 #   --sanitize  also installs clang-14 and its sanitizer and libFuzzer
 #               runtimes (libclang-rt-14-dev) for scripts/sanitize-build.sh
 #               and scripts/fuzz.sh;
-#   --deploy    also installs what tests/deploy_test.sh needs: podman with
-#               runc, mmdebstrap for the image's Debian base, and systemd's
-#               systemd-analyze for the unit;
+#   --deploy    also installs what the deploy/ tests need: podman with runc,
+#               podman-compose and CNI's dnsname plugin (compose's service
+#               names), mmdebstrap for the image's Debian base, systemd's
+#               systemd-analyze for the unit, strace and iproute2 for its
+#               sandbox checks;
 #   --no-build  installs only (deploy/container/Containerfile installs
 #               before it copies the sources, so that the layer is cached).
 # Environment:

@@ -80,6 +80,7 @@ set_tests_properties(drcd_contract PROPERTIES RESOURCE_LOCK drc_node_modules)
 # root where PID 1 is not systemd, the unit run by a private systemd:
 # READY=1, the sandbox, restart, SIGTERM, tokens as a credential.
 drcd_script_test(deploy_systemd_unit deploy/systemd_unit_test.sh)
+set_tests_properties(deploy_systemd_unit PROPERTIES SKIP_RETURN_CODE 77)
 
 # Every curl command of the README's "The daemon" section, read from the
 # README itself, runs against a drcd and must answer as the README says.

@@ -36,6 +36,14 @@ if [ "$(id -u)" -ne 0 ]; then
   echo "deploy_test: skipped: podman and mmdebstrap need root here"
   exit 77
 fi
+for tool in podman runc mmdebstrap podman-compose; do
+  if ! command -v "$tool" >/dev/null; then
+    # CI installs them (scripts/setup.sh --deploy): there a missing tool fails.
+    [ "${CI:-}" = true ] && fail "$tool is missing (scripts/setup.sh --deploy installs it)"
+    echo "deploy_test: skipped: $tool is missing (scripts/setup.sh --deploy installs it)"
+    exit 77
+  fi
+done
 export CONTAINERS_CONF=$source/deploy/container/containers.conf
 tag=drc-deploy-test-$$
 containers=()
@@ -67,8 +75,15 @@ podman image exists localhost/drcd:latest || fail "no localhost/drcd:latest"
 note "built $image, $(($(podman image inspect --format '{{.Size}}' "$image") / 1000000)) MB"
 
 [ "$(podman image inspect --format '{{.Config.User}}' "$image")" = 10001:10001 ] || fail "the image's user is not 10001:10001"
-podman run --rm --entrypoint /bin/sh "$image" -c 'command -v gcc g++ cc c++ cmake' >/dev/null &&
-  fail "the runtime image holds a compiler or cmake"
+# 0: none of them; 1: one found; anything else: podman itself failed.
+compilers=0
+podman run --rm --entrypoint /bin/sh "$image" -c \
+  'for tool in gcc g++ cc c++ cmake; do command -v "$tool" && exit 1; done; exit 0' >/dev/null || compilers=$?
+case $compilers in
+  0) ;;
+  1) fail "the runtime image holds a compiler or cmake" ;;
+  *) fail "podman run of the runtime image failed ($compilers)" ;;
+esac
 
 token=deploy-test-token-$$-$RANDOM
 printf '%s\n' "$token" > "$work/tokens"
@@ -172,8 +187,11 @@ close_to "$answer" "$host_step1" || fail "the container's first step differs fro
 podman stop -t 30 "$tag-first" >/dev/null
 [ "$(podman inspect --format '{{.State.ExitCode}}' "$tag-first")" = 0 ] ||
   fail "drcd exited with $(podman inspect --format '{{.State.ExitCode}}' "$tag-first") on podman stop"
-podman logs "$tag-first" 2>&1 | grep -q '^drcd: SIGTERM: shutting down' || fail "drcd did not see SIGTERM"
-podman logs "$tag-first" 2>&1 | grep -q '^drcd: stopped' || fail "drcd did not stop cleanly"
+# The log in a variable first: grep -q ending a pipe early would give
+# podman logs a SIGPIPE, which pipefail reports.
+first_log=$(podman logs "$tag-first" 2>&1)
+grep -q '^drcd: SIGTERM: shutting down' <<<"$first_log" || fail "drcd did not see SIGTERM"
+grep -q '^drcd: stopped' <<<"$first_log" || fail "drcd did not stop cleanly"
 
 note "container 2: the same volume after podman stop"
 run_container second state
@@ -181,14 +199,18 @@ request "${authorized[@]}" GET "/v1/controllers/$container_id"; expect_code 200 
 step "$container_id" "$x2"; restarted_step2=$answer
 [ "$(jq .step <<<"$restarted_step2")" = 1 ] || fail "the step after the restart is not step 1: $restarted_step2"
 
+podman stop -t 30 "$tag-second" >/dev/null  # one drcd on the test's DDS domain at a time
+
 note "container 3: a fresh volume, two steps without a stop; the DDS profile for a network interface, on lo"
-run_container third fresh DRCD_DDS_CONFIG=file:///etc/drcd/dds/network-interface.xml DRCD_DDS_INTERFACE=lo
+run_container third fresh DRCD_DDS_CONFIG=file:///etc/drcd/dds/network-interface.xml DRC_DDS_INTERFACE=lo
 request GET /readyz; expect_code 200 "readyz with the network-interface profile"
 [ "$(jq -r .dds.participant <<<"$body")" = alive ] || fail "DDS is not up with the network-interface profile: $body"
-podman logs "$tag-third" 2>&1 | grep -q 'DDS domain .* (--dds-config)' || fail "drcd did not take DRCD_DDS_CONFIG"
+third_log=$(podman logs "$tag-third" 2>&1)
+grep -q 'DDS domain .* (--dds-config)' <<<"$third_log" || fail "drcd did not take DRCD_DDS_CONFIG"
 create
 step "$id" "$x1"
 step "$id" "$x2"
+podman stop -t 30 "$tag-third" >/dev/null
 [ "$answer" = "$restarted_step2" ] ||
   fail "the step after podman stop and a new container differs from an uninterrupted one: $restarted_step2 vs $answer"
 close_to "$answer" "$host_step2" || fail "the container's second step differs from the host's: $answer vs $host_step2"
@@ -196,15 +218,23 @@ close_to "$answer" "$host_step2" || fail "the container's second step differs fr
 note "compose: drcd and Prometheus (deploy/compose.yaml, podman-compose)"
 podman build --quiet --network host -t localhost/drc-prometheus:latest "$source/deploy/prometheus" >/dev/null ||
   fail "the Prometheus image (deploy/prometheus/) did not build"
-chmod 0644 "$work/tokens"
+# As the README says: the file is drcd's (uid 10001) and nobody else's.
+chown 10001:10001 "$work/tokens"
+chmod 0400 "$work/tokens"
 compose_port=$(free_port)
 prometheus_port=$(free_port)
+while [ "$prometheus_port" = "$compose_port" ]; do prometheus_port=$(free_port); done
 compose=(env DRCD_PORT="$compose_port" PROMETHEUS_PORT="$prometheus_port" DRCD_TOKENS_FILE="$work/tokens"
          podman-compose -p "$tag" -f "$source/deploy/compose.yaml")
 compose_up=1
 "${compose[@]}" up -d > "$work/compose.log" 2>&1 || fail "podman-compose up failed: $(tail -5 "$work/compose.log")"
 request_base=http://127.0.0.1:$compose_port
-for _ in $(seq 1 600); do curl -fsS -m 2 -o /dev/null "$request_base/healthz" 2>/dev/null && break; sleep 0.1; done
+healthy=""
+for _ in $(seq 1 600); do
+  curl -fsS -m 2 -o /dev/null "$request_base/healthz" 2>/dev/null && { healthy=1; break; }
+  sleep 0.1
+done
+[ -n "$healthy" ] || fail "compose's drcd did not answer /healthz in 60 s: $(podman logs --tail 20 "${tag}_drcd_1" 2>&1)"
 create
 step "$id" "$x1"
 close_to "$answer" "$host_step1" || fail "compose's drcd differs from the host's: $answer vs $host_step1"

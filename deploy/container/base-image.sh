@@ -44,6 +44,9 @@ esac
 
 if ! podman image exists "$image"; then
   mkdir -p "$work"
+  # Anything but a non-empty regular file (a directory an old mmdebstrap
+  # call left, a partial copy) is made again.
+  [ -f "$tarball" ] || rm -rf "$tarball"
   if [ ! -s "$tarball" ]; then
     echo "base-image: mmdebstrap --variant=minbase bookworm ${1:-} (about 2 minutes)" >&2
     rm -rf "$tarball.partial"

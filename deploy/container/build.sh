@@ -7,8 +7,8 @@
 # bookworm's minimal root file system made by mmdebstrap, as it is for the
 # build and without manuals, documentation and translations for the runtime
 # (deploy/container/base-image.sh, cached after their first 2 minutes each). The
-# build context is the repository's files as Git knows them (tracked, and
-# new ones not ignored), not the build trees beside them. A ccache directory
+# build context is the files Git tracks, as they are in the working tree
+# (`git add` a new file to build it), not the build trees beside them. A ccache directory
 # on the host is mounted into the build, so a rebuild compiles only what
 # changed; podman reuses the installation layer until scripts/setup.sh
 # changes. Needs root, podman, runc and mmdebstrap (scripts/setup.sh
@@ -38,8 +38,9 @@ runtime_base=$(deploy/container/base-image.sh --slim | tail -n 1)
 
 context=$(mktemp -d)
 trap 'rm -rf "$context"' EXIT
-git ls-files -z --cached --others --exclude-standard |
-  tar --null --files-from=- --ignore-failed-read -cf - 2>/dev/null | tar -xf - -C "$context"
+# Only the files Git tracks (as they are in the working tree): an untracked
+# file, such as a tokens file beside the manifests, never enters the build.
+git ls-files -z --cached | tar --null --files-from=- --ignore-failed-read -cf - | tar -xf - -C "$context"
 
 echo "build: $name:$version from $base (runtime: $runtime_base)" >&2
 start=$(date +%s)

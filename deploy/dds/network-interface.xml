@@ -6,8 +6,10 @@
 
   Use it with
     DRCD_DDS_CONFIG=file:///etc/drcd/dds/network-interface.xml
-    DRCD_DDS_INTERFACE=eth0      the interface's name, as `ip link` shows it
-                                 (default eth0: a container's interface)
+    DRC_DDS_INTERFACE=eth0       the interface's name, as `ip link` shows it
+                                 (default eth0: a container's interface);
+                                 Cyclone DDS reads it from this file, it is
+                                 not one of drcd's DRCD_* settings
   (in the image the file is at that path; elsewhere give its own path).
 
   Discovery is the DDS default: participants announce themselves by
@@ -23,7 +25,7 @@
   <Domain Id="any">
     <General>
       <Interfaces>
-        <NetworkInterface name="${DRCD_DDS_INTERFACE:-eth0}"/>
+        <NetworkInterface name="${DRC_DDS_INTERFACE:-eth0}"/>
       </Interfaces>
       <!-- <AllowMulticast>false</AllowMulticast> -->
     </General>

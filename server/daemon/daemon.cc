@@ -2,7 +2,7 @@
 
 #include <atomic>
 #include <csignal>
-#include <cstring>
+#include <string.h>  // strerrordesc_np (GNU)
 #include <memory>
 
 #include "api/json_codec.h"
@@ -198,7 +198,10 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   // should it fail anyway, drcd shuts down as on SIGTERM rather than serve
   // on with no way to stop it.
   if (const int error = sigwait(&signals, &received); error != 0) {
-    log("drcd: sigwait failed (" + std::string(std::strerror(error)) + "): shutting down");
+    // strerrordesc_np: a constant table entry, unlike strerror's shared buffer
+    // (the HTTP threads run).
+    const char* text = strerrordesc_np(error);
+    log("drcd: sigwait failed (" + std::string(text != nullptr ? text : "unknown error") + "): shutting down");
     received = SIGTERM;
   }
   const std::string stopping = std::string(received == SIGTERM ? "SIGTERM" : "SIGINT") + ": shutting down";

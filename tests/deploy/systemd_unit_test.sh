@@ -64,7 +64,13 @@ cleanup() {
     kill -KILL "$unshare_pid" 2>/dev/null || true
     wait "$unshare_pid" 2>/dev/null || true
   fi
-  local dir
+  local dir process
+  for dir in ${cgroup_dirs[@]+"${cgroup_dirs[@]}"}; do
+    # Whatever is still in the test's cgroups (a PID 1 never found, its
+    # children) is the test's own: killed, so that nothing outlives it.
+    while read -r process; do kill -KILL "$process" 2>/dev/null || true; done \
+      < <(find "$dir" -name cgroup.procs -exec cat {} + 2>/dev/null)
+  done
   for dir in ${cgroup_dirs[@]+"${cgroup_dirs[@]}"}; do
     # Empty once the kernel has reaped the namespaces' processes.
     for _ in $(seq 1 50); do
@@ -83,7 +89,12 @@ fail() {
 }
 note() { echo "systemd unit [${SECONDS}s]: $*"; }
 
-command -v systemd-analyze >/dev/null || fail "no systemd-analyze (Debian's systemd package)"
+if ! command -v systemd-analyze >/dev/null; then
+  # CI installs it (scripts/setup.sh --deploy): there its absence fails.
+  [ "${CI:-}" = true ] && fail "no systemd-analyze (Debian's systemd package; scripts/setup.sh --deploy)"
+  echo "systemd unit: skipped: no systemd-analyze (scripts/setup.sh --deploy installs it)"
+  exit 77
+fi
 for file in drcd.service drcd.service.d/network.conf drcd.env; do
   [ -f "$deploy/$file" ] || fail "deploy/systemd/$file is missing"
 done
@@ -247,9 +258,13 @@ sandbox_violations() {
 # ---- 6. drcd's own system calls, sockets, mappings and writes ---------------
 examples=$source/examples
 step_u() { jq -r '.u[0]' "$1"; }
+# In CI (scripts/setup.sh --deploy installs strace) the check is required:
+# it is what shows that the unit's filter allows every call drcd makes.
 if ! command -v strace >/dev/null; then
+  [ "${CI:-}" = true ] && fail "no strace in CI (scripts/setup.sh --deploy installs it)"
   note "SKIPPED the strace check: no strace (apt-get install strace)"
 elif ! strace -f -qq -o /dev/null true 2>/dev/null; then
+  [ "${CI:-}" = true ] && fail "ptrace is not permitted in CI: the strace check cannot run"
   note "SKIPPED the strace check: ptrace is not permitted here"
 else
   data=$work/trace-data
@@ -437,7 +452,7 @@ done </proc/self/cgroup
 # console.log.
 (
   for dir in "${cgroup_dirs[@]}"; do echo "$BASHPID" >"$dir/cgroup.procs" || fail "cannot enter $dir"; done
-  exec script -q -f -e -c "exec unshare --pid --fork --mount --uts --ipc --net --cgroup --mount-proc \
+  exec script -q -f -e -c "exec unshare --pid --fork --kill-child --mount --uts --ipc --net --cgroup --mount-proc \
     --propagation private env -i container=drc-systemd-test PATH=/usr/sbin:/usr/bin:/sbin:/bin \
     bash $work/pid1.sh $systemd_binary $work" "$work/console.log"
 ) </dev/null >"$work/launcher.log" 2>&1 &

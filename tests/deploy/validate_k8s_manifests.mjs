@@ -42,7 +42,7 @@ const scriptDir = path.dirname(fileURLToPath(import.meta.url));
 
 // ---- what the deployment must be (the image's conventions) ---------------
 const EXPECT = {
-  image: "localhost/drcd:0.1.0",
+  image: null,  // localhost/drcd:VERSION, read from CMakeLists.txt below
   uid: 10001,
   gid: 10001,
   dataDir: "/var/lib/drcd",
@@ -90,6 +90,16 @@ let manifestDir = null;
   if (!fs.existsSync(manifestDir) || !fs.statSync(manifestDir).isDirectory()) {
     usage(`${manifestDir} is not a directory`);
   }
+}
+
+// The image's tag is the project's version (deploy/container/build.sh tags
+// localhost/drcd:VERSION from CMakeLists.txt): a version bump that leaves
+// the manifests behind fails here.
+{
+  const cmake = fs.readFileSync(path.join(sourceRoot, "CMakeLists.txt"), "utf8");
+  const version = /^project\(drc VERSION ([0-9.]+)/m.exec(cmake);
+  if (version === null) usage(`no project(drc VERSION ...) in ${path.join(sourceRoot, "CMakeLists.txt")}`);
+  EXPECT.image = `localhost/drcd:${version[1]}`;
 }
 
 // ---- reporting -------------------------------------------------------------
