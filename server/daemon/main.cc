@@ -32,8 +32,18 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
+  // Without the mask a SIGTERM would kill drcd mid-step instead of reaching
+  // RunDaemon's sigwait; without SIG_IGN a client that hangs up would kill
+  // it with SIGPIPE. Neither call fails for these arguments, but if one did
+  // drcd must not serve.
+  if (const int error = pthread_sigmask(SIG_BLOCK, &signals, nullptr); error != 0) {
+    std::cerr << "drcd: cannot block SIGTERM and SIGINT (error " << error << ")\n";
+    return 1;
+  }
+  if (std::signal(SIGPIPE, SIG_IGN) == SIG_ERR) {
+    std::cerr << "drcd: cannot ignore SIGPIPE\n";
+    return 1;
+  }
   std::mutex log_mutex;
   return RunDaemon(*options, [&log_mutex](const std::string& line) {
     std::lock_guard<std::mutex> lock(log_mutex);
