@@ -76,7 +76,9 @@ for _ in $(seq 1 100); do
   if [ "$restarts" = $((restarts_before + kills)) ] && [ "$(readyz_workers_alive)" = 2 ]; then recovered=1; break; fi
   sleep 0.1
 done
-[ -n "$recovered" ] || fail "after the 504: $kills kills, restarts $restarts (before $restarts_before), readyz $body"
+# The pool's own account (drcd's last 20 lines are mostly these requests).
+[ -n "$recovered" ] || fail "after the 504: $kills kills, restarts $restarts (before $restarts_before), readyz $body;" \
+  "the pool's events: $(grep 'drcd: pool:' "$log" | tail -n 10 | tr '\n' ' ')"
 note "after the 504: $kills worker(s) killed for the deadline, restarted; workers_alive 2"
 for bad in 0 abc 3600001; do
   request -H "Drc-Deadline-Ms: $bad" POST /v1/radius "$source/examples/radius.json"
