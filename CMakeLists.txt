@@ -185,7 +185,10 @@ target_sources(drc_api_dds PRIVATE ${PROJECT_BINARY_DIR}/generated/loopback_conf
 # The transport-free operations: a request decoded, run on the solvers and
 # its answer encoded; controllers built and stepped. drcd and drc both run them.
 drc_add_layer(drc_operations operations drc_api)
-drc_add_layer(drc_store server/store drc_common SQLite::SQLite3)
+# Two store backends: SQLite (embedded, the default) and PostgreSQL (libpq,
+# Debian's libpq-dev), for replicas sharing one database.
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+drc_add_layer(drc_store server/store drc_common SQLite::SQLite3 PkgConfig::LIBPQ)
 drc_add_layer(drc_pool server/pool drc_common Threads::Threads)
 add_executable(pool_test_worker server/pool/testdata/main.cc)
 target_link_libraries(pool_test_worker PRIVATE drc_pool)

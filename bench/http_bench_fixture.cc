@@ -4,6 +4,7 @@
 #include <sys/vfs.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -45,6 +46,8 @@ const char* StoreName(Store store) {
     case Store::kPower: return "power";
     case Store::kProcess: return "process";
     case Store::kShm: return "shm";
+    case Store::kPostgresPower: return "postgresql";
+    case Store::kPostgresProcess: return "postgresql_process";
   }
   return "unknown";
 }
@@ -63,6 +66,13 @@ DaemonSlot& Slot() {
 }
 }  // namespace
 
+std::string BenchPostgresUrl() {
+  const char* url = std::getenv("DRC_BENCH_POSTGRES_URL");
+  return url != nullptr ? url : "";
+}
+
+bool IsPostgres(Store store) { return store == Store::kPostgresPower || store == Store::kPostgresProcess; }
+
 StatusOr<DrcdProcess*> Daemon(int workers, Store store) {
   DaemonSlot& slot = Slot();
   if (slot.process && slot.workers == workers && slot.store == store && slot.process->Running()) {
@@ -79,11 +89,20 @@ StatusOr<DrcdProcess*> Daemon(int workers, Store store) {
   options.extra_arguments = {"--dds-domain", std::to_string(DdsDomain())};
   if (store == Store::kShm) options.scratch_parent = "/dev/shm";
   options.extra_arguments.push_back("--durability");
-  options.extra_arguments.push_back(store == Store::kProcess ? "process" : "power");
+  options.extra_arguments.push_back(store == Store::kProcess || store == Store::kPostgresProcess ? "process"
+                                                                                                : "power");
+  if (IsPostgres(store)) {
+    if (BenchPostgresUrl().empty()) {
+      return Status(StatusCode::kInvalidArgument,
+                    "set DRC_BENCH_POSTGRES_URL (bench/replicas_benchmark.sh starts a server and sets it)");
+    }
+    options.extra_arguments.push_back("--store");
+    options.extra_arguments.push_back(BenchPostgresUrl());
+  }
   StatusOr<std::unique_ptr<DrcdProcess>> started = DrcdProcess::Start(options);
   if (!started.ok()) return started.status();
   struct statfs filesystem {};
-  if (store != Store::kShm && statfs((*started)->scratch_dir().c_str(), &filesystem) == 0 &&
+  if (store != Store::kShm && !IsPostgres(store) && statfs((*started)->scratch_dir().c_str(), &filesystem) == 0 &&
       filesystem.f_type == TMPFS_MAGIC) {
     return Status(StatusCode::kInvalidArgument, (*started)->scratch_dir() +
                                                     " is on a tmpfs, so a disk variant would not be one: "

@@ -54,15 +54,31 @@ enum class Store {
   kPower,    ///< "power": on a disk, --durability power (an fsync per commit, shared by concurrent steps)
   kProcess,  ///< "process": on a disk, --durability process (no fsync; survives kill -9, not power loss)
   kShm,      ///< "shm": --durability power on /dev/shm, a tmpfs whose fsync costs nothing (what fsync costs)
+  /// "postgresql": --store $DRC_BENCH_POSTGRES_URL, --durability power (the
+  /// server's synchronous_commit: its WAL flushed at each commit)
+  kPostgresPower,
+  /// "postgresql_process": the same with --durability process
+  /// (synchronous_commit off for drcd's sessions)
+  kPostgresProcess,
 };
 
-/// "power", "process" or "shm", as in the benchmark names.
+/// The PostgreSQL database of the kPostgres* variants: the environment's
+/// DRC_BENCH_POSTGRES_URL (bench/replicas_benchmark.sh starts a server and
+/// sets it); empty when unset, and those variants are then skipped.
+std::string BenchPostgresUrl();
+
+/// True for the kPostgres* variants.
+bool IsPostgres(Store store);
+
+/// "power", "process", "shm", "postgresql" or "postgresql_process", as in
+/// the benchmark names.
 const char* StoreName(Store store);
 
 /// The drcd with `workers` workers and `store`, started (on DdsDomain())
 /// when the running one differs; valid until the next call or StopDaemon.
-/// Fails when it cannot start, or when a disk variant's directory is on a
-/// tmpfs (point TMPDIR at a disk).
+/// Fails when it cannot start, when a disk variant's directory is on a
+/// tmpfs (point TMPDIR at a disk), or for a PostgreSQL variant without
+/// DRC_BENCH_POSTGRES_URL.
 StatusOr<DrcdProcess*> Daemon(int workers, Store store);
 
 /// Stops the running drcd, if any; how it ended.

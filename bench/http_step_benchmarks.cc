@@ -241,7 +241,9 @@ void RegisterStepBenchmarks() {
         ->Unit(benchmark::kMillisecond)
         ->Iterations(kStepIterations);
   }
-  for (Store store : {Store::kPower, Store::kProcess, Store::kShm}) {
+  for (Store store : {Store::kPower, Store::kProcess, Store::kShm, Store::kPostgresPower, Store::kPostgresProcess}) {
+    // Without a server to talk to, the PostgreSQL variants are not listed.
+    if (IsPostgres(store) && BenchPostgresUrl().empty()) continue;
     for (const char* name : {"pexp", "pbox"}) {
       benchmark::RegisterBenchmark((std::string("BM_HttpStep/") + name + "/" + StoreName(store)).c_str(),
                                    BM_HttpStep, std::string(name), store)

@@ -33,12 +33,15 @@ done
 # Ipopt's pkg-config file links -llapack -lblas, which coinor-libipopt-dev
 # does not pull in; the tests' drcd harness finds worker processes with
 # pgrep (procps); npm fetches the pinned API tools (package-lock.json) over
-# HTTPS (ca-certificates).
+# HTTPS (ca-certificates). The PostgreSQL store links libpq; its tests start
+# their own PostgreSQL 15 servers (initdb, pg_ctl) and the replica tests an
+# HAProxy in front of the drcds.
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev coinor-libipopt-dev liblapack-dev libblas-dev nlohmann-json3-dev
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libsvm-dev libcli11-dev libsystemd-dev
+  libpq-dev postgresql-15 haproxy
   gnuplot-nox curl jq sqlite3 procps ca-certificates ccache
 )
 # Node.js and npm run Spectral and Prism for the contract test. A machine

@@ -63,6 +63,13 @@ drcd_script_test(drcd_dds drcd_dds_test.sh)
 drcd_script_test(deploy_image deploy_test.sh)
 set_tests_properties(deploy_image PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 
+# Three replicas on one PostgreSQL server of the test's own (initdb,
+# pg_ctl): steps through all three = in process, one DDS answer per
+# measurement, kill -9 of a replica mid-stepping, 60 experiment runs with a
+# replica killed halfway = one drcd's result, a PostgreSQL restart.
+drcd_script_test(drcd_replicas drcd_replicas_test.sh)
+set_tests_properties(drcd_replicas PROPERTIES SKIP_RETURN_CODE 77)
+
 # deploy/k8s/ validated offline: every manifest against the Kubernetes API
 # schemas (kubernetes-models, unknown fields refused) and drcd's rules (one
 # replica, the image, the probes, CPU 2 and memory for the workers' RLIMIT_AS,
@@ -73,6 +80,24 @@ add_test(NAME deploy_k8s_manifests
 # Both may run `npm ci` in the same node_modules: never at once.
 set_tests_properties(deploy_k8s_manifests PROPERTIES TIMEOUT 300 RESOURCE_LOCK drc_node_modules)
 set_tests_properties(drcd_contract PROPERTIES RESOURCE_LOCK drc_node_modules)
+
+# deploy/haproxy/haproxy.cfg: haproxy -c with the replicas' variables, its
+# rules (only connection failures retried, GET /readyz, timeout server past
+# drcd's largest deadline), broken copies refused, and the config run on
+# 127.0.0.1 in front of two stand-in replicas: balanced, a POST closed
+# unanswered not resent, a replica out on 503, a killed one redispatched.
+add_test(NAME deploy_haproxy_config
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/haproxy_config_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_haproxy_config PROPERTIES TIMEOUT 120)
+
+# deploy/compose.yaml and deploy/compose-replicas.yaml: they parse, name
+# only files that exist (secrets' files ignored by git) and services that
+# exist, publish only loopback; broken copies refused. It reads the npm
+# package yaml, which deploy_k8s_manifests installs.
+add_test(NAME deploy_compose_files
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/compose_files_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy_compose_files PROPERTIES TIMEOUT 120 RESOURCE_LOCK drc_node_modules
+                     DEPENDS deploy_k8s_manifests)
 
 # deploy/systemd/: the unit verified and scored (systemd-analyze verify,
 # security --offline <= 1.0), broken copies caught, drcd.env against drcd's

@@ -196,9 +196,19 @@ StatusOr<nlohmann::json> ReadJson(const std::string& path, const std::string& fl
 
 nlohmann::json Report(const dds_client::PlantLoopReport& report, const std::string& transport, const std::string& id) {
   nlohmann::json inputs = nlohmann::json::array();
+  // Each run's realized states x(0..T), a row each: what a test replays to
+  // step the same controller elsewhere and compare the inputs.
+  nlohmann::json states = nlohmann::json::array();
   for (const ClosedLoopRun& run : report.runs) {
     std::vector<double> u(run.inputs.data(), run.inputs.data() + run.inputs.size());
     inputs.push_back(u);
+    nlohmann::json rows = nlohmann::json::array();
+    for (Eigen::Index k = 0; k < run.states.rows(); ++k) {
+      std::vector<double> x(static_cast<std::size_t>(run.states.cols()));
+      for (Eigen::Index i = 0; i < run.states.cols(); ++i) x[static_cast<std::size_t>(i)] = run.states(k, i);
+      rows.push_back(x);
+    }
+    states.push_back(rows);
   }
   nlohmann::json out = {{"transport", transport},
                         {"controller_id", id},
@@ -208,7 +218,8 @@ nlohmann::json Report(const dds_client::PlantLoopReport& report, const std::stri
                         {"standard_error", report.result.standard_error},
                         {"mean_cost", report.result.mean_cost},
                         {"failed_steps", report.result.failed_steps},
-                        {"inputs", inputs}};
+                        {"inputs", inputs},
+                        {"states", states}};
   if (transport == "dds") {
     out["round_trip_ms"] = {{"p50", Percentile(report.round_trip_ms, 0.5)},
                             {"p99", Percentile(report.round_trip_ms, 0.99)},

@@ -80,9 +80,9 @@ ControllerRegistry::ControllerRegistry(store::Store& store, JobRunner& runner, Q
     : store_(store), runner_(runner), controller_quota_(std::move(controller_quota)) {}
 
 Status ControllerRegistry::Load() {
-  StatusOr<std::vector<store::ControllerRecord>> all = store_.AllControllers();
+  StatusOr<std::int64_t> all = store_.CountAllControllers();
   if (!all.ok()) return all.status();
-  count_ = static_cast<long long>(all->size());
+  count_ = static_cast<long long>(*all);
   return Status();
 }
 
@@ -211,6 +211,11 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   const auto start = std::chrono::steady_clock::now();
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
+  // This process's steps of the controller queue on its mutex above; the
+  // lease orders them with other replicas' on the same store (a replica
+  // without it waits here until the one stepping it is done).
+  StatusOr<std::unique_ptr<store::ControllerLease>> lease = store_.LeaseController(id, deadline);
+  if (!lease.ok()) return lease.status();
   StatusOr<store::ControllerStateRecord> state = store_.GetControllerState(id, owner);
   if (!state.ok()) return state.status();
   std::optional<store::StoredAnswer> keyed;

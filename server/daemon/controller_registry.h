@@ -3,8 +3,13 @@
 // The persistent controllers of drcd: each request reads the controller from
 // the store, runs the solve on a worker, and writes the new state durably
 // before it answers: a step is durable before its answer is sent, so a
-// client that saw an answer never sees that step lost by a crash. Steps of one controller are serialized here and carry its id as
-// the pool's affinity key, so the worker that cached it serves it again.
+// client that saw an answer never sees that step lost by a crash. Steps of
+// one controller are serialized here (a mutex per id) and, across replicas
+// on one store, by the store's lease of the controller; they carry its id
+// as the pool's affinity key, so the worker that cached it serves it again.
+// A step of a controller that another replica stepped last finds its
+// worker's cached state stale (the state digest differs) and sends the
+// stored state, so replicas may take turns at any step.
 
 #include <atomic>
 #include <chrono>
@@ -63,13 +68,18 @@ class ControllerRegistry {
   /// DELETE /v1/controllers/{id}.
   Status Delete(const std::string& owner, const std::string& id);
   /// POST /v1/controllers/{id}/step: the StepResponse JSON, after the new
-  /// state is durable. A deadline that passes leaves the state unchanged.
+  /// state is durable. A deadline that passes leaves the state unchanged,
+  /// also one that passes while another replica holds the controller's
+  /// lease (kUnavailable).
   StatusOr<nlohmann::json> Step(const std::string& owner, const std::string& id, const nlohmann::json& request,
                                 std::chrono::steady_clock::time_point deadline);
   /// A step on behalf of whoever owns controller `id`: for DDS, whose access
   /// control is the domain's (DDS Security), not a bearer token.
   StatusOr<nlohmann::json> StepAnyOwner(const std::string& id, const nlohmann::json& request,
                                         std::chrono::steady_clock::time_point deadline);
+  /// For DDS: whether this process answers controller `id`'s measurements
+  /// (Store::ClaimAnswering: false when another replica does).
+  StatusOr<bool> Answers(const std::string& id) { return store_.ClaimAnswering(id); }
   /// POST /v1/controllers/{id}/reset: z(0) = x(0), k = 0; scenarios stay.
   StatusOr<nlohmann::json> Reset(const std::string& owner, const std::string& id, const nlohmann::json& request,
                                  std::chrono::steady_clock::time_point deadline);

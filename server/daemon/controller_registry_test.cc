@@ -41,7 +41,7 @@ class RegistryFixture : public ::testing::Test {
   void Open(std::int64_t max_controllers = 0) {
     registry_.reset();
     store_.reset();
-    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(workers_.data_dir());
+    StatusOr<std::unique_ptr<store::Store>> store = store::OpenStore(workers_.data_dir());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     store_ = std::move(*store);
     registry_ = std::make_unique<ControllerRegistry>(*store_, workers_.runner(),

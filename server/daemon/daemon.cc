@@ -31,7 +31,7 @@ server_dds::DdsObserver DdsMetrics(http::MetricsRegistry& registry) {
   http::CounterFamily& received =
       registry.AddCounter("drcd_dds_messages_received_total", "DDS samples received, by topic.", {"topic"});
   http::CounterFamily& dropped = registry.AddCounter(
-      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid, unpublished).",
+      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid, unpublished, other_replica).",
       {"reason"});
   http::HistogramFamily& answered = registry.AddHistogram(
       "drcd_dds_answer_duration_seconds", "From a DDS sample's arrival to its answer's publication, by answer topic.",
@@ -85,7 +85,8 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
 
   store::StoreOptions store_options;
   store_options.durability = options.durability;
-  StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(options.data_dir, store_options);
+  StatusOr<std::unique_ptr<store::Store>> store =
+      store::OpenStore(options.store.empty() ? options.data_dir : options.store, store_options);
   if (!store.ok()) return fail("cannot open the store", store.status());
 
   http::MetricsRegistry registry;
@@ -183,7 +184,9 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
   StatusOr<int> port = server.Start(options.listen_host, options.listen_port);
   if (!port.ok()) return fail("cannot serve HTTP", port.status());
   const std::string listening = "listening on " + options.listen_host + ":" + std::to_string(*port);
-  log("drcd " + std::string(kVersion) + ": " + listening + ", data dir " + options.data_dir + " (durability " +
+  const std::string where = options.store.empty() ? "data dir " + options.data_dir
+                                                  : "store " + (*store)->location();
+  log("drcd " + std::string(kVersion) + ": " + listening + ", " + where + " (durability " +
       (options.durability == store::Durability::kPower ? "power" : "process") + "), " +
       std::to_string(options.workers) + " workers");
   // Only now is drcd started for systemd (Type=notify): the port answers.

@@ -1,5 +1,6 @@
 #include "server/daemon/daemon_options.h"
 
+
 #include <cerrno>
 #include <cstdlib>
 #include <limits>
@@ -7,6 +8,7 @@
 #include <memory>
 
 #include "common/command_line.h"
+#include "server/store/store.h"
 
 namespace drc::daemon {
 namespace {
@@ -69,6 +71,16 @@ const std::vector<Setting>& Settings() {
        [](const std::string& text, DaemonOptions* options) -> Status {
          if (text.empty()) return Problem("must not be empty");
          options->data_dir = text;
+         return Status();
+       }},
+      {"--store", "DRCD_STORE", "URL",
+       "default: the SQLite store in --data-dir; postgresql://USER@HOST:PORT/DB: a PostgreSQL store that "
+       "several drcd replicas share",
+       [](const std::string& text, DaemonOptions* options) -> Status {
+         if (!text.empty() && !store::IsPostgresLocation(text)) {
+           return Problem("must be a postgresql:// (or postgres://) URL, or empty for the SQLite store in --data-dir");
+         }
+         options->store = text;
          return Status();
        }},
       {"--durability", "DRCD_DURABILITY", "power|process",

@@ -20,6 +20,10 @@ struct DaemonOptions {
   std::string listen_host = "127.0.0.1";  ///< --listen HOST:PORT, DRCD_LISTEN
   int listen_port = 8080;                 ///< 0 picks a free port (printed at start)
   std::string data_dir = "./drcd-data";   ///< --data-dir, DRCD_DATA_DIR: the SQLite store
+  /// --store URL, DRCD_STORE: empty for the SQLite store in data_dir; a
+  /// "postgresql://..." URL for a PostgreSQL database, which any number of
+  /// drcd replicas may share (store::OpenStore).
+  std::string store;
   /// --durability power|process, DRCD_DURABILITY: what an acknowledged step
   /// survives (store::Durability): power loss (an fsync per step, the
   /// default) or kill -9 of any process only (no fsync).

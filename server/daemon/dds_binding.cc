@@ -21,6 +21,10 @@ StatusOr<T> WithoutExceptions(Call call) {
 
 }  // namespace
 
+StatusOr<bool> DaemonDdsService::Answers(const std::string& controller_id) {
+  return controllers_.Answers(controller_id);
+}
+
 StatusOr<api::StepResponse> DaemonDdsService::Step(const std::string& controller_id, const api::StepRequest& request,
                                                    std::chrono::steady_clock::time_point deadline) {
   return WithoutExceptions<api::StepResponse>([&]() -> StatusOr<api::StepResponse> {

@@ -15,6 +15,8 @@ class DaemonDdsService final : public server_dds::DdsService {
   /// Serves over `controllers` and `runner`, which must outlive it.
   DaemonDdsService(ControllerRegistry& controllers, JobRunner& runner) : controllers_(controllers), runner_(runner) {}
 
+  /// The store's answering claim of the controller (Store::ClaimAnswering).
+  StatusOr<bool> Answers(const std::string& controller_id) override;
   /// ControllerRegistry::StepAnyOwner, decoded into the model.
   StatusOr<api::StepResponse> Step(const std::string& controller_id, const api::StepRequest& request,
                                    std::chrono::steady_clock::time_point deadline) override;

@@ -31,6 +31,11 @@ StatusOr<std::string> Aggregate(const std::vector<api::ClosedLoopRunModel>& runs
 // worker is never held for long, and this is how long one may take.
 constexpr auto kChunkDeadline = std::chrono::minutes(10);
 
+// How often an idle runner asks the store for runs (those of experiments
+// created at another replica) and how often a partial result is written.
+constexpr auto kClaimPollInterval = std::chrono::milliseconds(500);
+constexpr auto kProgressInterval = std::chrono::seconds(1);
+
 std::string ProblemText(const Status& status) { return http::ProblemFromStatus(status).body; }
 
 // A refusal for the run quota: over it (429), or one experiment larger
@@ -76,11 +81,12 @@ ExperimentRunner::ExperimentRunner(store::Store& store, JobRunner& runner, Quota
 ExperimentRunner::~ExperimentRunner() { Stop(); }
 
 Status ExperimentRunner::Start() {
+  // A store that cannot be read now would fail the first claim the same
+  // way; asked here so that drcd does not start on one.
   StatusOr<std::vector<store::ExperimentRecord>> interrupted = store_.InterruptedExperiments();
   if (!interrupted.ok()) return interrupted.status();
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (store::ExperimentRecord& record : *interrupted) queue_.push_back(std::move(record));
     stopping_ = false;
   }
   thread_ = std::thread([this] { RunLoop(); });
@@ -125,7 +131,7 @@ StatusOr<nlohmann::json> ExperimentRunner::Create(const std::string& owner, cons
   if (!record.ok()) return IsQuotaRefusal(record.status()) ? run_quota_.Rejected(record.status()) : record.status();
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    queue_.push_back(*record);
+    work_arrived_ = true;
   }
   wake_.notify_all();
   return ExperimentJson(*record);
@@ -155,8 +161,7 @@ StatusOr<nlohmann::json> ExperimentRunner::Cancel(const std::string& owner, cons
   bool current = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    cancelled_.insert(id);
-    current = current_id_ == id;
+    current = current_ids_[0] == id || current_ids_[1] == id;
   }
   if (current) CancelCurrentJobs();
   return ExperimentJson(*record);
@@ -164,121 +169,154 @@ StatusOr<nlohmann::json> ExperimentRunner::Cancel(const std::string& owner, cons
 
 void ExperimentRunner::RunLoop() {
   for (;;) {
-    store::ExperimentRecord record;
     {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+      std::lock_guard<std::mutex> lock(mutex_);
       if (stopping_) return;
-      record = std::move(queue_.front());
-      queue_.pop_front();
+      work_arrived_ = false;
     }
-    RunExperiment(record);
+    const bool ran = RunClaimedChunks();
+    if (!ran) FinishCompletedExperiments();
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (stopping_) return;
+    // Nothing to claim (or the store failed): experiments created here wake
+    // this thread at once, those created by another replica on the store
+    // are found at the next poll.
+    if (!ran) wake_.wait_for(lock, kClaimPollInterval, [this] { return stopping_ || work_arrived_; });
   }
 }
 
-void ExperimentRunner::RunExperiment(const store::ExperimentRecord& record) {
-  StatusOr<nlohmann::json> request = drc::ParseJson(record.spec_json, record.spec_json.size() + 1);
-  if (!request.ok()) {
-    (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
-                                  ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));
-    return;
+bool ExperimentRunner::RunClaimedChunks() {
+  StatusOr<std::unique_ptr<store::ExperimentRunClaim>> first = store_.ClaimExperimentRun();
+  if (!first.ok() || *first == nullptr) return false;
+  std::unique_ptr<store::ExperimentRunClaim> claims[2] = {std::move(*first), nullptr};
+  const bool quiet = runner_.Stats().workers_alive >= 2 &&
+                     std::chrono::steady_clock::now() - runner_.LastInteractiveSubmit() >= quiet_before_second_chunk_;
+  if (quiet) {
+    StatusOr<std::unique_ptr<store::ExperimentRunClaim>> second = store_.ClaimExperimentRun();
+    if (second.ok()) claims[1] = std::move(*second);
   }
-  // The recorded runs, decoded once: each chunk then appends one, and the
-  // partial result is aggregated in memory instead of re-read and
-  // re-decoded from the store after every run.
-  StatusOr<std::vector<store::ExperimentRunRecord>> done = store_.ExperimentRuns(record.id);
-  if (!done.ok()) return;
-  std::set<std::int64_t> recorded;
-  std::vector<api::ClosedLoopRunModel> runs;
-  for (const store::ExperimentRunRecord& stored : *done) {
-    StatusOr<api::ClosedLoopRunModel> decoded = DecodeStoredRun(stored.run_json);
-    if (!decoded.ok()) {
-      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
-                                    ProblemText(Status(StatusCode::kInternal, "corrupt stored run")));
-      return;
+  const std::size_t count = claims[1] != nullptr ? 2 : 1;
+  StatusOr<nlohmann::json> requests[2] = {Status(StatusCode::kInternal, "unset"),
+                                          Status(StatusCode::kInternal, "unset")};
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::string& spec = claims[i]->experiment().spec_json;
+    requests[i] = drc::ParseJson(spec, spec.size() + 1);
+    if (!requests[i].ok()) {
+      (void)store_.FinishExperiment(claims[i]->experiment().id, store::ExperimentStatus::kFailed,
+                                    claims[i]->experiment().result_json,
+                                    ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));
+      return true;
     }
-    recorded.insert(stored.run_index);
-    runs.push_back(std::move(*decoded));
   }
-  std::string result_json = record.result_json;
-  std::vector<std::int64_t> missing;
-  for (std::int64_t run = 0; run < record.runs_total; ++run) {
-    if (recorded.count(run) == 0) missing.push_back(run);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_) return true;  // the claims go back: the runs stay for the next start
+    for (std::size_t i = 0; i < 2; ++i) current_ids_[i] = i < count ? claims[i]->experiment().id : std::string();
+    current_jobs_[0] = current_jobs_[1] = 0;
   }
   const JobPlacement placement{pool::JobPriority::kBatch, std::chrono::steady_clock::now() + kChunkDeadline, ""};
-  auto chunk_job = [&request](std::int64_t run) {
-    return nlohmann::json{{"op", "experiment.chunk"}, {"request", *request}, {"first_run", run}, {"run_count", 1}};
+  auto chunk_job = [&](std::size_t i) {
+    return nlohmann::json{
+        {"op", "experiment.chunk"}, {"request", *requests[i]}, {"first_run", claims[i]->run_index()}, {"run_count", 1}};
   };
-  for (std::size_t next = 0; next < missing.size();) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (stopping_) return;  // stays live in the store: resumed at the next start
-      if (cancelled_.count(record.id) != 0) return;
-      current_id_ = record.id;
-      current_jobs_[0] = current_jobs_[1] = 0;
-    }
-    const bool pair = next + 1 < missing.size() && runner_.Stats().workers_alive >= 2 &&
-                      std::chrono::steady_clock::now() - runner_.LastInteractiveSubmit() >= quiet_before_second_chunk_;
-    const std::size_t count = pair ? 2 : 1;
-    // Run publishes each chunk's pool job id in current_jobs_ right after
-    // Submit, so that Cancel and Stop can withdraw the running chunks.
-    std::optional<StatusOr<nlohmann::json>> replies[2];
-    std::thread second;
-    if (pair) {
-      second = std::thread([&] { replies[1] = runner_.Run(chunk_job(missing[next + 1]), placement, &current_jobs_[1]); });
-    }
-    replies[0] = runner_.Run(chunk_job(missing[next]), placement, &current_jobs_[0]);
-    if (second.joinable()) second.join();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      current_jobs_[0] = current_jobs_[1] = 0;
-      current_id_.clear();
-      if (stopping_) return;
-      if (cancelled_.count(record.id) != 0) return;
-    }
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::int64_t run = missing[next + i];
-      const StatusOr<nlohmann::json>& reply = *replies[i];
-      if (!reply.ok()) {
-        // A request that cannot run fails the experiment; an unavailable
-        // pool (shutdown, a crashed worker) is retried at the next start.
-        if (reply.status().code() == StatusCode::kUnavailable) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          queue_.push_back(record);
-          return;
-        }
-        (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
-                                      ProblemText(reply.status()));
-        return;
-      }
-      static const nlohmann::json kNoRuns;
-      const auto found = reply->find("runs");
-      const nlohmann::json& chunk = found != reply->end() ? *found : kNoRuns;
-      const bool one_run = chunk.is_array() && chunk.size() == 1;
-      StatusOr<api::ClosedLoopRunModel> decoded =
-          one_run ? api::DecodeClosedLoopRun(chunk[0])
-                  : StatusOr<api::ClosedLoopRunModel>(Status::Invalid("/runs", "not one run"));
-      if (!decoded.ok()) {
-        (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, result_json,
-                                      ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
-        return;
-      }
-      StatusOr<store::ExperimentRecord> after = store_.AppendExperimentRun(record.id, run, chunk[0].dump());
-      if (!after.ok() || store::IsTerminal(after->status)) return;
-      runs.push_back(std::move(*decoded));
-      if (StatusOr<std::string> partial = Aggregate(runs); partial.ok()) {
-        result_json = *partial;
-        (void)store_.UpdateExperimentProgress(record.id, result_json);
-      }
-    }
-    runner_.metrics().experiment_runs_total.Increment({pair ? "2" : "1"}, static_cast<double>(count));
-    next += count;
+  // Run publishes each chunk's pool job id in current_jobs_ right after
+  // Submit, so that Cancel and Stop can withdraw the running chunks.
+  std::optional<StatusOr<nlohmann::json>> replies[2];
+  std::thread second;
+  if (count == 2) second = std::thread([&] { replies[1] = runner_.Run(chunk_job(1), placement, &current_jobs_[1]); });
+  replies[0] = runner_.Run(chunk_job(0), placement, &current_jobs_[0]);
+  if (second.joinable()) second.join();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    current_jobs_[0] = current_jobs_[1] = 0;
+    current_ids_[0].clear();
+    current_ids_[1].clear();
+    if (stopping_) return true;
   }
-  // The result is the aggregate over every recorded run. The stored partial
-  // result may be one run short: a drcd killed between recording the last
-  // run and storing its partial result resumes with no run left to compute.
-  if (StatusOr<std::string> all = Aggregate(runs); all.ok()) result_json = *all;
-  (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kDone, result_json, "");
+  bool recorded = false;
+  for (std::size_t i = 0; i < count; ++i) recorded = RecordChunk(*claims[i], *replies[i]) || recorded;
+  if (recorded) runner_.metrics().experiment_runs_total.Increment({count == 2 ? "2" : "1"}, static_cast<double>(count));
+  return true;
+}
+
+bool ExperimentRunner::RecordChunk(store::ExperimentRunClaim& claim, const StatusOr<nlohmann::json>& reply) {
+  const store::ExperimentRecord& experiment = claim.experiment();
+  if (!reply.ok()) {
+    // An unavailable pool (shutdown, a crashed worker) or a cancelled job:
+    // the claim goes back and the run is repeated. A request that cannot
+    // run fails the experiment.
+    if (reply.status().code() == StatusCode::kUnavailable || reply.status().code() == StatusCode::kCancelled) {
+      return false;
+    }
+    (void)store_.FinishExperiment(experiment.id, store::ExperimentStatus::kFailed, experiment.result_json,
+                                  ProblemText(reply.status()));
+    return false;
+  }
+  static const nlohmann::json kNoRuns;
+  const auto found = reply->find("runs");
+  const nlohmann::json& chunk = found != reply->end() ? *found : kNoRuns;
+  const bool one_run = chunk.is_array() && chunk.size() == 1;
+  StatusOr<api::ClosedLoopRunModel> decoded =
+      one_run ? api::DecodeClosedLoopRun(chunk[0])
+              : StatusOr<api::ClosedLoopRunModel>(Status::Invalid("/runs", "not one run"));
+  if (!decoded.ok()) {
+    (void)store_.FinishExperiment(experiment.id, store::ExperimentStatus::kFailed, experiment.result_json,
+                                  ProblemText(Status(StatusCode::kInternal, "malformed experiment chunk reply")));
+    return false;
+  }
+  StatusOr<store::ExperimentRecord> after = claim.Record(chunk[0].dump());
+  if (!after.ok() || store::IsTerminal(after->status)) return after.ok();
+  if (after->runs_done >= after->runs_total) {
+    FinishFromRecordedRuns(*after);
+  } else if (std::chrono::steady_clock::now() - last_progress_ >= kProgressInterval) {
+    // The partial result over every recorded run (this replica's and the
+    // others'), at most once per interval: it re-reads them all.
+    last_progress_ = std::chrono::steady_clock::now();
+    StatusOr<std::string> partial = AggregateRecordedRuns(after->id);
+    if (partial.ok()) (void)store_.UpdateExperimentProgress(after->id, *partial);
+  }
+  return true;
+}
+
+StatusOr<std::string> ExperimentRunner::AggregateRecordedRuns(const std::string& id) {
+  StatusOr<std::vector<store::ExperimentRunRecord>> stored = store_.ExperimentRuns(id);
+  if (!stored.ok()) return stored.status();
+  // By run index (ExperimentRuns' order), so that the result does not
+  // depend on which replica or worker ran which run, or when.
+  std::vector<api::ClosedLoopRunModel> runs;
+  runs.reserve(stored->size());
+  for (const store::ExperimentRunRecord& run : *stored) {
+    StatusOr<api::ClosedLoopRunModel> decoded = DecodeStoredRun(run.run_json);
+    if (!decoded.ok()) return Status(StatusCode::kInternal, "corrupt stored run " + std::to_string(run.run_index));
+    runs.push_back(std::move(*decoded));
+  }
+  return Aggregate(runs);
+}
+
+void ExperimentRunner::FinishFromRecordedRuns(const store::ExperimentRecord& record) {
+  StatusOr<std::string> result = AggregateRecordedRuns(record.id);
+  if (!result.ok()) {
+    // The store could not be read: the experiment stays live and the next
+    // idle poll finishes it. A corrupt run fails it.
+    if (result.status().code() == StatusCode::kInternal) {
+      (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
+                                    ProblemText(result.status()));
+    }
+    return;
+  }
+  (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kDone, *result, "");
+}
+
+void ExperimentRunner::FinishCompletedExperiments() {
+  // Live experiments with every run recorded: their last runner died (or
+  // failed to read the runs) before finishing them, or they have no runs.
+  // Any replica may finish one; the first ending sticks, and every replica
+  // aggregates the same runs to the same result.
+  StatusOr<std::vector<store::ExperimentRecord>> live = store_.InterruptedExperiments();
+  if (!live.ok()) return;
+  for (const store::ExperimentRecord& record : *live) {
+    if (record.runs_done >= record.runs_total) FinishFromRecordedRuns(record);
+  }
 }
 
 }  // namespace drc::daemon

@@ -1,9 +1,14 @@
 #pragma once
 
 // Closed-loop experiments of drcd: accepted at once (202), run in chunks of
-// one run each as batch jobs behind interactive work, every finished run
-// recorded in the store with the partial result, so that a restarted drcd
-// resumes an interrupted experiment where it stopped.
+// one run each as batch jobs behind interactive work. Runs are claimed from
+// the store (Store::ClaimExperimentRun), so every replica on one store
+// runs any experiment's runs, none twice; every finished run is recorded
+// in the store, so that a drcd that dies loses only the runs it was
+// running (another replica, or itself after a restart, repeats them). The
+// runner that records the last run aggregates every recorded run, by run
+// index, into the result, which therefore does not depend on how many
+// replicas ran it; the partial result is written at most once a second.
 //
 // Two chunks (two runs) are in flight at once, one per worker, only while
 // no interactive job has been submitted for a while (by default
@@ -16,9 +21,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <mutex>
-#include <set>
 #include <string>
 #include <thread>
 
@@ -73,8 +76,18 @@ class ExperimentRunner {
 
  private:
   void RunLoop();
-  /// Runs the missing runs of `record`, one or two chunks at a time.
-  void RunExperiment(const store::ExperimentRecord& record);
+  /// Claims one run (two when the pool is quiet) and runs them; false when
+  /// there was nothing to claim or the store failed.
+  bool RunClaimedChunks();
+  /// Records a chunk's reply through its claim, finishing the experiment
+  /// when it was the last run; true when a run was recorded.
+  bool RecordChunk(store::ExperimentRunClaim& claim, const StatusOr<nlohmann::json>& reply);
+  /// The result JSON over every recorded run of experiment `id`.
+  StatusOr<std::string> AggregateRecordedRuns(const std::string& id);
+  /// Ends `record` as done with the aggregate of its recorded runs.
+  void FinishFromRecordedRuns(const store::ExperimentRecord& record);
+  /// Finishes live experiments whose every run is recorded.
+  void FinishCompletedExperiments();
   /// Cancels the chunks in flight (Cancel, Stop).
   void CancelCurrentJobs();
 
@@ -84,9 +97,9 @@ class ExperimentRunner {
   const std::chrono::milliseconds quiet_before_second_chunk_;
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<store::ExperimentRecord> queue_;
-  std::set<std::string> cancelled_;
-  std::string current_id_;
+  bool work_arrived_ = false;        // an experiment was created here since the last claim
+  std::string current_ids_[2];       // the experiments of the chunks in flight
+  std::chrono::steady_clock::time_point last_progress_;  // the runner thread's own
   std::atomic<std::uint64_t> current_jobs_[2] = {0, 0};  // pool ids of the chunks in flight, 0: none
   bool stopping_ = false;
   std::thread thread_;

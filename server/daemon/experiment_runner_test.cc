@@ -34,7 +34,7 @@ class ExperimentFixture : public ::testing::Test {
  protected:
   void SetUp() override {
     workers_.Start("drc_experiments", 2);
-    StatusOr<std::unique_ptr<store::Store>> store = store::Store::Open(workers_.data_dir());
+    StatusOr<std::unique_ptr<store::Store>> store = store::OpenStore(workers_.data_dir());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     store_ = std::move(*store);
     Restart(kQuietBeforeSecondChunk);

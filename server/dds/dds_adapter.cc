@@ -218,6 +218,18 @@ void DdsAdapter::DispatchLoop() {
     if (std::optional<PendingMeasurement> pending = inbox_.TakeNext()) {
       lock.unlock();
       const api::dds::StateMeasurementValues& measurement = pending->measurement;
+      const StatusOr<bool> answers = Guarded<bool>([&] { return service_.Answers(measurement.controller_id); });
+      if (answers.ok() && !*answers) {
+        // Another replica answers this controller: this one keeps no seq
+        // history of it, so it admits any seq once the answering passes here.
+        Drop("other_replica");
+        lock.lock();
+        inbox_.Finish(api::dds::EncodeControlAction(measurement.controller_id, measurement.seq,
+                                                    Status(StatusCode::kUnavailable, "answered by another replica")),
+                      Remember::kForget);
+        work_ready_.notify_all();
+        continue;
+      }
       const StatusOr<api::StepResponse> step = Guarded<api::StepResponse>([&] {
         return service_.Step(measurement.controller_id, api::dds::ToStepRequest(measurement),
                              pending->received_at + options_.deadline);

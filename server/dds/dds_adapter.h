@@ -55,7 +55,9 @@ struct DdsObserver {
   /// A sample was dropped unsolved, with why ("stale": answered stale,
   /// "replaced", "overload": answered unavailable, "invalid": answered
   /// invalid_argument unless its controller_id is over the length limit),
-  /// or its answer could not be written ("unpublished": dds_write failed).
+  /// or its answer could not be written ("unpublished": dds_write failed),
+  /// or another replica answers its controller ("other_replica": not
+  /// answered here).
   std::function<void(const std::string& reason)> dropped;
 };
 

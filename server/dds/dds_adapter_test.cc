@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -22,6 +23,11 @@ using namespace std::chrono_literals;
 // other controller; a tightening answers robust_value = 2 * epsilon.
 class ScriptedService : public DdsService {
  public:
+  // Controllers whose measurements another replica answers.
+  StatusOr<bool> Answers(const std::string& controller_id) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    return answered_elsewhere.count(controller_id) == 0;
+  }
   StatusOr<api::StepResponse> Step(const std::string& controller_id, const api::StepRequest& request,
                                    std::chrono::steady_clock::time_point) override {
     ++steps;
@@ -54,6 +60,8 @@ class ScriptedService : public DdsService {
   }
   std::atomic<int> steps{0};
   std::atomic<int> tightenings{0};
+  std::mutex mutex;
+  std::set<std::string> answered_elsewhere;
 };
 
 // The plant's side of the topics, in this process and domain.
@@ -245,6 +253,35 @@ TEST_F(DdsAdapterTest, AnIdOverTheLengthLimitIsNotAnsweredNorStored) {
   EXPECT_THAT(action->u, ::testing::ElementsAre(-3.0));
   EXPECT_EQ(Dropped("invalid"), 1);
   EXPECT_EQ(service_.steps.load(), 1);
+}
+
+TEST_F(DdsAdapterTest, AControllerThatAnotherReplicaAnswersIsNotAnsweredHereUntilItPassesHere) {
+  {
+    std::lock_guard<std::mutex> lock(service_.mutex);
+    service_.answered_elsewhere.insert("ctl");
+  }
+  client_->SendState({"ctl", 1, {10.0}});
+  client_->SendState({"nope", 1, {1.0}});
+  // "nope" is answered here (unknown_controller), and after it nothing:
+  // the measurement of ctl was dropped, not queued behind.
+  std::optional<api::dds::ControlActionValues> first = client_->NextAction(5s);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->controller_id, "nope");
+  EXPECT_FALSE(client_->NextAction(300ms).has_value()) << "ctl was answered by a replica that is not its answerer";
+  EXPECT_EQ(service_.steps.load(), 1) << "only nope reached the service";
+  EXPECT_EQ(Dropped("other_replica"), 1);
+  // The answering passes here: the same seq is solved now (no seq history
+  // was kept of a controller answered elsewhere).
+  {
+    std::lock_guard<std::mutex> lock(service_.mutex);
+    service_.answered_elsewhere.clear();
+  }
+  client_->SendState({"ctl", 1, {10.0}});
+  std::optional<api::dds::ControlActionValues> action = client_->NextAction(5s);
+  ASSERT_TRUE(action.has_value());
+  EXPECT_EQ(action->controller_id, "ctl");
+  EXPECT_EQ(action->seq, 1u);
+  EXPECT_THAT(action->u, ::testing::ElementsAre(-5.0));
 }
 
 TEST_F(DdsAdapterTest, AnXOverTheIdlBoundCannotBeWritten) {

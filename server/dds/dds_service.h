@@ -18,6 +18,12 @@ namespace drc::server_dds {
 class DdsService {
  public:
   virtual ~DdsService() = default;
+  /// Whether this process answers controller `controller_id`'s
+  /// measurements: false when another drcd on the same store does (every
+  /// replica on a domain receives every measurement, and exactly one may
+  /// answer it). A failure (the store unreachable) is answered as the step
+  /// would fail. Any id, unknown ones included.
+  virtual StatusOr<bool> Answers(const std::string& controller_id) = 0;
   /// One step of controller `controller_id`; kNotFound when there is none.
   virtual StatusOr<api::StepResponse> Step(const std::string& controller_id, const api::StepRequest& request,
                                            std::chrono::steady_clock::time_point deadline) = 0;

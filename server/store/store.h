@@ -1,43 +1,36 @@
 #pragma once
 
-// The persistent store of drcd: controllers and experiments in one SQLite
-// database (WAL) under the data dir. Transport-free: the daemon's registry
-// and experiment runner call it; HTTP and DDS never see it.
+// The persistent store of drcd: controllers and experiments, behind one
+// interface with two backends. SqliteStore (sqlite_store.h) keeps them in
+// one SQLite file under the data dir, for one drcd; PostgresStore
+// (postgres_store.h) keeps them in a PostgreSQL database that any number
+// of drcd replicas share. OpenStore picks one by its location. The store is
+// transport-free: the daemon's registry and experiment runner call it; HTTP
+// and DDS never see it.
 //
-// Durability contract: every method that writes returns only after its
-// transaction is committed, so the daemon may send a step's answer as soon
-// as UpdateControllerState returns ok. What a commit survives is
-// StoreOptions::durability: with Durability::kPower (the default) the WAL
-// is fsync'd at every commit (synchronous=FULL), and after kill -9, power
-// loss or a kernel panic a reopened store holds every write that returned
-// ok, and possibly none of the one in flight. With Durability::kProcess
-// (synchronous=NORMAL) a commit is in the WAL in the page cache: it survives
-// kill -9 of any process, but the last commits may vanish with the machine
-// (power loss, kernel panic).
+// Durability contract (both backends): every method that writes returns
+// only after its transaction is committed, so the daemon may send a step's
+// answer as soon as UpdateControllerState returns ok. What a commit
+// survives is the backend's (SqliteStore: StoreOptions::durability;
+// PostgresStore: the server's synchronous_commit and fsync).
 //
 // Ownership: `owner` is an opaque key chosen by the daemon (a hash of the
 // bearer token, never the token itself; any string, empty included, e.g. the
 // anonymous loopback user). Methods that take an owner treat an object of
 // another owner exactly like a missing one (same kNotFound, same message),
 // so an id never reveals that it exists. Methods without an owner are for
-// the daemon's own machinery (resuming and running experiments), which has
+// the daemon's own machinery (leases, running experiments), which has
 // already checked the owner when the work was accepted.
 //
-// Threads: a Store may be shared by any number of threads; one mutex
-// serializes all calls on its single connection (SQLite has one writer per
-// file anyway). With Durability::kPower a commit costs 0.2-4 ms here,
-// nearly all of it the WAL fsync; with kProcess 20-50 us.
+// Replicas: the leases (LeaseController, ClaimAnswering) and the run claims
+// (ClaimExperimentRun) are what keeps several processes on one store from
+// doing one piece of work twice. With SqliteStore there is only one process
+// (the data dir lock keeps others out), so they order that process's own
+// threads; with PostgresStore they are PostgreSQL advisory locks and row
+// locks, released by the server when a replica's session ends (kill -9
+// included), so a dead replica's work passes to a live one.
 //
-// Group commit: concurrent UpdateControllerState calls share commits. A
-// call that finds other calls waiting for the store leaves its write in
-// the open transaction and waits; the last of a run of waiting calls (or
-// the kLargestCommitGroup-th) commits them all with one fsync, and each
-// returns once that commit is done: its write is as durable as if it had
-// committed alone, and a failed commit fails every call of the group (none
-// of their writes is stored). A call alone commits at once, so grouping
-// adds no latency without concurrency. Every other method first commits
-// an open group, so it never sees, nor rolls back, a write not yet
-// acknowledged.
+// Threads: a Store may be shared by any number of threads.
 //
 // Errors: no exception leaves a method. kInvalidArgument (with a JSON
 // pointer into the argument) for values the store refuses; kNotFound for
@@ -45,16 +38,15 @@
 // kInsufficientStorage for a full disk (or a database at its size limit),
 // after which nothing of the failed write is stored and the store keeps
 // serving reads, and serves writes again once there is room; kUnavailable
-// for a data dir locked by another store, no memory, or another I/O error;
-// kInternal for a corrupt file and for a broken serialization contract (see
-// UpdateControllerState). Messages name the data dir or file when the
-// failure is about them.
+// for a store that cannot be reached now (a data dir locked by another
+// store, a PostgreSQL server down or restarting, a timeout, no memory):
+// the caller may retry, and nothing of the failed write is stored; kAborted
+// for a revision conflict; kInternal for a corrupt record and for a broken
+// serialization contract (see UpdateControllerState).
 
-#include <atomic>
-#include <condition_variable>
+#include <chrono>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -191,54 +183,68 @@ struct StoredAnswer {
   bool operator==(const StoredAnswer&) const = default;
 };
 
-/// Limits and durability of a store, beyond the disk's own.
+/// Limits and durability of a store, beyond the disk's or server's own.
 struct StoreOptions {
   /// The database file grows to at most this many bytes (rounded down to
   /// whole pages, SQLite's max_page_count); a write past it fails as a full
   /// disk does (kInsufficientStorage). 0: no limit but the disk's.
   std::int64_t max_database_bytes = 0;
   /// What a commit survives (durability.h); kPower unless the operator
-  /// chooses speed.
+  /// chooses speed. SqliteStore; PostgresStore with kProcess sets
+  /// synchronous_commit = off on its sessions.
   Durability durability = Durability::kPower;
+  /// PostgresStore: the most connections it opens (>= 2; one is kept for
+  /// the answering claims).
+  int max_connections = 8;
+  /// PostgresStore: a statement running longer fails with kUnavailable.
+  std::chrono::milliseconds statement_timeout{5000};
 };
 
-class SqliteDatabase;
-struct PreparedStatements;
-class DataDirLock;
+/// The exclusive right of this process to step one controller, among
+/// every process on the store. Released when destroyed. Holding it is what
+/// makes "one step of a controller at a time" hold across replicas; the
+/// revision compare-and-swap of UpdateControllerState stays the last line
+/// of defence (a lease lost with its connection cannot be noticed before
+/// the write).
+class ControllerLease {
+ public:
+  virtual ~ControllerLease() = default;
+};
 
-/// The store. Create with Open; destroy to close (the destructor flushes
-/// nothing that was not already durable, so kill -9 loses nothing either).
+/// One claimed run of a live experiment: no other process (or thread) is
+/// given the same run while the claim lives. Destroying it without Record
+/// gives the run back, so another claim repeats it; a process that dies
+/// gives its claims back the same way.
+class ExperimentRunClaim {
+ public:
+  virtual ~ExperimentRunClaim() = default;
+  /// The experiment as it was when the run was claimed.
+  virtual const ExperimentRecord& experiment() const = 0;
+  /// The claimed run, in [0, runs_total).
+  virtual std::int64_t run_index() const = 0;
+  /// Records the run's result (as Store::AppendExperimentRun) and ends the
+  /// claim; returns the experiment after the write. On an experiment that
+  /// became terminal meanwhile it writes nothing and returns the record.
+  /// Call at most once.
+  virtual StatusOr<ExperimentRecord> Record(const std::string& run_json) = 0;
+};
+
+/// The store's interface (see the file comment for the contracts that hold
+/// for every method).
 class Store {
  public:
-  /// File name of the database inside the data dir (with SQLite's -wal and
-  /// -shm files beside it, and drcd.lock).
-  static constexpr const char* kDatabaseFileName = "drcd.sqlite3";
-
-  /// Opens the store in `data_dir`, creating the directory (and parents)
-  /// and the database if missing, and migrating an older schema. Fails with
-  /// a Status naming the path when the directory cannot be created or
-  /// written, when the file is not a SQLite database or not a drcd store,
-  /// when its schema is newer than this build, or (kUnavailable) when
-  /// another Store holds the data dir.
-  static StatusOr<std::unique_ptr<Store>> Open(const std::string& data_dir, const StoreOptions& options = {});
-
   /// How many keyed answers (StoredAnswer) the store keeps per controller:
   /// the newest ones; an older key is forgotten (its repeat is a new step).
   static constexpr std::int64_t kAnswersKeptPerController = 32;
 
-  /// The most state writes one commit carries (group commit; failed ones
-  /// count too): bounds how long the first of a group waits behind the
-  /// others.
-  static constexpr int kLargestCommitGroup = 64;
+  /// Closes the store. Must not run while another thread is inside a
+  /// method. Destroying flushes nothing that was not already durable, so
+  /// kill -9 loses nothing either.
+  virtual ~Store() = default;
 
-  /// Closes the connection (checkpointing the WAL) and releases the data
-  /// dir lock. Must not run while another thread is inside a method.
-  ~Store();
-  Store(const Store&) = delete;
-  Store& operator=(const Store&) = delete;
-
-  /// The data dir given to Open.
-  const std::string& data_dir() const { return data_dir_; }
+  /// Where the store is, for logs: the data dir (SQLite) or the database
+  /// URL without its password (PostgreSQL).
+  virtual const std::string& location() const = 0;
 
   // ---- Controllers -----------------------------------------------------------
 
@@ -252,10 +258,11 @@ class Store {
   /// kQuotaExceeded (writing nothing) when the owner already has that many;
   /// counted in the transaction that inserts, so concurrent creates cannot
   /// overshoot.
-  StatusOr<ControllerRecord> CreateController(const ControllerRecord& draft, std::int64_t max_controllers_of_owner = 0);
+  virtual StatusOr<ControllerRecord> CreateController(const ControllerRecord& draft,
+                                                      std::int64_t max_controllers_of_owner = 0) = 0;
 
   /// How many controllers `owner` has.
-  StatusOr<std::int64_t> CountControllers(const std::string& owner);
+  virtual StatusOr<std::int64_t> CountControllers(const std::string& owner) = 0;
 
   /// The quota check of CreateController alone, for a caller that wants to
   /// refuse before costly work: ok, or kQuotaExceeded as CreateController
@@ -263,54 +270,68 @@ class Store {
   Status CheckControllerQuota(const std::string& owner, std::int64_t max_controllers_of_owner);
 
   /// The controller `id` of `owner`, bit-exact as last written.
-  StatusOr<ControllerRecord> GetController(const std::string& id, const std::string& owner);
+  virtual StatusOr<ControllerRecord> GetController(const std::string& id, const std::string& owner) = 0;
 
   /// Only the state (with its revision) of controller `id` of `owner`, as
   /// GetController has it: what a step reads when the worker already holds
   /// the spec and scenarios (tens of kilobytes it does not need). kNotFound
   /// as GetController.
-  StatusOr<ControllerStateRecord> GetControllerState(const std::string& id, const std::string& owner);
+  virtual StatusOr<ControllerStateRecord> GetControllerState(const std::string& id, const std::string& owner) = 0;
 
   /// The owner key of controller `id`, for a transport whose access control
   /// is not a bearer token (DDS: the domain's, e.g. DDS Security); kNotFound.
-  StatusOr<std::string> ControllerOwner(const std::string& id);
+  virtual StatusOr<std::string> ControllerOwner(const std::string& id) = 0;
 
   /// The controllers of `owner`, oldest first.
-  StatusOr<std::vector<ControllerSummary>> ListControllers(const std::string& owner);
+  virtual StatusOr<std::vector<ControllerSummary>> ListControllers(const std::string& owner) = 0;
 
-  /// Every controller of every owner, oldest first: for a registry that
-  /// reloads everything at daemon start. Holds all scenarios in memory.
-  StatusOr<std::vector<ControllerRecord>> AllControllers();
+  /// How many controllers the store holds, of every owner.
+  virtual StatusOr<std::int64_t> CountAllControllers() = 0;
 
   /// Replaces the state of controller `id` of `owner` if its stored revision
   /// is `expected_revision`, and returns the new revision (expected + 1).
   /// Durable when it returns ok. The daemon promises to run one controller's
-  /// steps one at a time, reading the revision before each; a stored revision
-  /// other than the expected one means that promise was broken (two steps
-  /// interleaved, or a stale cache), so this fails with kAborted and a
-  /// message starting "revision conflict" and writes nothing.
-  /// Validation as in CreateController, with fields "/nominal/i", "/plan/i",
-  /// "/plan" and "/step".
+  /// steps one at a time (under its lease), reading the revision before
+  /// each; a stored revision other than the expected one means that promise
+  /// was broken (two steps interleaved, or a stale cache), so this fails
+  /// with kAborted and a message starting "revision conflict" and writes
+  /// nothing. Validation as in CreateController, with fields "/nominal/i",
+  /// "/plan/i", "/plan" and "/step".
   ///
   /// With `answer`, the answer is stored under its key in the same
   /// transaction (so a state that survives a crash has its answer, and an
   /// answer never outlives a state that was rolled back), and the keys of
   /// the controller beyond the newest kAnswersKeptPerController are
   /// forgotten. The caller looks the key up first (FindAnswer) under the
-  /// same per-controller ordering; a key already stored fails with kInternal.
-  StatusOr<std::int64_t> UpdateControllerState(const std::string& id, const std::string& owner,
-                                               std::int64_t expected_revision,
-                                               const ControllerStateRecord& new_state,
-                                               const StoredAnswer* answer = nullptr);
+  /// same lease; a key already stored fails with kInternal.
+  virtual StatusOr<std::int64_t> UpdateControllerState(const std::string& id, const std::string& owner,
+                                                       std::int64_t expected_revision,
+                                                       const ControllerStateRecord& new_state,
+                                                       const StoredAnswer* answer = nullptr) = 0;
 
   /// The answer stored under `key` for controller `id` of `owner`;
   /// std::nullopt when there is none (never stored, or forgotten).
   /// kNotFound when the controller is missing or another owner's.
-  StatusOr<std::optional<StoredAnswer>> FindAnswer(const std::string& id, const std::string& owner,
-                                                   const std::string& key);
+  virtual StatusOr<std::optional<StoredAnswer>> FindAnswer(const std::string& id, const std::string& owner,
+                                                           const std::string& key) = 0;
 
   /// Deletes controller `id` of `owner` with its state.
-  Status DeleteController(const std::string& id, const std::string& owner);
+  virtual Status DeleteController(const std::string& id, const std::string& owner) = 0;
+
+  /// Waits until this process holds the lease of controller `id` (any id:
+  /// a missing controller is not checked here) and returns it; kUnavailable
+  /// naming the controller when `deadline` passes first (another process is
+  /// stepping it for that long) or the store cannot be reached.
+  virtual StatusOr<std::unique_ptr<ControllerLease>> LeaseController(
+      const std::string& id, std::chrono::steady_clock::time_point deadline) = 0;
+
+  /// For a transport that broadcasts a measurement to every replica (DDS):
+  /// true when this process is the one that answers controller `id`, false
+  /// when another live process is. The first process to ask becomes the
+  /// answerer and stays it while it lives (and its session with the store);
+  /// then the next to ask takes over. Any id, missing controllers included
+  /// (their "unknown controller" answer is sent once too).
+  virtual StatusOr<bool> ClaimAnswering(const std::string& id) = 0;
 
   // ---- Experiments -----------------------------------------------------------
 
@@ -321,110 +342,86 @@ class Store {
   /// kQuotaExceeded at "/runs" when the runs not yet finished of the owner's
   /// live experiments plus runs_total exceed it; counted in the inserting
   /// transaction.
-  StatusOr<ExperimentRecord> CreateExperiment(const std::string& owner, const std::string& spec_json,
-                                              std::int64_t runs_total, std::int64_t max_queued_runs_of_owner = 0);
+  virtual StatusOr<ExperimentRecord> CreateExperiment(const std::string& owner, const std::string& spec_json,
+                                                      std::int64_t runs_total,
+                                                      std::int64_t max_queued_runs_of_owner = 0) = 0;
 
   /// The runs not yet finished (runs_total - runs_done) of the queued and
   /// running experiments of `owner`.
-  StatusOr<std::int64_t> QueuedExperimentRuns(const std::string& owner);
+  virtual StatusOr<std::int64_t> QueuedExperimentRuns(const std::string& owner) = 0;
 
   /// The quota checks of CreateExperiment alone (see CheckControllerQuota).
   Status CheckExperimentRunQuota(const std::string& owner, std::int64_t runs_total,
                                  std::int64_t max_queued_runs_of_owner);
 
   /// The experiment `id` of `owner`.
-  StatusOr<ExperimentRecord> GetExperiment(const std::string& id, const std::string& owner);
+  virtual StatusOr<ExperimentRecord> GetExperiment(const std::string& id, const std::string& owner) = 0;
 
   /// The experiments of `owner`, oldest first.
-  StatusOr<std::vector<ExperimentRecord>> ListExperiments(const std::string& owner);
+  virtual StatusOr<std::vector<ExperimentRecord>> ListExperiments(const std::string& owner) = 0;
 
   /// For the runner: records the partial result of a live experiment and
   /// marks it running. On a terminal experiment (cancelled meanwhile, say)
   /// it writes nothing and succeeds: the returned record tells the runner
   /// the experiment is over, without a race between "check" and "write".
-  StatusOr<ExperimentRecord> UpdateExperimentProgress(const std::string& id, const std::string& partial_result_json);
+  virtual StatusOr<ExperimentRecord> UpdateExperimentProgress(const std::string& id,
+                                                              const std::string& partial_result_json) = 0;
 
   /// For the runner: records the result of run `run_index` of a live
   /// experiment, updates runs_done and marks it running, atomically, and
   /// returns the experiment after the write. On a terminal experiment it
   /// writes nothing and returns the record (as UpdateExperimentProgress).
   /// kInvalidArgument at "/run_index" when out of [0, runs_total) or already
-  /// recorded (a resumed experiment must skip the runs in ExperimentRuns).
-  StatusOr<ExperimentRecord> AppendExperimentRun(const std::string& id, std::int64_t run_index,
-                                                 const std::string& run_json);
+  /// recorded. Runners that may share the store claim runs instead
+  /// (ClaimExperimentRun), whose Record is this.
+  virtual StatusOr<ExperimentRecord> AppendExperimentRun(const std::string& id, std::int64_t run_index,
+                                                         const std::string& run_json) = 0;
 
   /// For the runner: the runs recorded so far, by run_index.
-  StatusOr<std::vector<ExperimentRunRecord>> ExperimentRuns(const std::string& id);
+  virtual StatusOr<std::vector<ExperimentRunRecord>> ExperimentRuns(const std::string& id) = 0;
 
   /// For the runner: ends a live experiment with a terminal `status`, the
   /// final result and, for failed, the error. The first terminal status wins:
   /// on an experiment already terminal it writes nothing and returns the
   /// stored record, so the caller sees which ending stuck.
   /// kInvalidArgument at "/status" when `status` is not terminal.
-  StatusOr<ExperimentRecord> FinishExperiment(const std::string& id, ExperimentStatus status,
-                                              const std::string& result_json, const std::string& error);
+  virtual StatusOr<ExperimentRecord> FinishExperiment(const std::string& id, ExperimentStatus status,
+                                                      const std::string& result_json, const std::string& error) = 0;
 
   /// DELETE of an experiment by `owner`: cancels it if live, keeping its
   /// runs and partial result; returns the record after the call (a finished
   /// experiment stays as it was).
-  StatusOr<ExperimentRecord> CancelExperiment(const std::string& id, const std::string& owner);
+  virtual StatusOr<ExperimentRecord> CancelExperiment(const std::string& id, const std::string& owner) = 0;
+
+  /// For the runners of every process on the store: claims one run that is
+  /// neither recorded nor claimed, of the oldest live experiment that has
+  /// one, lowest run_index first; nullptr when there is none. The claim
+  /// must not outlive the store.
+  virtual StatusOr<std::unique_ptr<ExperimentRunClaim>> ClaimExperimentRun() = 0;
+
+  /// The experiments of every owner still queued or running, oldest first:
+  /// after a restart, those a dead process left; at any time, those whose
+  /// every run is recorded but which nobody finished yet (their runner died
+  /// between the last run and FinishExperiment). Nothing is marked here.
+  virtual StatusOr<std::vector<ExperimentRecord>> InterruptedExperiments() = 0;
 
   /// State writes committed (UpdateControllerState calls that returned ok)
   /// and the commits that carried them; fewer commits than writes means
-  /// group commit shared fsyncs (see the file comment).
+  /// group commit shared commits (SqliteStore).
   struct CommitCounts {
     std::uint64_t writes = 0;
     std::uint64_t commits = 0;
   };
-  CommitCounts commit_counts();
-
-  /// For daemon start: the experiments of every owner still queued or
-  /// running, oldest first. A previous daemon died while they were live;
-  /// nothing is marked here. The daemon requeues each (skipping the runs
-  /// already in ExperimentRuns), or ends it with FinishExperiment(kFailed,
-  /// ...) if it cannot resume it, so none is silently lost.
-  StatusOr<std::vector<ExperimentRecord>> InterruptedExperiments();
-
- private:
-  Store(std::string data_dir, std::unique_ptr<DataDirLock> lock, std::unique_ptr<SqliteDatabase> db,
-        std::unique_ptr<PreparedStatements> statements);
-
-  // Runs `body` under the mutex, after committing an open commit group,
-  // turning any escaping exception into a Status, so that no public method
-  // throws.
-  template <typename Body>
-  auto Locked(Body&& body) -> decltype(body());
-
-  // The writes of one group commit (see the file comment).
-  struct CommitGroup {
-    int joined = 0;       // writers that joined it, their writes failed or not
-    int writes = 0;       // written and waiting for the commit
-    bool ended = false;   // committed or rolled back
-    Status status;        // the commit's, once ended
-  };
-  // Commits (or, failing, rolls back) the open group and wakes its
-  // writers. Under the mutex.
-  void EndGroupLocked();
-
-  // Group commit: the open group (null when no transaction is open), the
-  // writers waiting for the mutex, and where a group's writers wait.
-  std::shared_ptr<CommitGroup> group_;
-  std::atomic<int> writers_arriving_{0};
-  std::condition_variable group_ended_;
-  std::uint64_t group_commits_ = 0;
-  std::uint64_t grouped_writes_ = 0;
-
-  StatusOr<ExperimentRecord> ExperimentById(const std::string& id);
-  StatusOr<ExperimentRecord> FinishLocked(const std::string& id, ExperimentStatus status,
-                                          const std::string& result_json, const std::string& error);
-
-  std::string data_dir_;
-  std::mutex mutex_;
-  // Destroyed in reverse order: statements before the connection, the
-  // connection before the lock that keeps other processes out.
-  std::unique_ptr<DataDirLock> lock_;
-  std::unique_ptr<SqliteDatabase> db_;
-  std::unique_ptr<PreparedStatements> statements_;
+  virtual CommitCounts commit_counts() = 0;
 };
+
+/// Opens the store at `location`: a PostgreSQL connection URI
+/// ("postgresql://..." or "postgres://...") opens a PostgresStore on that
+/// database; anything else is a data dir for a SqliteStore. Fails as the
+/// backend's Open does.
+StatusOr<std::unique_ptr<Store>> OpenStore(const std::string& location, const StoreOptions& options = {});
+
+/// True for a location OpenStore opens as PostgreSQL.
+bool IsPostgresLocation(const std::string& location);
 
 }  // namespace drc::store

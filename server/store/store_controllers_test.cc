@@ -1,4 +1,6 @@
-// Tests of the Store's controllers and their states against real SQLite files in temporary data dirs.
+// Tests of the Store's controllers and their states, on both backends (a SQLite
+// file in a temporary data dir, a fresh PostgreSQL database); the tests that
+// damage the SQLite file behind the store's back are SQLite's alone.
 #include "server/store/store.h"
 
 #include <sys/stat.h>
@@ -27,10 +29,11 @@ using testing::kAlice;
 using testing::kBob;
 using testing::OpenOrDie;
 using testing::RawExecute;
-using testing::RawQuery;
 using testing::TempDir;
 
-std::string DatabaseFile(const TempDir& dir) { return dir.path() + "/" + Store::kDatabaseFileName; }
+std::string DatabaseFile(const TempDir& dir) { return dir.path() + "/" + SqliteStore::kDatabaseFileName; }
+
+class StoreControllersTest : public testing::StoreBackendTest {};
 
 // A controller whose doubles exercise the bit patterns a text format would
 // lose: signed zero, subnormals, the extremes, and a non-terminating binary
@@ -75,9 +78,9 @@ void ExpectSameController(const ControllerRecord& actual, const ControllerRecord
 
 // ---- Controllers ---------------------------------------------------------------
 
-TEST(StoreTest, ACreatedControllerReadsBackBitExact) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, ACreatedControllerReadsBackBitExact) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   ControllerRecord draft = SampleController(kAlice);
   draft.id = "ignored";
   draft.state.revision = 77;
@@ -103,9 +106,9 @@ TEST(StoreTest, ACreatedControllerReadsBackBitExact) {
   EXPECT_EQ(Bits(state->plan), Bits(draft.state.plan));
 }
 
-TEST(StoreTest, AnEmptyPlanIsNotNoPlan) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, AnEmptyPlanIsNotNoPlan) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   ControllerRecord draft = SampleController(kAlice);
   draft.scenario_rows = 0;
   draft.scenarios.clear();
@@ -121,9 +124,9 @@ TEST(StoreTest, AnEmptyPlanIsNotNoPlan) {
   EXPECT_TRUE(read->state.nominal.empty());
 }
 
-TEST(StoreTest, NonFiniteValuesAreRefusedWithTheirField) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, NonFiniteValuesAreRefusedWithTheirField) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
 
@@ -151,12 +154,12 @@ TEST(StoreTest, NonFiniteValuesAreRefusedWithTheirField) {
   StatusOr<ControllerRecord> read = store->GetController(good->id, kAlice);
   ASSERT_TRUE(read.ok());
   EXPECT_EQ(read->state.revision, 1);
-  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT count(*) FROM controllers"), "1");
+  EXPECT_EQ(*store->CountAllControllers(), 1);
 }
 
-TEST(StoreTest, InconsistentShapesAreRefused) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, InconsistentShapesAreRefused) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   ControllerRecord wrong_shape = SampleController(kAlice);
   wrong_shape.scenario_cols = 4;
   EXPECT_EQ(store->CreateController(wrong_shape).status().field(), "/scenarios");
@@ -172,9 +175,9 @@ TEST(StoreTest, InconsistentShapesAreRefused) {
   EXPECT_EQ(store->CreateController(negative_step).status().field(), "/state/step");
 }
 
-TEST(StoreTest, AnotherOwnersControllerLooksExactlyLikeAMissingOne) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, AnotherOwnersControllerLooksExactlyLikeAMissingOne) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
   ASSERT_TRUE(created.ok());
   const std::string& id = created->id;
@@ -204,9 +207,9 @@ TEST(StoreTest, AnotherOwnersControllerLooksExactlyLikeAMissingOne) {
   EXPECT_EQ(missing.status().message(), as_bob.status().message());
 }
 
-TEST(StoreTest, ListingShowsOnlyTheOwnersControllersOldestFirst) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, ListingShowsOnlyTheOwnersControllersOldestFirst) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   std::vector<std::string> alice_ids;
   for (int i = 0; i < 3; ++i) {
     StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
@@ -233,14 +236,14 @@ TEST(StoreTest, ListingShowsOnlyTheOwnersControllersOldestFirst) {
     EXPECT_LE((*listed)[i - 1].created_unix_ms, (*listed)[i].created_unix_ms);
   }
 
-  StatusOr<std::vector<ControllerRecord>> all = store->AllControllers();
-  ASSERT_TRUE(all.ok());
-  EXPECT_THAT(*all, SizeIs(6));
+  StatusOr<std::int64_t> all = store->CountAllControllers();
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  EXPECT_EQ(*all, 6);
 }
 
-TEST(StoreTest, StateWritesAreCompareAndSwapOnTheRevision) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, StateWritesAreCompareAndSwapOnTheRevision) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
   ASSERT_TRUE(created.ok());
   const std::string& id = created->id;
@@ -278,9 +281,9 @@ TEST(StoreTest, StateWritesAreCompareAndSwapOnTheRevision) {
   EXPECT_EQ(Bits(read->scenarios), Bits(created->scenarios));
 }
 
-TEST(StoreTest, OfRacingStepsOnOneRevisionExactlyOneWins) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, OfRacingStepsOnOneRevisionExactlyOneWins) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
   ASSERT_TRUE(created.ok());
   constexpr int kThreads = 4;
@@ -302,9 +305,9 @@ TEST(StoreTest, OfRacingStepsOnOneRevisionExactlyOneWins) {
   EXPECT_EQ(conflicts.load(), kThreads - 1);
 }
 
-TEST(StoreTest, ThreadsMayShareOneStore) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, ThreadsMayShareOneStore) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   constexpr int kThreads = 4;
   constexpr int kSteps = 20;
   std::vector<std::string> ids;
@@ -340,9 +343,9 @@ TEST(StoreTest, ThreadsMayShareOneStore) {
   }
 }
 
-TEST(StoreTest, DeleteRemovesTheControllerAndItsState) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreControllersTest, DeleteRemovesTheControllerAndItsState) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
   ASSERT_TRUE(created.ok());
   ASSERT_TRUE(store->DeleteController(created->id, kAlice).ok());
@@ -350,7 +353,7 @@ TEST(StoreTest, DeleteRemovesTheControllerAndItsState) {
   EXPECT_EQ(store->UpdateControllerState(created->id, kAlice, 1, StateAfter(1)).status().code(),
             StatusCode::kNotFound);
   EXPECT_EQ(store->DeleteController(created->id, kAlice).code(), StatusCode::kNotFound);
-  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT count(*) FROM controller_states"), "0");
+  EXPECT_EQ(QueryBehindTheStore("SELECT count(*) FROM controller_states"), "0");
 }
 
 TEST(StoreTest, ADamagedStateBlobIsACorruptionStatusNotACrash) {
@@ -373,12 +376,12 @@ TEST(StoreTest, ADamagedStateBlobIsACorruptionStatusNotACrash) {
   EXPECT_THAT(read.status().message(), HasSubstr(id));
 }
 
-TEST(StoreTest, ReopeningGivesIdenticalRecords) {
-  TempDir dir;
+TEST_P(StoreControllersTest, ReopeningGivesIdenticalRecords) {
   std::vector<ControllerRecord> controllers;
   std::vector<ExperimentRecord> experiments;
   {
-    std::unique_ptr<Store> store = OpenOrDie(dir.path());
+    std::unique_ptr<Store> store = Open();
+    ASSERT_NE(store, nullptr);
     for (const char* owner : {kAlice, kBob}) {
       StatusOr<ControllerRecord> created = store->CreateController(SampleController(owner));
       ASSERT_TRUE(created.ok());
@@ -397,7 +400,8 @@ TEST(StoreTest, ReopeningGivesIdenticalRecords) {
       experiments.push_back(*finished);
     }
   }
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   for (std::size_t i = 0; i < controllers.size(); ++i) {
     StatusOr<ControllerRecord> read = store->GetController(controllers[i].id, controllers[i].owner);
     ASSERT_TRUE(read.ok()) << read.status().ToString();
@@ -410,6 +414,8 @@ TEST(StoreTest, ReopeningGivesIdenticalRecords) {
     EXPECT_EQ(*runs, (std::vector<ExperimentRunRecord>{{0, R"({"cost":1.5})"}}));
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreControllersTest, testing::kEveryBackend, testing::BackendName);
 
 }  // namespace
 }  // namespace drc::store

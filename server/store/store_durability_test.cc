@@ -15,7 +15,7 @@
 
 #include <gtest/gtest.h>
 
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/store_test_support.h"
 
 namespace drc::store {
@@ -71,7 +71,7 @@ bool ReadAck(int fd, std::int64_t& value) {
 // send its revision down `ack_fd`. Never returns; the parent kills it.
 [[noreturn]] void StepUntilKilled(const std::string& data_dir, const StoreOptions& options, const std::string& id,
                                   std::int64_t start_revision, int ack_fd) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir, options);
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(data_dir, options);
   if (!store.ok()) _exit(2);
   std::int64_t revision = start_revision;
   for (int i = 0; i < 1'000'000; ++i) {
@@ -98,7 +98,7 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
   TempDir dir;
   std::string id;
   {
-    StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
+    StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path(), Options());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(2, 1));
     ASSERT_TRUE(created.ok()) << created.status().ToString();
@@ -140,7 +140,7 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
     ASSERT_EQ(WTERMSIG(wait_status), SIGKILL);
     ASSERT_EQ(acks, acks_before_kill);
 
-    StatusOr<std::unique_ptr<Store>> reopened = Store::Open(dir.path(), Options());
+    StatusOr<std::unique_ptr<SqliteStore>> reopened = SqliteStore::Open(dir.path(), Options());
     ASSERT_TRUE(reopened.ok()) << reopened.status().ToString();
     StatusOr<ControllerRecord> read = (*reopened)->GetController(id, kOwner);
     ASSERT_TRUE(read.ok()) << read.status().ToString();
@@ -161,7 +161,7 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStep) {
 // in one write (atomic on a pipe). Never returns; the parent kills it.
 [[noreturn]] void StepConcurrentlyUntilKilled(const std::string& data_dir, const StoreOptions& options,
                                               const std::vector<std::string>& ids, std::int64_t start, int ack_fd) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir, options);
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(data_dir, options);
   if (!store.ok()) _exit(2);
   std::vector<std::thread> writers;
   for (std::size_t index = 0; index < ids.size(); ++index) {
@@ -187,7 +187,7 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStepOfConcurrentCont
   TempDir dir;
   std::vector<std::string> ids;
   {
-    StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
+    StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path(), Options());
     ASSERT_TRUE(store.ok()) << store.status().ToString();
     for (int i = 0; i < 4; ++i) {
       StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(2, 1));
@@ -222,7 +222,7 @@ TEST_P(StoreDurabilityTest, KillNineNeverLosesAnAcknowledgedStepOfConcurrentCont
   ASSERT_EQ(::waitpid(child, &wait_status, 0), child);
   ASSERT_TRUE(WIFSIGNALED(wait_status)) << "child exited with " << WEXITSTATUS(wait_status);
 
-  StatusOr<std::unique_ptr<Store>> reopened = Store::Open(dir.path(), Options());
+  StatusOr<std::unique_ptr<SqliteStore>> reopened = SqliteStore::Open(dir.path(), Options());
   ASSERT_TRUE(reopened.ok()) << reopened.status().ToString();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     SCOPED_TRACE(i);
@@ -285,7 +285,7 @@ TEST_P(StoreDurabilityTest, ConcurrentStepsShareCommitsAndAFailedOneFailsAlone) 
     if (GetParam() == Durability::kPower) {
       EXPECT_LT(after.commits - before.commits, after.writes - before.writes);
     }
-    EXPECT_GE((after.commits - before.commits) * Store::kLargestCommitGroup, after.writes - before.writes);
+    EXPECT_GE((after.commits - before.commits) * SqliteStore::kLargestCommitGroup, after.writes - before.writes);
     std::printf("%d concurrent state writes in %llu commits\n", kControllers * kWrites,
                 static_cast<unsigned long long>(after.commits - before.commits));
   }
@@ -304,7 +304,7 @@ TEST_P(StoreDurabilityTest, ConcurrentStepsShareCommitsAndAFailedOneFailsAlone) 
 //   drc_store_test --gtest_also_run_disabled_tests --gtest_filter='*Latency*'
 TEST_P(StoreDurabilityTest, DISABLED_UpdateControllerStateLatency) {
   TempDir dir;
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), Options());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path(), Options());
   ASSERT_TRUE(store.ok());
   // A realistic scenario set, which steps must not rewrite.
   StatusOr<ControllerRecord> created = (*store)->CreateController(DraftController(1000, 4));

@@ -1,4 +1,5 @@
-// Tests of the Store's experiments and their runs against real SQLite files in temporary data dirs.
+// Tests of the Store's experiments and their runs, on both backends (a SQLite
+// file in a temporary data dir, a fresh PostgreSQL database).
 #include "server/store/store.h"
 
 #include <sys/stat.h>
@@ -23,14 +24,14 @@ namespace {
 using ::testing::SizeIs;
 using testing::kAlice;
 using testing::kBob;
-using testing::OpenOrDie;
-using testing::TempDir;
+
+class StoreExperimentsTest : public testing::StoreBackendTest {};
 
 // ---- Experiments -------------------------------------------------------------------
 
-TEST(StoreTest, AnExperimentGoesFromQueuedThroughRunsToDone) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreExperimentsTest, AnExperimentGoesFromQueuedThroughRunsToDone) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ExperimentRecord> created = store->CreateExperiment(kAlice, R"({"runs":3,"steps":20})", 3);
   ASSERT_TRUE(created.ok()) << created.status().ToString();
   EXPECT_EQ(created->status, ExperimentStatus::kQueued);
@@ -86,9 +87,9 @@ TEST(StoreTest, AnExperimentGoesFromQueuedThroughRunsToDone) {
   EXPECT_EQ(*read, *done);
 }
 
-TEST(StoreTest, AFailedExperimentKeepsItsError) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreExperimentsTest, AFailedExperimentKeepsItsError) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ExperimentRecord> created = store->CreateExperiment(kAlice, "{}", 1);
   ASSERT_TRUE(created.ok());
   StatusOr<ExperimentRecord> failed =
@@ -98,9 +99,9 @@ TEST(StoreTest, AFailedExperimentKeepsItsError) {
   EXPECT_EQ(failed->error, "worker died twice");
 }
 
-TEST(StoreTest, CancelIsByOwnerAndKeepsThePartialResult) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreExperimentsTest, CancelIsByOwnerAndKeepsThePartialResult) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<ExperimentRecord> created = store->CreateExperiment(kAlice, "{}", 4);
   ASSERT_TRUE(created.ok());
   const std::string& id = created->id;
@@ -123,9 +124,9 @@ TEST(StoreTest, CancelIsByOwnerAndKeepsThePartialResult) {
   EXPECT_EQ(finished->status, ExperimentStatus::kCancelled);
 }
 
-TEST(StoreTest, ExperimentsAreListedByOwnerAndUnknownIdsAreNotFound) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreExperimentsTest, ExperimentsAreListedByOwnerAndUnknownIdsAreNotFound) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   ASSERT_TRUE(store->CreateExperiment(kAlice, "{}", 1).ok());
   ASSERT_TRUE(store->CreateExperiment(kAlice, "{}", 2).ok());
   ASSERT_TRUE(store->CreateExperiment(kBob, "{}", 3).ok());
@@ -142,12 +143,12 @@ TEST(StoreTest, ExperimentsAreListedByOwnerAndUnknownIdsAreNotFound) {
   EXPECT_EQ(store->CreateExperiment(kAlice, "{}", -1).status().field(), "/runs");
 }
 
-TEST(StoreTest, LiveExperimentsAreReportedAfterARestart) {
-  TempDir dir;
+TEST_P(StoreExperimentsTest, LiveExperimentsAreReportedAfterARestart) {
   std::string queued_id;
   std::string running_id;
   {
-    std::unique_ptr<Store> store = OpenOrDie(dir.path());
+    std::unique_ptr<Store> store = Open();
+    ASSERT_NE(store, nullptr);
     StatusOr<ExperimentRecord> queued = store->CreateExperiment(kAlice, "{}", 2);
     StatusOr<ExperimentRecord> running = store->CreateExperiment(kBob, "{}", 2);
     StatusOr<ExperimentRecord> done = store->CreateExperiment(kAlice, "{}", 1);
@@ -157,7 +158,8 @@ TEST(StoreTest, LiveExperimentsAreReportedAfterARestart) {
     ASSERT_TRUE(store->AppendExperimentRun(running_id, 1, R"({"run":1})").ok());
     ASSERT_TRUE(store->FinishExperiment(done->id, ExperimentStatus::kDone, "{}", "").ok());
   }
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
   StatusOr<std::vector<ExperimentRecord>> interrupted = store->InterruptedExperiments();
   ASSERT_TRUE(interrupted.ok()) << interrupted.status().ToString();
   ASSERT_THAT(*interrupted, SizeIs(2));
@@ -168,6 +170,8 @@ TEST(StoreTest, LiveExperimentsAreReportedAfterARestart) {
   ASSERT_TRUE(runs.ok());
   EXPECT_EQ(*runs, (std::vector<ExperimentRunRecord>{{1, R"({"run":1})"}}));
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreExperimentsTest, testing::kEveryBackend, testing::BackendName);
 
 }  // namespace
 }  // namespace drc::store

@@ -1,6 +1,7 @@
 // Tests of what the Store does at its limits: the data dir lock against file
-// operations, a full database, the per-owner quotas, and the keyed answers
-// of idempotent steps. Real SQLite files in temporary data dirs.
+// operations, a full database (SQLite files in temporary data dirs), and,
+// on both backends, the per-owner quotas and the keyed answers of
+// idempotent steps.
 #include <unistd.h>
 
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "server/store/sqlite_handle.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/store.h"
 #include "server/store/store_test_support.h"
 
@@ -28,6 +30,8 @@ using testing::OpenOrDie;
 using testing::RawExecute;
 using testing::RawQuery;
 using testing::TempDir;
+
+class StoreLimitsBackendTest : public testing::StoreBackendTest {};
 
 // A controller with `values` scenario values (one column), each distinct so
 // that a lost or mixed-up write shows in the bits.
@@ -59,14 +63,14 @@ TEST(StoreLimitsTest, DeletingOrReplacingTheLockFileDoesNotLetASecondStoreIn) {
   ASSERT_NE(first, nullptr);
   const std::string lock_file = dir.path() + "/drcd.lock";
   ASSERT_EQ(::unlink(lock_file.c_str()), 0);
-  StatusOr<std::unique_ptr<Store>> second = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> second = SqliteStore::Open(dir.path());
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), StatusCode::kUnavailable);
   EXPECT_THAT(second.status().message(), HasSubstr("in use by another store"));
 
   // A fresh file under the old name is no way in either.
   std::ofstream(lock_file) << "";
-  second = Store::Open(dir.path());
+  second = SqliteStore::Open(dir.path());
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), StatusCode::kUnavailable);
 
@@ -161,16 +165,15 @@ TEST(StoreLimitsTest, SqliteFailuresMapToTheServersKindOfFailure) {
 
 TEST(StoreLimitsTest, ANegativeDatabaseLimitIsInvalid) {
   TempDir dir;
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path(), StoreOptions{-1});
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path(), StoreOptions{-1});
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), StatusCode::kInvalidArgument);
 }
 
 // ---- Quotas -------------------------------------------------------------------------
 
-TEST(StoreLimitsTest, TheControllerQuotaIsPerOwnerAndFreedByADelete) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreLimitsBackendTest, TheControllerQuotaIsPerOwnerAndFreedByADelete) {
+  std::unique_ptr<Store> store = Open();
   ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> first = store->CreateController(ControllerOf(kAlice, 1), 2);
   ASSERT_TRUE(first.ok());
@@ -189,9 +192,8 @@ TEST(StoreLimitsTest, TheControllerQuotaIsPerOwnerAndFreedByADelete) {
   EXPECT_TRUE(store->CreateController(ControllerOf(kAlice, 1), 3).ok());
 }
 
-TEST(StoreLimitsTest, TheRunQuotaCountsTheUnfinishedRunsOfLiveExperiments) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreLimitsBackendTest, TheRunQuotaCountsTheUnfinishedRunsOfLiveExperiments) {
+  std::unique_ptr<Store> store = Open();
   ASSERT_NE(store, nullptr);
   // One experiment larger than the whole quota can never be accepted: 422.
   StatusOr<ExperimentRecord> huge = store->CreateExperiment(kAlice, "{}", 11, 10);
@@ -223,12 +225,11 @@ TEST(StoreLimitsTest, TheRunQuotaCountsTheUnfinishedRunsOfLiveExperiments) {
 
 // ---- Keyed answers ------------------------------------------------------------------
 
-TEST(StoreLimitsTest, AKeyedAnswerIsStoredWithItsStateAndSurvivesAReopen) {
-  TempDir dir;
+TEST_P(StoreLimitsBackendTest, AKeyedAnswerIsStoredWithItsStateAndSurvivesAReopen) {
   std::string id;
   const StoredAnswer answer{"step-0001", "digest-a", R"({"step":0,"u":[0.125]})"};
   {
-    std::unique_ptr<Store> store = OpenOrDie(dir.path());
+    std::unique_ptr<Store> store = Open();
     ASSERT_NE(store, nullptr);
     StatusOr<ControllerRecord> created = store->CreateController(ControllerOf(kAlice, 1));
     ASSERT_TRUE(created.ok());
@@ -246,7 +247,7 @@ TEST(StoreLimitsTest, AKeyedAnswerIsStoredWithItsStateAndSurvivesAReopen) {
               StatusCode::kInternal);
     EXPECT_EQ(store->GetController(id, kAlice)->state.revision, 2);
   }
-  std::unique_ptr<Store> reopened = OpenOrDie(dir.path());
+  std::unique_ptr<Store> reopened = Open();
   ASSERT_NE(reopened, nullptr);
   StatusOr<std::optional<StoredAnswer>> found = reopened->FindAnswer(id, kAlice, answer.key);
   ASSERT_TRUE(found.ok());
@@ -257,9 +258,8 @@ TEST(StoreLimitsTest, AKeyedAnswerIsStoredWithItsStateAndSurvivesAReopen) {
   EXPECT_EQ(reopened->FindAnswer("no-such-id", kAlice, answer.key).status().code(), StatusCode::kNotFound);
 }
 
-TEST(StoreLimitsTest, OnlyTheNewestAnswersOfAControllerAreKeptAndADeleteDropsThem) {
-  TempDir dir;
-  std::unique_ptr<Store> store = OpenOrDie(dir.path());
+TEST_P(StoreLimitsBackendTest, OnlyTheNewestAnswersOfAControllerAreKeptAndADeleteDropsThem) {
+  std::unique_ptr<Store> store = Open();
   ASSERT_NE(store, nullptr);
   StatusOr<ControllerRecord> mine = store->CreateController(ControllerOf(kAlice, 1));
   StatusOr<ControllerRecord> other = store->CreateController(ControllerOf(kAlice, 1));
@@ -280,13 +280,13 @@ TEST(StoreLimitsTest, OnlyTheNewestAnswersOfAControllerAreKeptAndADeleteDropsThe
     const bool kept = k >= keyed - Store::kAnswersKeptPerController;
     EXPECT_EQ(store->FindAnswer(mine->id, kAlice, "k" + std::to_string(k))->has_value(), kept) << "key k" << k;
   }
-  const std::string file = dir.path() + "/" + Store::kDatabaseFileName;
-  EXPECT_EQ(RawQuery(file, "SELECT count(*) FROM controller_answers WHERE controller_id = '" + mine->id + "'"),
+  EXPECT_EQ(QueryBehindTheStore("SELECT count(*) FROM controller_answers WHERE controller_id = '" + mine->id + "'"),
             std::to_string(Store::kAnswersKeptPerController));
   // The other controller's only key is untouched by this one's pruning.
   EXPECT_TRUE(store->FindAnswer(other->id, kAlice, "k0")->has_value());
   ASSERT_TRUE(store->DeleteController(mine->id, kAlice).ok());
-  EXPECT_EQ(RawQuery(file, "SELECT count(*) FROM controller_answers WHERE controller_id = '" + mine->id + "'"), "0");
+  EXPECT_EQ(QueryBehindTheStore("SELECT count(*) FROM controller_answers WHERE controller_id = '" + mine->id + "'"),
+            "0");
 }
 
 TEST(StoreLimitsTest, AVersionOneStoreIsMigratedKeepingItsControllers) {
@@ -297,7 +297,7 @@ TEST(StoreLimitsTest, AVersionOneStoreIsMigratedKeepingItsControllers) {
     ASSERT_NE(store, nullptr);
     id = store->CreateController(ControllerOf(kAlice, 3))->id;
   }
-  const std::string file = dir.path() + "/" + Store::kDatabaseFileName;
+  const std::string file = dir.path() + "/" + SqliteStore::kDatabaseFileName;
   RawExecute(file, "DROP TABLE controller_answers; UPDATE schema_version SET version = 1;");
   std::unique_ptr<Store> store = OpenOrDie(dir.path());
   ASSERT_NE(store, nullptr);
@@ -306,6 +306,8 @@ TEST(StoreLimitsTest, AVersionOneStoreIsMigratedKeepingItsControllers) {
   const StoredAnswer answer{"k", "d", "{}"};
   EXPECT_TRUE(store->UpdateControllerState(id, kAlice, 1, StateAt(1), &answer).ok());
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreLimitsBackendTest, testing::kEveryBackend, testing::BackendName);
 
 }  // namespace
 }  // namespace drc::store

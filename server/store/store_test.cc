@@ -1,5 +1,5 @@
 // Tests of opening a Store (data dir, schema, locks) against real SQLite files in temporary data dirs.
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -25,17 +25,17 @@ using testing::OpenOrDie;
 using testing::RawQuery;
 using testing::TempDir;
 
-std::string DatabaseFile(const TempDir& dir) { return dir.path() + "/" + Store::kDatabaseFileName; }
+std::string DatabaseFile(const TempDir& dir) { return dir.path() + "/" + SqliteStore::kDatabaseFileName; }
 
 // ---- Opening ------------------------------------------------------------------------
 
 TEST(StoreTest, OpenCreatesTheDataDirInWalModeAtTheLatestSchemaVersion) {
   TempDir dir;
   const std::string data_dir = dir.path() + "/nested/data";
-  std::unique_ptr<Store> store = OpenOrDie(data_dir);
+  std::unique_ptr<SqliteStore> store = OpenOrDie(data_dir);
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(store->data_dir(), data_dir);
-  const std::string file = data_dir + "/" + Store::kDatabaseFileName;
+  const std::string file = data_dir + "/" + SqliteStore::kDatabaseFileName;
   // Asked on a second connection: WAL is a property of the file, not of the
   // store's connection.
   EXPECT_EQ(RawQuery(file, "PRAGMA journal_mode"), "wal");
@@ -56,7 +56,7 @@ TEST(StoreTest, AFileThatIsNotSqliteGivesAStatusNamingIt) {
     std::ofstream garbage(DatabaseFile(dir), std::ios::binary);
     for (int i = 0; i < 512; ++i) garbage << "this is not a database ";
   }
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), StatusCode::kInternal);
   EXPECT_THAT(store.status().message(), HasSubstr(DatabaseFile(dir)));
@@ -66,7 +66,7 @@ TEST(StoreTest, AFileThatIsNotSqliteGivesAStatusNamingIt) {
 TEST(StoreTest, AnotherApplicationsDatabaseIsNotWrittenInto) {
   TempDir dir;
   RawQuery(DatabaseFile(dir), "CREATE TABLE invoices (id INTEGER PRIMARY KEY)");
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr("not a drcd store"));
   EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT count(*) FROM sqlite_schema WHERE name = 'controllers'"), "0");
@@ -76,7 +76,7 @@ TEST(StoreTest, ANewerSchemaIsRefused) {
   TempDir dir;
   OpenOrDie(dir.path()).reset();
   RawQuery(DatabaseFile(dir), "UPDATE schema_version SET version = 3");
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr("newer"));
 }
@@ -86,7 +86,7 @@ TEST(StoreTest, ADataDirUnderAFileGivesAStatusNamingThePath) {
   const std::string file = dir.path() + "/plain-file";
   std::ofstream(file) << "x";
   const std::string data_dir = file + "/data";
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(data_dir);
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(data_dir);
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr(data_dir));
 }
@@ -95,7 +95,7 @@ TEST(StoreTest, AReadOnlyDataDirGivesAStatusNamingThePath) {
   if (geteuid() == 0) GTEST_SKIP() << "root writes through directory permissions";
   TempDir dir;
   ASSERT_EQ(chmod(dir.path().c_str(), 0500), 0);
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr(dir.path()));
 }
@@ -105,15 +105,15 @@ TEST(StoreTest, AReadOnlyDatabaseFileGivesAStatusInsteadOfFailingLater) {
   TempDir dir;
   OpenOrDie(dir.path()).reset();
   ASSERT_EQ(chmod(DatabaseFile(dir).c_str(), 0400), 0);
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr(DatabaseFile(dir)));
 }
 
 TEST(StoreTest, ASecondStoreOnTheSameDataDirIsUnavailable) {
   TempDir dir;
-  std::unique_ptr<Store> first = OpenOrDie(dir.path());
-  StatusOr<std::unique_ptr<Store>> second = Store::Open(dir.path());
+  std::unique_ptr<SqliteStore> first = OpenOrDie(dir.path());
+  StatusOr<std::unique_ptr<SqliteStore>> second = SqliteStore::Open(dir.path());
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), StatusCode::kUnavailable);
   EXPECT_THAT(second.status().message(), HasSubstr(dir.path()));
@@ -122,7 +122,7 @@ TEST(StoreTest, ASecondStoreOnTheSameDataDirIsUnavailable) {
 }
 
 TEST(StoreTest, AnEmptyDataDirIsInvalid) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open("");
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open("");
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), StatusCode::kInvalidArgument);
 }

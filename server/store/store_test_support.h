@@ -1,7 +1,9 @@
 #pragma once
 
 // Helpers shared by the store's tests: a temporary data dir and a raw
-// SQLite connection for looking at the file behind the Store's back.
+// SQLite connection for looking at the file behind the Store's back, and
+// the fixture of the tests that run on both backends (a fresh SQLite data
+// dir, or a fresh database on the test binary's PostgreSQL server).
 
 #include <sqlite3.h>
 #include <stdlib.h>
@@ -10,11 +12,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "server/store/postgres_test_server.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/store.h"
 
 namespace drc::store::testing {
@@ -83,13 +88,88 @@ inline void RawExecute(const std::string& file, const std::string& sql) {
 inline constexpr const char* kAlice = "owner-hash-alice";
 inline constexpr const char* kBob = "owner-hash-bob";
 
-/// Opens a store in `dir`, adding a test failure (and returning null) when
-/// that fails.
-inline std::unique_ptr<Store> OpenOrDie(const std::string& dir, const StoreOptions& options = {}) {
-  StatusOr<std::unique_ptr<Store>> store = Store::Open(dir, options);
+/// Opens a SQLite store in `dir`, adding a test failure (and returning
+/// null) when that fails.
+inline std::unique_ptr<SqliteStore> OpenOrDie(const std::string& dir, const StoreOptions& options = {}) {
+  StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir, options);
   EXPECT_TRUE(store.ok()) << store.status().ToString();
   return store.ok() ? std::move(*store) : nullptr;
 }
+
+/// The backends a value-parameterized store test runs on.
+enum class Backend { kSqlite, kPostgres };
+
+/// How gtest (and so ctest's test list) shows a Backend parameter.
+inline void PrintTo(Backend backend, std::ostream* out) {
+  *out << (backend == Backend::kSqlite ? "SQLite" : "PostgreSQL");
+}
+
+/// "Sqlite" or "Postgres": the suffix of a test's name.
+inline std::string BackendName(const ::testing::TestParamInfo<Backend>& info) {
+  return info.param == Backend::kSqlite ? "Sqlite" : "Postgres";
+}
+
+/// Every backend, for INSTANTIATE_TEST_SUITE_P(Backends, Suite, kEveryBackend, BackendName).
+inline const auto kEveryBackend = ::testing::Values(Backend::kSqlite, Backend::kPostgres);
+
+/// The fixture of the tests that hold on both backends: a fresh store
+/// location per test (a TempDir; or a fresh database on the shared test
+/// server, dropped after the test), and Open on it.
+class StoreBackendTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == Backend::kSqlite) {
+      dir_ = std::make_unique<TempDir>();
+      location_ = dir_->path();
+      return;
+    }
+    server_ = SharedPostgresServer();
+    if (server_ == nullptr) return;
+    database_ = FreshDatabaseName();
+    ASSERT_TRUE(server_->CreateDatabase(database_));
+    location_ = server_->url(database_);
+  }
+
+  void TearDown() override {
+    if (server_ != nullptr && !database_.empty()) server_->DropDatabase(database_);
+  }
+
+  /// Opens a store on this test's location (OpenStore, as the daemon
+  /// does); adds a test failure and returns null when that fails. Opened
+  /// again after the previous one is destroyed, it is the reopened store.
+  std::unique_ptr<Store> Open(const StoreOptions& options = {}) {
+    StatusOr<std::unique_ptr<Store>> store = OpenStore(location_, options);
+    EXPECT_TRUE(store.ok()) << store.status().ToString();
+    return store.ok() ? std::move(*store) : nullptr;
+  }
+
+  /// Closes `store` and opens the same location again.
+  void Reopen(std::unique_ptr<Store>& store, const StoreOptions& options = {}) {
+    store.reset();
+    store = Open(options);
+  }
+
+  /// Runs `sql` on a separate connection to this test's database (both
+  /// schemas name their tables alike) and returns the first column of the
+  /// first row as text ("" when there is no row).
+  std::string QueryBehindTheStore(const std::string& sql) {
+    if (GetParam() == Backend::kSqlite) return RawQuery(location_ + "/" + SqliteStore::kDatabaseFileName, sql);
+    RawPostgres raw(location_);
+    return raw.Query(sql);
+  }
+
+  Backend backend() const { return GetParam(); }
+  /// The data dir or the database URL.
+  const std::string& location() const { return location_; }
+  /// The PostgreSQL server (null for SQLite).
+  PostgresTestServer* server() const { return server_; }
+
+ private:
+  std::unique_ptr<TempDir> dir_;
+  PostgresTestServer* server_ = nullptr;
+  std::string database_;
+  std::string location_;
+};
 
 /// The bit patterns of `values`, for comparisons that tell -0.0 from 0.0.
 inline std::vector<std::uint64_t> Bits(const std::vector<double>& values) {

@@ -1,4 +1,4 @@
-#include "server/store/store_schema.h"
+#include "server/store/sqlite_store_schema.h"
 
 #include <exception>
 #include <string>

@@ -1,10 +1,10 @@
 #pragma once
 
-// What the files of Store's methods share (store.cc: open and close;
-// store_controllers.cc: controllers and their stored answers;
-// store_experiments.cc: experiments and their runs): the prepared
+// What the files of SqliteStore's methods share (sqlite_store.cc: open and close;
+// sqlite_store_controllers.cc: controllers and their stored answers;
+// sqlite_store_experiments.cc: experiments and their runs): the prepared
 // statements, the write transaction, row decoding and small checks. Not
-// part of the store's contract: only server/store/store*.cc include it.
+// part of the store's contract: only server/store/sqlite_store*.cc include it.
 
 #include <cstdint>
 #include <exception>
@@ -18,8 +18,10 @@
 
 #include "common/status.h"
 #include "server/store/double_blob.h"
+#include "server/store/record_checks.h"
+#include "server/store/record_rows.h"
 #include "server/store/sqlite_handle.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace drc::store {
 
@@ -39,7 +41,7 @@ struct PreparedStatements {
   SqliteStatement select_controller;
   SqliteStatement select_state;
   SqliteStatement select_controller_owner;
-  SqliteStatement select_all_controllers;
+  SqliteStatement count_all_controllers;
   SqliteStatement list_controllers;
   SqliteStatement update_state;
   SqliteStatement select_revision;
@@ -58,21 +60,13 @@ struct PreparedStatements {
   SqliteStatement insert_run;
   SqliteStatement count_runs;
   SqliteStatement select_runs;
+  SqliteStatement select_run_recorded;
   SqliteStatement finish_experiment;
   SqliteStatement count_queued_runs;
 };
 
 /// Compiles every statement of PreparedStatements on `db` (schema migrated).
 Status PrepareAll(SqliteDatabase& db, PreparedStatements& statements);
-
-/// Wall-clock milliseconds since the Unix epoch (the records' timestamps).
-std::int64_t NowUnixMs();
-
-/// kNotFound "controller <id> not found" (also for another owner's).
-Status ControllerNotFound(const std::string& id);
-
-/// kNotFound "experiment <id> not found" (also for another owner's).
-Status ExperimentNotFound(const std::string& id);
 
 /// Reads one row's columns, keeping the first failure, so that a record is
 /// decoded in straight-line code and checked once at the end.
@@ -121,9 +115,6 @@ class RowReader {
 /// Decodes a row of the statements that select a controller with its state;
 /// kInternal for a corrupt row.
 StatusOr<ControllerRecord> ReadController(const SqliteStatement& statement);
-/// Reads the state columns step, nominal, plan, revision from column
-/// `first` on into `state` (failures kept in `row`).
-void ReadStateColumns(RowReader& row, int first, const std::string& id, ControllerStateRecord* state);
 
 /// Decodes a row of the statements that select an experiment; kInternal for
 /// a corrupt row (an unknown status among them).
@@ -200,7 +191,7 @@ class WriteTransaction {
 /// Runs `body` under the store's mutex, turning an exception into a Status so
 /// that no public method throws.
 template <typename Body>
-auto Store::Locked(Body&& body) -> decltype(body()) {
+auto SqliteStore::Locked(Body&& body) -> decltype(body()) {
   try {
     std::lock_guard<std::mutex> guard(mutex_);
     if (group_ != nullptr) EndGroupLocked();

@@ -1,8 +1,10 @@
-#include "server/store/store_internal.h"
+#include "server/store/sqlite_store_internal.h"
 
 #include <chrono>
 
 #include "server/store/double_blob.h"
+#include "server/store/record_checks.h"
+#include "server/store/record_rows.h"
 
 namespace drc::store {
 namespace {
@@ -16,82 +18,18 @@ constexpr const char* kExperimentColumns =
     "id, owner, spec_json, status, runs_total, runs_done, result_json, error, created_unix_ms, updated_unix_ms "
     "FROM experiments ";
 
-std::optional<ExperimentStatus> ParseExperimentStatus(const std::string& name) {
-  for (ExperimentStatus status : {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
-                                  ExperimentStatus::kFailed, ExperimentStatus::kCancelled}) {
-    if (name == ExperimentStatusName(status)) return status;
-  }
-  return std::nullopt;
-}
-
 }  // namespace
-
-std::int64_t NowUnixMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-Status ControllerNotFound(const std::string& id) {
-  return Status(StatusCode::kNotFound, "controller " + id + " not found");
-}
-
-Status ExperimentNotFound(const std::string& id) {
-  return Status(StatusCode::kNotFound, "experiment " + id + " not found");
-}
 
 // Decodes a row selected with kControllerColumns.
 StatusOr<ControllerRecord> ReadController(const SqliteStatement& statement) {
   RowReader row(statement);
-  ControllerRecord record;
-  record.id = row.Text(0);
-  record.owner = row.Text(1);
-  record.spec_json = row.Text(2);
-  record.scenario_rows = row.Int(3);
-  record.scenario_cols = row.Int(4);
-  if (record.scenario_rows < 0 || record.scenario_cols < 0) {
-    row.Fail(Status(StatusCode::kInternal, "corrupt store: negative scenario shape of controller " + record.id));
-  } else {
-    // The schema's CHECK already ties the length to the shape; checked again
-    // because a damaged page can slip past CHECK constraints.
-    record.scenarios = row.Doubles(5, "scenarios of controller " + record.id,
-                                   static_cast<std::size_t>(record.scenario_rows * record.scenario_cols));
-  }
-  record.created_unix_ms = row.Int(6);
-  ReadStateColumns(row, 7, record.id, &record.state);
-  if (!row.status().ok()) return row.status();
-  return record;
-}
-
-void ReadStateColumns(RowReader& row, int first, const std::string& id, ControllerStateRecord* state) {
-  state->step = row.Int(first);
-  state->nominal = row.Doubles(first + 1, "nominal state of controller " + id);
-  state->has_plan = !row.IsNull(first + 2);
-  if (state->has_plan) state->plan = row.Doubles(first + 2, "plan of controller " + id);
-  state->revision = row.Int(first + 3);
+  return ReadControllerColumns(row);
 }
 
 // Decodes a row selected with kExperimentColumns.
 StatusOr<ExperimentRecord> ReadExperiment(const SqliteStatement& statement) {
   RowReader row(statement);
-  ExperimentRecord record;
-  record.id = row.Text(0);
-  record.owner = row.Text(1);
-  record.spec_json = row.Text(2);
-  const std::string status_name = row.Text(3);
-  record.runs_total = row.Int(4);
-  record.runs_done = row.Int(5);
-  record.result_json = row.Text(6);
-  record.error = row.Text(7);
-  record.created_unix_ms = row.Int(8);
-  record.updated_unix_ms = row.Int(9);
-  if (!row.status().ok()) return row.status();
-  std::optional<ExperimentStatus> status = ParseExperimentStatus(status_name);
-  if (!status.has_value()) {
-    return Status(StatusCode::kInternal,
-                  "corrupt store: experiment " + record.id + " has status '" + status_name + "'");
-  }
-  record.status = *status;
-  return record;
+  return ReadExperimentColumns(row);
 }
 
 // Runs a statement of one integer column bound to `owner` (a count or sum).
@@ -129,7 +67,7 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "SELECT s.step, s.nominal, s.plan, s.revision FROM controllers AS c "
        "JOIN controller_states AS s ON s.controller_id = c.id WHERE c.id = ?1 AND c.owner = ?2"},
       {&s.select_controller_owner, "SELECT owner FROM controllers WHERE id = ?1"},
-      {&s.select_all_controllers, controller_select + "ORDER BY c.created_unix_ms, c.id"},
+      {&s.count_all_controllers, "SELECT count(*) FROM controllers"},
       {&s.list_controllers,
        "SELECT c.id, c.spec_json, c.scenario_rows, c.scenario_cols, s.step, s.revision, c.created_unix_ms "
        "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id "
@@ -169,6 +107,7 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "UPDATE experiments SET status = 'running', updated_unix_ms = ?2, "
        "runs_done = (SELECT count(*) FROM experiment_runs WHERE experiment_id = ?1) WHERE id = ?1"},
       {&s.select_runs, "SELECT run_index, run_json FROM experiment_runs WHERE experiment_id = ?1 ORDER BY run_index"},
+      {&s.select_run_recorded, "SELECT 1 FROM experiment_runs WHERE experiment_id = ?1 AND run_index = ?2"},
       {&s.finish_experiment,
        "UPDATE experiments SET status = ?2, result_json = ?3, error = ?4, updated_unix_ms = ?5 WHERE id = ?1"},
       {&s.count_queued_runs,

@@ -1,6 +1,6 @@
-// Store's experiment methods: create (with the run quota), progress, runs,
+// SqliteStore's experiment methods: create (with the run quota), progress, runs,
 // finish, cancel, and the live experiments found again after a restart.
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 #include <sqlite3.h>
 
@@ -9,44 +9,22 @@
 #include <vector>
 
 #include "server/store/random_id.h"
-#include "server/store/store_internal.h"
+#include "server/store/record_checks.h"
+#include "server/store/record_rows.h"
+#include "server/store/sqlite_store_internal.h"
 
 namespace drc::store {
-namespace {
-
-// kInvalidArgument when `runs` alone exceed `limit`, kQuotaExceeded when
-// `queued` plus `runs` do (0: no limit).
-Status RunQuotaStatus(std::int64_t queued, std::int64_t runs, std::int64_t limit) {
-  if (limit <= 0) return Status();
-  if (runs > limit) {
-    return Status::Invalid("/runs", "must be at most " + std::to_string(limit) + " (the queued runs a token may have)");
-  }
-  if (queued + runs <= limit) return Status();
-  return Status(StatusCode::kQuotaExceeded,
-                "the token has " + std::to_string(queued) + " queued experiment runs; " + std::to_string(runs) +
-                    " more would exceed its quota of " + std::to_string(limit) + "; wait for them or cancel some",
-                "/runs");
-}
-
-}  // namespace
 
 // ---- Experiments ------------------------------------------------------------------
 
-StatusOr<ExperimentRecord> Store::CreateExperiment(const std::string& owner, const std::string& spec_json,
+StatusOr<ExperimentRecord> SqliteStore::CreateExperiment(const std::string& owner, const std::string& spec_json,
                                                    std::int64_t runs_total, std::int64_t max_queued_runs_of_owner) {
   if (runs_total < 0) return Status::Invalid("/runs", "must be >= 0");
   DRC_RETURN_IF_ERROR(RunQuotaStatus(0, runs_total, max_queued_runs_of_owner));
   return Locked([&]() -> StatusOr<ExperimentRecord> {
-    StatusOr<std::string> id = RandomHexId();
-    if (!id.ok()) return id.status();
-    ExperimentRecord record;
-    record.id = std::move(*id);
-    record.owner = owner;
-    record.spec_json = spec_json;
-    record.status = ExperimentStatus::kQueued;
-    record.runs_total = runs_total;
-    record.created_unix_ms = NowUnixMs();
-    record.updated_unix_ms = record.created_unix_ms;
+    StatusOr<ExperimentRecord> created = NewExperimentRecord(owner, spec_json, runs_total);
+    if (!created.ok()) return created.status();
+    ExperimentRecord& record = *created;
 
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
@@ -70,20 +48,11 @@ StatusOr<ExperimentRecord> Store::CreateExperiment(const std::string& owner, con
   });
 }
 
-StatusOr<std::int64_t> Store::QueuedExperimentRuns(const std::string& owner) {
+StatusOr<std::int64_t> SqliteStore::QueuedExperimentRuns(const std::string& owner) {
   return Locked([&]() { return CountOf(statements_->count_queued_runs, owner); });
 }
 
-Status Store::CheckExperimentRunQuota(const std::string& owner, std::int64_t runs_total,
-                                      std::int64_t max_queued_runs_of_owner) {
-  if (max_queued_runs_of_owner <= 0) return Status();
-  DRC_RETURN_IF_ERROR(RunQuotaStatus(0, runs_total, max_queued_runs_of_owner));
-  StatusOr<std::int64_t> queued = QueuedExperimentRuns(owner);
-  if (!queued.ok()) return queued.status();
-  return RunQuotaStatus(*queued, runs_total, max_queued_runs_of_owner);
-}
-
-StatusOr<ExperimentRecord> Store::ExperimentById(const std::string& id) {
+StatusOr<ExperimentRecord> SqliteStore::ExperimentById(const std::string& id) {
   SqliteStatement& select = statements_->select_experiment;
   ScopedReset reset(select);
   DRC_RETURN_IF_ERROR(select.BindText(1, id));
@@ -93,7 +62,7 @@ StatusOr<ExperimentRecord> Store::ExperimentById(const std::string& id) {
   return std::move(**record);
 }
 
-StatusOr<ExperimentRecord> Store::GetExperiment(const std::string& id, const std::string& owner) {
+StatusOr<ExperimentRecord> SqliteStore::GetExperiment(const std::string& id, const std::string& owner) {
   return Locked([&]() -> StatusOr<ExperimentRecord> {
     SqliteStatement& select = statements_->select_owned_experiment;
     ScopedReset reset(select);
@@ -106,7 +75,7 @@ StatusOr<ExperimentRecord> Store::GetExperiment(const std::string& id, const std
   });
 }
 
-StatusOr<std::vector<ExperimentRecord>> Store::ListExperiments(const std::string& owner) {
+StatusOr<std::vector<ExperimentRecord>> SqliteStore::ListExperiments(const std::string& owner) {
   return Locked([&]() -> StatusOr<std::vector<ExperimentRecord>> {
     SqliteStatement& list = statements_->list_experiments;
     ScopedReset reset(list);
@@ -115,7 +84,7 @@ StatusOr<std::vector<ExperimentRecord>> Store::ListExperiments(const std::string
   });
 }
 
-StatusOr<ExperimentRecord> Store::UpdateExperimentProgress(const std::string& id,
+StatusOr<ExperimentRecord> SqliteStore::UpdateExperimentProgress(const std::string& id,
                                                            const std::string& partial_result_json) {
   return Locked([&]() -> StatusOr<ExperimentRecord> {
     WriteTransaction transaction(*db_, *statements_);
@@ -137,7 +106,7 @@ StatusOr<ExperimentRecord> Store::UpdateExperimentProgress(const std::string& id
   });
 }
 
-StatusOr<ExperimentRecord> Store::AppendExperimentRun(const std::string& id, std::int64_t run_index,
+StatusOr<ExperimentRecord> SqliteStore::AppendExperimentRun(const std::string& id, std::int64_t run_index,
                                                       const std::string& run_json) {
   return Locked([&]() -> StatusOr<ExperimentRecord> {
     WriteTransaction transaction(*db_, *statements_);
@@ -145,7 +114,7 @@ StatusOr<ExperimentRecord> Store::AppendExperimentRun(const std::string& id, std
     StatusOr<ExperimentRecord> before = ExperimentById(id);
     if (!before.ok() || IsTerminal(before->status)) return before;
     if (run_index < 0 || run_index >= before->runs_total) {
-      return Status::Invalid("/run_index", "must be in [0, " + std::to_string(before->runs_total) + ")");
+      return RunIndexOutOfRange(run_index, before->runs_total);
     }
     {
       SqliteStatement& insert = statements_->insert_run;
@@ -157,8 +126,7 @@ StatusOr<ExperimentRecord> Store::AppendExperimentRun(const std::string& id, std
       if (!row.ok()) {
         // With a valid index, only the primary key (a repeated run) can fail.
         if (insert.LastErrorCode() == SQLITE_CONSTRAINT_PRIMARYKEY) {
-          return Status::Invalid("/run_index", "run " + std::to_string(run_index) + " of experiment " + id +
-                                                   " is already recorded");
+          return RunAlreadyRecorded(run_index);
         }
         return row.status();
       }
@@ -177,7 +145,7 @@ StatusOr<ExperimentRecord> Store::AppendExperimentRun(const std::string& id, std
   });
 }
 
-StatusOr<std::vector<ExperimentRunRecord>> Store::ExperimentRuns(const std::string& id) {
+StatusOr<std::vector<ExperimentRunRecord>> SqliteStore::ExperimentRuns(const std::string& id) {
   return Locked([&]() -> StatusOr<std::vector<ExperimentRunRecord>> {
     // Distinguish "no runs yet" from "no such experiment".
     StatusOr<ExperimentRecord> experiment = ExperimentById(id);
@@ -196,7 +164,7 @@ StatusOr<std::vector<ExperimentRunRecord>> Store::ExperimentRuns(const std::stri
   });
 }
 
-StatusOr<ExperimentRecord> Store::FinishLocked(const std::string& id, ExperimentStatus status,
+StatusOr<ExperimentRecord> SqliteStore::FinishLocked(const std::string& id, ExperimentStatus status,
                                                const std::string& result_json, const std::string& error) {
   WriteTransaction transaction(*db_, *statements_);
   DRC_RETURN_IF_ERROR(transaction.Begin());
@@ -218,13 +186,13 @@ StatusOr<ExperimentRecord> Store::FinishLocked(const std::string& id, Experiment
   return after;
 }
 
-StatusOr<ExperimentRecord> Store::FinishExperiment(const std::string& id, ExperimentStatus status,
+StatusOr<ExperimentRecord> SqliteStore::FinishExperiment(const std::string& id, ExperimentStatus status,
                                                    const std::string& result_json, const std::string& error) {
   if (!IsTerminal(status)) return Status::Invalid("/status", "must be done, failed or cancelled");
   return Locked([&]() { return FinishLocked(id, status, result_json, error); });
 }
 
-StatusOr<ExperimentRecord> Store::CancelExperiment(const std::string& id, const std::string& owner) {
+StatusOr<ExperimentRecord> SqliteStore::CancelExperiment(const std::string& id, const std::string& owner) {
   return Locked([&]() -> StatusOr<ExperimentRecord> {
     // The owner check and the cancel need not share a transaction: an
     // experiment never changes owner and is never deleted.
@@ -235,7 +203,7 @@ StatusOr<ExperimentRecord> Store::CancelExperiment(const std::string& id, const 
   });
 }
 
-StatusOr<std::vector<ExperimentRecord>> Store::InterruptedExperiments() {
+StatusOr<std::vector<ExperimentRecord>> SqliteStore::InterruptedExperiments() {
   return Locked([&]() -> StatusOr<std::vector<ExperimentRecord>> {
     SqliteStatement& select = statements_->select_interrupted;
     ScopedReset reset(select);

@@ -1,6 +1,6 @@
-// Store's controller methods: create, read, list, compare-and-swap state
+// SqliteStore's controller methods: create, read, list, compare-and-swap state
 // writes with their stored answers (idempotent retries), delete.
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 #include <sqlite3.h>
 
@@ -10,55 +10,21 @@
 
 #include "server/store/double_blob.h"
 #include "server/store/random_id.h"
-#include "server/store/store_internal.h"
+#include "server/store/record_checks.h"
+#include "server/store/record_rows.h"
+#include "server/store/sqlite_store_internal.h"
 
 namespace drc::store {
-namespace {
-
-Status ValidateState(const ControllerStateRecord& state, const std::string& prefix) {
-  if (state.step < 0) return Status::Invalid(prefix + "/step", "must be >= 0");
-  DRC_RETURN_IF_ERROR(CheckFinite(state.nominal, prefix + "/nominal"));
-  if (!state.has_plan && !state.plan.empty()) {
-    return Status::Invalid(prefix + "/plan", "must be empty when has_plan is false");
-  }
-  return CheckFinite(state.plan, prefix + "/plan");
-}
-
-bool ShapeMatches(std::int64_t rows, std::int64_t cols, std::size_t size) {
-  if (rows < 0 || cols < 0) return false;
-  if (rows == 0 || cols == 0) return size == 0;
-  const auto columns = static_cast<std::uint64_t>(cols);
-  return size % columns == 0 && size / columns == static_cast<std::uint64_t>(rows);
-}
-
-// kQuotaExceeded when `owned` controllers reach `limit` (0: no limit).
-Status ControllerQuotaStatus(std::int64_t owned, std::int64_t limit) {
-  if (limit <= 0 || owned < limit) return Status();
-  return Status(StatusCode::kQuotaExceeded,
-                "the quota of " + std::to_string(limit) + " controllers per token is used up; delete one first");
-}
-
-}  // namespace
 
 // ---- Controllers ------------------------------------------------------------------
 
-StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft,
+StatusOr<ControllerRecord> SqliteStore::CreateController(const ControllerRecord& draft,
                                                    std::int64_t max_controllers_of_owner) {
-  if (!ShapeMatches(draft.scenario_rows, draft.scenario_cols, draft.scenarios.size())) {
-    return Status::Invalid("/scenarios", "has " + std::to_string(draft.scenarios.size()) + " values, not " +
-                                             std::to_string(draft.scenario_rows) + " rows x " +
-                                             std::to_string(draft.scenario_cols) + " columns");
-  }
-  DRC_RETURN_IF_ERROR(CheckFinite(draft.scenarios, "/scenarios"));
-  DRC_RETURN_IF_ERROR(ValidateState(draft.state, "/state"));
+  DRC_RETURN_IF_ERROR(ValidateControllerDraft(draft));
   return Locked([&]() -> StatusOr<ControllerRecord> {
-    StatusOr<std::string> id = RandomHexId();
-    if (!id.ok()) return id.status();
-    ControllerRecord record = draft;
-    record.id = std::move(*id);
-    record.created_unix_ms = NowUnixMs();
-    record.state.revision = 1;
-    if (!record.state.has_plan) record.state.plan.clear();
+    StatusOr<ControllerRecord> created = NewControllerRecord(draft);
+    if (!created.ok()) return created.status();
+    ControllerRecord& record = *created;
 
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
@@ -101,18 +67,11 @@ StatusOr<ControllerRecord> Store::CreateController(const ControllerRecord& draft
   });
 }
 
-StatusOr<std::int64_t> Store::CountControllers(const std::string& owner) {
+StatusOr<std::int64_t> SqliteStore::CountControllers(const std::string& owner) {
   return Locked([&]() { return CountOf(statements_->count_controllers, owner); });
 }
 
-Status Store::CheckControllerQuota(const std::string& owner, std::int64_t max_controllers_of_owner) {
-  if (max_controllers_of_owner <= 0) return Status();
-  StatusOr<std::int64_t> owned = CountControllers(owner);
-  if (!owned.ok()) return owned.status();
-  return ControllerQuotaStatus(*owned, max_controllers_of_owner);
-}
-
-StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std::string& owner) {
+StatusOr<ControllerRecord> SqliteStore::GetController(const std::string& id, const std::string& owner) {
   return Locked([&]() -> StatusOr<ControllerRecord> {
     SqliteStatement& select = statements_->select_controller;
     ScopedReset reset(select);
@@ -125,7 +84,7 @@ StatusOr<ControllerRecord> Store::GetController(const std::string& id, const std
   });
 }
 
-StatusOr<ControllerStateRecord> Store::GetControllerState(const std::string& id, const std::string& owner) {
+StatusOr<ControllerStateRecord> SqliteStore::GetControllerState(const std::string& id, const std::string& owner) {
   return Locked([&]() -> StatusOr<ControllerStateRecord> {
     SqliteStatement& select = statements_->select_state;
     ScopedReset reset(select);
@@ -145,7 +104,7 @@ StatusOr<ControllerStateRecord> Store::GetControllerState(const std::string& id,
   });
 }
 
-StatusOr<std::string> Store::ControllerOwner(const std::string& id) {
+StatusOr<std::string> SqliteStore::ControllerOwner(const std::string& id) {
   return Locked([&]() -> StatusOr<std::string> {
     SqliteStatement& select = statements_->select_controller_owner;
     ScopedReset reset(select);
@@ -160,36 +119,30 @@ StatusOr<std::string> Store::ControllerOwner(const std::string& id) {
   });
 }
 
-StatusOr<std::vector<ControllerSummary>> Store::ListControllers(const std::string& owner) {
+StatusOr<std::vector<ControllerSummary>> SqliteStore::ListControllers(const std::string& owner) {
   return Locked([&]() -> StatusOr<std::vector<ControllerSummary>> {
     SqliteStatement& list = statements_->list_controllers;
     ScopedReset reset(list);
     DRC_RETURN_IF_ERROR(list.BindText(1, owner));
-    return ReadAll<ControllerSummary>(list, [](const SqliteStatement& statement) -> StatusOr<ControllerSummary> {
+    return ReadAll<ControllerSummary>(list, [](const SqliteStatement& statement) {
       RowReader row(statement);
-      ControllerSummary summary;
-      summary.id = row.Text(0);
-      summary.spec_json = row.Text(1);
-      summary.scenario_rows = row.Int(2);
-      summary.scenario_cols = row.Int(3);
-      summary.step = row.Int(4);
-      summary.revision = row.Int(5);
-      summary.created_unix_ms = row.Int(6);
-      if (!row.status().ok()) return row.status();
-      return summary;
+      return ReadSummaryColumns(row);
     });
   });
 }
 
-StatusOr<std::vector<ControllerRecord>> Store::AllControllers() {
-  return Locked([&]() -> StatusOr<std::vector<ControllerRecord>> {
-    SqliteStatement& select = statements_->select_all_controllers;
-    ScopedReset reset(select);
-    return ReadAll<ControllerRecord>(select, ReadController);
+StatusOr<std::int64_t> SqliteStore::CountAllControllers() {
+  return Locked([&]() -> StatusOr<std::int64_t> {
+    SqliteStatement& count = statements_->count_all_controllers;
+    ScopedReset reset(count);
+    StatusOr<bool> row = count.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return Status(StatusCode::kInternal, "count(*) returned no row");
+    return count.ColumnInt64(0);
   });
 }
 
-StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const std::string& owner,
+StatusOr<std::int64_t> SqliteStore::UpdateControllerState(const std::string& id, const std::string& owner,
                                                     std::int64_t expected_revision,
                                                     const ControllerStateRecord& new_state,
                                                     const StoredAnswer* answer) {
@@ -233,10 +186,7 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
       StatusOr<bool> row = select.Step();
       if (!row.ok()) return row.status();
       if (!*row) return ControllerNotFound(id);
-      return Status(StatusCode::kAborted, "revision conflict on controller " + id + ": expected revision " +
-                                               std::to_string(expected_revision) + ", stored " +
-                                               std::to_string(select.ColumnInt64(0)) +
-                                               " (two steps of one controller interleaved)");
+      return RevisionConflict(id, expected_revision, select.ColumnInt64(0));
     }
     if (answer != nullptr) {
       {
@@ -318,7 +268,7 @@ StatusOr<std::int64_t> Store::UpdateControllerState(const std::string& id, const
   }
 }
 
-void Store::EndGroupLocked() {
+void SqliteStore::EndGroupLocked() {
   const std::shared_ptr<CommitGroup> group = std::move(group_);
   group_.reset();
   if (group->status.ok()) {
@@ -337,12 +287,12 @@ void Store::EndGroupLocked() {
   group_ended_.notify_all();
 }
 
-Store::CommitCounts Store::commit_counts() {
+SqliteStore::CommitCounts SqliteStore::commit_counts() {
   std::lock_guard<std::mutex> guard(mutex_);
   return CommitCounts{grouped_writes_, group_commits_};
 }
 
-StatusOr<std::optional<StoredAnswer>> Store::FindAnswer(const std::string& id, const std::string& owner,
+StatusOr<std::optional<StoredAnswer>> SqliteStore::FindAnswer(const std::string& id, const std::string& owner,
                                                         const std::string& key) {
   return Locked([&]() -> StatusOr<std::optional<StoredAnswer>> {
     {
@@ -372,7 +322,7 @@ StatusOr<std::optional<StoredAnswer>> Store::FindAnswer(const std::string& id, c
   });
 }
 
-Status Store::DeleteController(const std::string& id, const std::string& owner) {
+Status SqliteStore::DeleteController(const std::string& id, const std::string& owner) {
   return Locked([&]() -> Status {
     WriteTransaction transaction(*db_, *statements_);
     DRC_RETURN_IF_ERROR(transaction.Begin());
