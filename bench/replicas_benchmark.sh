@@ -6,18 +6,20 @@
 #     client, 20-step loops) with the SQLite store (power, process) and the
 #     PostgreSQL store (postgresql: synchronous_commit on; postgresql_process:
 #     off), p50 and p99 of the round trip;
-#  2. experiment throughput: one experiment of RUNS runs (default 120,
+#  2. experiment throughput: one experiment of RUNS runs of STEPS steps
+#     (default 60 of 300: tens of milliseconds a run,
 #     examples/experiment-small.json) on 1, 2 and 3 replicas sharing one
 #     PostgreSQL database, and on one drcd with SQLite (the peer): runs per
 #     second of wall time, and how many runs each replica computed.
 # Every replica has --workers 2, so 2 and 3 replicas run 4 and 6 solver
 # processes on the machine's cores: what spreads is the work (and what a
 # replica's death loses), not the speed those cores can give.
-# Usage: bench/replicas_benchmark.sh BUILD_DIR SOURCE_DIR [RUNS]
+# Usage: bench/replicas_benchmark.sh BUILD_DIR SOURCE_DIR [RUNS [STEPS]]
 set -euo pipefail
 build=$1
 source=$2
-runs=${3:-120}
+runs=${3:-60}
+steps=${4:-300}
 work=$(mktemp -d)
 test_name="replicas benchmark"
 dds_flags=(--dds off)
@@ -37,7 +39,7 @@ note "PostgreSQL 15 on 127.0.0.1:$pg_port"
 
 # ---- 1. Step latency ---------------------------------------------------------------
 DRC_BENCH_POSTGRES_URL=$(postgres_url steps) "$build/bench/http_benchmark" \
-  --benchmark_filter='BM_HttpStep/(pexp|pbox)/(power|process|postgresql|postgresql_process)$' \
+  --benchmark_filter='BM_HttpStep/(pexp|pbox)/(power|process|postgresql|postgresql_process)/' \
   --benchmark_format=json > "$work/steps.json" 2>"$work/steps.err" || { cat "$work/steps.err" >&2; exit 1; }
 echo
 echo "step round trip (ms), one client, drcd --workers 2:"
@@ -46,7 +48,8 @@ jq -r '.benchmarks[] | [.name, (.p50_ms * 1000 | round / 1000), (.p99_ms * 1000 
   "$work/steps.json" | while IFS=$'\t' read -r name p50 p99; do printf '%-32s %8s %8s\n' "$name" "$p50" "$p99"; done
 
 # ---- 2. Experiment throughput ------------------------------------------------------
-jq --argjson runs "$runs" '.runs = $runs' "$source/examples/experiment-small.json" > "$work/experiment.json"
+jq --argjson runs "$runs" --argjson steps "$steps" '.runs = $runs | .steps = $steps' \
+  "$source/examples/experiment-small.json" > "$work/experiment.json"
 # run_experiment: posts the experiment at $port and waits for it; sets seconds.
 run_experiment() {
   request POST /v1/experiments "$work/experiment.json"; expect_code 202 "experiment"
@@ -68,7 +71,7 @@ computed_runs() {  # the runs the drcd at $port computed
   echo $(( ${one%.*} + ${two%.*} ))
 }
 echo
-echo "experiment of $runs runs (examples/experiment-small.json), wall time:"
+echo "experiment of $runs runs of $steps steps (examples/experiment-small.json), wall time:"
 printf '%-28s %9s %9s   %s\n' store seconds runs/s "runs per replica"
 start_drcd single
 run_experiment

@@ -5,7 +5,7 @@
 #     the in-process controller (drc-dds plant --in-process), bit for bit;
 #  2. over DDS, with the three on one domain, a plant gets one answer per
 #     measurement (only the answering replica answers) and the in-process
-#     inputs; killing the answering replica (-9) passes the answering on;
+#     inputs;
 #  3. kill -9 of a replica while a client steps through it: the client's
 #     retry (same Idempotency-Key) on another replica is served within the
 #     lease time, and no acknowledged step is lost or repeated;
@@ -20,8 +20,10 @@ source=$2
 work=$(mktemp -d)
 test_name="drcd replicas"
 declare -A replica_pid=() replica_port=() replica_log=()
+restarter=""
 on_cleanup() {
   local name child
+  [ -n "$restarter" ] && { kill "$restarter" 2>/dev/null || true; wait "$restarter" 2>/dev/null || true; }
   for name in "${!replica_pid[@]}"; do
     for child in $(pgrep -P "${replica_pid[$name]}" || true); do kill -9 "$child" 2>/dev/null || true; done
     kill -9 "${replica_pid[$name]}" 2>/dev/null || true
@@ -142,7 +144,7 @@ printf '{"x": [10, 0]}' > "$work/x.json"
 # step and "replayed" (or nothing) and succeeds on 200 only.
 try_step() {
   local out
-  out=$(curl -sS -m 30 -o "$work/step-body" -D "$work/step-headers" -w '%{http_code}' \
+  out=$(curl -sS -m 10 -o "$work/step-body" -D "$work/step-headers" -w '%{http_code}' \
     -H 'Content-Type: application/json' -H "Idempotency-Key: $2" --data-binary "@$work/x.json" \
     "http://127.0.0.1:${replica_port[$1]}/v1/controllers/$id/step" 2>/dev/null) || return 1
   [ "$out" = 200 ] || return 1
@@ -161,7 +163,8 @@ wait_killed r1
 killed_at=$SECONDS
 for k in $(seq "${#acknowledged[@]}" 19); do
   answer=""
-  for _ in $(seq 1 100); do
+  retry_until=$((SECONDS + 10))
+  while [ "$SECONDS" -lt "$retry_until" ]; do
     answer=$(try_step r2 "kill-$k") && break
     sleep 0.1
   done
@@ -231,10 +234,11 @@ acknowledged=()
 saw_unavailable=0
 retry_after=""
 step_until_acknowledged() {  # step_until_acknowledged K: step K on r1/r2, keyed, until a 200
-  local k=$1 out name
-  for attempt in $(seq 1 200); do
+  local k=$1 out name attempt=0 until=$((SECONDS + 20))
+  while [ "$SECONDS" -lt "$until" ]; do
+    attempt=$((attempt + 1))
     name=r$((1 + attempt % 2))
-    out=$(curl -sS -m 30 -o "$work/step-body" -D "$work/step-headers" -w '%{http_code}' \
+    out=$(curl -sS -m 10 -o "$work/step-body" -D "$work/step-headers" -w '%{http_code}' \
       -H 'Content-Type: application/json' -H "Idempotency-Key: pg-$k" --data-binary "@$work/x.json" \
       "http://127.0.0.1:${replica_port[$name]}/v1/controllers/$id/step" 2>/dev/null) || out=000
     case "$out" in
@@ -251,7 +255,8 @@ stop_postgres fast
 (sleep 2; start_postgres) &
 restarter=$!
 for k in $(seq 5 14); do step_until_acknowledged "$k"; done
-wait "$restarter" || fail "PostgreSQL did not start again"
+wait "$restarter" || { restarter=""; fail "PostgreSQL did not start again"; }
+restarter=""
 [ "$saw_unavailable" -gt 0 ] || fail "no 503 while PostgreSQL was down"
 [ -n "$retry_after" ] || fail "a 503 without Retry-After"
 [ "${acknowledged[*]}" = "$(seq -s ' ' 0 14)" ] || fail "acknowledged ${acknowledged[*]}, not 0..14 once each"

@@ -31,7 +31,7 @@ server_dds::DdsObserver DdsMetrics(http::MetricsRegistry& registry) {
   http::CounterFamily& received =
       registry.AddCounter("drcd_dds_messages_received_total", "DDS samples received, by topic.", {"topic"});
   http::CounterFamily& dropped = registry.AddCounter(
-      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid, unpublished, other_replica).",
+      "drcd_dds_dropped_total", "DDS samples dropped unsolved, by reason (stale, replaced, overload, invalid, unpublished, other_replica, store_unavailable).",
       {"reason"});
   http::HistogramFamily& answered = registry.AddHistogram(
       "drcd_dds_answer_duration_seconds", "From a DDS sample's arrival to its answer's publication, by answer topic.",

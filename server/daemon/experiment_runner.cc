@@ -35,6 +35,8 @@ constexpr auto kChunkDeadline = std::chrono::minutes(10);
 // created at another replica) and how often a partial result is written.
 constexpr auto kClaimPollInterval = std::chrono::milliseconds(500);
 constexpr auto kProgressInterval = std::chrono::seconds(1);
+// How often a busy runner looks for experiments with every run recorded.
+constexpr auto kFinishCheckInterval = std::chrono::seconds(5);
 
 std::string ProblemText(const Status& status) { return http::ProblemFromStatus(status).body; }
 
@@ -158,36 +160,50 @@ StatusOr<nlohmann::json> ExperimentRunner::List(const std::string& owner) {
 StatusOr<nlohmann::json> ExperimentRunner::Cancel(const std::string& owner, const std::string& id) {
   StatusOr<store::ExperimentRecord> record = store_.CancelExperiment(id, owner);
   if (!record.ok()) return record.status();
-  bool current = false;
   {
+    // Only the chunks of this experiment: the other one in flight may be
+    // another experiment's run.
     std::lock_guard<std::mutex> lock(mutex_);
-    current = current_ids_[0] == id || current_ids_[1] == id;
+    for (int i = 0; i < 2; ++i) {
+      if (current_ids_[i] != id) continue;
+      if (const std::uint64_t job = current_jobs_[i].load(); job != 0) runner_.Cancel(job);
+    }
   }
-  if (current) CancelCurrentJobs();
   return ExperimentJson(*record);
 }
 
 void ExperimentRunner::RunLoop() {
+  auto last_finish_check = std::chrono::steady_clock::now();
   for (;;) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (stopping_) return;
       work_arrived_ = false;
     }
-    const bool ran = RunClaimedChunks();
-    if (!ran) FinishCompletedExperiments();
+    const ChunkOutcome outcome = RunClaimedChunks();
+    // Experiments whose every run is recorded but which nobody finished
+    // are finished when there is nothing to claim, and at least every few
+    // seconds under steady load.
+    const auto now = std::chrono::steady_clock::now();
+    if (outcome == ChunkOutcome::kNothingClaimed || now - last_finish_check >= kFinishCheckInterval) {
+      last_finish_check = now;
+      FinishCompletedExperiments();
+    }
+    if (outcome == ChunkOutcome::kRecorded) continue;
+    // Nothing to claim, or a claim whose run could not be computed or
+    // recorded (the pool or the store unavailable): wait before the next.
+    // Experiments created here wake this thread at once, those created by
+    // another replica on the store are found at the next poll.
     std::unique_lock<std::mutex> lock(mutex_);
     if (stopping_) return;
-    // Nothing to claim (or the store failed): experiments created here wake
-    // this thread at once, those created by another replica on the store
-    // are found at the next poll.
-    if (!ran) wake_.wait_for(lock, kClaimPollInterval, [this] { return stopping_ || work_arrived_; });
+    wake_.wait_for(lock, kClaimPollInterval, [this] { return stopping_ || work_arrived_; });
   }
 }
 
-bool ExperimentRunner::RunClaimedChunks() {
+ExperimentRunner::ChunkOutcome ExperimentRunner::RunClaimedChunks() {
   StatusOr<std::unique_ptr<store::ExperimentRunClaim>> first = store_.ClaimExperimentRun();
-  if (!first.ok() || *first == nullptr) return false;
+  if (!first.ok()) return ChunkOutcome::kNotRecorded;
+  if (*first == nullptr) return ChunkOutcome::kNothingClaimed;
   std::unique_ptr<store::ExperimentRunClaim> claims[2] = {std::move(*first), nullptr};
   const bool quiet = runner_.Stats().workers_alive >= 2 &&
                      std::chrono::steady_clock::now() - runner_.LastInteractiveSubmit() >= quiet_before_second_chunk_;
@@ -205,12 +221,12 @@ bool ExperimentRunner::RunClaimedChunks() {
       (void)store_.FinishExperiment(claims[i]->experiment().id, store::ExperimentStatus::kFailed,
                                     claims[i]->experiment().result_json,
                                     ProblemText(Status(StatusCode::kInternal, "corrupt stored request")));
-      return true;
+      return ChunkOutcome::kRecorded;  // the experiment ended: nothing to wait for
     }
   }
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (stopping_) return true;  // the claims go back: the runs stay for the next start
+    if (stopping_) return ChunkOutcome::kNotRecorded;  // the claims go back: the runs stay for the next start
     for (std::size_t i = 0; i < 2; ++i) current_ids_[i] = i < count ? claims[i]->experiment().id : std::string();
     current_jobs_[0] = current_jobs_[1] = 0;
   }
@@ -231,12 +247,15 @@ bool ExperimentRunner::RunClaimedChunks() {
     current_jobs_[0] = current_jobs_[1] = 0;
     current_ids_[0].clear();
     current_ids_[1].clear();
-    if (stopping_) return true;
+    if (stopping_) return ChunkOutcome::kNotRecorded;
   }
-  bool recorded = false;
-  for (std::size_t i = 0; i < count; ++i) recorded = RecordChunk(*claims[i], *replies[i]) || recorded;
-  if (recorded) runner_.metrics().experiment_runs_total.Increment({count == 2 ? "2" : "1"}, static_cast<double>(count));
-  return true;
+  int recorded = 0;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (RecordChunk(*claims[i], *replies[i])) ++recorded;
+    claims[i].reset();  // a recorded claim holds nothing more; an unrecorded one gives its run back
+  }
+  if (recorded > 0) runner_.metrics().experiment_runs_total.Increment({count == 2 ? "2" : "1"}, recorded);
+  return recorded > 0 ? ChunkOutcome::kRecorded : ChunkOutcome::kNotRecorded;
 }
 
 bool ExperimentRunner::RecordChunk(store::ExperimentRunClaim& claim, const StatusOr<nlohmann::json>& reply) {
@@ -296,9 +315,10 @@ StatusOr<std::string> ExperimentRunner::AggregateRecordedRuns(const std::string&
 void ExperimentRunner::FinishFromRecordedRuns(const store::ExperimentRecord& record) {
   StatusOr<std::string> result = AggregateRecordedRuns(record.id);
   if (!result.ok()) {
-    // The store could not be read: the experiment stays live and the next
-    // idle poll finishes it. A corrupt run fails it.
-    if (result.status().code() == StatusCode::kInternal) {
+    // The store could not be read: the experiment stays live and a later
+    // check finishes it. Runs that cannot be read or aggregated fail it
+    // (else it would stay live for ever, aggregated again at every check).
+    if (result.status().code() != StatusCode::kUnavailable) {
       (void)store_.FinishExperiment(record.id, store::ExperimentStatus::kFailed, record.result_json,
                                     ProblemText(result.status()));
     }

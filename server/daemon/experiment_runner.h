@@ -76,9 +76,14 @@ class ExperimentRunner {
 
  private:
   void RunLoop();
-  /// Claims one run (two when the pool is quiet) and runs them; false when
-  /// there was nothing to claim or the store failed.
-  bool RunClaimedChunks();
+  /// What RunClaimedChunks did.
+  enum class ChunkOutcome {
+    kNothingClaimed,  ///< no run was waiting
+    kNotRecorded,     ///< runs were claimed, none recorded (pool or store unavailable, stopping)
+    kRecorded,        ///< at least one run recorded (or an experiment ended)
+  };
+  /// Claims one run (two when the pool is quiet) and runs them.
+  ChunkOutcome RunClaimedChunks();
   /// Records a chunk's reply through its claim, finishing the experiment
   /// when it was the last run; true when a run was recorded.
   bool RecordChunk(store::ExperimentRunClaim& claim, const StatusOr<nlohmann::json>& reply);

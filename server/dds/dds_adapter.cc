@@ -148,15 +148,28 @@ void DdsAdapter::TakeMeasurements() {
             sample.controller_id == nullptr ? 0 : strnlen(sample.controller_id, api::dds::kMaxControllerIdLength + 1);
         if (id_length > api::dds::kMaxControllerIdLength) continue;
         const std::string id = sample.controller_id == nullptr ? "" : sample.controller_id;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          if (answered_elsewhere_.count(id) != 0) continue;  // that replica answers it
+        }
         immediate.push_back(api::dds::EncodeControlAction(id, sample.seq, measurement.status()));
         continue;
       }
       api::dds::ControlActionValues answer;
       Admission admission;
+      bool elsewhere = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
         if (stopping_) continue;  // unanswered: the client republishes to the next drcd
+        elsewhere = answered_elsewhere_.count(measurement->controller_id) != 0;
         admission = inbox_.Offer({std::move(*measurement), now}, &answer);
+      }
+      // The immediate answers (stale, overload, a repeat) are the answering
+      // replica's to give; a queued one is checked again before its solve.
+      if (elsewhere && admission != Admission::kQueued && admission != Admission::kReplaced &&
+          admission != Admission::kInFlight) {
+        Drop("other_replica");
+        continue;
       }
       switch (admission) {
         case Admission::kQueued: break;
@@ -219,16 +232,23 @@ void DdsAdapter::DispatchLoop() {
       lock.unlock();
       const api::dds::StateMeasurementValues& measurement = pending->measurement;
       const StatusOr<bool> answers = Guarded<bool>([&] { return service_.Answers(measurement.controller_id); });
-      if (answers.ok() && !*answers) {
-        // Another replica answers this controller: this one keeps no seq
-        // history of it, so it admits any seq once the answering passes here.
-        Drop("other_replica");
+      if (!answers.ok() || !*answers) {
+        // Another replica answers this controller (or, the store unreachable,
+        // this one cannot tell whether it does: answering could make two
+        // answers to one seq). It keeps no seq history of it, so it admits
+        // any seq once the answering passes here.
+        Drop(answers.ok() ? "other_replica" : "store_unavailable");
         lock.lock();
+        if (answers.ok()) NoteAnsweredElsewhereLocked(measurement.controller_id, true);
         inbox_.Finish(api::dds::EncodeControlAction(measurement.controller_id, measurement.seq,
                                                     Status(StatusCode::kUnavailable, "answered by another replica")),
-                      Remember::kForget);
+                      answers.ok() ? Remember::kForget : Remember::kNothing);
         work_ready_.notify_all();
         continue;
+      }
+      {
+        std::lock_guard<std::mutex> answering(mutex_);
+        NoteAnsweredElsewhereLocked(measurement.controller_id, false);
       }
       const StatusOr<api::StepResponse> step = Guarded<api::StepResponse>([&] {
         return service_.Step(measurement.controller_id, api::dds::ToStepRequest(measurement),
@@ -259,6 +279,17 @@ void DdsAdapter::DispatchLoop() {
     }
     work_ready_.wait(lock);
   }
+}
+
+void DdsAdapter::NoteAnsweredElsewhereLocked(const std::string& controller_id, bool elsewhere) {
+  if (!elsewhere) {
+    answered_elsewhere_.erase(controller_id);
+    return;
+  }
+  // Bounded: any DDS peer may send any number of ids. Forgetting them only
+  // lets an immediate answer through until the next solve's check.
+  if (answered_elsewhere_.size() >= kMaxAnsweredElsewhere) answered_elsewhere_.clear();
+  answered_elsewhere_.insert(controller_id);
 }
 
 // Every thread that publishes is joined before Stop deletes the writers,

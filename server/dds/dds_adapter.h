@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -57,7 +58,8 @@ struct DdsObserver {
   /// invalid_argument unless its controller_id is over the length limit),
   /// or its answer could not be written ("unpublished": dds_write failed),
   /// or another replica answers its controller ("other_replica": not
-  /// answered here).
+  /// answered here), or the store could not tell whether this replica does
+  /// ("store_unavailable": not answered, a repeat is solved again).
   std::function<void(const std::string& reason)> dropped;
 };
 
@@ -104,6 +106,10 @@ class DdsAdapter {
   void Publish(const api::dds::ControlActionValues& action, std::chrono::steady_clock::time_point received_at);
   void Publish(api::dds::TightenReplyValues& reply, std::chrono::steady_clock::time_point received_at);
   void Drop(const std::string& reason);
+  /// Remembers (or forgets) that another replica answers `controller_id`,
+  /// so that this one gives none of its immediate answers either. Under
+  /// mutex_.
+  void NoteAnsweredElsewhereLocked(const std::string& controller_id, bool elsewhere);
 
   struct PendingTighten {
     api::dds::TightenRequestValues request;
@@ -129,6 +135,10 @@ class DdsAdapter {
   std::mutex mutex_;
   std::condition_variable work_ready_;
   MeasurementInbox inbox_;
+  /// Controllers whose last check said another replica answers them (at
+  /// most kMaxAnsweredElsewhere; cleared when full).
+  static constexpr std::size_t kMaxAnsweredElsewhere = 4096;
+  std::set<std::string> answered_elsewhere_;
   std::deque<PendingTighten> tightenings_;
   bool stopping_ = false;
   std::atomic<bool> stopped_{false};

@@ -7,9 +7,11 @@
 namespace drc::store {
 namespace {
 
-// How often a lease held by another replica is tried again: a step waits
-// at most this much longer than the replica stepping the controller.
-constexpr std::chrono::milliseconds kLeaseRetry{1};
+// How often a lease held by another replica is tried again: first after
+// 1 ms, then twice as long each time up to 16 ms, so a step waits at most
+// that much longer than the replica stepping the controller.
+constexpr std::chrono::microseconds kLeaseRetry{1000};
+constexpr std::chrono::microseconds kLeaseRetryLongest{16000};
 
 }  // namespace
 
@@ -74,6 +76,10 @@ StatusOr<std::unique_ptr<ControllerLease>> PostgresAdvisoryLocks::Lease(
     const std::string& id, std::chrono::steady_clock::time_point deadline) {
   const std::int64_t key = LeaseLockKey(id);
   std::unique_lock<std::mutex> lock(mutex_);
+  // Each try is a round trip on the one lock session that every lease and
+  // answering check of this process shares: the wait between tries grows,
+  // so that steps waiting for another replica do not crowd it.
+  std::chrono::microseconds retry = kLeaseRetry;
   while (true) {
     if (closed_) return Status(StatusCode::kUnavailable, "the store is closed");
     if (leased_.count(id) == 0) {
@@ -101,7 +107,8 @@ StatusOr<std::unique_ptr<ControllerLease>> PostgresAdvisoryLocks::Lease(
                     "controller " + id + " was being stepped by another request until the deadline passed");
     }
     // Waiting releases the mutex; a lease ended in-process wakes it at once.
-    released_.wait_until(lock, std::min(deadline, now + kLeaseRetry));
+    released_.wait_until(lock, std::min(deadline, now + retry));
+    retry = std::min<std::chrono::microseconds>(retry * 2, kLeaseRetryLongest);
   }
 }
 
@@ -126,21 +133,27 @@ void PostgresAdvisoryLocks::UnlockOrDropLocked(std::int64_t key) noexcept {
 }
 
 StatusOr<bool> PostgresAdvisoryLocks::ClaimAnswering(const std::string& id) {
+  // A lock per bucket of ids, not per id: the server's lock table is
+  // shared with every other lock and fixed in size, and any DDS peer may
+  // send any number of ids. The holder of a bucket answers all its ids and
+  // nobody else does, which is all the claim has to promise.
+  const std::int32_t bucket = static_cast<std::int32_t>(
+      static_cast<std::uint32_t>(TwoKeyLockKey(id)) % static_cast<std::uint32_t>(kAnsweringBuckets));
   std::lock_guard<std::mutex> guard(mutex_);
   if (closed_) return Status(StatusCode::kUnavailable, "the store is closed");
-  if (answering_.count(id) > 0) {
+  if (answering_.count(bucket) > 0) {
     // Held on this session if the session still lives: one round trip
     // tells (a restarted server has forgotten every lock).
     StatusOr<PgResult> alive = ExecLocked("SELECT 1", {});
     if (!alive.ok()) return alive.status();
-    if (answering_.count(id) > 0) return true;
+    if (answering_.count(bucket) > 0) return true;
   }
   StatusOr<PgResult> tried = ExecLocked("SELECT pg_try_advisory_lock($1, $2)",
-                                        {PgParam::Int32(kAnsweringLockSpace), PgParam::Int32(TwoKeyLockKey(id))});
+                                        {PgParam::Int32(kAnsweringLockSpace), PgParam::Int32(bucket)});
   if (!tried.ok()) return tried.status();
   StatusOr<bool> taken = tried->Bool(0, 0);
   if (!taken.ok()) return taken.status();
-  if (*taken) answering_.insert(id);
+  if (*taken) answering_.insert(bucket);
   return *taken;
 }
 

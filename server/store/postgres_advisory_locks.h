@@ -38,6 +38,10 @@ namespace drc::store {
 /// database are unlikely to collide either.
 inline constexpr std::int32_t kSchemaLockSpace = 0x64726300;
 inline constexpr std::int32_t kAnsweringLockSpace = 0x64726301;
+
+/// The answering claims' buckets of ids (ClaimAnswering): at most this many
+/// advisory locks per replica, whatever the number of ids.
+inline constexpr std::int32_t kAnsweringBuckets = 1024;
 inline constexpr std::int32_t kControllerQuotaLockSpace = 0x64726302;
 inline constexpr std::int32_t kRunQuotaLockSpace = 0x64726303;
 
@@ -96,7 +100,7 @@ class PostgresAdvisoryLocks : public std::enable_shared_from_this<PostgresAdviso
   std::unique_ptr<PostgresConnection> session_;
   std::uint64_t session_number_ = 0;  // incremented at every new session
   std::set<std::string> leased_;      // ids leased by this process
-  std::set<std::string> answering_;   // ids this process answers (on session_)
+  std::set<std::int32_t> answering_;  // id buckets this process answers (on session_)
   bool closed_ = false;
 };
 

@@ -139,11 +139,17 @@ StatusCode PostgresErrorCode(std::string_view sqlstate) {
       "53200",  // out_of_memory
       "25P03",  // idle_in_transaction_session_timeout
       "57P05",  // idle_session_timeout
+      "25006",  // read_only_sql_transaction: a standby, or a primary demoted by a failover
+      "53000",  // insufficient_resources
+      "53400",  // configuration_limit_exceeded
   };
   for (std::string_view passing : kPassing) {
     if (sqlstate == passing) return StatusCode::kUnavailable;
   }
   if (sqlstate == "53100") return StatusCode::kInsufficientStorage;  // disk_full
+  // system_error, io_error, undefined_file, duplicate_file: the server's
+  // machine failed it, not the request (SQLite's I/O errors are the same).
+  if (sqlstate.substr(0, 2) == "58") return StatusCode::kUnavailable;
   // character_not_in_repertoire, untranslatable_character: a NUL byte or
   // bytes that are not UTF-8 in a text value.
   if (sqlstate == "22021" || sqlstate == "22P05") return StatusCode::kInvalidArgument;
@@ -244,7 +250,16 @@ StatusOr<std::unique_ptr<PostgresConnection>> PostgresConnection::Connect(const 
   // not something to print on the daemon's stderr.
   PQsetNoticeProcessor(connection, DiscardNotice, nullptr);
   std::unique_ptr<PostgresConnection> opened(new PostgresConnection(connection, settings.server));
+  // The server's side of the keepalives: libpq's only probe from drcd's
+  // end, and a backend blocked reading from a replica whose machine
+  // vanished (power, a partition) would otherwise hold that replica's
+  // advisory locks and row locks for the kernel's default of two hours.
+  // A claim stays idle in its transaction while its run computes: a
+  // server-wide idle_in_transaction_session_timeout must not end it.
   const std::string session = "SET statement_timeout = " + std::to_string(settings.statement_timeout.count()) +
+                              "; SET tcp_keepalives_idle = 5; SET tcp_keepalives_interval = 2"
+                              "; SET tcp_keepalives_count = 2; SET tcp_user_timeout = 10000"
+                              "; SET idle_in_transaction_session_timeout = 0" +
                               (settings.synchronous_commit_off ? "; SET synchronous_commit = off" : "");
   PGresult* result = PQexec(connection, session.c_str());
   if (PQresultStatus(result) != PGRES_COMMAND_OK) return opened->Failure("session settings", result);

@@ -4,6 +4,7 @@
 // postgres_store_experiments.cc.
 #include "server/store/postgres_store.h"
 
+#include <optional>
 #include <utility>
 
 #include "server/store/postgres_advisory_locks.h"
@@ -83,7 +84,7 @@ StatusOr<bool> PostgresStore::ClaimAnswering(const std::string& id) {
 class PostgresStore::RunClaim final : public ExperimentRunClaim {
  public:
   RunClaim(PooledConnection connection, ExperimentRecord experiment, std::int64_t run_index)
-      : connection_(std::move(connection)), experiment_(std::move(experiment)), run_index_(run_index) {}
+      : connection_(std::in_place, std::move(connection)), experiment_(std::move(experiment)), run_index_(run_index) {}
   RunClaim(const RunClaim&) = delete;
   RunClaim& operator=(const RunClaim&) = delete;
 
@@ -93,8 +94,8 @@ class PostgresStore::RunClaim final : public ExperimentRunClaim {
   StatusOr<ExperimentRecord> Record(const std::string& run_json) override {
     if (ended_) return Status(StatusCode::kInternal, "a run claim was recorded twice");
     ended_ = true;
-    return Guarded([&]() -> StatusOr<ExperimentRecord> {
-      PostgresConnection& connection = *connection_;
+    StatusOr<ExperimentRecord> recorded = Guarded([&]() -> StatusOr<ExperimentRecord> {
+      PostgresConnection& connection = **connection_;
       const PgParam id = PgParam::Text(experiment_.id);
       // The run row is locked since the claim, the experiment row from
       // here: the order every writer of both takes (no deadlock).
@@ -128,10 +129,14 @@ class PostgresStore::RunClaim final : public ExperimentRunClaim {
       DRC_RETURN_IF_ERROR(connection.Run("COMMIT"));
       return after;
     });
+    // The session goes back to the pool now, not when the claim ends: the
+    // pool is small, and the runner may hold the claim a while longer.
+    connection_.reset();
+    return recorded;
   }
 
  private:
-  PooledConnection connection_;
+  std::optional<PooledConnection> connection_;
   const ExperimentRecord experiment_;
   const std::int64_t run_index_;
   bool ended_ = false;

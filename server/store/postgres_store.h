@@ -30,15 +30,19 @@
 // connection that breaks (a server restart, a network failure) is dropped,
 // with the idle ones beside it, and the call fails with kUnavailable; the
 // next call connects anew, so the store recovers by itself once the server
-// is back. TCP keepalives (idle 5 s, 2 probes 2 s apart) find a dead server
-// or replica within about ten seconds when no packet says so earlier.
+// is back. TCP keepalives (idle 5 s, 2 probes 2 s apart), set on both ends
+// (libpq's, and the server's tcp_keepalives_* and tcp_user_timeout of each
+// session), find a dead server or replica within about ten seconds when no
+// packet says so earlier.
 //
 // Leases: LeaseController is a session advisory lock on a 64-bit hash of
-// the controller's id, tried every millisecond up to the deadline (so a
-// step waits for the replica stepping the controller, and no longer); such
+// the controller's id, tried after 1 ms, then twice as long each time up to
+// 16 ms, until the deadline (so a step waits for the replica stepping the
+// controller, and little longer); such
 // a lock is reentrant within its session, so an in-process set of the ids
 // leased orders this process's own threads. ClaimAnswering is a session
-// advisory lock of another key space, kept until this process's lock
+// advisory lock of another key space on one of kAnsweringBuckets buckets
+// of ids (the server's lock table is small and shared), kept until this process's lock
 // session ends and verified by a round trip at every call (after a server
 // restart, the first replica to ask takes over). PostgreSQL releases both
 // when a replica's session ends, kill -9 included (its socket closes), so a

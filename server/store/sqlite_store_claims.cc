@@ -40,8 +40,11 @@ class SqliteStore::RunClaim final : public ExperimentRunClaim {
     if (recorded_) return Status(StatusCode::kInternal, "a run claim was recorded twice");
     StatusOr<ExperimentRecord> after = store_.AppendExperimentRun(experiment_.id, run_index_, run_json);
     // A failed write stored nothing: the run goes back to be claimed again.
-    // A terminal experiment wants no more runs, so nothing goes back.
-    recorded_ = after.ok();
+    // A terminal experiment wants no more runs, so nothing goes back; nor
+    // does a run that something else recorded meanwhile (a direct
+    // AppendExperimentRun), or it would be computed again and again.
+    recorded_ = after.ok() || (after.status().code() == StatusCode::kInvalidArgument &&
+                               after.status().field() == "/run_index");
     return after;
   }
 
@@ -91,30 +94,51 @@ StatusOr<std::unique_ptr<ExperimentRunClaim>> SqliteStore::ClaimExperimentRun() 
     }();
     if (!live.ok()) return live.status();
     std::map<std::string, ClaimCursor> kept;
-    std::unique_ptr<ExperimentRunClaim> claim;
-    for (ExperimentRecord& experiment : *live) {
+    const ExperimentRecord* claimed_experiment = nullptr;
+    std::int64_t claimed_run = 0;
+    for (const ExperimentRecord& experiment : *live) {
       auto found = claim_cursors_.find(experiment.id);
       ClaimCursor cursor = found != claim_cursors_.end() ? std::move(found->second) : ClaimCursor{};
-      while (claim == nullptr && !cursor.returned.empty()) {
-        const std::int64_t run = *cursor.returned.begin();
-        cursor.returned.erase(cursor.returned.begin());
-        claim = std::make_unique<RunClaim>(*this, experiment, run);
-      }
-      while (claim == nullptr && cursor.next < experiment.runs_total) {
-        const std::int64_t run = cursor.next;
+      // Runs given back first (lowest first), then the next never claimed;
+      // either is checked against the recorded runs, which something other
+      // than a claim may have written.
+      while (claimed_experiment == nullptr && (!cursor.returned.empty() || cursor.next < experiment.runs_total)) {
+        std::int64_t run = 0;
+        if (!cursor.returned.empty()) {
+          run = *cursor.returned.begin();
+          cursor.returned.erase(cursor.returned.begin());
+        } else {
+          run = cursor.next++;
+        }
         SqliteStatement& recorded = statements_->select_run_recorded;
         ScopedReset reset(recorded);
         DRC_RETURN_IF_ERROR(recorded.BindText(1, experiment.id));
         DRC_RETURN_IF_ERROR(recorded.BindInt64(2, run));
         StatusOr<bool> row = recorded.Step();
-        if (!row.ok()) return row.status();
-        ++cursor.next;
-        if (!*row) claim = std::make_unique<RunClaim>(*this, experiment, run);
+        if (!row.ok()) {
+          cursor.returned.insert(run);
+          kept.emplace(experiment.id, std::move(cursor));
+          for (auto& [id, rest] : claim_cursors_) kept.emplace(id, std::move(rest));
+          claim_cursors_ = std::move(kept);
+          return row.status();
+        }
+        if (!*row) {
+          claimed_experiment = &experiment;
+          claimed_run = run;
+        }
       }
       kept.emplace(experiment.id, std::move(cursor));
     }
     claim_cursors_ = std::move(kept);
-    return claim;
+    if (claimed_experiment == nullptr) return std::unique_ptr<ExperimentRunClaim>();
+    try {
+      return std::unique_ptr<ExperimentRunClaim>(new RunClaim(*this, *claimed_experiment, claimed_run));
+    } catch (...) {
+      // No claim exists to give the run back when it ends: given back here
+      // (the mutex is held; RunClaim's destructor would take it again).
+      claim_cursors_[claimed_experiment->id].returned.insert(claimed_run);
+      throw;
+    }
   });
 }
 
