@@ -170,21 +170,44 @@ StatusOr<std::int64_t> PostgresStore::UpdateControllerState(const std::string& i
     StatusOr<PooledConnection> connection = pool_->Acquire();
     if (!connection.ok()) return connection.status();
     PostgresConnection& session = **connection;
-    // Without an answer the compare-and-swap is one statement; with one,
-    // state and answer share a transaction.
-    if (answer != nullptr) DRC_RETURN_IF_ERROR(session.Run("BEGIN"));
-    // A concurrent write of the same row makes this one wait for it and
-    // then re-check the revision against the committed row: of racing
-    // writes from one revision exactly one matches.
-    StatusOr<PgResult> updated = session.Exec(
+    // One statement either way (one round trip, its own transaction): the
+    // compare-and-swap and, with an answer, its insert and the forgetting
+    // of the oldest, as data-modifying WITH queries. They share one
+    // snapshot, so the DELETE does not see the new answer: it keeps the
+    // newest kAnswersKeptPerController - 1 of the others. A concurrent
+    // write of the same state row makes this one wait for it and then
+    // re-check the revision against the committed row: of racing writes
+    // from one revision exactly one matches.
+    static constexpr const char* kUpdateState =
         "UPDATE controller_states SET step = $3, nominal = $4, plan = $5, revision = revision + 1, "
         "updated_unix_ms = $6 "
         "WHERE controller_id = $1 AND revision = $2 "
         "AND EXISTS (SELECT 1 FROM controllers WHERE id = $1 AND owner = $7) "
-        "RETURNING revision",
-        {PgParam::Text(id), PgParam::Int64(expected_revision), PgParam::Int64(new_state.step),
-         PgParam::Bytes(EncodeDoubles(new_state.nominal)), PlanParam(new_state), PgParam::Int64(NowUnixMs()),
-         PgParam::Text(owner)});
+        "RETURNING revision";
+    const std::string keyed = std::string("WITH updated AS (") + kUpdateState +
+                              "), inserted AS ("
+                              "INSERT INTO controller_answers (controller_id, key, request_digest, answer_json, "
+                              "revision) SELECT $1, $8, $9, $10, revision FROM updated RETURNING 1), "
+                              "forgotten AS (DELETE FROM controller_answers WHERE controller_id = $1 "
+                              "AND EXISTS (SELECT 1 FROM updated) AND revision NOT IN (SELECT revision FROM "
+                              "controller_answers WHERE controller_id = $1 ORDER BY revision DESC LIMIT $11) "
+                              "RETURNING 1) "
+                              "SELECT revision FROM updated";
+    // A key stored already is a unique violation of the INSERT, which fails
+    // the whole statement: kInternal, the broken promise to look first
+    // (store.h).
+    StatusOr<PgResult> updated =
+        answer == nullptr
+            ? session.Exec(kUpdateState,
+                           {PgParam::Text(id), PgParam::Int64(expected_revision), PgParam::Int64(new_state.step),
+                            PgParam::Bytes(EncodeDoubles(new_state.nominal)), PlanParam(new_state),
+                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner)})
+            : session.Exec(keyed.c_str(),
+                           {PgParam::Text(id), PgParam::Int64(expected_revision), PgParam::Int64(new_state.step),
+                            PgParam::Bytes(EncodeDoubles(new_state.nominal)), PlanParam(new_state),
+                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner), PgParam::Text(answer->key),
+                            PgParam::Text(answer->request_digest), PgParam::Text(answer->answer_json),
+                            PgParam::Int64(kAnswersKeptPerController - 1)});
     if (!updated.ok()) return updated.status();
     if (updated->rows() == 0) {
       // Nothing matched: the controller is missing (or another owner's), or
@@ -196,20 +219,6 @@ StatusOr<std::int64_t> PostgresStore::UpdateControllerState(const std::string& i
     }
     StatusOr<std::int64_t> new_revision = updated->Int64(0, 0);
     if (!new_revision.ok()) return new_revision.status();
-    if (answer != nullptr) {
-      // A key stored already is a unique violation: kInternal, the broken
-      // promise to look first (store.h).
-      DRC_RETURN_IF_ERROR(session.Run(
-          "INSERT INTO controller_answers (controller_id, key, request_digest, answer_json, revision) "
-          "VALUES ($1, $2, $3, $4, $5)",
-          {PgParam::Text(id), PgParam::Text(answer->key), PgParam::Text(answer->request_digest),
-           PgParam::Text(answer->answer_json), PgParam::Int64(*new_revision)}));
-      DRC_RETURN_IF_ERROR(session.Run(
-          "DELETE FROM controller_answers WHERE controller_id = $1 AND revision NOT IN "
-          "(SELECT revision FROM controller_answers WHERE controller_id = $1 ORDER BY revision DESC LIMIT $2)",
-          {PgParam::Text(id), PgParam::Int64(kAnswersKeptPerController)}));
-      DRC_RETURN_IF_ERROR(session.Run("COMMIT"));
-    }
     state_writes_.fetch_add(1);
     return *new_revision;
   });
