@@ -153,8 +153,12 @@ dds plant "${one[@]}" --first-seq 1 > /dev/null 2>"$work/after-oversized.err" ||
   fail "drcd stopped answering after oversized samples: $(cat "$work/after-oversized.err")"
 rss_after=$(rss_kb)
 kill -0 "$drcd_pid" || fail "drcd died"
-[ $((rss_after - rss_before)) -lt 20000 ] ||
-  fail "drcd grew by $((rss_after - rss_before)) kB on two oversized samples"
+# Resident memory means nothing under ASan (its quarantine keeps freed
+# blocks resident; 20208 kB was seen once): checked in the plain build.
+if [ "$drcd_sanitized" = 0 ]; then
+  [ $((rss_after - rss_before)) -lt 20000 ] ||
+    fail "drcd grew by $((rss_after - rss_before)) kB on two oversized samples"
+fi
 echo "oversized x (10^6 and 4*10^6 numbers): dropped, drcd $rss_before -> $rss_after kB, still answering"
 
 # 7. drcd restarted while the client runs (40 steps; restart after step 10).
