@@ -72,16 +72,25 @@ const std::vector<std::vector<const char*>> kMigrations = {
         "CREATE INDEX experiment_runs_unrecorded ON experiment_runs (experiment_id, run_index) "
         "WHERE run_json IS NULL",
     },
+    // 1 -> 2: the online-adaptation state of a controller (a window of
+    // observed residuals), so that an adaptive controller survives a
+    // restart. NULL for a controller without one, which is also what every
+    // row written before this step reads as; adding a nullable column
+    // without a default rewrites no row.
+    {
+        "ALTER TABLE controller_states ADD COLUMN adaptation bytea "
+        "CHECK (adaptation IS NULL OR octet_length(adaptation) % 8 = 0)",
+    },
 };
 
-static_assert(kLatestPostgresSchemaVersion == 1, "kMigrations has one step per version");
+static_assert(kLatestPostgresSchemaVersion == 2, "kMigrations has one step per version");
 
 Status NotADrcdStore(const std::string& why) {
   return Status(StatusCode::kInternal, "not a drcd store: " + why + " (refusing to write into it)");
 }
 
-// The migration inside an open transaction.
-Status MigrateInTransaction(PostgresConnection& connection) {
+// The migration to `target` inside an open transaction.
+Status MigrateInTransaction(PostgresConnection& connection, std::int64_t target) {
   DRC_RETURN_IF_ERROR(connection.Run("SELECT pg_advisory_xact_lock($1, $2)",
                                      {PgParam::Int32(kSchemaLockSpace), PgParam::Int32(0)}));
   StatusOr<PgResult> encoding = connection.Exec("SELECT current_setting('server_encoding')");
@@ -121,7 +130,7 @@ Status MigrateInTransaction(PostgresConnection& connection) {
                                              std::to_string(kLatestPostgresSchemaVersion) + ")");
   }
   if (version < 0) return Status(StatusCode::kInternal, "corrupt store: negative schema version");
-  for (; version < kLatestPostgresSchemaVersion; ++version) {
+  for (; version < target; ++version) {
     for (const char* statement : kMigrations[static_cast<std::size_t>(version)]) {
       Status ran = connection.Run(statement);
       if (!ran.ok() && connection.last_sqlstate() == "42P07") {  // duplicate_table
@@ -137,8 +146,15 @@ Status MigrateInTransaction(PostgresConnection& connection) {
 }  // namespace
 
 Status MigratePostgresSchema(PostgresConnection& connection) {
+  return MigratePostgresSchemaToVersion(connection, kLatestPostgresSchemaVersion);
+}
+
+Status MigratePostgresSchemaToVersion(PostgresConnection& connection, std::int64_t version) {
+  if (version < 0 || version > kLatestPostgresSchemaVersion) {
+    return Status(StatusCode::kInternal, "no schema version " + std::to_string(version) + " to migrate to");
+  }
   DRC_RETURN_IF_ERROR(connection.Run("BEGIN"));
-  Status migrated = MigrateInTransaction(connection);
+  Status migrated = MigrateInTransaction(connection, version);
   if (!migrated.ok()) {
     // The rollback's own failure cannot be more informative than
     // `migrated`, and the server rolls back when the session ends.

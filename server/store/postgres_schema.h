@@ -12,7 +12,7 @@ namespace drc::store {
 /// The schema version this build writes (schema_version.version). A
 /// database with a newer one is refused rather than guessed at (an older
 /// drcd must not damage it).
-inline constexpr std::int64_t kLatestPostgresSchemaVersion = 1;
+inline constexpr std::int64_t kLatestPostgresSchemaVersion = 2;
 
 /// Brings the database behind `connection` to kLatestPostgresSchemaVersion
 /// in one transaction (PostgreSQL's DDL is transactional: a failure leaves
@@ -24,5 +24,12 @@ inline constexpr std::int64_t kLatestPostgresSchemaVersion = 1;
 /// already, and when the database encoding is neither UTF8 nor SQL_ASCII
 /// (the server would convert the store's bytes). Outside a transaction.
 Status MigratePostgresSchema(PostgresConnection& connection);
+
+/// MigratePostgresSchema stopping at `version`
+/// (0..kLatestPostgresSchemaVersion): for the tests that build a database
+/// of an older version, to test its migration with the very statements
+/// that made databases in the field. A database already at or past
+/// `version` is left as it is.
+Status MigratePostgresSchemaToVersion(PostgresConnection& connection, std::int64_t version);
 
 }  // namespace drc::store

@@ -21,6 +21,13 @@ PgParam PlanParam(const ControllerStateRecord& state) {
   return state.has_plan ? PgParam::Bytes(EncodeDoubles(state.plan)) : PgParam::Null(kPgByteaOid);
 }
 
+// The adaptation, or SQL NULL for an empty one: a controller without
+// adaptation then stores nothing, and reads back exactly as a row written
+// before the column existed (ReadStateColumns reads NULL as empty).
+PgParam AdaptationParam(const ControllerStateRecord& state) {
+  return state.adaptation.empty() ? PgParam::Null(kPgByteaOid) : PgParam::Bytes(EncodeDoubles(state.adaptation));
+}
+
 // The revision of controller `id` of `owner`, or std::nullopt when there
 // is no such controller.
 StatusOr<std::optional<std::int64_t>> OwnedRevision(PostgresConnection& connection, const std::string& id,
@@ -70,13 +77,13 @@ StatusOr<ControllerRecord> PostgresStore::CreateController(const ControllerRecor
     DRC_RETURN_IF_ERROR(session.Run(
         "WITH c AS (INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, "
         "created_unix_ms) VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING id) "
-        "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
-        "SELECT c.id, $8, $9, $10, 1, $7 FROM c",
+        "INSERT INTO controller_states (controller_id, step, nominal, plan, adaptation, revision, "
+        "updated_unix_ms) SELECT c.id, $8, $9, $10, $11, 1, $7 FROM c",
         {PgParam::Text(record.id), PgParam::Text(record.owner), PgParam::Text(record.spec_json),
          PgParam::Int64(record.scenario_rows), PgParam::Int64(record.scenario_cols),
          PgParam::Bytes(EncodeDoubles(record.scenarios)), PgParam::Int64(record.created_unix_ms),
          PgParam::Int64(record.state.step), PgParam::Bytes(EncodeDoubles(record.state.nominal)),
-         PlanParam(record.state)}));
+         PlanParam(record.state), AdaptationParam(record.state)}));
     if (quota) DRC_RETURN_IF_ERROR(session.Run("COMMIT"));
     return record;
   });
@@ -108,7 +115,7 @@ StatusOr<ControllerStateRecord> PostgresStore::GetControllerState(const std::str
     StatusOr<PooledConnection> connection = pool_->Acquire();
     if (!connection.ok()) return connection.status();
     StatusOr<PgResult> found = (*connection)->Exec(
-        "SELECT s.step, s.nominal, s.plan, s.revision FROM controllers AS c "
+        "SELECT s.step, s.nominal, s.plan, s.adaptation, s.revision FROM controllers AS c "
         "JOIN controller_states AS s ON s.controller_id = c.id WHERE c.id = $1 AND c.owner = $2",
         {PgParam::Text(id), PgParam::Text(owner)});
     if (!found.ok()) return found.status();
@@ -179,18 +186,18 @@ StatusOr<std::int64_t> PostgresStore::UpdateControllerState(const std::string& i
     // re-check the revision against the committed row: of racing writes
     // from one revision exactly one matches.
     static constexpr const char* kUpdateState =
-        "UPDATE controller_states SET step = $3, nominal = $4, plan = $5, revision = revision + 1, "
-        "updated_unix_ms = $6 "
+        "UPDATE controller_states SET step = $3, nominal = $4, plan = $5, adaptation = $8, "
+        "revision = revision + 1, updated_unix_ms = $6 "
         "WHERE controller_id = $1 AND revision = $2 "
         "AND EXISTS (SELECT 1 FROM controllers WHERE id = $1 AND owner = $7) "
         "RETURNING revision";
     const std::string keyed = std::string("WITH updated AS (") + kUpdateState +
                               "), inserted AS ("
                               "INSERT INTO controller_answers (controller_id, key, request_digest, answer_json, "
-                              "revision) SELECT $1, $8, $9, $10, revision FROM updated RETURNING 1), "
+                              "revision) SELECT $1, $9, $10, $11, revision FROM updated RETURNING 1), "
                               "forgotten AS (DELETE FROM controller_answers WHERE controller_id = $1 "
                               "AND EXISTS (SELECT 1 FROM updated) AND revision NOT IN (SELECT revision FROM "
-                              "controller_answers WHERE controller_id = $1 ORDER BY revision DESC LIMIT $11) "
+                              "controller_answers WHERE controller_id = $1 ORDER BY revision DESC LIMIT $12) "
                               "RETURNING 1) "
                               "SELECT revision FROM updated";
     // A key stored already is a unique violation of the INSERT, which fails
@@ -201,13 +208,13 @@ StatusOr<std::int64_t> PostgresStore::UpdateControllerState(const std::string& i
             ? session.Exec(kUpdateState,
                            {PgParam::Text(id), PgParam::Int64(expected_revision), PgParam::Int64(new_state.step),
                             PgParam::Bytes(EncodeDoubles(new_state.nominal)), PlanParam(new_state),
-                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner)})
+                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner), AdaptationParam(new_state)})
             : session.Exec(keyed.c_str(),
                            {PgParam::Text(id), PgParam::Int64(expected_revision), PgParam::Int64(new_state.step),
                             PgParam::Bytes(EncodeDoubles(new_state.nominal)), PlanParam(new_state),
-                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner), PgParam::Text(answer->key),
-                            PgParam::Text(answer->request_digest), PgParam::Text(answer->answer_json),
-                            PgParam::Int64(kAnswersKeptPerController - 1)});
+                            PgParam::Int64(NowUnixMs()), PgParam::Text(owner), AdaptationParam(new_state),
+                            PgParam::Text(answer->key), PgParam::Text(answer->request_digest),
+                            PgParam::Text(answer->answer_json), PgParam::Int64(kAnswersKeptPerController - 1)});
     if (!updated.ok()) return updated.status();
     if (updated->rows() == 0) {
       // Nothing matched: the controller is missing (or another owner's), or

@@ -26,7 +26,7 @@ namespace drc::store {
 /// for controllers, s for controller_states).
 inline constexpr const char* kPgControllerColumns =
     "c.id, c.owner, c.spec_json, c.scenario_rows, c.scenario_cols, c.scenarios, c.created_unix_ms, "
-    "s.step, s.nominal, s.plan, s.revision "
+    "s.step, s.nominal, s.plan, s.adaptation, s.revision "
     "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id ";
 
 /// The columns ReadExperiment decodes, unqualified (alias-free FROM

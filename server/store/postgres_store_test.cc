@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -23,6 +24,7 @@
 #include <gtest/gtest.h>
 
 #include "server/store/postgres_connection.h"
+#include "server/store/postgres_schema.h"
 #include "server/store/store_test_support.h"
 
 namespace drc::store {
@@ -364,7 +366,7 @@ TEST_F(PostgresStoreTest, OpenMigratesOnceEvenWhenReplicasStartTogether) {
   EXPECT_EQ(opened.load(), 4);
   RawPostgres raw(url());
   EXPECT_EQ(raw.Query("SELECT count(*) FROM schema_version"), "1");
-  EXPECT_EQ(raw.Query("SELECT version FROM schema_version"), "1");
+  EXPECT_EQ(raw.Query("SELECT version FROM schema_version"), "2");
   EXPECT_EQ(raw.Query("SELECT count(*) FROM pg_tables WHERE tablename IN ('controllers', 'controller_states', "
                       "'controller_answers', 'experiments', 'experiment_runs')"),
             "5");
@@ -372,12 +374,66 @@ TEST_F(PostgresStoreTest, OpenMigratesOnceEvenWhenReplicasStartTogether) {
 
 TEST_F(PostgresStoreTest, ANewerSchemaVersionIsRefused) {
   ASSERT_NE(OpenReplica(), nullptr);
-  RawPostgres(url()).Execute("UPDATE schema_version SET version = 2");
+  RawPostgres(url()).Execute("UPDATE schema_version SET version = 3");
   StatusOr<std::unique_ptr<PostgresStore>> store = PostgresStore::Open(url());
   ASSERT_FALSE(store.ok());
   EXPECT_EQ(store.status().code(), StatusCode::kInternal);
   EXPECT_THAT(store.status().message(), HasSubstr("newer"));
   EXPECT_THAT(store.status().message(), HasSubstr(database_));
+}
+
+TEST_F(PostgresStoreTest, AVersionOneDatabaseGainsTheAdaptationColumnAndKeepsItsControllers) {
+  const std::string id = "0123456789abcdef0123456789abcdef";
+  const std::vector<double> scenarios = {0.1, -0.0};
+  const std::vector<double> nominal = {std::numeric_limits<double>::denorm_min()};
+  const std::vector<double> plan = {-0.0, 0.1, 2.5};
+  {
+    // Made by the statements that made version 1 databases in the field,
+    // with a controller written as a version 1 drcd wrote it.
+    StatusOr<PostgresSettings> settings = ParsePostgresUrl(url());
+    ASSERT_TRUE(settings.ok()) << settings.status().ToString();
+    StatusOr<std::unique_ptr<PostgresConnection>> connection = PostgresConnection::Connect(*settings);
+    ASSERT_TRUE(connection.ok()) << connection.status().ToString();
+    const Status migrated = MigratePostgresSchemaToVersion(**connection, 1);
+    ASSERT_TRUE(migrated.ok()) << migrated.ToString();
+  }
+  RawPostgres raw(url());
+  ASSERT_TRUE(raw.Execute(
+      "INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, created_unix_ms) "
+      "VALUES ('" + id + "', '" + kAlice + "', '{}', 1, 2, '\\x" + testing::HexOf(scenarios) +
+      "', 1700000000000); "
+      "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
+      "VALUES ('" + id + "', 4, '\\x" + testing::HexOf(nominal) + "', '\\x" + testing::HexOf(plan) +
+      "', 5, 1700000000001)"));
+  const std::string has_column =
+      "SELECT count(*) FROM information_schema.columns "
+      "WHERE table_name = 'controller_states' AND column_name = 'adaptation'";
+  ASSERT_EQ(raw.Query("SELECT version FROM schema_version"), "1");
+  ASSERT_EQ(raw.Query(has_column), "0");
+
+  std::unique_ptr<PostgresStore> store = OpenReplica();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(raw.Query("SELECT version FROM schema_version"), "2");
+  EXPECT_EQ(raw.Query(has_column), "1");
+  StatusOr<ControllerRecord> read = store->GetController(id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_EQ(read->created_unix_ms, 1700000000000);
+  EXPECT_EQ(testing::Bits(read->scenarios), testing::Bits(scenarios));
+  EXPECT_EQ(read->state.step, 4);
+  EXPECT_EQ(testing::Bits(read->state.nominal), testing::Bits(nominal));
+  EXPECT_TRUE(read->state.has_plan);
+  EXPECT_EQ(testing::Bits(read->state.plan), testing::Bits(plan));
+  EXPECT_TRUE(read->state.adaptation.empty());
+  EXPECT_EQ(read->state.revision, 5);
+
+  // The migrated row takes an adaptation like a new one.
+  ControllerStateRecord next = read->state;
+  next.step = 5;
+  next.adaptation = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 5, next).value(), 6);
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(testing::Bits(state->adaptation), testing::Bits(next.adaptation));
 }
 
 TEST_F(PostgresStoreTest, AnotherApplicationsControllersTableIsNotWrittenInto) {

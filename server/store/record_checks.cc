@@ -22,7 +22,8 @@ Status ValidateState(const ControllerStateRecord& state, const std::string& pref
   if (!state.has_plan && !state.plan.empty()) {
     return Status::Invalid(prefix + "/plan", "must be empty when has_plan is false");
   }
-  return CheckFinite(state.plan, prefix + "/plan");
+  DRC_RETURN_IF_ERROR(CheckFinite(state.plan, prefix + "/plan"));
+  return CheckFinite(state.adaptation, prefix + "/adaptation");
 }
 
 Status ValidateControllerDraft(const ControllerRecord& draft) {

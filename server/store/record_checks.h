@@ -13,8 +13,9 @@
 
 namespace drc::store {
 
-/// kInvalidArgument at prefix + "/step" (negative), "/nominal/i" and
-/// "/plan/i" (not finite) or "/plan" (a plan without has_plan).
+/// kInvalidArgument at prefix + "/step" (negative), "/nominal/i",
+/// "/plan/i" and "/adaptation/i" (not finite) or "/plan" (a plan without
+/// has_plan).
 Status ValidateState(const ControllerStateRecord& state, const std::string& prefix);
 
 /// The checks of CreateController's draft: the scenario shape and values,

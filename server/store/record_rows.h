@@ -17,15 +17,18 @@
 
 namespace drc::store {
 
-/// The state columns step, nominal, plan (NULL: no plan), revision from
-/// column `first` on, into `state` (failures kept in `reader`).
+/// The state columns step, nominal, plan (NULL: no plan), adaptation
+/// (NULL: none, as written for an empty one and as a row from before the
+/// column has it), revision from column `first` on, into `state` (failures
+/// kept in `reader`).
 template <typename Reader>
 void ReadStateColumns(Reader& reader, int first, const std::string& id, ControllerStateRecord* state) {
   state->step = reader.Int(first);
   state->nominal = reader.Doubles(first + 1, "nominal state of controller " + id);
   state->has_plan = !reader.IsNull(first + 2);
   if (state->has_plan) state->plan = reader.Doubles(first + 2, "plan of controller " + id);
-  state->revision = reader.Int(first + 3);
+  if (!reader.IsNull(first + 3)) state->adaptation = reader.Doubles(first + 3, "adaptation of controller " + id);
+  state->revision = reader.Int(first + 4);
 }
 
 /// A controller with its state: id, owner, spec_json, scenario_rows,

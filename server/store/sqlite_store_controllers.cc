@@ -15,6 +15,17 @@
 #include "server/store/sqlite_store_internal.h"
 
 namespace drc::store {
+namespace {
+
+// The adaptation, or SQL NULL for an empty one: a controller without
+// adaptation then stores nothing, and reads back exactly as a row written
+// before the column existed (ReadStateColumns reads NULL as empty).
+Status BindAdaptation(SqliteStatement& statement, int index, const ControllerStateRecord& state) {
+  if (state.adaptation.empty()) return statement.BindNull(index);
+  return statement.BindBlob(index, EncodeDoubles(state.adaptation));
+}
+
+}  // namespace
 
 // ---- Controllers ------------------------------------------------------------------
 
@@ -59,7 +70,8 @@ StatusOr<ControllerRecord> SqliteStore::CreateController(const ControllerRecord&
       } else {
         DRC_RETURN_IF_ERROR(insert.BindNull(4));
       }
-      DRC_RETURN_IF_ERROR(insert.BindInt64(5, record.created_unix_ms));
+      DRC_RETURN_IF_ERROR(BindAdaptation(insert, 5, record.state));
+      DRC_RETURN_IF_ERROR(insert.BindInt64(6, record.created_unix_ms));
       DRC_RETURN_IF_ERROR(insert.Run());
     }
     DRC_RETURN_IF_ERROR(transaction.Commit());
@@ -167,6 +179,7 @@ StatusOr<std::int64_t> SqliteStore::UpdateControllerState(const std::string& id,
       }
       DRC_RETURN_IF_ERROR(update.BindInt64(6, NowUnixMs()));
       DRC_RETURN_IF_ERROR(update.BindText(7, owner));
+      DRC_RETURN_IF_ERROR(BindAdaptation(update, 8, new_state));
       StatusOr<bool> row = update.Step();
       if (!row.ok()) return row.status();
       if (*row) new_revision = update.ColumnInt64(0);

@@ -11,7 +11,7 @@ namespace {
 
 constexpr const char* kControllerColumns =
     "c.id, c.owner, c.spec_json, c.scenario_rows, c.scenario_cols, c.scenarios, c.created_unix_ms, "
-    "s.step, s.nominal, s.plan, s.revision "
+    "s.step, s.nominal, s.plan, s.adaptation, s.revision "
     "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id ";
 
 constexpr const char* kExperimentColumns =
@@ -60,11 +60,11 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, created_unix_ms) "
        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"},
       {&s.insert_state,
-       "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
-       "VALUES (?1, ?2, ?3, ?4, 1, ?5)"},
+       "INSERT INTO controller_states (controller_id, step, nominal, plan, adaptation, revision, updated_unix_ms) "
+       "VALUES (?1, ?2, ?3, ?4, ?5, 1, ?6)"},
       {&s.select_controller, controller_select + "WHERE c.id = ?1 AND c.owner = ?2"},
       {&s.select_state,
-       "SELECT s.step, s.nominal, s.plan, s.revision FROM controllers AS c "
+       "SELECT s.step, s.nominal, s.plan, s.adaptation, s.revision FROM controllers AS c "
        "JOIN controller_states AS s ON s.controller_id = c.id WHERE c.id = ?1 AND c.owner = ?2"},
       {&s.select_controller_owner, "SELECT owner FROM controllers WHERE id = ?1"},
       {&s.count_all_controllers, "SELECT count(*) FROM controllers"},
@@ -73,8 +73,8 @@ Status PrepareAll(SqliteDatabase& db, PreparedStatements& s) {
        "FROM controllers AS c JOIN controller_states AS s ON s.controller_id = c.id "
        "WHERE c.owner = ?1 ORDER BY c.created_unix_ms, c.id"},
       {&s.update_state,
-       "UPDATE controller_states SET step = ?3, nominal = ?4, plan = ?5, revision = revision + 1, "
-       "updated_unix_ms = ?6 "
+       "UPDATE controller_states SET step = ?3, nominal = ?4, plan = ?5, adaptation = ?8, "
+       "revision = revision + 1, updated_unix_ms = ?6 "
        "WHERE controller_id = ?1 AND revision = ?2 "
        "AND EXISTS (SELECT 1 FROM controllers WHERE id = ?1 AND owner = ?7) "
        "RETURNING revision"},

@@ -77,13 +77,21 @@ CREATE TABLE controller_answers (
 ) STRICT, WITHOUT ROWID;
 CREATE INDEX controller_answers_by_revision ON controller_answers (controller_id, revision);
 )sql",
+    // 2 -> 3: the online-adaptation state of a controller (a window of
+    // observed residuals), so that an adaptive controller survives a
+    // restart. NULL for a controller without one, which is also what every
+    // row written before this step reads as.
+    R"sql(
+ALTER TABLE controller_states ADD COLUMN adaptation BLOB
+  CHECK (adaptation IS NULL OR length(adaptation) % 8 = 0);
+)sql",
 };
 
 constexpr std::int64_t kMigrationCount = static_cast<std::int64_t>(sizeof kMigrations / sizeof kMigrations[0]);
 static_assert(kMigrationCount == kLatestSchemaVersion);
 
-// Runs the migration inside an open transaction.
-Status MigrateInTransaction(SqliteDatabase& db) {
+// Runs the migration to `target` inside an open transaction.
+Status MigrateInTransaction(SqliteDatabase& db, std::int64_t target) {
   StatusOr<std::string> has_version_table =
       db.QueryText("SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name = 'schema_version'");
   if (!has_version_table.ok()) return has_version_table.status();
@@ -118,7 +126,7 @@ Status MigrateInTransaction(SqliteDatabase& db) {
                                              std::to_string(kLatestSchemaVersion) + ")");
   }
   if (version < 0) return Status(StatusCode::kInternal, "corrupt store: negative schema version");
-  for (; version < kLatestSchemaVersion; ++version) {
+  for (; version < target; ++version) {
     DRC_RETURN_IF_ERROR(db.Execute(kMigrations[version]));
     const std::string bump = "UPDATE schema_version SET version = " + std::to_string(version + 1) + ";";
     DRC_RETURN_IF_ERROR(db.Execute(bump.c_str()));
@@ -128,9 +136,14 @@ Status MigrateInTransaction(SqliteDatabase& db) {
 
 }  // namespace
 
-Status MigrateToLatest(SqliteDatabase& db) {
+Status MigrateToLatest(SqliteDatabase& db) { return MigrateToVersion(db, kLatestSchemaVersion); }
+
+Status MigrateToVersion(SqliteDatabase& db, std::int64_t version) {
+  if (version < 0 || version > kLatestSchemaVersion) {
+    return Status(StatusCode::kInternal, "no schema version " + std::to_string(version) + " to migrate to");
+  }
   DRC_RETURN_IF_ERROR(db.Execute("BEGIN IMMEDIATE"));
-  Status migrated = MigrateInTransaction(db);
+  Status migrated = MigrateInTransaction(db, version);
   if (!migrated.ok()) {
     // The rollback's own failure cannot be more informative than `migrated`,
     // and SQLite rolls back by itself when the connection closes.

@@ -70,6 +70,11 @@ struct ControllerStateRecord {
   /// v_{N-1} then z_1..z_N row-major); the store keeps the doubles bit-exact
   /// and does not interpret them. Finite values only.
   std::vector<double> plan;
+  /// The controller's online-adaptation state in the caller's own flattened
+  /// layout (a window of observed residuals and what it needs to extend
+  /// it); empty for a controller without adaptation. Kept bit-exact, not
+  /// interpreted. Finite values only.
+  std::vector<double> adaptation;
   /// Incremented by the store on every state write; 1 after create. Ignored
   /// on input. The daemon passes the revision it read as the expected one
   /// (compare-and-swap), so two interleaved steps of a controller are caught.
@@ -251,10 +256,10 @@ class Store {
   /// Stores a new controller and returns it as stored: a fresh id,
   /// created_unix_ms, and state.revision = 1. `draft.id`, its times and its
   /// revision are ignored. Fails with kInvalidArgument at "/scenarios/i",
-  /// "/state/nominal/i" or "/state/plan/i" for a non-finite value, at
-  /// "/scenarios" when the shape does not match the size, at
-  /// "/state/plan" for a plan without has_plan, at "/state/step" when
-  /// negative. With `max_controllers_of_owner` > 0, fails with
+  /// "/state/nominal/i", "/state/plan/i" or "/state/adaptation/i" for a
+  /// non-finite value, at "/scenarios" when the shape does not match the
+  /// size, at "/state/plan" for a plan without has_plan, at "/state/step"
+  /// when negative. With `max_controllers_of_owner` > 0, fails with
   /// kQuotaExceeded (writing nothing) when the owner already has that many;
   /// counted in the transaction that inserts, so concurrent creates cannot
   /// overshoot.
@@ -296,7 +301,7 @@ class Store {
   /// was broken (two steps interleaved, or a stale cache), so this fails
   /// with kAborted and a message starting "revision conflict" and writes
   /// nothing. Validation as in CreateController, with fields "/nominal/i",
-  /// "/plan/i", "/plan" and "/step".
+  /// "/plan/i", "/adaptation/i", "/plan" and "/step".
   ///
   /// With `answer`, the answer is stored under its key in the same
   /// transaction (so a state that survives a crash has its answer, and an

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -58,7 +59,14 @@ ControllerStateRecord StateAfter(std::int64_t step) {
   state.nominal = {0.1 * static_cast<double>(step), -1.0 / static_cast<double>(step + 1)};
   state.has_plan = true;
   state.plan = {std::sqrt(2.0), -0.0, static_cast<double>(step)};
+  state.adaptation = {0.1 * static_cast<double>(step), -0.0, std::numeric_limits<double>::denorm_min()};
   return state;
+}
+
+// An adaptation window whose doubles a text format would lose (as in
+// SampleController's scenarios).
+std::vector<double> SampleAdaptation() {
+  return {0.1, std::numeric_limits<double>::denorm_min(), -0.0, 1.0 / 3.0, std::numeric_limits<double>::lowest()};
 }
 
 void ExpectSameController(const ControllerRecord& actual, const ControllerRecord& expected) {
@@ -73,6 +81,7 @@ void ExpectSameController(const ControllerRecord& actual, const ControllerRecord
   EXPECT_EQ(Bits(actual.state.nominal), Bits(expected.state.nominal));
   EXPECT_EQ(actual.state.has_plan, expected.state.has_plan);
   EXPECT_EQ(Bits(actual.state.plan), Bits(expected.state.plan));
+  EXPECT_EQ(Bits(actual.state.adaptation), Bits(expected.state.adaptation));
   EXPECT_EQ(actual.state.revision, expected.state.revision);
 }
 
@@ -279,6 +288,142 @@ TEST_P(StoreControllersTest, StateWritesAreCompareAndSwapOnTheRevision) {
   EXPECT_EQ(read->state.step, 0);
   EXPECT_EQ(read->state.revision, 3);
   EXPECT_EQ(Bits(read->scenarios), Bits(created->scenarios));
+}
+
+// ---- Adaptation ------------------------------------------------------------------
+
+TEST_P(StoreControllersTest, AnAdaptationReadsBackBitExactAlsoAfterReopening) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
+  ControllerRecord draft = SampleController(kAlice);
+  draft.state.adaptation = SampleAdaptation();
+  StatusOr<ControllerRecord> created = store->CreateController(draft);
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  EXPECT_EQ(Bits(created->state.adaptation), Bits(SampleAdaptation()));
+
+  StatusOr<ControllerRecord> read = store->GetController(created->id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_EQ(Bits(read->state.adaptation), Bits(SampleAdaptation()));
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(created->id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(SampleAdaptation()));
+  // 5 doubles of 8 bytes, stored as given.
+  EXPECT_EQ(QueryBehindTheStore("SELECT length(adaptation) FROM controller_states"), "40");
+
+  Reopen(store);
+  ASSERT_NE(store, nullptr);
+  read = store->GetController(created->id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  ExpectSameController(*read, *created);
+}
+
+TEST_P(StoreControllersTest, AControllerWithoutAdaptationStoresNull) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
+  StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  EXPECT_EQ(QueryBehindTheStore("SELECT count(*) FROM controller_states WHERE adaptation IS NULL"), "1");
+  StatusOr<ControllerRecord> read = store->GetController(created->id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_TRUE(read->state.adaptation.empty());
+}
+
+TEST_P(StoreControllersTest, AStateWriteReplacesTheAdaptationAndAnEmptyOneClearsIt) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
+  ControllerRecord draft = SampleController(kAlice);
+  draft.state.adaptation = SampleAdaptation();
+  StatusOr<ControllerRecord> created = store->CreateController(draft);
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  const std::string& id = created->id;
+
+  ControllerStateRecord longer = StateAfter(1);
+  longer.adaptation = {2.5, -0.0, 0.1, std::numeric_limits<double>::max(), -1.0 / 3.0, 7.0};
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 1, longer).value(), 2);
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(longer.adaptation));
+
+  ControllerStateRecord shorter = StateAfter(2);
+  shorter.adaptation = {std::numeric_limits<double>::denorm_min()};
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 2, shorter).value(), 3);
+  state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(shorter.adaptation));
+
+  ControllerStateRecord cleared = StateAfter(3);
+  cleared.adaptation.clear();
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 3, cleared).value(), 4);
+  StatusOr<ControllerRecord> read = store->GetController(id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_TRUE(read->state.adaptation.empty());
+  EXPECT_EQ(read->state.revision, 4);
+  EXPECT_EQ(Bits(read->state.plan), Bits(cleared.plan));
+  EXPECT_EQ(QueryBehindTheStore("SELECT count(*) FROM controller_states WHERE adaptation IS NULL"), "1");
+}
+
+TEST_P(StoreControllersTest, AKeyedStateWriteStoresTheAdaptationWithItsAnswer) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
+  StatusOr<ControllerRecord> created = store->CreateController(SampleController(kAlice));
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  const std::string& id = created->id;
+
+  const StoredAnswer answer{"step-0001", "digest-a", R"({"step":0,"u":[0.125]})"};
+  ControllerStateRecord stepped = StateAfter(1);
+  stepped.adaptation = SampleAdaptation();
+  StatusOr<std::int64_t> revision = store->UpdateControllerState(id, kAlice, 1, stepped, &answer);
+  ASSERT_TRUE(revision.ok()) << revision.status().ToString();
+  EXPECT_EQ(*revision, 2);
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(SampleAdaptation()));
+  EXPECT_EQ(state->revision, 2);
+  StatusOr<std::optional<StoredAnswer>> found = store->FindAnswer(id, kAlice, answer.key);
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  EXPECT_EQ(*found, answer);
+
+  // A keyed reset clears it the same way.
+  const StoredAnswer reset_answer{"reset-0001", "digest-b", R"({"step":0})"};
+  ControllerStateRecord reset;
+  reset.nominal = {4.0, 5.0};
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 2, reset, &reset_answer).value(), 3);
+  state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_TRUE(state->adaptation.empty());
+}
+
+TEST_P(StoreControllersTest, ANonFiniteAdaptationIsRefusedWithItsField) {
+  std::unique_ptr<Store> store = Open();
+  ASSERT_NE(store, nullptr);
+  ControllerRecord bad_draft = SampleController(kAlice);
+  bad_draft.state.adaptation = SampleAdaptation();
+  bad_draft.state.adaptation[1] = std::numeric_limits<double>::quiet_NaN();
+  StatusOr<ControllerRecord> refused = store->CreateController(bad_draft);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(refused.status().field(), "/state/adaptation/1");
+  EXPECT_EQ(*store->CountAllControllers(), 0);
+
+  StatusOr<ControllerRecord> good = store->CreateController(SampleController(kAlice));
+  ASSERT_TRUE(good.ok());
+  ControllerStateRecord bad_state = StateAfter(1);
+  bad_state.adaptation = SampleAdaptation();
+  bad_state.adaptation[4] = -std::numeric_limits<double>::infinity();
+  StatusOr<std::int64_t> updated = store->UpdateControllerState(good->id, kAlice, 1, bad_state);
+  ASSERT_FALSE(updated.ok());
+  EXPECT_EQ(updated.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(updated.status().field(), "/adaptation/4");
+  const StoredAnswer answer{"step-0001", "digest-a", "{}"};
+  EXPECT_EQ(store->UpdateControllerState(good->id, kAlice, 1, bad_state, &answer).status().field(),
+            "/adaptation/4");
+
+  // Nothing was written by the refused updates.
+  StatusOr<ControllerRecord> read = store->GetController(good->id, kAlice);
+  ASSERT_TRUE(read.ok());
+  EXPECT_EQ(read->state.revision, 1);
+  EXPECT_TRUE(read->state.adaptation.empty());
+  EXPECT_FALSE(store->FindAnswer(good->id, kAlice, answer.key)->has_value());
 }
 
 TEST_P(StoreControllersTest, OfRacingStepsOnOneRevisionExactlyOneWins) {

@@ -298,10 +298,14 @@ TEST(StoreLimitsTest, AVersionOneStoreIsMigratedKeepingItsControllers) {
     id = store->CreateController(ControllerOf(kAlice, 3))->id;
   }
   const std::string file = dir.path() + "/" + SqliteStore::kDatabaseFileName;
-  RawExecute(file, "DROP TABLE controller_answers; UPDATE schema_version SET version = 1;");
+  // Undone newest first: the adaptation column of version 3, then the
+  // answers table of version 2.
+  RawExecute(file,
+             "ALTER TABLE controller_states DROP COLUMN adaptation; DROP TABLE controller_answers; "
+             "UPDATE schema_version SET version = 1;");
   std::unique_ptr<Store> store = OpenOrDie(dir.path());
   ASSERT_NE(store, nullptr);
-  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "2");
+  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "3");
   EXPECT_TRUE(store->GetController(id, kAlice).ok());
   const StoredAnswer answer{"k", "d", "{}"};
   EXPECT_TRUE(store->UpdateControllerState(id, kAlice, 1, StateAt(1), &answer).ok());

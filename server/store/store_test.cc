@@ -15,12 +15,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "server/store/sqlite_handle.h"
+#include "server/store/sqlite_store_schema.h"
 #include "server/store/store_test_support.h"
 
 namespace drc::store {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::Bits;
+using testing::kAlice;
 using testing::OpenOrDie;
 using testing::RawQuery;
 using testing::TempDir;
@@ -39,7 +43,7 @@ TEST(StoreTest, OpenCreatesTheDataDirInWalModeAtTheLatestSchemaVersion) {
   // Asked on a second connection: WAL is a property of the file, not of the
   // store's connection.
   EXPECT_EQ(RawQuery(file, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "2");
+  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "3");
 }
 
 TEST(StoreTest, ReopeningKeepsTheSchemaAndMigratesNothingTwice) {
@@ -47,7 +51,7 @@ TEST(StoreTest, ReopeningKeepsTheSchemaAndMigratesNothingTwice) {
   OpenOrDie(dir.path()).reset();
   OpenOrDie(dir.path()).reset();
   EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT count(*) FROM schema_version"), "1");
-  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT version FROM schema_version"), "2");
+  EXPECT_EQ(RawQuery(DatabaseFile(dir), "SELECT version FROM schema_version"), "3");
 }
 
 TEST(StoreTest, AFileThatIsNotSqliteGivesAStatusNamingIt) {
@@ -75,10 +79,62 @@ TEST(StoreTest, AnotherApplicationsDatabaseIsNotWrittenInto) {
 TEST(StoreTest, ANewerSchemaIsRefused) {
   TempDir dir;
   OpenOrDie(dir.path()).reset();
-  RawQuery(DatabaseFile(dir), "UPDATE schema_version SET version = 3");
+  RawQuery(DatabaseFile(dir), "UPDATE schema_version SET version = 4");
   StatusOr<std::unique_ptr<SqliteStore>> store = SqliteStore::Open(dir.path());
   ASSERT_FALSE(store.ok());
   EXPECT_THAT(store.status().message(), HasSubstr("newer"));
+}
+
+TEST(StoreTest, AVersionTwoFileGainsTheAdaptationColumnAndKeepsItsControllers) {
+  TempDir dir;
+  const std::string file = DatabaseFile(dir);
+  const std::string id = "0123456789abcdef0123456789abcdef";
+  const std::vector<double> scenarios = {0.1, -0.0};
+  const std::vector<double> nominal = {std::numeric_limits<double>::denorm_min(), 1.0 / 3.0};
+  const std::vector<double> plan = {-0.0, 0.1, 2.5};
+  {
+    // Made by the statements that made version 2 files in the field, with
+    // a controller written as a version 2 drcd wrote it.
+    StatusOr<SqliteDatabase> db = SqliteDatabase::Open(file);
+    ASSERT_TRUE(db.ok()) << db.status().ToString();
+    ASSERT_TRUE(MigrateToVersion(*db, 2).ok());
+    const std::string rows =
+        "INSERT INTO controllers (id, owner, spec_json, scenario_rows, scenario_cols, scenarios, created_unix_ms) "
+        "VALUES ('" + id + "', '" + kAlice + "', '{}', 1, 2, x'" + testing::HexOf(scenarios) +
+        "', 1700000000000);"
+        "INSERT INTO controller_states (controller_id, step, nominal, plan, revision, updated_unix_ms) "
+        "VALUES ('" + id + "', 4, x'" + testing::HexOf(nominal) + "', x'" + testing::HexOf(plan) +
+        "', 5, 1700000000001);";
+    ASSERT_TRUE(db->Execute(rows.c_str()).ok());
+  }
+  ASSERT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "2");
+  ASSERT_EQ(RawQuery(file, "SELECT count(*) FROM pragma_table_info('controller_states') WHERE name = 'adaptation'"),
+            "0");
+
+  std::unique_ptr<SqliteStore> store = OpenOrDie(dir.path());
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "3");
+  EXPECT_EQ(RawQuery(file, "SELECT count(*) FROM pragma_table_info('controller_states') WHERE name = 'adaptation'"),
+            "1");
+  StatusOr<ControllerRecord> read = store->GetController(id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_EQ(read->created_unix_ms, 1700000000000);
+  EXPECT_EQ(Bits(read->scenarios), Bits(scenarios));
+  EXPECT_EQ(read->state.step, 4);
+  EXPECT_EQ(Bits(read->state.nominal), Bits(nominal));
+  EXPECT_TRUE(read->state.has_plan);
+  EXPECT_EQ(Bits(read->state.plan), Bits(plan));
+  EXPECT_TRUE(read->state.adaptation.empty());
+  EXPECT_EQ(read->state.revision, 5);
+
+  // The migrated row takes an adaptation like a new one.
+  ControllerStateRecord next = read->state;
+  next.step = 5;
+  next.adaptation = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
+  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 5, next).value(), 6);
+  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(next.adaptation));
 }
 
 TEST(StoreTest, ADataDirUnderAFileGivesAStatusNamingThePath) {

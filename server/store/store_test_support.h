@@ -18,6 +18,7 @@
 
 #include <gtest/gtest.h>
 
+#include "server/store/double_blob.h"
 #include "server/store/postgres_test_server.h"
 #include "server/store/sqlite_store.h"
 #include "server/store/store.h"
@@ -176,6 +177,19 @@ inline std::vector<std::uint64_t> Bits(const std::vector<double>& values) {
   std::vector<std::uint64_t> bits;
   for (double value : values) bits.push_back(std::bit_cast<std::uint64_t>(value));
   return bits;
+}
+
+/// The stored form of `values` (EncodeDoubles) as lowercase hex digits, for
+/// the BLOB literal of a row written behind the store's back (SQLite
+/// x'...', PostgreSQL '\x...').
+inline std::string HexOf(const std::vector<double>& values) {
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned char byte : EncodeDoubles(values)) {
+    hex.push_back(kDigits[byte >> 4]);
+    hex.push_back(kDigits[byte & 0x0f]);
+  }
+  return hex;
 }
 
 }  // namespace drc::store::testing
