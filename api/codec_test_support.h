@@ -56,8 +56,9 @@ DRC_TEST_EQUALITY(ScenarioCountResponse, v.simplified_bound, v.simplified, v.exa
 DRC_TEST_EQUALITY(MmdRequest, v.x, v.y, v.bandwidth)
 DRC_TEST_EQUALITY(MmdResponse, v.mmd2_unbiased, v.mmd, v.bandwidth)
 DRC_TEST_EQUALITY(ShiftSpec, v.train, v.test, v.bandwidth)
-DRC_TEST_EQUALITY(RadiusRequest, v.n, v.alpha, v.kernel_bound, v.shift)
-DRC_TEST_EQUALITY(RadiusResponse, v.epsilon, v.concentration, v.shift_mmd)
+DRC_TEST_EQUALITY(RadiusRequest, v.n, v.alpha, v.kernel_bound, v.shift, v.method, v.samples, v.resamples,
+                  v.bandwidth, v.seed)
+DRC_TEST_EQUALITY(RadiusResponse, v.epsilon, v.concentration, v.shift_mmd, v.method, v.resamples, v.bandwidth)
 // The controllers and experiments (api/controller_model.h).
 DRC_TEST_EQUALITY(SystemSpec, v.A, v.B)
 DRC_TEST_EQUALITY(CostSpec, v.Q, v.R)

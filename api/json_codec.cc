@@ -31,6 +31,7 @@ using json_reader::kPositiveInteger;
 using json_reader::NumberPolicy;
 using json_reader::Range;
 using json_reader::Reader;
+using json_reader::SizeRange;
 
 // The stateless requests' wording for a non-boolean; the controller codec
 // says "must be true or false". An error message is part of what a client
@@ -353,19 +354,65 @@ void DecodeShift(const Reader& reader, ShiftSpec* shift) {
   reader.Field("bandwidth").ReadNumber(&shift->bandwidth, kPositive);
 }
 
+// The bootstrap's bounds (solvers/kernel/bootstrap_radius.h): its Gram
+// matrix holds N^2 doubles (200 MB at 5000 rows), and B resamples cost B N^2
+// multiply-adds (the service refuses B N^2 beyond its own bound).
+constexpr SizeRange kBootstrapRows{2, 5000};
+constexpr SizeRange kBootstrapColumns{1, 64};
+constexpr IntegerRange kBootstrapResamples{1, 100000};
+
+// "lemma1" needs only n (and C); "bootstrap" reads the samples, whose row
+// count is n. A field the method does not read is refused rather than
+// ignored, as a misspelt one is.
 void DecodeRadius(const Reader& reader, RadiusRequest* request) {
-  if (!reader.StrictObject({"n", "alpha", "kernel_bound", "shift"})) return;
-  reader.Required("n").ReadInteger(&request->n, kPositiveInteger);
-  reader.Required("alpha").ReadNumber(&request->alpha, kOpenUnitInterval);
-  reader.Field("kernel_bound").ReadNumber(&request->kernel_bound, kPositive);
+  if (!reader.StrictObject({"method", "n", "alpha", "kernel_bound", "shift", "samples", "resamples", "bandwidth",
+                            "seed"})) {
+    return;
+  }
+  reader.Field("method").ReadEnum(&request->method, {"lemma1", "bootstrap"});
+  if (reader.failed()) return;
+  if (request->method == "bootstrap") {
+    reader.Field("kernel_bound").Forbid("only allowed with method lemma1");
+    reader.Required("samples").ReadMatrix(&request->samples, kBootstrapRows, kBootstrapColumns);
+    if (reader.failed()) return;
+    const int rows = static_cast<int>(request->samples.size());
+    Reader n = reader.Field("n");
+    request->n = rows;
+    n.ReadInteger(&request->n, kPositiveInteger);
+    n.Check(request->n == rows, "must equal the number of rows of samples (" + std::to_string(rows) + ")");
+    reader.Required("alpha").ReadNumber(&request->alpha, kOpenUnitInterval);
+    reader.Field("resamples").ReadInteger(&request->resamples, kBootstrapResamples);
+    reader.Field("bandwidth").ReadNumber(&request->bandwidth, Range{kMinBandwidth, kMaxBandwidth, false, false});
+    reader.Field("seed").ReadUnsigned(&request->seed);
+  } else {
+    for (std::string_view name : {"samples", "resamples", "bandwidth", "seed"}) {
+      reader.Field(name).Forbid("only allowed with method bootstrap");
+    }
+    reader.Required("n").ReadInteger(&request->n, kPositiveInteger);
+    reader.Required("alpha").ReadNumber(&request->alpha, kOpenUnitInterval);
+    reader.Field("kernel_bound").ReadNumber(&request->kernel_bound, kPositive);
+  }
   reader.Field("shift").Decode(&request->shift, DecodeShift);
 }
 
+// "method" may be absent: a drcd from before the bootstrap answered only
+// Lemma 1, without naming it.
 void DecodeRadiusResult(const Reader& reader, RadiusResponse* response) {
-  if (!reader.StrictObject({"epsilon", "concentration", "shift_mmd"})) return;
+  if (!reader.StrictObject({"epsilon", "concentration", "shift_mmd", "method", "resamples", "bandwidth"})) return;
   reader.Required("epsilon").ReadNumber(&response->epsilon);
   reader.Required("concentration").ReadNumber(&response->concentration);
   reader.Required("shift_mmd").ReadNumber(&response->shift_mmd);
+  reader.Field("method").ReadEnum(&response->method, {"lemma1", "bootstrap"});
+  if (reader.failed()) return;
+  if (response->method == "bootstrap") {
+    int resamples = 0;
+    reader.Required("resamples").ReadInteger(&resamples, kBootstrapResamples);
+    if (reader.Has("resamples")) response->resamples = resamples;
+    reader.Required("bandwidth").ReadNumber(&response->bandwidth);
+  } else {
+    reader.Field("resamples").Forbid("only allowed with method bootstrap");
+    reader.Field("bandwidth").Forbid("only allowed with method bootstrap");
+  }
 }
 
 }  // namespace

@@ -150,9 +150,20 @@ json Encode(const MmdRequest& request) {
   return out;
 }
 
+// "lemma1" is written without "method", as before the bootstrap, so that a
+// client of this codec still talks to an older drcd; each method writes only
+// the fields it reads (the decoder refuses the others).
 json Encode(const RadiusRequest& request) {
-  json out = json::object(
-      {{"n", request.n}, {"alpha", request.alpha}, {"kernel_bound", request.kernel_bound}});
+  json out = json::object({{"n", request.n}, {"alpha", request.alpha}});
+  if (request.method == "lemma1") {
+    out["kernel_bound"] = request.kernel_bound;
+  } else {
+    out["method"] = request.method;
+    out["samples"] = request.samples;
+    out["resamples"] = request.resamples;
+    if (request.bandwidth) out["bandwidth"] = *request.bandwidth;
+    out["seed"] = request.seed;
+  }
   if (request.shift) out["shift"] = EncodeShift(*request.shift);
   return out;
 }
@@ -196,9 +207,13 @@ json Encode(const MmdResponse& response) {
 }
 
 json Encode(const RadiusResponse& response) {
-  return json::object({{"epsilon", response.epsilon},
-                       {"concentration", response.concentration},
-                       {"shift_mmd", response.shift_mmd}});
+  json out = json::object({{"epsilon", response.epsilon},
+                           {"concentration", response.concentration},
+                           {"shift_mmd", response.shift_mmd},
+                           {"method", response.method}});
+  if (response.resamples) out["resamples"] = *response.resamples;
+  if (response.bandwidth) out["bandwidth"] = *response.bandwidth;
+  return out;
 }
 
 json NullableNumber(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }

@@ -1,7 +1,9 @@
 #include "api/json_codec.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -44,6 +46,25 @@ MethodSpec KernelMethod(bool with_options) {
     method.grid = GridSpec{9, 0.5};
   }
   return method;
+}
+// A bootstrap radius request: 3 two-dimensional samples, every field set.
+RadiusRequest BootstrapRadius(std::optional<double> bandwidth, std::uint64_t seed) {
+  RadiusRequest request;
+  request.method = "bootstrap";
+  request.samples = {{0, 0}, {1, 0.5}, {-0.25, 2}};
+  request.n = 3;
+  request.alpha = 0.15;
+  request.resamples = 500;
+  request.bandwidth = bandwidth;
+  request.seed = seed;
+  return request;
+}
+RadiusResponse BootstrapAnswer() {
+  RadiusResponse response{0.45, 0.35, 0.1};
+  response.method = "bootstrap";
+  response.resamples = 200;
+  response.bandwidth = 0.8;
+  return response;
 }
 KernelCertificateModel Certificate() {
   return KernelCertificateModel{-0.5, {0.1, -0.2}, 0.75, {{0, 0}, {1, 1}, {2, 2}}, 1.25};
@@ -93,6 +114,11 @@ TEST(JsonCodecRoundTrip, StatisticsRequests) {
                   DecodeRadiusRequest);
   ExpectRoundTrip(RadiusRequest{10, 0.1, 2, ShiftSpec{{{0}, {1}}, {{0.5}, {1.5}}, std::nullopt}},
                   DecodeRadiusRequest);
+  ExpectRoundTrip(BootstrapRadius(0.5, 7), DecodeRadiusRequest);
+  ExpectRoundTrip(BootstrapRadius(std::nullopt, 18446744073709551615ull), DecodeRadiusRequest);  // the largest seed
+  RadiusRequest shifted = BootstrapRadius(std::nullopt, 1);
+  shifted.shift = ShiftSpec{{{0, 0}, {1, 1}}, {{0.5, 0}, {1.5, 1}}, 0.3};
+  ExpectRoundTrip(shifted, DecodeRadiusRequest);
 }
 
 TEST(JsonCodecRoundTrip, Responses) {
@@ -114,6 +140,7 @@ TEST(JsonCodecRoundTrip, Responses) {
   ExpectRoundTrip(ScenarioCountResponse{34.5437, 35, 22}, DecodeScenarioCountResponse);
   ExpectRoundTrip(MmdResponse{-0.01, 0, 0.8}, DecodeMmdResponse);
   ExpectRoundTrip(RadiusResponse{0.6, 0.5, 0.1}, DecodeRadiusResponse);
+  ExpectRoundTrip(BootstrapAnswer(), DecodeRadiusResponse);
 }
 
 // ---- encoder shape -----------------------------------------------------------
@@ -131,6 +158,18 @@ TEST(JsonCodecEncode, OptionalPartsAreOmittedWhenAbsent) {
                                               {ProgramConstraintSpec{Linear(false), {}, {}, {}, false}},
                                               {}})["constraints"][0];
   EXPECT_EQ(plain_constraint, json::object({{"constraint", Encode(Linear(false))}}));
+  // Lemma 1 is written as before the bootstrap (no "method"), and each
+  // method writes only the fields it reads.
+  EXPECT_EQ(Encode(RadiusRequest{34, 0.05, 1, std::nullopt}), Parse(R"({"n":34,"alpha":0.05,"kernel_bound":1.0})"));
+  EXPECT_EQ(Encode(BootstrapRadius(std::nullopt, 7)),
+            Parse(R"({"method":"bootstrap","n":3,"alpha":0.15,"samples":[[0,0],[1,0.5],[-0.25,2]],
+                      "resamples":500,"seed":7})"));
+  // Answers always name the method; only the bootstrap's carry B and sigma.
+  EXPECT_EQ(Encode(RadiusResponse{0.6, 0.5, 0.1}),
+            Parse(R"({"epsilon":0.6,"concentration":0.5,"shift_mmd":0.1,"method":"lemma1"})"));
+  EXPECT_EQ(Encode(BootstrapAnswer()),
+            Parse(R"({"epsilon":0.45,"concentration":0.35,"shift_mmd":0.1,"method":"bootstrap",
+                      "resamples":200,"bandwidth":0.8})"));
 }
 
 TEST(JsonCodecEncode, NonFiniteResponseNumbersTravelAsNull) {
@@ -182,6 +221,27 @@ TEST(JsonCodecDecode, WholeNumbersAndDefaults) {
   ASSERT_TRUE(radius.ok()) << radius.status().ToString();
   EXPECT_EQ(radius->kernel_bound, 1);
   EXPECT_FALSE(radius->shift.has_value());
+  EXPECT_EQ(radius->method, "lemma1");
+  radius = DecodeRadiusRequest(Parse(R"({"method":"lemma1","n":34,"alpha":0.05})"));
+  ASSERT_TRUE(radius.ok()) << radius.status().ToString();
+  EXPECT_EQ(radius->n, 34);
+
+  // The bootstrap's n is the row count; B = 200, seed 1, no bandwidth.
+  radius = DecodeRadiusRequest(Parse(R"({"method":"bootstrap","alpha":0.15,"samples":[[0],[1],[3]]})"));
+  ASSERT_TRUE(radius.ok()) << radius.status().ToString();
+  EXPECT_EQ(radius->method, "bootstrap");
+  EXPECT_EQ(radius->n, 3);
+  EXPECT_EQ(radius->samples, Matrix({{0}, {1}, {3}}));
+  EXPECT_EQ(radius->resamples, 200);
+  EXPECT_EQ(radius->seed, 1u);
+  EXPECT_FALSE(radius->bandwidth.has_value());
+  radius = DecodeRadiusRequest(Parse(R"({"method":"bootstrap","n":3.0,"alpha":0.15,"samples":[[0],[1],[3]]})"));
+  ASSERT_TRUE(radius.ok()) << radius.status().ToString();  // the matching n is accepted
+
+  // An answer of a drcd from before the bootstrap has no "method": Lemma 1.
+  StatusOr<RadiusResponse> answer = DecodeRadiusResponse(Parse(R"({"epsilon":1,"concentration":1,"shift_mmd":0})"));
+  ASSERT_TRUE(answer.ok()) << answer.status().ToString();
+  EXPECT_EQ(answer->method, "lemma1");
 
   StatusOr<SolveRequest> solve = DecodeSolveRequest(Parse(
       R"({"variables":{"dimension":2},"objective":{"quadratic":{"H":[[1,0],[0,1]]}},
@@ -243,6 +303,11 @@ constexpr const char* kCount = R"({"level":0.85,"beta":0.15,"dimension":2})";
 constexpr const char* kMmd = R"({"x":[[0,0],[1,1]],"y":[[0,1],[1,0],[2,2]],"bandwidth":0.5})";
 constexpr const char* kRadius =
     R"({"n":34,"alpha":0.05,"kernel_bound":1,"shift":{"train":[[0],[1]],"test":[[0.5],[1.5]],"bandwidth":0.5}})";
+constexpr const char* kBootstrapRadius =
+    R"({"method":"bootstrap","n":3,"alpha":0.15,"samples":[[0,0],[1,0],[0,1]],"resamples":100,"bandwidth":0.5,
+        "seed":7,"shift":{"train":[[0],[1]],"test":[[0.5],[1.5]]}})";
+constexpr const char* kBootstrapRadiusResponse =
+    R"({"epsilon":0.45,"concentration":0.35,"shift_mmd":0.1,"method":"bootstrap","resamples":200,"bandwidth":0.8})";
 constexpr const char* kSolveResponse =
     R"({"status":"optimal","x":[1,2],"objective":3,"constraints":[{"robust_value":-1,"slack":1,"satisfied":true}],
         "iterations":10,"solve_time_ms":1.5,"solver":"ipopt","kkt_residual":4e-9})";
@@ -257,6 +322,7 @@ const Decoder kSolveDecoder = StatusOf<DecodeSolveRequest>;
 const Decoder kCountDecoder = StatusOf<DecodeScenarioCountRequest>;
 const Decoder kMmdDecoder = StatusOf<DecodeMmdRequest>;
 const Decoder kRadiusDecoder = StatusOf<DecodeRadiusRequest>;
+const Decoder kRadiusResponseDecoder = StatusOf<DecodeRadiusResponse>;
 const Decoder kSolveResponseDecoder = StatusOf<DecodeSolveResponse>;
 const Decoder kTightenResponseDecoder = StatusOf<DecodeTightenResponse>;
 
@@ -417,6 +483,40 @@ const BadInput kBadInputs[] = {
     {kRadiusDecoder, kRadius, "/shift/foo", "1", "/shift/foo", "unknown field"},
     {kRadiusDecoder, kRadius, "/shift/train/1", "[1,2]", "/shift/train/1",
      "has 2 entries but row 0 has 1"},
+    {kRadiusDecoder, kRadius, "/method", R"("lemma2")", "/method", "must be one of lemma1, bootstrap"},
+    {kRadiusDecoder, kRadius, "/samples", "[[0],[1]]", "/samples", "only allowed with method bootstrap"},
+    {kRadiusDecoder, kRadius, "/resamples", "200", "/resamples", "only allowed with method bootstrap"},
+    {kRadiusDecoder, kRadius, "/bandwidth", "0.5", "/bandwidth", "only allowed with method bootstrap"},
+    {kRadiusDecoder, kRadius, "/seed", "1", "/seed", "only allowed with method bootstrap"},
+    {kRadiusDecoder, kRadius, "/n", kRemove, "/n", "is required"},
+    // the bootstrap radius
+    {kRadiusDecoder, kBootstrapRadius, "/n", "4", "/n", "must equal the number of rows of samples (3)"},
+    {kRadiusDecoder, kBootstrapRadius, "/n", "0", "/n", "must be >= 1"},
+    {kRadiusDecoder, kBootstrapRadius, "/n", "2.5", "/n", "must be an integer"},
+    {kRadiusDecoder, kBootstrapRadius, "/samples", kRemove, "/samples", "is required"},
+    {kRadiusDecoder, kBootstrapRadius, "/samples", "[[0,0]]", "/samples", "must have at least 2 entries"},
+    {kRadiusDecoder, kBootstrapRadius, "/samples/1", "[0]", "/samples/1", "has 1 entries but row 0 has 2"},
+    {kRadiusDecoder, kBootstrapRadius, "/samples/0",
+     "[0,1,2,3,4,5,6,7,8,9,0,1,2,3,4,5,6,7,8,9,0,1,2,3,4,5,6,7,8,9,0,1,2,3,4,5,6,7,8,9,0,1,2,3,4,5,6,7,8,9,"
+     "0,1,2,3,4,5,6,7,8,9,0,1,2,3,4]",
+     "/samples/0", "must have at most 64 entries"},
+    {kRadiusDecoder, kBootstrapRadius, "/samples/2/1", R"("1")", "/samples/2/1", "must be a number"},
+    {kRadiusDecoder, kBootstrapRadius, "/resamples", "0", "/resamples", "must be between 1 and 100000"},
+    {kRadiusDecoder, kBootstrapRadius, "/resamples", "100001", "/resamples", "must be between 1 and 100000"},
+    {kRadiusDecoder, kBootstrapRadius, "/resamples", "1.5", "/resamples", "must be an integer"},
+    {kRadiusDecoder, kBootstrapRadius, "/alpha", kRemove, "/alpha", "is required"},
+    {kRadiusDecoder, kBootstrapRadius, "/alpha", "0", "/alpha", "must be in (0, 1)"},
+    {kRadiusDecoder, kBootstrapRadius, "/bandwidth", "0", "/bandwidth", "must be in [1e-150, 1e+150]"},
+    {kRadiusDecoder, kBootstrapRadius, "/seed", "-1", "/seed", "must be >= 0"},
+    {kRadiusDecoder, kBootstrapRadius, "/kernel_bound", "1", "/kernel_bound", "only allowed with method lemma1"},
+    {kRadiusDecoder, kBootstrapRadius, "/shift/test", kRemove, "/shift/test", "is required"},
+    {kRadiusDecoder, kBootstrapRadius, "/resample", "10", "/resample", "unknown field"},
+    {kRadiusResponseDecoder, kBootstrapRadiusResponse, "/resamples", kRemove, "/resamples", "is required"},
+    {kRadiusResponseDecoder, kBootstrapRadiusResponse, "/bandwidth", kRemove, "/bandwidth", "is required"},
+    {kRadiusResponseDecoder, kBootstrapRadiusResponse, "/method", R"("lemma1")", "/resamples",
+     "only allowed with method bootstrap"},
+    {kRadiusResponseDecoder, kBootstrapRadiusResponse, "/method", R"("jackknife")", "/method",
+     "must be one of lemma1, bootstrap"},
     // responses
     {kSolveResponseDecoder, kSolveResponse, "/status", R"("done")", "/status",
      "must be one of optimal, infeasible, iteration_limit, time_limit, numerical_error, cancelled"},
@@ -441,7 +541,8 @@ const BadInput kBadInputs[] = {
 TEST(JsonCodecBadInput, BaseDocumentsAreValid) {
   for (auto [decode, base] : {std::pair{kTightenDecoder, kTighten}, std::pair{kSolveDecoder, kSolve},
                               std::pair{kCountDecoder, kCount}, std::pair{kMmdDecoder, kMmd},
-                              std::pair{kRadiusDecoder, kRadius},
+                              std::pair{kRadiusDecoder, kRadius}, std::pair{kRadiusDecoder, kBootstrapRadius},
+                              std::pair{kRadiusResponseDecoder, kBootstrapRadiusResponse},
                               std::pair{kSolveResponseDecoder, kSolveResponse},
                               std::pair{kTightenResponseDecoder, kTightenResponse}}) {
     Status status = decode(Parse(base));

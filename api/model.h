@@ -4,6 +4,7 @@
 // validation beyond what the codecs check for shape, no behaviour. The JSON
 // codec (json_codec.h) and, later, the DDS IDL map onto these structs.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <variant>
@@ -182,16 +183,30 @@ struct ShiftSpec {
   Matrix test;
   std::optional<double> bandwidth;
 };
+/// The MMD-ball radius around P_N: Lemma 1's bound ("lemma1", from n and
+/// kernel_bound alone) or the bootstrap quantile of the MMD ("bootstrap",
+/// from the samples themselves), each plus MMD_hat(train, test) with a shift.
+/// The members after `shift` have initializers so that the positional
+/// aggregates {n, alpha, kernel_bound, shift} written before them stay free
+/// of -Wmissing-field-initializers; the same holds for the answer.
 struct RadiusRequest {
-  int n = 0;
-  double alpha = 0.05;
-  double kernel_bound = 1;
+  int n = 0;                ///< N; for "bootstrap" the row count of `samples`
+  double alpha = 0.05;      ///< the level: the radius holds with probability about 1 - alpha
+  double kernel_bound = 1;  ///< C = sup k(x, x); "lemma1" only
   std::optional<ShiftSpec> shift;
+  std::string method = "lemma1";                   ///< lemma1|bootstrap
+  Matrix samples = {};                             ///< "bootstrap": N rows (2 to 5000) of 1 to 64 numbers
+  int resamples = 200;                             ///< "bootstrap": B, 1 to 100000
+  std::optional<double> bandwidth = std::nullopt;  ///< "bootstrap": sigma; absent: median heuristic
+  std::uint64_t seed = 1;                          ///< "bootstrap": of the resampling draws
 };
 struct RadiusResponse {
   double epsilon = 0;
-  double concentration = 0;  ///< Lemma 1 term
+  double concentration = 0;  ///< Lemma 1 term, or the bootstrap quantile
   double shift_mmd = 0;      ///< 0 without shift
+  std::string method = "lemma1";                   ///< lemma1|bootstrap: whose concentration
+  std::optional<int> resamples = std::nullopt;     ///< "bootstrap" only: B
+  std::optional<double> bandwidth = std::nullopt;  ///< "bootstrap" only: the sigma of its MMDs
 };
 
 }  // namespace drc::api

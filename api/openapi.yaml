@@ -266,11 +266,12 @@ paths:
   /v1/radius:
     post:
       operationId: radius
-      summary: MMD ambiguity radius (Lemma 1), optionally under shift
+      summary: MMD ambiguity radius (Lemma 1 or bootstrap), optionally under shift
       description: |
-        `eps = sqrt(C/N) + sqrt(2 C ln(1/alpha) / N)`, plus the unbiased MMD
-        between train and shifted samples when `shift` is given. Same JSON as
-        `drc radius`.
+        `eps = sqrt(C/N) + sqrt(2 C ln(1/alpha) / N)` (Lemma 1), or with
+        `"method": "bootstrap"` the (1 - alpha) quantile of the MMD between
+        P_N and its resamples; plus the unbiased MMD between train and shifted
+        samples when `shift` is given. Same JSON as `drc radius`.
       tags: [statistics]
       parameters:
         - $ref: '#/components/parameters/Deadline'
@@ -284,6 +285,9 @@ paths:
               shifted:
                 summary: N = 34 with a shift estimate (examples/radius.json)
                 value: {"n": 34, "alpha": 0.05, "kernel_bound": 1, "shift": {"train": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078]], "test": [[0.318959, -0.074428], [0.22030899999999998, -0.097178], [0.633596, -0.036039], [0.8230230000000001, -0.043615], [0.320979, -0.004427]]}}
+              bootstrap:
+                summary: The bootstrap radius of 34 samples (examples/radius-bootstrap.json)
+                value: {"method": "bootstrap", "alpha": 0.05, "samples": [[-0.19586, -0.036006], [0.1776, -0.267336], [0.105488, -0.096367], [0.149504, -0.049784], [-0.023111, 0.062726], [-0.086768, -0.006378], [-0.031242, 0.203627], [0.041364, -0.247293], [0.045657, 0.027548], [-0.006229, 0.189975], [0.142649, -0.228431], [0.182898, -0.080858], [-0.081432, -0.094367], [-0.039788, 0.093794], [-0.20006, -0.045086], [-0.134086, -0.066413], [-0.100654, 0.052166], [0.078795, -0.181496], [-0.002245, -0.274073], [-0.014411, 0.073438], [-0.067119, 0.320123], [0.039578, -0.147759], [0.022809, -0.135323], [0.043272, -0.048833], [-0.02397, -0.419929], [-0.146376, 0.080384], [0.081907, 0.088194], [0.012732, 0.125072], [0.115008, 0.05279], [0.145015, 0.1115], [-0.08966, 0.059785], [0.120952, -0.045081], [-0.312045, -0.062556], [0.020385, -0.388914]], "resamples": 200, "seed": 1}
       responses:
         '200':
           description: The radius and its terms.
@@ -294,7 +298,10 @@ paths:
               examples:
                 shifted:
                   summary: Output of `drc radius examples/radius.json`
-                  value: {"concentration": 0.591283703391329, "epsilon": 1.2938942941839735, "shift_mmd": 0.7026105907926445}
+                  value: {"concentration": 0.591283703391329, "epsilon": 1.2938942941839735, "method": "lemma1", "shift_mmd": 0.7026105907926445}
+                bootstrap:
+                  summary: Output of `drc radius examples/radius-bootstrap.json`
+                  value: {"bandwidth": 0.24051464023007, "concentration": 0.16253935450049012, "epsilon": 0.16253935450049012, "method": "bootstrap", "resamples": 200, "shift_mmd": 0.0}
         '400':
           $ref: '#/components/responses/MalformedJson'
         '401':
@@ -1964,20 +1971,77 @@ components:
           type: number
     RadiusRequest:
       type: object
+      description: |
+        `lemma1` (the default): Lemma 1's bound from `n` and `kernel_bound`.
+        `bootstrap`: the (1 - alpha) quantile (the ceil((1 - alpha) B)-th
+        smallest) of the biased MMD between P_N and `resamples` resamples of
+        `samples` drawn with replacement, under the Gaussian kernel; `n` is
+        the row count of `samples` and may be omitted. Each method refuses the
+        fields of the other (422). `resamples` times the squared row count
+        is at most 2e9 (422 resource-limit at `/resamples` beyond).
       additionalProperties: false
-      required: [n, alpha]
+      required: [alpha]
+      if:
+        required: [method]
+        properties:
+          method:
+            const: bootstrap
+      then:
+        required: [samples]
+        not:
+          required: [kernel_bound]
+      else:
+        required: [n]
+        not:
+          anyOf:
+            - required: [samples]
+            - required: [resamples]
+            - required: [bandwidth]
+            - required: [seed]
       properties:
+        method:
+          type: string
+          enum: [lemma1, bootstrap]
+          default: lemma1
         n:
           allOf:
             - $ref: '#/components/schemas/PositiveInt'
-          description: The number of scenarios N.
+          description: The number of scenarios N; for `bootstrap` it must equal the rows of `samples`.
         alpha:
-          $ref: '#/components/schemas/Probability'
+          allOf:
+            - $ref: '#/components/schemas/Probability'
+          description: The level; the radius holds with probability (about, for `bootstrap`) 1 - alpha.
         kernel_bound:
           allOf:
             - $ref: '#/components/schemas/Positive'
-          description: C = sup k(x, x) (1 for the Gaussian kernel).
+          description: C = sup k(x, x) (1 for the Gaussian kernel); `lemma1` only.
           default: 1
+        samples:
+          type: array
+          description: '`bootstrap` only: the N samples, one per row (2 to 5000 rows, 1 to 64 columns).'
+          minItems: 2
+          maxItems: 5000
+          items:
+            type: array
+            minItems: 1
+            maxItems: 64
+            items:
+              type: number
+        resamples:
+          type: integer
+          description: '`bootstrap` only: the number of resamples B.'
+          minimum: 1
+          maximum: 100000
+          default: 200
+        bandwidth:
+          description: '`bootstrap` only: the Gaussian sigma, in [1e-150, 1e150]; the median heuristic over `samples` when absent.'
+          type: number
+          minimum: 1.0e-150
+          maximum: 1.0e+150
+        seed:
+          allOf:
+            - $ref: '#/components/schemas/Seed'
+          description: '`bootstrap` only: seed of the resampling draws; equal seeds give identical radii.'
         shift:
           $ref: '#/components/schemas/Shift'
     Shift:
@@ -1995,16 +2059,39 @@ components:
     RadiusResponse:
       type: object
       additionalProperties: false
-      required: [epsilon, concentration, shift_mmd]
+      required: [epsilon, concentration, shift_mmd, method]
+      if:
+        required: [method]
+        properties:
+          method:
+            const: bootstrap
+      then:
+        required: [resamples, bandwidth]
+      else:
+        not:
+          anyOf:
+            - required: [resamples]
+            - required: [bandwidth]
       properties:
         epsilon:
           type: number
+          description: concentration + shift_mmd.
         concentration:
           type: number
-          description: The Lemma 1 term.
+          description: The Lemma 1 term, or for `bootstrap` the quantile of the bootstrap MMDs.
         shift_mmd:
           type: number
           description: 0 without `shift`.
+        method:
+          type: string
+          enum: [lemma1, bootstrap]
+        resamples:
+          type: integer
+          description: '`bootstrap` only: B.'
+          minimum: 1
+        bandwidth:
+          type: number
+          description: '`bootstrap` only: the Gaussian sigma of its MMDs.'
 
     # ---- controllers ------------------------------------------------------------
     System:

@@ -4,6 +4,7 @@
 
 #include "operations/request_builder.h"
 #include "solvers/constraints/expression_constraint.h"
+#include "solvers/kernel/bootstrap_radius.h"
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/program/scenario_program.h"
 #include "solvers/robust/robust_counterpart.h"
@@ -11,6 +12,12 @@
 
 namespace drc::operations {
 namespace {
+
+// The most Gram lookups (resamples * rows^2 multiply-adds) one bootstrap
+// radius may cost: 0.3 s of a worker measured at N = 1000, B = 2000; at
+// N = 5000, B = 80 it is 2.9 s, most of it the Gram matrix and the median
+// heuristic, well inside the default 10 s deadline.
+constexpr double kMaxBootstrapLookups = 2e9;
 
 Status TooLarge(const std::string& field, const std::string& what, int limit) {
   return Status(StatusCode::kResourceExhausted, what + " exceeds the limit of " + std::to_string(limit), field);
@@ -193,18 +200,57 @@ StatusOr<api::MmdResponse> DrcService::Mmd(const api::MmdRequest& request) {
 }
 
 StatusOr<api::RadiusResponse> DrcService::Radius(const api::RadiusRequest& request) {
-  if (!request.shift) {
+  api::RadiusResponse response;
+  response.method = request.method;
+  const bool bootstrap = request.method == "bootstrap";
+  if (!bootstrap && request.method != "lemma1") return Status::Invalid("/method", "must be lemma1 or bootstrap");
+  if (bootstrap) {
+    DRC_RETURN_IF_ERROR(CheckSamples(request.samples, "/samples"));
+    const int rows = static_cast<int>(request.samples.size());
+    if (request.n != rows) {
+      return Status::Invalid("/n", "must equal the number of rows of samples (" + std::to_string(rows) + ")");
+    }
+    // B resamples cost B N^2 multiply-adds on the Gram matrix; a request at
+    // the decoder's bounds (B = 1e5, N = 5000) would hold a worker for hours.
+    const double squared_rows = static_cast<double>(rows) * rows;
+    if (request.resamples * squared_rows > kMaxBootstrapLookups) {
+      return Status(StatusCode::kResourceExhausted,
+                    "resamples * rows^2 exceeds the limit of 2e9 Gram lookups: at most " +
+                        std::to_string(static_cast<long long>(kMaxBootstrapLookups / squared_rows)) +
+                        " resamples for " + std::to_string(rows) + " samples",
+                    "/resamples");
+    }
+  } else {
     StatusOr<double> radius = MmdBallRadius(request.n, request.alpha, request.kernel_bound);
     if (!radius.ok()) return radius.status();
-    return api::RadiusResponse{*radius, *radius, 0};
+    response.concentration = *radius;
   }
-  DRC_RETURN_IF_ERROR(CheckSamples(request.shift->train, "/shift/train"));
-  DRC_RETURN_IF_ERROR(CheckSamples(request.shift->test, "/shift/test"));
-  StatusOr<ShiftedRadius> radius =
-      ShiftedMmdRadius(request.n, request.alpha, request.kernel_bound, ToEigen(request.shift->train),
-                       ToEigen(request.shift->test), request.shift->bandwidth);
-  if (!radius.ok()) return radius.status();
-  return api::RadiusResponse{radius->epsilon, radius->concentration, radius->shift_mmd};
+  // The shift before the bootstrap, so that a bad shift costs no resampling.
+  if (request.shift) {
+    DRC_RETURN_IF_ERROR(CheckSamples(request.shift->train, "/shift/train"));
+    DRC_RETURN_IF_ERROR(CheckSamples(request.shift->test, "/shift/test"));
+    // Only its shift term is used: the concentration is the method's, and
+    // eq. eps_verify's triangle inequality holds for either.
+    StatusOr<ShiftedRadius> shifted =
+        ShiftedMmdRadius(request.n, request.alpha, 1.0, ToEigen(request.shift->train), ToEigen(request.shift->test),
+                         request.shift->bandwidth);
+    if (!shifted.ok()) return shifted.status();
+    response.shift_mmd = shifted->shift_mmd;
+  }
+  if (bootstrap) {
+    BootstrapRadiusOptions options;
+    options.resamples = request.resamples;
+    options.alpha = request.alpha;
+    options.seed = request.seed;
+    options.bandwidth = request.bandwidth;
+    StatusOr<BootstrapRadius> radius = BootstrapMmdRadius(ToEigen(request.samples), options);
+    if (!radius.ok()) return radius.status();
+    response.concentration = radius->epsilon;
+    response.resamples = radius->resamples;
+    response.bandwidth = radius->bandwidth;
+  }
+  response.epsilon = response.concentration + response.shift_mmd;
+  return response;
 }
 
 }  // namespace drc::operations

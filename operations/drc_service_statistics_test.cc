@@ -1,6 +1,6 @@
 // Tests of DrcService's statistics on the request model (no JSON): the
-// scenario count, the ball radius (Lemma 1) and the MMD, against direct sums
-// and double loops over their definitions.
+// scenario count, the ball radius (Lemma 1 and the bootstrap) and the MMD,
+// against direct sums and double loops over their definitions.
 #include "operations/drc_service.h"
 
 #include <cmath>
@@ -77,6 +77,9 @@ TEST(DrcServiceStatistics, RadiusLemma1) {
   EXPECT_NEAR(response->epsilon, expected, 1e-12);
   EXPECT_NEAR(response->concentration, expected, 1e-12);
   EXPECT_EQ(response->shift_mmd, 0.0);
+  EXPECT_EQ(response->method, "lemma1");
+  EXPECT_FALSE(response->resamples.has_value());
+  EXPECT_FALSE(response->bandwidth.has_value());
   // C = 4 scales both terms by 2.
   request.kernel_bound = 4;
   response = service.Radius(request);
@@ -164,6 +167,120 @@ TEST(DrcServiceStatistics, RadiusWithShiftAddsMmd) {
   ASSERT_TRUE(response.ok()) << response.status().ToString();
   EXPECT_NEAR(response->shift_mmd,
               std::sqrt(std::max(0.0, DirectMmd2(kMmdX, kMmdY, MedianPairwiseDistance(kMmdX)))), 1e-12);
+}
+
+
+// ---- the bootstrap radius --------------------------------------------------------
+
+// Two points 0 and 1 with bandwidth 1: a resample is {0,0} or {1,1} with
+// probability 1/4 each, at MMD^2 = (1 - k(0,1))/2 from P_N (1/4 [4] + 1/4
+// [2 + 2k] - 2/4 [2 + 2k]), and {0,1} = P_N with probability 1/2. The 170th
+// smallest of 200 (alpha = 0.15) is the positive value unless 170 of the 200
+// resamples are {0,1}, which does not happen (P < 1e-20).
+api::RadiusRequest TwoPointBootstrap() {
+  api::RadiusRequest request;
+  request.method = "bootstrap";
+  request.samples = {{0.0}, {1.0}};
+  request.n = 2;
+  request.alpha = 0.15;
+  request.bandwidth = 1.0;
+  return request;
+}
+
+TEST(DrcServiceStatistics, RadiusBootstrapTwoPoints) {
+  DrcService service;
+  StatusOr<api::RadiusResponse> response = service.Radius(TwoPointBootstrap());
+  ASSERT_TRUE(response.ok()) << response.status().ToString();
+  const double expected = std::sqrt((1 - std::exp(-0.5)) / 2);
+  EXPECT_NEAR(expected, 0.443548, 1e-6);
+  EXPECT_NEAR(response->concentration, expected, 1e-15);
+  EXPECT_NEAR(response->epsilon, expected, 1e-15);
+  EXPECT_EQ(response->shift_mmd, 0.0);
+  EXPECT_EQ(response->method, "bootstrap");
+  EXPECT_EQ(response->resamples, 200);
+  EXPECT_EQ(response->bandwidth, 1.0);
+}
+
+TEST(DrcServiceStatistics, RadiusBootstrapWithShiftAddsTheUnbiasedMmd) {
+  DrcService service;
+  api::RadiusRequest request = TwoPointBootstrap();
+  request.shift = api::ShiftSpec{kMmdX, kMmdY, 0.7};
+  StatusOr<api::RadiusResponse> response = service.Radius(request);
+  ASSERT_TRUE(response.ok()) << response.status().ToString();
+  const double concentration = std::sqrt((1 - std::exp(-0.5)) / 2);
+  const double shift = std::sqrt(std::max(0.0, DirectMmd2(kMmdX, kMmdY, 0.7)));
+  EXPECT_NEAR(response->concentration, concentration, 1e-15);
+  EXPECT_NEAR(response->shift_mmd, shift, 1e-12);
+  EXPECT_NEAR(response->epsilon, concentration + shift, 1e-12);
+  EXPECT_EQ(response->bandwidth, 1.0);  // the bootstrap's, not the shift's 0.7
+}
+
+// Without a bandwidth, the median heuristic over the samples; equal
+// requests give equal answers, and every bootstrap MMD of 4 points at
+// bandwidth sigma is at most sqrt(2 (1 - min k)) <= sqrt(2).
+TEST(DrcServiceStatistics, RadiusBootstrapMedianBandwidthAndSeed) {
+  DrcService service;
+  api::RadiusRequest request;
+  request.method = "bootstrap";
+  request.samples = kMmdX;
+  request.n = 4;
+  request.alpha = 0.05;
+  StatusOr<api::RadiusResponse> first = service.Radius(request);
+  StatusOr<api::RadiusResponse> again = service.Radius(request);
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  ASSERT_TRUE(again.ok());
+  EXPECT_NEAR(*first->bandwidth, MedianPairwiseDistance(kMmdX), 1e-12);
+  EXPECT_EQ(first->epsilon, again->epsilon);
+  EXPECT_GT(first->epsilon, 0.0);
+  EXPECT_LT(first->epsilon, std::sqrt(2.0));
+}
+
+TEST(DrcServiceStatistics, RadiusBootstrapBadInput) {
+  DrcService service;
+  api::RadiusRequest request = TwoPointBootstrap();
+  request.n = 3;
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/n");
+  request = TwoPointBootstrap();
+  request.samples = {};
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/samples");
+  request = TwoPointBootstrap();
+  request.resamples = 0;
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/resamples");
+  request = TwoPointBootstrap();
+  request.bandwidth = 0.0;
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/bandwidth");
+  request = TwoPointBootstrap();
+  request.alpha = 1.0;
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/alpha");
+  request = TwoPointBootstrap();
+  request.shift = api::ShiftSpec{kMmdX, {{1.0}, {2.0}}, std::nullopt};
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/shift/test");
+  request = TwoPointBootstrap();
+  request.method = "bootstrapped";
+  ExpectError(service.Radius(request).status(), StatusCode::kInvalidArgument, "/method");
+}
+
+// 2e9 multiply-adds (resamples * rows^2) is the most one radius may cost:
+// 200 rows allow 50000 resamples and refuse 50001.
+TEST(DrcServiceStatistics, RadiusBootstrapWorkIsBounded) {
+  DrcService service;
+  api::RadiusRequest request;
+  request.method = "bootstrap";
+  for (int i = 0; i < 200; ++i) request.samples.push_back({0.01 * i, std::sin(i)});
+  request.n = 200;
+  request.alpha = 0.15;
+  request.resamples = 50001;
+  ExpectError(service.Radius(request).status(), StatusCode::kResourceExhausted, "/resamples");
+  request.resamples = 100000;
+  request.samples.resize(5000, {0.0, 0.0});
+  request.n = 5000;
+  ExpectError(service.Radius(request).status(), StatusCode::kResourceExhausted, "/resamples");
+  request.samples.resize(200);
+  request.n = 200;
+  request.resamples = 50000;
+  StatusOr<api::RadiusResponse> response = service.Radius(request);
+  ASSERT_TRUE(response.ok()) << response.status().ToString();
+  EXPECT_EQ(response->resamples, 50000);
 }
 
 

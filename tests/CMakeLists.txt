@@ -2,8 +2,8 @@
 
 # Every example request in examples/ (the README's worked examples) runs
 # through the drc command and must answer with its key field.
-foreach(example scenario-count tighten-linear tighten-kernel solve mmd radius)
-  string(REGEX REPLACE "-(linear|kernel)$" "" operation ${example})
+foreach(example scenario-count tighten-linear tighten-kernel solve mmd radius radius-bootstrap)
+  string(REGEX REPLACE "-(linear|kernel|bootstrap)$" "" operation ${example})
   add_test(NAME readme_example_${example}
            COMMAND drc ${operation} ${PROJECT_SOURCE_DIR}/examples/${example}.json)
 endforeach()
@@ -13,6 +13,7 @@ set_tests_properties(readme_example_tighten-kernel PROPERTIES PASS_REGULAR_EXPRE
 set_tests_properties(readme_example_solve PROPERTIES PASS_REGULAR_EXPRESSION "\"status\": \"optimal\"")
 set_tests_properties(readme_example_mmd PROPERTIES PASS_REGULAR_EXPRESSION "\"mmd2_unbiased\": 0.46593")
 set_tests_properties(readme_example_radius PROPERTIES PASS_REGULAR_EXPRESSION "\"concentration\": 0.59128")
+set_tests_properties(readme_example_radius-bootstrap PROPERTIES PASS_REGULAR_EXPRESSION "\"concentration\": 0.16253")
 
 # drcd_script_test(NAME SCRIPT): the test NAME runs tests/SCRIPT with the
 # build and source folders as its arguments, bounded to 600 s.

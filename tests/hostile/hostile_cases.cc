@@ -219,6 +219,7 @@ StatusOr<std::vector<ExampleRequest>> LoadExampleRequests(const CaseContext& con
   const std::vector<std::pair<std::string, std::string>> files = {
       {"tighten-kernel", "/v1/tighten"},   {"tighten-linear", "/v1/tighten"}, {"solve", "/v1/solve"},
       {"scenario-count", "/v1/scenario-count"}, {"mmd", "/v1/mmd"},         {"radius", "/v1/radius"},
+      {"radius-bootstrap", "/v1/radius"},
       {"controller-pexp", "/v1/controllers"},   {"controller-pbox", "/v1/controllers"},
       {"experiment-small", "/v1/experiments"},
   };

@@ -232,6 +232,17 @@ void AddLimitCases(const CaseContext& context, const std::vector<ExampleRequest>
     request["n"] = 2147483647;
     add("radius n 2^31-1", "/v1/radius", request.dump(), SuccessOr(field_error("/n")));
   }
+  // The bootstrap's work, resamples * rows^2, is bounded (2e9): the largest
+  // B over the most rows would cost 2.5e12 multiply-adds and is refused at
+  // once, not after minutes of a worker.
+  {
+    json request = Find(examples, "radius-bootstrap");
+    request["samples"] = json::array();
+    for (int i = 0; i < 5000; ++i) request["samples"].push_back({0.001 * i});
+    request["resamples"] = 100000;
+    add("radius bootstrap of 100000 resamples over 5000 rows", "/v1/radius", request.dump(),
+        Within(5.0, ExpectProblem({422}, FieldRule::kExact, "/resamples")));
+  }
 }
 
 }  // namespace drc::hostile
