@@ -69,8 +69,12 @@ DRC_TEST_EQUALITY(BootstrapNoiseSpec, v.samples)
 DRC_TEST_EQUALITY(ScenarioCountSpec, v.count)
 DRC_TEST_EQUALITY(ScenarioLevelSpec, v.level, v.beta, v.bound, v.dimension)
 DRC_TEST_EQUALITY(ScenarioSamplesSpec, v.error_samples)
+DRC_TEST_EQUALITY(OnlineRadiusSpec, v.concentration, v.alpha, v.resamples, v.floor, v.ceiling, v.model_samples)
+DRC_TEST_EQUALITY(ScenarioRefreshSpec, v.min_window)
+DRC_TEST_EQUALITY(AdaptationSpec, v.mode, v.window, v.radius, v.refresh)
+DRC_TEST_EQUALITY(AdaptationReportModel, v.radius, v.shift, v.concentration, v.scenario_source, v.window)
 DRC_TEST_EQUALITY(ControllerBodySpec, v.system, v.cost, v.horizon, v.constraints, v.input_bounds, v.noise,
-                  v.scenarios, v.initial_state, v.seed, v.stationary, v.options)
+                  v.scenarios, v.initial_state, v.seed, v.stationary, v.options, v.adaptation)
 DRC_TEST_EQUALITY(ControllerCreateRequest, v.controller, v.deadline_ms)
 DRC_TEST_EQUALITY(StepRequest, v.x)
 DRC_TEST_EQUALITY(ResetRequest, v.initial_state)
@@ -80,15 +84,15 @@ DRC_TEST_EQUALITY(ControllerView, v.id, v.gain_K, v.terminal_P, v.scenario_count
                   v.input_dimension, v.horizon, v.step, v.nominal_state)
 DRC_TEST_EQUALITY(ControllerList, v.controllers)
 DRC_TEST_EQUALITY(StepResponse, v.step, v.u, v.v, v.nominal_state, v.predicted_nominal, v.status, v.fallback,
-                  v.solve_time_ms, v.iterations, v.objective, v.solver, v.kkt_residual)
+                  v.solve_time_ms, v.iterations, v.objective, v.solver, v.kkt_residual, v.adaptation)
 DRC_TEST_EQUALITY(ClosedLoopResultModel, v.runs, v.steps, v.satisfaction, v.standard_error,
                   v.satisfaction_by_constraint, v.satisfaction_by_step, v.mean_cost, v.cost_standard_error,
-                  v.failed_steps, v.solve_time_p50_ms, v.solve_time_p99_ms)
+                  v.failed_steps, v.solve_time_p50_ms, v.solve_time_p99_ms, v.radius_by_step, v.refreshed_by_step)
 DRC_TEST_EQUALITY(ProblemDetails, v.type, v.title, v.status, v.detail, v.field, v.instance)
 DRC_TEST_EQUALITY(ExperimentView, v.id, v.status, v.progress, v.runs, v.runs_done, v.steps, v.result, v.error)
 DRC_TEST_EQUALITY(ExperimentList, v.experiments)
 DRC_TEST_EQUALITY(ClosedLoopRunModel, v.run, v.satisfied, v.cost, v.failed_steps, v.solve_time_ms, v.states,
-                  v.nominal, v.inputs)
+                  v.nominal, v.inputs, v.radius, v.refreshed)
 #undef DRC_TEST_EQUALITY
 
 namespace testing {

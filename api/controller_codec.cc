@@ -4,6 +4,7 @@
 #include <utility>
 #include <variant>
 
+#include "api/adaptation_codec.h"
 #include "api/controller_checks.h"
 #include "api/json_codec.h"
 #include "api/json_reader.h"
@@ -151,11 +152,12 @@ void DecodeControllerBody(const Reader& reader, ControllerBodySpec* body, bool s
   reader.Field("seed").ReadUnsigned(&body->seed);
   reader.Field("stationary").ReadBoolean(&body->stationary);
   reader.Field("options").Decode(&body->options, DecodeOptions);
+  reader.Field("adaptation").Decode(&body->adaptation, DecodeAdaptation);
 }
 
 void DecodeControllerCreate(const Reader& reader, ControllerCreateRequest* request) {
   if (!reader.StrictObject({"system", "cost", "horizon", "constraints", "input_bounds", "noise", "scenarios",
-                            "initial_state", "seed", "stationary", "deadline_ms", "options"})) {
+                            "initial_state", "seed", "stationary", "deadline_ms", "options", "adaptation"})) {
     return;
   }
   DecodeControllerBody(reader, &request->controller, /*samples_allowed=*/true);
@@ -172,7 +174,8 @@ void DecodePlant(const Reader& reader, PlantSpec* plant) {
 
 void DecodeExperimentCreate(const Reader& reader, ExperimentCreateRequest* request) {
   if (!reader.StrictObject({"system", "cost", "horizon", "constraints", "input_bounds", "noise", "scenarios",
-                            "initial_state", "seed", "stationary", "options", "plant", "runs", "steps"})) {
+                            "initial_state", "seed", "stationary", "options", "adaptation", "plant", "runs",
+                            "steps"})) {
     return;
   }
   DecodeControllerBody(reader, &request->controller, /*samples_allowed=*/false);
@@ -222,7 +225,7 @@ void DecodeViews(const Reader& reader, ControllerList* list) {
 
 void DecodeStepResult(const Reader& reader, StepResponse* response) {
   if (!reader.StrictObject({"step", "u", "v", "nominal_state", "predicted_nominal", "status", "fallback",
-                            "solve_time_ms", "iterations", "objective", "solver", "kkt_residual"})) {
+                            "solve_time_ms", "iterations", "objective", "solver", "kkt_residual", "adaptation"})) {
     return;
   }
   reader.Required("step").ReadInteger(&response->step, kStep);
@@ -238,12 +241,13 @@ void DecodeStepResult(const Reader& reader, StepResponse* response) {
   reader.Required("objective").ReadNumber(&response->objective);
   reader.Required("solver").ReadEnum(&response->solver, {"sqp", "ipopt"});
   reader.Required("kkt_residual").ReadNumber(&response->kkt_residual);
+  reader.Field("adaptation").Decode(&response->adaptation, DecodeAdaptationReport);
 }
 
 void DecodeResult(const Reader& reader, ClosedLoopResultModel* result) {
   if (!reader.StrictObject({"runs", "steps", "satisfaction", "standard_error", "satisfaction_by_constraint",
                             "satisfaction_by_step", "mean_cost", "cost_standard_error", "failed_steps",
-                            "solve_time_p50_ms", "solve_time_p99_ms"})) {
+                            "solve_time_p50_ms", "solve_time_p99_ms", "radius_by_step", "refreshed_by_step"})) {
     return;
   }
   reader.Required("runs").ReadInteger(&result->runs, kCount);
@@ -259,6 +263,9 @@ void DecodeResult(const Reader& reader, ClosedLoopResultModel* result) {
   reader.Required("failed_steps").ReadInteger(&result->failed_steps, kCount);
   reader.Required("solve_time_p50_ms").ReadNumber(&result->solve_time_p50_ms);
   reader.Required("solve_time_p99_ms").ReadNumber(&result->solve_time_p99_ms);
+  reader.Field("radius_by_step").ReadNumbers(&result->radius_by_step, json_reader::kAnySize, json_reader::kNonNegative);
+  reader.Field("refreshed_by_step")
+      .ReadNumbers(&result->refreshed_by_step, json_reader::kAnySize, json_reader::kUnitInterval);
 }
 
 void DecodeProblem(const Reader& reader, ProblemDetails* problem) {
@@ -290,7 +297,8 @@ void DecodeExperiments(const Reader& reader, ExperimentList* list) {
 
 void DecodeRun(const Reader& reader, ClosedLoopRunModel* run) {
   if (!reader.StrictObject(
-          {"run", "satisfied", "cost", "failed_steps", "solve_time_ms", "states", "nominal", "inputs"})) {
+          {"run", "satisfied", "cost", "failed_steps", "solve_time_ms", "states", "nominal", "inputs", "radius",
+           "refreshed"})) {
     return;
   }
   reader.Required("run").ReadInteger(&run->run, kCount);
@@ -309,6 +317,8 @@ void DecodeRun(const Reader& reader, ClosedLoopRunModel* run) {
   reader.Field("states").ReadMatrix(&run->states, json_reader::kAnySize);
   reader.Field("nominal").ReadMatrix(&run->nominal, json_reader::kAnySize);
   reader.Field("inputs").ReadMatrix(&run->inputs, json_reader::kAnySize);
+  reader.Field("radius").ReadNumbers(&run->radius, json_reader::kAnySize, json_reader::kNonNegative);
+  reader.Field("refreshed").ReadNumbers(&run->refreshed, json_reader::kAnySize, json_reader::kUnitInterval);
 }
 
 // ---- encoding helpers ----------------------------------------------------------
@@ -360,6 +370,7 @@ json EncodeControllerBody(const ControllerBodySpec& body) {
     if (!body.input_bounds->upper.empty()) bounds["upper"] = body.input_bounds->upper;
     out["input_bounds"] = std::move(bounds);
   }
+  if (body.adaptation) out["adaptation"] = EncodeAdaptation(*body.adaptation);
   return out;
 }
 
@@ -471,7 +482,7 @@ json Encode(const ControllerList& list) {
 }
 
 json Encode(const StepResponse& response) {
-  return json::object({{"step", response.step},
+  json out = json::object({{"step", response.step},
                        {"u", response.u},
                        {"v", response.v},
                        {"nominal_state", response.nominal_state},
@@ -483,10 +494,12 @@ json Encode(const StepResponse& response) {
                        {"objective", NullableNumber(response.objective)},
                        {"solver", response.solver},
                        {"kkt_residual", NullableNumber(response.kkt_residual)}});
+  if (response.adaptation) out["adaptation"] = EncodeAdaptationReport(*response.adaptation);
+  return out;
 }
 
 json Encode(const ClosedLoopResultModel& result) {
-  return json::object({{"runs", result.runs},
+  json out = json::object({{"runs", result.runs},
                        {"steps", result.steps},
                        {"satisfaction", result.satisfaction},
                        {"standard_error", result.standard_error},
@@ -497,6 +510,9 @@ json Encode(const ClosedLoopResultModel& result) {
                        {"failed_steps", result.failed_steps},
                        {"solve_time_p50_ms", result.solve_time_p50_ms},
                        {"solve_time_p99_ms", result.solve_time_p99_ms}});
+  if (!result.radius_by_step.empty()) out["radius_by_step"] = result.radius_by_step;
+  if (!result.refreshed_by_step.empty()) out["refreshed_by_step"] = result.refreshed_by_step;
+  return out;
 }
 
 json Encode(const ExperimentView& view) {
@@ -532,6 +548,8 @@ json Encode(const ClosedLoopRunModel& run) {
   if (!run.states.empty()) out["states"] = run.states;
   if (!run.nominal.empty()) out["nominal"] = run.nominal;
   if (!run.inputs.empty()) out["inputs"] = run.inputs;
+  if (!run.radius.empty()) out["radius"] = run.radius;
+  if (!run.refreshed.empty()) out["refreshed"] = run.refreshed;
   return out;
 }
 

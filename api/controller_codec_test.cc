@@ -136,6 +136,11 @@ ControllerBodySpec FullBody() {
 TEST(ControllerCodecRoundTrip, Requests) {
   ControllerCreateRequest full{FullBody(), 2500};
   ExpectRoundTrip(full, DecodeControllerCreateRequest);
+  ControllerCreateRequest adaptive = full;
+  adaptive.controller.adaptation = AdaptationSpec{"radius_and_refresh", 30, {"lemma1", 0.05, 500, 0.01, 0.8, 300}, {5}};
+  ExpectRoundTrip(adaptive, DecodeControllerCreateRequest);
+  adaptive.controller.adaptation = AdaptationSpec{};  // every default, encoded explicitly
+  ExpectRoundTrip(adaptive, DecodeControllerCreateRequest);
 
   ControllerCreateRequest minimal;
   minimal.controller.system = {{{2}}, {{1}}};
@@ -162,6 +167,8 @@ TEST(ControllerCodecRoundTrip, Requests) {
   ExpectRoundTrip(experiment, DecodeExperimentCreateRequest);
   experiment.plant = PlantSpec{0.1, {}, {}, std::nullopt};
   ExpectRoundTrip(experiment, DecodeExperimentCreateRequest);
+  experiment.controller.adaptation = AdaptationSpec{"auto", 20, {}, {20}};
+  ExpectRoundTrip(experiment, DecodeExperimentCreateRequest);
 }
 
 TEST(ControllerCodecRoundTrip, Responses) {
@@ -176,10 +183,13 @@ TEST(ControllerCodecRoundTrip, Responses) {
   ExpectRoundTrip(ControllerList{}, DecodeControllerList);
 
   StepResponse step{4,  {-3.4},  {-3.1}, {10, 0}, {{10, 0}, {8.3, -3.4}}, "time_limit",
-                    true, 15.25, 14, 276.558784802708, "sqp", 1.5e-7};
+                    true, 15.25, 14, 276.558784802708, "sqp", 1.5e-7, std::nullopt};
+  ExpectRoundTrip(step, DecodeStepResponse);
+  step.adaptation = AdaptationReportModel{{0.25, 0}, 0.125, 0.0625, "mixed", 3};
   ExpectRoundTrip(step, DecodeStepResponse);
 
-  ClosedLoopResultModel result{2, 5, 0.5, 0.1, {0.9, 0.6}, {1, 0.5, 0.5, 0, 0.5}, 393.5, 2.49, 1, 436.6, 1434.1};
+  ClosedLoopResultModel result{2, 5, 0.5, 0.1, {0.9, 0.6}, {1, 0.5, 0.5, 0, 0.5}, 393.5, 2.49, 1, 436.6, 1434.1,
+                               {}, {}};
   ExperimentView running{"e-51c2d0", "running", 0.4, 5, 2, 20, result, std::nullopt};
   ExpectRoundTrip(running, DecodeExperimentView);
   ExperimentView failed{"e-1", "failed", 0, 5, 0, 20, std::nullopt,
@@ -187,19 +197,26 @@ TEST(ControllerCodecRoundTrip, Responses) {
                                        "must be square", "/system/A", std::nullopt}};
   ExpectRoundTrip(failed, DecodeExperimentView);
   ExpectRoundTrip(ExperimentList{{running, failed}}, DecodeExperimentList);
+  result.radius_by_step = {0.1, 0.2, 0.3, 0.3, 0.3};
+  result.refreshed_by_step = {0, 0.5, 1, 1, 1};
+  ExpectRoundTrip(result, DecodeClosedLoopResult);
 
-  ClosedLoopRunModel run{3, {{true, false}, {true, true}}, 12.5, 1, {1.5, 2.5}, {}, {}, {}};
+  ClosedLoopRunModel run{3, {{true, false}, {true, true}}, 12.5, 1, {1.5, 2.5}, {}, {}, {}, {}, {}};
   ExpectRoundTrip(run, DecodeClosedLoopRun);
   run.states = {{10, 0}, {9, -1}, {8, -1}};
   run.nominal = {{10, 0}, {9.1, -1}, {8.1, -1}};
   run.inputs = {{-1}, {0.5}};
   ExpectRoundTrip(run, DecodeClosedLoopRun);
+  run.radius = {0.5, 0.25};
+  run.refreshed = {0, 1};
+  ExpectRoundTrip(run, DecodeClosedLoopRun);
   // No constraints: T empty rows.
-  ExpectRoundTrip(ClosedLoopRunModel{0, {{}, {}}, 1, 0, {1, 1}, {}, {}, {}}, DecodeClosedLoopRun);
+  ExpectRoundTrip(ClosedLoopRunModel{0, {{}, {}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}}, DecodeClosedLoopRun);
 }
 
 TEST(ControllerCodecRoundTrip, NonFiniteResponseNumbersTravelAsNull) {
-  StepResponse step{0, {1}, {1}, {0}, {{0}}, "numerical_error", true, 1, 3, std::nan(""), "ipopt", std::nan("")};
+  StepResponse step{0,       {1}, {1}, {0}, {{0}}, "numerical_error", true, 1, 3, std::nan(""), "ipopt",
+                    std::nan(""), std::nullopt};
   const json encoded = Parse(Encode(step).dump());
   EXPECT_TRUE(encoded["objective"].is_null());
   EXPECT_TRUE(encoded["kkt_residual"].is_null());
@@ -282,6 +299,31 @@ const BadInput kBadInputs[] = {
     {kController, kControllerPExp, "/constraints/0/scenarios", "[[1]]", "/constraints/0/scenarios",
      "unknown field"},
     {kController, kControllerPExp, "/constraints", "{}", "/constraints", "must be an array"},
+    // adaptation
+    {kController, kControllerPExp, "/adaptation", R"({"mode": "sometimes"})", "/adaptation/mode",
+     "must be one of off, auto, radius, refresh, radius_and_refresh"},
+    {kController, kControllerPExp, "/adaptation", R"({"mode": "auto", "windows": 3})", "/adaptation/windows",
+     "unknown field"},
+    {kController, kControllerPExp, "/adaptation", R"({"window": 1})", "/adaptation/window",
+     "must be between 2 and 5000"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"alpha": 1}})", "/adaptation/radius/alpha",
+     "must be in (0, 1)"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"concentration": "hoeffding"}})",
+     "/adaptation/radius/concentration", "must be one of lemma1, bootstrap"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"floor": 0.5, "ceiling": 0.25}})",
+     "/adaptation/radius/ceiling", "must be at least the floor"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"floor": 2}})", "/adaptation/radius/floor",
+     "must be at most the ceiling"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"resamples": 0}})", "/adaptation/radius/resamples",
+     "must be between 1 and 10000"},
+    {kController, kControllerPExp, "/adaptation", R"({"radius": {"model_samples": 1}})",
+     "/adaptation/radius/model_samples", "must be between 2 and 2000"},
+    {kController, kControllerPExp, "/adaptation", R"({"window": 5, "refresh": {"min_window": 6}})",
+     "/adaptation/refresh/min_window", "must be at most the window (5)"},
+    {kController, kControllerPExp, "/adaptation", R"({"window": 5})", "/adaptation/window",
+     "must be at least refresh.min_window (10)"},
+    {kExperiment, kExperimentKernel, "/adaptation", R"({"refresh": {"size": 3}})", "/adaptation/refresh/size",
+     "unknown field"},
     // input bounds
     {kController, kControllerPExp, "/input_bounds/upper", "[10, 11]", "/input_bounds/upper",
      "has 2 entries but lower has 1"},

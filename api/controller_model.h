@@ -74,6 +74,41 @@ struct ScenarioSamplesSpec {
 /// The offline error scenarios (one of the three forms).
 using ScenarioSourceSpec = std::variant<ScenarioCountSpec, ScenarioLevelSpec, ScenarioSamplesSpec>;
 
+/// {"concentration": .., "alpha": .., "resamples": .., "floor": ..,
+/// "ceiling": .., "model_samples": ..}: the online radius's settings, each
+/// optional with the default below.
+struct OnlineRadiusSpec {
+  std::string concentration = "bootstrap";  ///< lemma1|bootstrap
+  double alpha = 0.15;     ///< the concentration's level, in (0, 1)
+  int resamples = 200;     ///< bootstrap resamples, 1..10000
+  double floor = 0.001;    ///< smallest radius, >= 0 (> 0 with a kernel constraint)
+  double ceiling = 1;      ///< largest radius, >= floor
+  int model_samples = 200;  ///< draws of the model's noise compared with the window, 2..2000
+};
+
+/// {"min_window": ..}: the scenario refresh's settings.
+struct ScenarioRefreshSpec {
+  int min_window = 10;  ///< below it the pool is padded with model draws (shifted by the residuals' mean); 1..window
+};
+
+/// {"mode": .., "window": .., "radius": {..}, "refresh": {..}}: online
+/// adaptation of the radius and the scenarios (solvers/mpc/tube_adaptation.h).
+struct AdaptationSpec {
+  std::string mode = "off";  ///< off|auto|radius|refresh|radius_and_refresh
+  int window = 50;           ///< residuals kept, 2..5000
+  OnlineRadiusSpec radius;
+  ScenarioRefreshSpec refresh;
+};
+
+/// What a step's adaptation used: "adaptation" of a StepResponse.
+struct AdaptationReportModel {
+  Vector radius;                        ///< per state constraint (0 for the scenario method)
+  double shift = 0;                     ///< MMD_hat(model noise draws, window)
+  double concentration = 0;             ///< the online radius's concentration term (0 without it)
+  std::string scenario_source = "model";  ///< model|mixed|residuals
+  int window = 0;                       ///< residuals in the window
+};
+
 /// The body shared by a controller and an experiment: everything that
 /// defines the tube MPC controller. On the wire these are top-level fields of
 /// both requests.
@@ -89,6 +124,7 @@ struct ControllerBodySpec {
   std::uint64_t seed = 1;                          ///< of the scenario draws
   bool stationary = false;                         ///< tighten every stage with the last step's scenarios
   SolveOptionsSpec options;                        ///< the solver options of every step
+  std::optional<AdaptationSpec> adaptation;        ///< absent: off
 };
 
 // ---- controllers -----------------------------------------------------------
@@ -138,6 +174,7 @@ struct StepResponse {
   double objective = 0;      ///< NaN travels as null
   std::string solver = "ipopt";  ///< sqp|ipopt: the backend that answered
   double kkt_residual = 0;   ///< the KKT residual it reached; NaN travels as null
+  std::optional<AdaptationReportModel> adaptation;  ///< absent when adaptation is off
 };
 
 /// POST /v1/controllers/{id}/reset.
@@ -178,6 +215,13 @@ struct ClosedLoopResultModel {
   int failed_steps = 0;            ///< steps whose solve was not optimal
   double solve_time_p50_ms = 0;    ///< median step solve time
   double solve_time_p99_ms = 0;    ///< 99th percentile
+  /// With adaptation (else empty, absent on the wire), length T: the mean
+  /// over runs of each step's radius (the mean over the constraints that
+  /// have one) ...
+  Vector radius_by_step;
+  /// ... and the fraction of runs whose step drew its scenarios from the
+  /// observed residuals (source mixed or residuals).
+  Vector refreshed_by_step;
 };
 
 /// The Problem schema (RFC 9457 problem details), as an experiment's error.
@@ -220,6 +264,11 @@ struct ClosedLoopRunModel {
   Matrix states;              ///< (T + 1) x n, or empty when not asked for
   Matrix nominal;             ///< (T + 1) x n, or empty
   Matrix inputs;              ///< T x m, or empty
+  /// With adaptation (else empty): one per step, the radius (mean over the
+  /// constraints that have one) ...
+  Vector radius;
+  /// ... and 1 when the step's scenarios came from the residuals, else 0.
+  Vector refreshed;
 };
 
 }  // namespace drc::api

@@ -2274,6 +2274,8 @@ components:
           maximum: 3600000
         options:
           $ref: '#/components/schemas/SolveOptions'
+        adaptation:
+          $ref: '#/components/schemas/Adaptation'
     Controller:
       type: object
       additionalProperties: false
@@ -2383,6 +2385,107 @@ components:
           allOf:
             - $ref: '#/components/schemas/NullableNumber'
           description: The KKT residual the answering backend reached.
+        adaptation:
+          $ref: '#/components/schemas/AdaptationReport'
+    Adaptation:
+      type: object
+      description: >-
+        Online adaptation to the plant the controller runs on, from the one-step residuals
+        r(k) = x(k+1) - A x(k) - B u(k) it observes (the disturbance that actually drives its tube error).
+        The online radius sets every radius-carrying constraint's radius (gradient, rkhs_norm, kernel) to
+        clamp(MMD_hat(model noise draws, window) + concentration, floor, ceiling) at every step; the
+        scenario refresh redraws the error scenarios through Phi from a bootstrap of the window (while the
+        window holds fewer than min_window residuals, padded with model noise draws shifted by the
+        residuals' mean). "auto" is the scenario refresh alone (the combination that reaches the highest
+        satisfaction per cost on the paper's closed loop; see the README). A reset empties the window.
+        Absent, or mode off: the paper's offline controller.
+      additionalProperties: false
+      properties:
+        mode:
+          type: string
+          enum: ['off', auto, radius, refresh, radius_and_refresh]
+          default: 'off'
+        window:
+          type: integer
+          description: Residuals kept (the newest); at least refresh.min_window.
+          minimum: 2
+          maximum: 5000
+          default: 50
+        radius:
+          type: object
+          additionalProperties: false
+          properties:
+            concentration:
+              type: string
+              description: >-
+                lemma1: sqrt(1/N) + sqrt(2 ln(1/alpha)/N) for the scenario count N; bootstrap: the (1 - alpha)
+                quantile of MMD(resampled settled scenarios, scenarios), fixed at create.
+              enum: [lemma1, bootstrap]
+              default: bootstrap
+            alpha:
+              allOf:
+                - $ref: '#/components/schemas/Probability'
+              default: 0.15
+            resamples:
+              type: integer
+              minimum: 1
+              maximum: 10000
+              default: 200
+            floor:
+              type: number
+              minimum: 0
+              default: 0.001
+              description: Smallest radius; must be > 0 with a kernel constraint.
+            ceiling:
+              type: number
+              minimum: 0
+              default: 1
+              description: Largest radius; at least the floor.
+            model_samples:
+              type: integer
+              description: Draws of the model's noise the window is compared with.
+              minimum: 2
+              maximum: 2000
+              default: 200
+        refresh:
+          type: object
+          additionalProperties: false
+          properties:
+            min_window:
+              type: integer
+              minimum: 1
+              maximum: 5000
+              default: 10
+    AdaptationReport:
+      type: object
+      description: What this step's adaptation used; absent when adaptation is off.
+      additionalProperties: false
+      required: [radius, shift, concentration, scenario_source, window]
+      properties:
+        radius:
+          type: array
+          description: Per state constraint, the radius of this step's solve (0 for the scenario method).
+          items:
+            type: number
+            minimum: 0
+        shift:
+          type: number
+          minimum: 0
+          description: MMD_hat(model noise draws, window); 0 below 2 residuals.
+        concentration:
+          type: number
+          minimum: 0
+          description: The online radius's concentration term (0 without it).
+        scenario_source:
+          type: string
+          description: >-
+            model: the offline scenarios; mixed: a bootstrap of the window padded with model draws;
+            residuals: a bootstrap of the window alone.
+          enum: [model, mixed, residuals]
+        window:
+          allOf:
+            - $ref: '#/components/schemas/Count'
+          description: Residuals in the window.
 
     # ---- experiments ------------------------------------------------------------
     Plant:
@@ -2438,6 +2541,8 @@ components:
           default: false
         options:
           $ref: '#/components/schemas/SolveOptions'
+        adaptation:
+          $ref: '#/components/schemas/Adaptation'
         plant:
           $ref: '#/components/schemas/Plant'
         runs:
@@ -2530,6 +2635,17 @@ components:
           type: number
         solve_time_p99_ms:
           type: number
+        radius_by_step:
+          type: array
+          description: With adaptation, length T; the mean over runs of each step's radius (mean over the constraints that have one).
+          items:
+            type: number
+            minimum: 0
+        refreshed_by_step:
+          type: array
+          description: With adaptation, length T; the fraction of runs whose step drew its scenarios from the residuals.
+          items:
+            $ref: '#/components/schemas/UnitInterval'
 
     # ---- operations -------------------------------------------------------------
     Health:

@@ -26,7 +26,7 @@ bool SameBits(const std::vector<double>& left, const std::vector<double>& right)
 
 bool SameBits(const ControllerStateSnapshot& left, const ControllerStateSnapshot& right) {
   return left.step == right.step && left.has_plan == right.has_plan && SameBits(left.nominal, right.nominal) &&
-         SameBits(left.plan, right.plan);
+         SameBits(left.plan, right.plan) && SameBits(left.adaptation, right.adaptation);
 }
 
 // FNV-1a's 64-bit parameters.
@@ -114,6 +114,7 @@ ControllerStateSnapshot SnapshotState(const TubeControllerState& state) {
     Append(plan.bound_upper_multipliers, &snapshot.plan);
     Append(plan.constraint_multipliers, &snapshot.plan);
   }
+  if (state.window.capacity > 0) snapshot.adaptation = state.window.Flatten();
   return snapshot;
 }
 
@@ -123,6 +124,12 @@ StatusOr<TubeControllerState> ParseSnapshot(const ControllerStateSnapshot& snaps
   state.step = static_cast<int>(snapshot.step);
   state.nominal = ToEigen(snapshot.nominal);
   state.has_plan = snapshot.has_plan;
+  if (!snapshot.adaptation.empty()) {
+    StatusOr<ResidualWindow> window =
+        ResidualWindow::Unflatten(snapshot.adaptation, static_cast<int>(state.nominal.size()));
+    if (!window.ok()) return Status::Invalid("/state/adaptation", window.status().message());
+    state.window = std::move(*window);
+  }
   if (!snapshot.has_plan) {
     if (!snapshot.plan.empty()) return Status::Invalid("/state/plan", "must be empty without a plan");
     return state;
@@ -183,6 +190,26 @@ StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySp
   StatusOr<SolverOptions> options = BuildSolveOptions(body.options);
   if (!options.ok()) return options.status();
   spec.options = *options;
+  if (body.adaptation) {
+    const api::AdaptationSpec& adaptation = *body.adaptation;
+    StatusOr<AdaptationMode> mode = ParseAdaptationMode(adaptation.mode);
+    if (!mode.ok()) return Status::Invalid("/adaptation/mode", mode.status().message());
+    StatusOr<RadiusConcentration> concentration = ParseRadiusConcentration(adaptation.radius.concentration);
+    if (!concentration.ok()) {
+      return Status::Invalid("/adaptation/radius/concentration", concentration.status().message());
+    }
+    spec.adaptation.mode = *mode;
+    spec.adaptation.window = adaptation.window;
+    spec.adaptation.radius.concentration = *concentration;
+    spec.adaptation.radius.alpha = adaptation.radius.alpha;
+    spec.adaptation.radius.resamples = adaptation.radius.resamples;
+    spec.adaptation.radius.floor = adaptation.radius.floor;
+    spec.adaptation.radius.ceiling = adaptation.radius.ceiling;
+    spec.adaptation.radius.model_samples = adaptation.radius.model_samples;
+    spec.adaptation.refresh.min_window = adaptation.refresh.min_window;
+    spec.noise = BuildNoiseModel(body.noise);
+    spec.adaptation_seed = body.seed;
+  }
   return spec;
 }
 
@@ -262,6 +289,15 @@ api::StepResponse ToStepResponse(const ControlStep& step) {
   response.objective = step.objective;
   response.solver = step.solver;
   response.kkt_residual = step.kkt_residual;
+  if (step.adaptation.active) {
+    api::AdaptationReportModel report;
+    report.radius = step.adaptation.radius;
+    report.shift = step.adaptation.shift;
+    report.concentration = step.adaptation.concentration;
+    report.scenario_source = ScenarioSourceName(step.adaptation.scenario_source);
+    report.window = step.adaptation.window;
+    response.adaptation = std::move(report);
+  }
   return response;
 }
 
@@ -273,6 +309,7 @@ std::uint64_t StateDigest(const ControllerStateSnapshot& state) {
   Mix(state.has_plan ? 1 : 0, &digest);
   Mix(state.nominal, &digest);
   Mix(state.plan, &digest);
+  Mix(state.adaptation, &digest);
   return digest;
 }
 
@@ -449,6 +486,10 @@ api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool
   model.cost = run.cost;
   model.failed_steps = run.failed_steps;
   model.solve_time_ms = run.solve_time_ms;
+  for (const AdaptationStepSummary& step : run.adaptation) {
+    model.radius.push_back(step.radius);
+    model.refreshed.push_back(step.scenario_source == ScenarioSource::kModel ? 0 : 1);
+  }
   if (include_trajectories) {
     model.states = FromEigen(run.states);
     model.nominal = FromEigen(run.nominal);
@@ -518,6 +559,13 @@ StatusOr<api::ClosedLoopResultModel> AggregateClosedLoopRuns(const std::vector<a
     run.cost = model.cost;
     run.failed_steps = model.failed_steps;
     run.solve_time_ms = model.solve_time_ms;
+    if (model.radius.size() != model.refreshed.size() || (!model.radius.empty() && model.radius.size() != steps)) {
+      return Status::Invalid(pointer + "/radius", "must have one entry per step, as many as refreshed");
+    }
+    for (size_t k = 0; k < model.radius.size(); ++k) {
+      run.adaptation.push_back(AdaptationStepSummary{
+          model.radius[k], model.refreshed[k] != 0 ? ScenarioSource::kResiduals : ScenarioSource::kModel});
+    }
     converted.push_back(std::move(run));
   }
   const ClosedLoopResult result = AggregateClosedLoop(converted);
@@ -533,6 +581,8 @@ StatusOr<api::ClosedLoopResultModel> AggregateClosedLoopRuns(const std::vector<a
   model.failed_steps = result.failed_steps;
   model.solve_time_p50_ms = result.solve_time_p50_ms;
   model.solve_time_p99_ms = result.solve_time_p99_ms;
+  model.radius_by_step = result.radius_by_step;
+  model.refreshed_by_step = result.refreshed_by_step;
   return model;
 }
 

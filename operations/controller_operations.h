@@ -88,6 +88,9 @@ struct ControllerStateSnapshot {
   std::vector<double> nominal;  ///< z(k), length n
   bool has_plan = false;        ///< a previous solution exists
   std::vector<double> plan;     ///< see above
+  /// The residual window of an adaptive controller (ResidualWindow::Flatten),
+  /// empty when adaptation is off.
+  std::vector<double> adaptation;
 };
 
 /// `state` in the store layout.
@@ -106,7 +109,8 @@ StatusOr<TubeControllerState> ParseSnapshot(const ControllerStateSnapshot& snaps
 /// The solver's spec of a controller body, without its scenarios: the
 /// constraints built with request_builder (errors at
 /// "/constraints/i/constraint/...", "/constraints/i/method"), the options
-/// from the request's. Shapes across fields are checked by TubeController::Create.
+/// from the request's, the adaptation with the model's noise and the body's
+/// seed. Shapes across fields are checked by TubeController::Create.
 StatusOr<TubeControllerSpec> BuildTubeControllerSpec(const api::ControllerBodySpec& body);
 /// The noise model of a noise spec (validated later by its users).
 NoiseModel BuildNoiseModel(const api::NoiseSpec& noise);

@@ -72,6 +72,13 @@ void ExpectSameStep(const api::StepResponse& left, const api::StepResponse& righ
   EXPECT_EQ(left.fallback, right.fallback);
   EXPECT_EQ(left.iterations, right.iterations);
   EXPECT_EQ(left.objective, right.objective);
+  ASSERT_EQ(left.adaptation.has_value(), right.adaptation.has_value());
+  if (left.adaptation) {
+    EXPECT_EQ(left.adaptation->radius, right.adaptation->radius);
+    EXPECT_EQ(left.adaptation->shift, right.adaptation->shift);
+    EXPECT_EQ(left.adaptation->scenario_source, right.adaptation->scenario_source);
+    EXPECT_EQ(left.adaptation->window, right.adaptation->window);
+  }
 }
 
 void ExpectSameState(const ControllerStateSnapshot& left, const ControllerStateSnapshot& right) {
@@ -79,6 +86,7 @@ void ExpectSameState(const ControllerStateSnapshot& left, const ControllerStateS
   EXPECT_EQ(left.nominal, right.nominal);
   EXPECT_EQ(left.has_plan, right.has_plan);
   EXPECT_EQ(left.plan, right.plan);
+  EXPECT_EQ(left.adaptation, right.adaptation);
 }
 
 TEST(BuildController, StepEqualsTubeControllerUsedDirectly) {
@@ -276,10 +284,15 @@ TEST(Snapshot, RoundTripsBitExactly) {
   EXPECT_EQ(ParseSnapshot(short_plan).status().field(), "/state/plan");
 }
 
-TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
+class ControllerCacheRebuild : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ControllerCacheRebuild, RebuiltFromPersistedStateStepsBitIdentically) {
   // Time-varying gradient tightening with input bounds: every part of the
-  // state (step, nominal, plan with multipliers) matters.
-  const api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  // state (step, nominal, plan with multipliers, and with adaptation the
+  // residual window that decides the next radius and scenarios) matters.
+  api::ControllerCreateRequest request = DoubleIntegrator(Method("gradient", 0.1));
+  const bool adaptive = std::string(GetParam()) != "off";
+  if (adaptive) request.controller.adaptation = api::AdaptationSpec{GetParam(), 50, {}, {2}};
   StatusOr<BuiltController> built = BuildController(request);
   ASSERT_TRUE(built.ok()) << built.status().ToString();
   Persisted persisted = Persist(request, *built);
@@ -299,6 +312,12 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
     EXPECT_EQ(kept->response.status, "optimal");
     ExpectSameStep(kept->response, rebuilt->response);
     ExpectSameState(kept->state, rebuilt->state);
+    ASSERT_EQ(kept->response.adaptation.has_value(), adaptive);
+    // Step k's window holds the residuals r(0..k-1) of the steps before it.
+    if (adaptive) {
+      EXPECT_EQ(kept->response.adaptation->window, persisted.state.step);
+    }
+    EXPECT_EQ(kept->state.adaptation.empty(), !adaptive);
     // The daemon stores the new state (through JSON) as revision + 1.
     persisted.state = ThroughMessage(kept->state);
     ++persisted.revision;
@@ -307,6 +326,8 @@ TEST(ControllerCache, RebuiltFromPersistedStateStepsBitIdentically) {
   EXPECT_EQ(persisted.state.step, 3);
   EXPECT_TRUE(persisted.state.has_plan);
 }
+
+INSTANTIATE_TEST_SUITE_P(Adaptation, ControllerCacheRebuild, ::testing::Values("off", "radius_and_refresh"));
 
 TEST(ControllerCache, AStaleControllerTakesTheStoredStateAndStepsAsTheOtherWorkerWould) {
   // Two workers' caches: steps alternate between them (the pool sends a
@@ -542,11 +563,16 @@ TEST(RunExperimentChunk, RangeAndRunShapesAreChecked) {
   bad_plant.plant.B = {{1, 2}, {3, 4}};
   EXPECT_EQ(RunExperimentChunk(bad_plant, 0, 1).status().field(), "/plant/B");
 
-  api::ClosedLoopRunModel one{0, {{true}, {false}}, 1, 0, {1, 1}, {}, {}, {}};
-  api::ClosedLoopRunModel other{1, {{true}}, 1, 0, {1}, {}, {}, {}};
+  api::ClosedLoopRunModel one{0, {{true}, {false}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}};
+  api::ClosedLoopRunModel other{1, {{true}}, 1, 0, {1}, {}, {}, {}, {}, {}};
   EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied");
   other.satisfied = {{true, true}, {true, true}};
   EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied/0");
+  other.satisfied = {{true}, {true}};
+  other.solve_time_ms = {1, 1};
+  other.radius = {0.5};
+  other.refreshed = {0};
+  EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/radius") << "one radius per step";
 }
 
 TEST(RunExperimentChunk, DeadlineKeepsOnlyWholeRuns) {

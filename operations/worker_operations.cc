@@ -263,13 +263,14 @@ json EncodeState(const ControllerStateSnapshot& state, std::vector<double>* numb
   json encoded = json::object({{"step", state.step}, {"has_plan", state.has_plan}});
   encoded["nominal"] = AppendNumbers(state.nominal, numbers);
   encoded["plan"] = AppendNumbers(state.plan, numbers);
+  encoded["adaptation"] = AppendNumbers(state.adaptation, numbers);
   return encoded;
 }
 
 StatusOr<ControllerStateSnapshot> DecodeState(const json& value, const std::vector<double>& numbers) {
-  if (!HasExactly(value, {"step", "nominal", "has_plan", "plan"}) || !value.at("step").is_number_unsigned() ||
+  if (!HasExactly(value, {"step", "nominal", "has_plan", "plan", "adaptation"}) || !value.at("step").is_number_unsigned() ||
       value.at("step").get<std::uint64_t>() > INT32_MAX || !value.at("has_plan").is_boolean()) {
-    return Status(StatusCode::kInternal, "malformed worker message: state is not {step, nominal, has_plan, plan}");
+    return Status(StatusCode::kInternal, "malformed worker message: state is not {step, nominal, has_plan, plan, adaptation}");
   }
   ControllerStateSnapshot state;
   state.step = value.at("step").get<std::int64_t>();
@@ -279,8 +280,11 @@ StatusOr<ControllerStateSnapshot> DecodeState(const json& value, const std::vect
   if (nominal->empty()) return Status(StatusCode::kInternal, "malformed worker message: state/nominal is empty");
   StatusOr<std::vector<double>> plan = ReadNumbers(value.at("plan"), numbers, "state/plan");
   if (!plan.ok()) return plan.status();
+  StatusOr<std::vector<double>> adaptation = ReadNumbers(value.at("adaptation"), numbers, "state/adaptation");
+  if (!adaptation.ok()) return adaptation.status();
   state.nominal = std::move(*nominal);
   state.plan = std::move(*plan);
+  state.adaptation = std::move(*adaptation);
   return state;
 }
 

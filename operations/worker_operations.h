@@ -58,9 +58,9 @@
 //               deadline cut the chunk short (the runs given are exact; run
 //               the rest in another job).
 // STATE is {"step": k, "nominal": NUMBERS (n), "has_plan": bool, "plan":
-// NUMBERS} with
-// the plan layout of ControllerStateSnapshot (controller_operations.h), the
-// store's ControllerStateRecord field for field.
+// NUMBERS, "adaptation": NUMBERS} with the plan and adaptation layouts of
+// ControllerStateSnapshot (controller_operations.h), the store's
+// ControllerStateRecord field for field.
 //
 // ---- errors ------------------------------------------------------------------
 // A failed job is a Status: the request's own errors (kInvalidArgument with

@@ -39,6 +39,10 @@ drcd_script_test(drcd_robustness drcd_robustness_test.sh)
 # quotas, a full disk (a tmpfs filled; skipped without root), a deleted lock.
 drcd_script_test(drcd_store drcd_store_test.sh)
 
+# Adaptive controllers: the radius and scenario source of every step, the
+# same next step after kill -9, /metrics, an experiment's adaptation by step.
+drcd_script_test(drcd_adaptation drcd_adaptation_test.sh)
+
 # The kill -9 tests again with --durability process (no fsync per step):
 # what an acknowledged step survives there is every process's death.
 foreach(script_test drcd_end_to_end drcd_robustness drcd_store)

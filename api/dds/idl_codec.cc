@@ -1,5 +1,6 @@
 #include "api/dds/idl_codec.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -111,6 +112,10 @@ drc_ControlAction ControlActionValues::View() const {
   sample.iterations = iterations;
   sample.solver = Chars(solver);
   sample.kkt_residual = kkt_residual;
+  sample.scenario_source = Chars(scenario_source);
+  sample.adaptation_radius = Sequence(adaptation_radius);
+  sample.adaptation_shift = adaptation_shift;
+  sample.adaptation_window = adaptation_window;
   return sample;
 }
 
@@ -210,6 +215,16 @@ ControlActionValues EncodeControlAction(const std::string& controller_id, std::u
   action.iterations = static_cast<std::uint32_t>(step->iterations);
   action.solver = step->solver;
   action.kkt_residual = step->kkt_residual;
+  if (step->adaptation) {
+    const AdaptationReportModel& report = *step->adaptation;
+    action.scenario_source = report.scenario_source;
+    // The IDL's bound (MAX_LINEAR_COEFFICIENTS); the HTTP answer has them all.
+    action.adaptation_radius.assign(report.radius.begin(),
+                                    report.radius.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(
+                                                                report.radius.size(), kMaxSequenceRadius)));
+    action.adaptation_shift = report.shift;
+    action.adaptation_window = static_cast<std::uint32_t>(report.window);
+  }
   return action;
 }
 
@@ -228,6 +243,10 @@ ControlActionValues DecodeControlAction(const drc_ControlAction& sample) {
   action.iterations = sample.iterations;
   action.solver = Copy(sample.solver);
   action.kkt_residual = sample.kkt_residual;
+  action.scenario_source = Copy(sample.scenario_source);
+  action.adaptation_radius = Copy(sample.adaptation_radius);
+  action.adaptation_shift = sample.adaptation_shift;
+  action.adaptation_window = sample.adaptation_window;
   return action;
 }
 

@@ -35,6 +35,8 @@ inline constexpr const char* kTightenReplyTopic = "drc_tighten_reply";
 /// The longest controller_id a measurement may carry (drcd's ids are far
 /// shorter): a longer one is answered invalid_argument and never stored.
 inline constexpr size_t kMaxControllerIdLength = 128;
+/// Most adaptation radii a ControlAction carries (the IDL's MAX_LINEAR_COEFFICIENTS).
+inline constexpr size_t kMaxSequenceRadius = 4096;
 
 /// A StateMeasurement as values.
 struct StateMeasurementValues {
@@ -60,6 +62,10 @@ struct ControlActionValues {
   std::uint32_t iterations = 0;
   std::string solver;       ///< "sqp" | "ipopt"; empty when no solve ran
   double kkt_residual = 0;  ///< the KKT residual the solve reached
+  std::string scenario_source;  ///< model|mixed|residuals; empty without adaptation
+  Vector adaptation_radius;     ///< per state constraint (at most kMaxSequenceRadius); empty without adaptation
+  double adaptation_shift = 0;  ///< MMD_hat(model noise, window)
+  std::uint32_t adaptation_window = 0;  ///< residuals in the window
   /// The C sample over this struct's storage (see the file comment).
   drc_ControlAction View() const;
 };

@@ -195,6 +195,15 @@ TEST(IdlCodecTest, ControlActionCarriesTheStepOrItsFailure) {
   EXPECT_EQ(back.solver, "sqp");
   EXPECT_EQ(back.kkt_residual, 3.5e-9);
   EXPECT_TRUE(back.error_message.empty());
+  EXPECT_TRUE(back.scenario_source.empty()) << "no adaptation, no source";
+  EXPECT_TRUE(back.adaptation_radius.empty());
+
+  step.adaptation = AdaptationReportModel{{0.3125, 0}, 0.125, 0.0625, "residuals", 17};
+  const ControlActionValues adaptive = DecodeControlAction(EncodeControlAction("ctl", 18, step).View());
+  EXPECT_EQ(adaptive.scenario_source, "residuals");
+  EXPECT_THAT(adaptive.adaptation_radius, ElementsAre(0.3125, 0));
+  EXPECT_EQ(adaptive.adaptation_shift, 0.125);
+  EXPECT_EQ(adaptive.adaptation_window, 17u);
 
   const ControlActionValues unknown =
       DecodeControlAction(EncodeControlAction("nope", 1, Status(StatusCode::kNotFound, "no controller nope")).View());

@@ -17,7 +17,7 @@ StatusOr<PlantLoopReport> RunPlantLoop(const ClosedLoopSpec& spec, ControllerUnd
           if (answer->attempts > 1) ++report.republished;
           report.round_trip_ms.push_back(answer->round_trip_ms);
           if (progress) progress(run, k);
-          return LoopControl{answer->u, answer->status == "optimal", answer->solve_time_ms, {}};
+          return LoopControl{answer->u, answer->status == "optimal", answer->solve_time_ms, {}, AdaptationReport{}};
         });
     if (!done.ok()) return done.status();
     report.runs.push_back(std::move(*done));

@@ -35,6 +35,7 @@ struct TableOptions {
   std::vector<double> kernel_epsilons;
   std::vector<int> counts;
   double alpha = 0.15;
+  std::vector<AdaptationMode> adaptations;  ///< one row per mode; default off
 };
 
 enum class Table { kTableOne, kSmallSamples };
@@ -55,6 +56,8 @@ struct TableFlags {
   bool json = false;
   std::vector<std::string> lambdas, methods, gradient_epsilons, kernel_epsilons, counts;
   std::string seed, runs, steps, noise, mismatch, alpha, solver;
+  std::vector<std::string> adaptations;
+  std::string adaptation_window, radius_concentration, radius_floor, radius_ceiling, refresh_min_window;
 };
 
 // `drc experiment`'s command line (CLI11, see common/command_line.h): one
@@ -81,6 +84,20 @@ std::unique_ptr<ExperimentCommandLine> MakeExperimentCommandLine() {
     table->add_option("--noise", flags.noise, "noise variance V (V I), > 0")->type_name("V");
     table->add_option("--solver", flags.solver, "the NLP backend of every step; default auto (SQP, then Ipopt)")
         ->type_name("auto|sqp|ipopt");
+    table->add_option("--adaptation", flags.adaptations,
+                      "online adaptation of every controller, repeatable (one row each); default off")
+        ->type_name("off|auto|radius|refresh|radius_and_refresh");
+    table->add_option("--adaptation-window", flags.adaptation_window, "residuals the adaptation keeps; default 50")
+        ->type_name("W");
+    table->add_option("--radius-concentration", flags.radius_concentration,
+                      "the online radius's concentration term; default bootstrap")
+        ->type_name("lemma1|bootstrap");
+    table->add_option("--radius-floor", flags.radius_floor, "the online radius's floor; default 0.001")->type_name("F");
+    table->add_option("--radius-ceiling", flags.radius_ceiling, "the online radius's ceiling; default 1")
+        ->type_name("C");
+    table->add_option("--refresh-min-window", flags.refresh_min_window,
+                      "residuals below which the refresh pads with model draws; default 10")
+        ->type_name("M");
   };
   line->table_one = line->app->add_subcommand(
       "table1", "the paper's closed-loop Table 1 beside the paper's numbers (default lambda 0.075 and 0.1)");
@@ -181,6 +198,41 @@ Status ConvertTableFlags(Table table, const TableFlags& flags, TableOptions* opt
     if (!(value > 0 && value < 1)) return Status::Invalid("--alpha", "--alpha must be in (0, 1)");
     options->alpha = value;
   }
+  for (const std::string& name : flags.adaptations) {
+    StatusOr<AdaptationMode> mode = ParseAdaptationMode(name);
+    if (!mode.ok()) return Status::Invalid("--adaptation", "--adaptation " + mode.status().message());
+    options->adaptations.push_back(*mode);
+  }
+  if (options->adaptations.empty()) options->adaptations = {AdaptationMode::kOff};
+  AdaptationOptions& adaptation = options->base.adaptation;
+  if (!flags.radius_concentration.empty()) {
+    StatusOr<RadiusConcentration> concentration = ParseRadiusConcentration(flags.radius_concentration);
+    if (!concentration.ok()) {
+      return Status::Invalid("--radius-concentration", "--radius-concentration " + concentration.status().message());
+    }
+    adaptation.radius.concentration = *concentration;
+  }
+  for (const auto& [flag, text, target] :
+       {std::tuple{"--radius-floor", &flags.radius_floor, &adaptation.radius.floor},
+        std::tuple{"--radius-ceiling", &flags.radius_ceiling, &adaptation.radius.ceiling}}) {
+    if (text->empty()) continue;
+    DRC_RETURN_IF_ERROR(NumberFlag(flag, *text, target));
+  }
+  for (const auto& [flag, text, target] :
+       {std::tuple{"--adaptation-window", &flags.adaptation_window, &adaptation.window},
+        std::tuple{"--refresh-min-window", &flags.refresh_min_window, &adaptation.refresh.min_window}}) {
+    if (text->empty()) continue;
+    DRC_RETURN_IF_ERROR(NumberFlag(flag, *text, &value));
+    if (!IsInteger(value, 1, 5000)) return Status::Invalid(flag, std::string(flag) + " needs an integer from 1 to 5000");
+    *target = static_cast<int>(value);
+  }
+  {
+    AdaptationOptions checked = adaptation;
+    checked.mode = AdaptationMode::kRadiusAndRefresh;
+    if (Status valid = checked.Validate(); !valid.ok()) {
+      return Status::Invalid("--adaptation", "the adaptation flags: " + valid.field() + " " + valid.message());
+    }
+  }
   if (table == Table::kTableOne) {
     if (options->lambdas.empty()) options->lambdas = {0.075, 0.1};
     if (options->methods.empty()) {
@@ -209,7 +261,8 @@ bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMet
     if (meter == nullptr) return;
     std::ostringstream context;
     context << "experiment: " << RobustMethodName(experiment.method) << " lambda " << experiment.lambda << " eps "
-            << experiment.epsilon << " N " << experiment.scenario_count << ", run " << done << "/" << total;
+            << experiment.epsilon << " N " << experiment.scenario_count << " adaptation "
+            << AdaptationModeName(experiment.adaptation.mode) << ", run " << done << "/" << total;
     if (std::optional<std::string> line = meter->Update(context.str(), runs_before + done, MonotonicSeconds())) {
       error << *line << "\n" << std::flush;
     }
@@ -220,6 +273,7 @@ bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMet
     return false;
   }
   *row = {{"method", RobustMethodName(experiment.method)},
+          {"adaptation", AdaptationModeName(experiment.adaptation.mode)},
           {"lambda", experiment.lambda},
           {"epsilon", experiment.epsilon},
           {"scenario_count", experiment.scenario_count},
@@ -232,6 +286,11 @@ bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMet
           {"solve_time_p99_ms", result->solve_time_p99_ms},
           {"runs", result->runs},
           {"steps", result->steps}};
+  (*row)["satisfaction_by_step"] = result->satisfaction_by_step;
+  if (!result->radius_by_step.empty()) {
+    (*row)["radius_by_step"] = result->radius_by_step;
+    (*row)["refreshed_by_step"] = result->refreshed_by_step;
+  }
   return true;
 }
 
@@ -243,13 +302,16 @@ bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMet
 nlohmann::json AttachPaperRates(nlohmann::json* rows) {
   const int paper_count = PaperExperiment{}.scenario_count;
   std::map<std::pair<std::string, double>, int> rows_per_setting;
+  // The paper's rates are of its offline controllers: adaptive rows get none.
+  auto offline = [](const nlohmann::json& row) { return row["adaptation"].get<std::string>() == "off"; };
   for (const nlohmann::json& row : *rows) {
+    if (!offline(row)) continue;
     ++rows_per_setting[{row["method"].get<std::string>(), row["lambda"].get<double>()}];
   }
   nlohmann::json listed = nlohmann::json::array();
   std::set<std::pair<std::string, double>> seen;
   for (nlohmann::json& row : *rows) {
-    if (row["scenario_count"].get<int>() != paper_count) continue;
+    if (row["scenario_count"].get<int>() != paper_count || !offline(row)) continue;
     const std::string method = row["method"].get<std::string>();
     const double lambda = row["lambda"].get<double>();
     StatusOr<RobustMethodKind> kind = ParseRobustMethodName(method);
@@ -267,8 +329,10 @@ nlohmann::json AttachPaperRates(nlohmann::json* rows) {
 std::string FormatRow(const nlohmann::json& row) {
   const std::string paper = row.contains("paper") ? std::to_string(row["paper"].get<double>()).substr(0, 5) : "-";
   char line[256];
-  std::snprintf(line, sizeof line, "%-9s  %6.3f  %7.3f  %4d  %.4f (%.4f)      %-6s  %8.2f (%6.2f)  %6d  %6.2f/%.2f\n",
-                row["method"].get<std::string>().c_str(), row["lambda"].get<double>(), row["epsilon"].get<double>(),
+  std::snprintf(line, sizeof line,
+                "%-9s  %-18s  %6.3f  %7.3f  %4d  %.4f (%.4f)      %-6s  %8.2f (%6.2f)  %6d  %6.2f/%.2f\n",
+                row["method"].get<std::string>().c_str(), row["adaptation"].get<std::string>().c_str(),
+                row["lambda"].get<double>(), row["epsilon"].get<double>(),
                 row["scenario_count"].get<int>(), row["satisfaction"].get<double>(),
                 row["standard_error"].get<double>(), paper.c_str(), row["mean_cost"].get<double>(),
                 row["cost_standard_error"].get<double>(), row["failed_steps"].get<int>(),
@@ -302,7 +366,10 @@ StatusOr<std::vector<PaperExperiment>> TableRows(Table table, const TableOptions
         }
         for (double radius : radii) {
           experiment.epsilon = radius;
-          rows.push_back(experiment);
+          for (AdaptationMode mode : options.adaptations) {
+            experiment.adaptation.mode = mode;
+            rows.push_back(experiment);
+          }
         }
       }
     }
@@ -323,7 +390,7 @@ std::string TableHeading(Table table, const TableOptions& options) {
   heading << ", x0 = (10, 0), " << base.runs << " runs x " << base.steps << " steps, noise " << base.noise_variance
           << " I, seed " << base.seed << ", plant A + lambda " << (base.lambda_on_every_entry ? "(all entries)" : "I")
           << "\n"
-          << "method     lambda  epsilon     N  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
+          << "method     adaptation          lambda  epsilon     N  satisfaction (s.e.)  paper   mean cost (s.e.)   failed  step p50/p99 ms\n";
   return heading.str();
 }
 

@@ -13,7 +13,7 @@ constexpr const char* kRequestKey = "request";
 constexpr const char* kViewKey = "controller";
 
 operations::ControllerStateSnapshot Snapshot(const store::ControllerStateRecord& state) {
-  return operations::ControllerStateSnapshot{state.step, state.nominal, state.has_plan, state.plan};
+  return operations::ControllerStateSnapshot{state.step, state.nominal, state.has_plan, state.plan, state.adaptation};
 }
 
 // The "state" of a worker's reply, as the store keeps it.
@@ -27,7 +27,32 @@ StatusOr<store::ControllerStateRecord> StateRecord(const operations::WorkerMessa
   record.nominal = std::move(snapshot->nominal);
   record.has_plan = snapshot->has_plan;
   record.plan = std::move(snapshot->plan);
+  record.adaptation = std::move(snapshot->adaptation);
   return record;
+}
+
+// An adaptive step's radius, shift and scenario source on /metrics (the
+// answer is the worker's, already checked against the contract's shape).
+void ObserveAdaptation(const nlohmann::json& answer, http::DrcdMetrics& metrics) {
+  auto adaptation = answer.find("adaptation");
+  if (adaptation == answer.end() || !adaptation->is_object()) return;
+  const auto source = adaptation->find("scenario_source");
+  if (source != adaptation->end() && source->is_string()) {
+    metrics.adaptive_steps_total.Increment({source->get<std::string>()});
+  }
+  const auto shift = adaptation->find("shift");
+  if (shift != adaptation->end() && shift->is_number()) metrics.adaptive_shift.Observe({}, shift->get<double>());
+  const auto radius = adaptation->find("radius");
+  if (radius == adaptation->end() || !radius->is_array()) return;
+  double sum = 0;
+  int count = 0;
+  for (const nlohmann::json& value : *radius) {
+    if (value.is_number() && value.get<double>() > 0) {
+      sum += value.get<double>();
+      ++count;
+    }
+  }
+  if (count > 0) metrics.adaptive_radius.Observe({}, sum / count);
 }
 
 StatusOr<nlohmann::json> StoredSpec(const store::ControllerRecord& record) {
@@ -249,6 +274,7 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   metrics.store_write_seconds.Observe({operation}, std::chrono::duration<double>(end - write_start).count());
   metrics.controller_operation_duration_seconds.Observe({operation},
                                                         std::chrono::duration<double>(end - start).count());
+  ObserveAdaptation(*body, metrics);
   return ControllerAnswer{std::move(*body), false};
 }
 

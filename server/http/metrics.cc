@@ -236,6 +236,9 @@ std::vector<double> FineLatencyBuckets() {
   return {0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 1};
 }
 
+// Radii and MMDs of the Gaussian kernel lie in [0, sqrt(2)].
+std::vector<double> AdaptationBuckets() { return {0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1, 1.5}; }
+
 std::vector<double> SolveDurationBuckets() {
   return {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60};
 }
@@ -314,6 +317,15 @@ DrcdMetrics::DrcdMetrics(MetricsRegistry& registry)
       store_state_commits_total(registry.AddCounter(
           "drcd_store_state_commits_total",
           "Store commits that carried the state writes (fewer than writes: group commit).")),
-      controllers(registry.AddGauge("drcd_controllers", "Controllers in the store.")) {}
+      controllers(registry.AddGauge("drcd_controllers", "Controllers in the store.")),
+      adaptive_steps_total(registry.AddCounter("drcd_adaptive_steps_total",
+                                               "Adaptive controllers' steps by the source of their error scenarios.",
+                                               {"scenario_source"})),
+      adaptive_radius(registry.AddHistogram(
+          "drcd_adaptive_radius", "The radius an adaptive step used (mean over its constraints that have one).", {},
+          AdaptationBuckets())),
+      adaptive_shift(registry.AddHistogram("drcd_adaptive_shift",
+                                           "The shift estimate MMD_hat(model noise, residual window) of an adaptive step.",
+                                           {}, AdaptationBuckets())) {}
 
 }  // namespace drc::http

@@ -212,6 +212,15 @@ struct DrcdMetrics {
   CounterFamily& store_state_commits_total;
   /// Controllers in the store.
   GaugeFamily& controllers;
+  /// Adaptive controllers' steps by the source of their scenarios
+  /// ("model", "mixed", "residuals") (ControllerRegistry).
+  CounterFamily& adaptive_steps_total;
+  /// The radius an adaptive step used, the mean over its constraints that
+  /// have one (ControllerRegistry): how far the online radius moved.
+  HistogramFamily& adaptive_radius;
+  /// The shift estimate MMD_hat(model noise, residual window) of an
+  /// adaptive step (ControllerRegistry).
+  HistogramFamily& adaptive_shift;
 };
 
 }  // namespace drc::http

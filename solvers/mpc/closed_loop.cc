@@ -8,9 +8,29 @@
 
 namespace drc {
 
+AdaptationStepSummary SummarizeAdaptation(const AdaptationReport& report) {
+  AdaptationStepSummary summary;
+  summary.scenario_source = report.scenario_source;
+  double sum = 0;
+  int count = 0;
+  for (double radius : report.radius) {
+    if (radius > 0) {
+      sum += radius;
+      ++count;
+    }
+  }
+  summary.radius = count > 0 ? sum / count : 0;
+  return summary;
+}
+
 StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int run) {
   if (spec.runs < 1 || spec.steps < 1) return Status::Invalid("/runs", "runs and steps must be at least 1");
-  const TubeControllerSpec& model = spec.controller;
+  TubeControllerSpec model = spec.controller;
+  // The adaptation compares with the controller's belief, and draws from a
+  // stream of its own (purpose 2), so that with and without it the offline
+  // scenarios and the plant noise are the same (common random numbers).
+  model.noise = spec.noise;
+  model.adaptation_seed = ClosedLoopStreamSeed(spec.seed, run, 2);
   StatusOr<DareSolution> gains = SolveDare(model.system, model.cost);
   if (!gains.ok()) return gains.status();
   // Offline: the run's own error scenarios, long enough for T + N.
@@ -27,7 +47,8 @@ StatusOr<ClosedLoopRun> SimulateClosedLoopRun(const ClosedLoopSpec& spec, int ru
       [&tube](const Eigen::VectorXd& x, int) -> StatusOr<LoopControl> {
         StatusOr<ControlStep> step = tube.Step(x);
         if (!step.ok()) return step.status();
-        return LoopControl{step->u, step->status == SolveStatus::kOptimal, step->solve_time_ms, tube.state().nominal};
+        return LoopControl{step->u, step->status == SolveStatus::kOptimal, step->solve_time_ms, tube.state().nominal,
+                           step->adaptation};
       },
       tube.state().nominal);
 }
@@ -68,6 +89,16 @@ ClosedLoopResult AggregateClosedLoop(const std::vector<ClosedLoopRun>& runs) {
   mean_and_error(costs, &result.mean_cost, &result.cost_standard_error);
   for (double& value : result.satisfaction_by_constraint) value /= count * result.steps;
   for (double& value : result.satisfaction_by_step) value /= count;
+  if (!runs[0].adaptation.empty()) {
+    result.radius_by_step.assign(static_cast<size_t>(result.steps), 0);
+    result.refreshed_by_step.assign(static_cast<size_t>(result.steps), 0);
+    for (const ClosedLoopRun& run : runs) {
+      for (size_t k = 0; k < run.adaptation.size() && k < result.radius_by_step.size(); ++k) {
+        result.radius_by_step[k] += run.adaptation[k].radius / count;
+        result.refreshed_by_step[k] += (run.adaptation[k].scenario_source != ScenarioSource::kModel) / count;
+      }
+    }
+  }
   result.solve_time_p50_ms = Percentile(times, 0.5);
   result.solve_time_p99_ms = Percentile(times, 0.99);
   return result;

@@ -35,6 +35,15 @@ struct ClosedLoopSpec {
   std::uint64_t seed = 1;
 };
 
+/// One adaptive step as a closed loop keeps it.
+struct AdaptationStepSummary {
+  /// The mean radius over the constraints that have one (0 when none has).
+  double radius = 0;
+  ScenarioSource scenario_source = ScenarioSource::kModel;
+};
+/// The summary of `report`.
+AdaptationStepSummary SummarizeAdaptation(const AdaptationReport& report);
+
 /// What one run produced.
 struct ClosedLoopRun {
   Eigen::MatrixXd states;    ///< (T + 1) x n realized states x(0..T)
@@ -45,6 +54,8 @@ struct ClosedLoopRun {
   double cost = 0;           ///< sum over k < T of x'Qx + u'Ru
   int failed_steps = 0;      ///< steps whose solve was not optimal
   std::vector<double> solve_time_ms;
+  /// One per step when the controller adapts (else empty).
+  std::vector<AdaptationStepSummary> adaptation;
 };
 
 /// The aggregate over runs.
@@ -61,6 +72,12 @@ struct ClosedLoopResult {
   int failed_steps = 0;
   double solve_time_p50_ms = 0;
   double solve_time_p99_ms = 0;
+  /// With adaptation (else empty), length T: the mean over runs of each
+  /// step's radius (AdaptationStepSummary::radius) ...
+  std::vector<double> radius_by_step;
+  /// ... and the fraction of runs whose step used scenarios drawn from the
+  /// observed residuals (source mixed or residuals).
+  std::vector<double> refreshed_by_step;
 };
 
 /// Simulates run `run` (0-based) of `spec`: it draws its own offline

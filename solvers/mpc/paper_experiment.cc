@@ -34,6 +34,7 @@ StatusOr<ClosedLoopSpec> BuildPaperClosedLoop(const PaperExperiment& experiment)
   // The wall clock only guards against a hung solve; the iteration cap is
   // what ends a hopeless one.
   controller.options.time_limit_s = 600;
+  controller.adaptation = experiment.adaptation;
   spec.noise = NoiseModel::Gaussian(experiment.noise_variance * Eigen::Matrix2d::Identity());
   spec.scenario_count = experiment.scenario_count;
   spec.mismatch_lambda = experiment.lambda;

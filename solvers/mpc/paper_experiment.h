@@ -29,6 +29,8 @@ struct PaperExperiment {
   /// deterministic cap rather than the wall-clock limit decides when an
   /// infeasible step gives up, so that a loaded machine gives the same table.
   int max_iterations = 3000;
+  /// Online adaptation of every run's controller (off: the paper's).
+  AdaptationOptions adaptation;
   int runs = 400;
   int steps = 20;
   std::uint64_t seed = 1;

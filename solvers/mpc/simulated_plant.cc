@@ -94,6 +94,7 @@ StatusOr<ClosedLoopRun> SimulatePlantRun(
     }
     if (!step->optimal) ++out.failed_steps;
     out.solve_time_ms.push_back(step->solve_time_ms);
+    if (step->adaptation.active) out.adaptation.push_back(SummarizeAdaptation(step->adaptation));
     out.cost += plant->StageCost(step->u);
     out.inputs.row(k) = step->u.transpose();
     DRC_RETURN_IF_ERROR(plant->Apply(step->u));

@@ -60,6 +60,8 @@ struct LoopControl {
   /// state is not visible (a remote controller): ClosedLoopRun::nominal
   /// then stays empty.
   Eigen::VectorXd nominal;
+  /// The step's adaptation (inactive when off or not visible).
+  AdaptationReport adaptation;
 };
 
 /// Run `run` of `spec` against any controller: `control(x(k), k)` gives

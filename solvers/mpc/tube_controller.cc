@@ -66,6 +66,26 @@ StatusOr<std::unique_ptr<TubeController>> TubeController::Create(TubeControllerS
   controller->num_states_ = n;
   controller->num_inputs_ = m;
   controller->state_.nominal = controller->spec_.initial_state;
+  if (controller->spec_.adaptation.active()) {
+    const TubeControllerSpec& built = controller->spec_;
+    std::vector<RobustMethod> methods;
+    for (size_t c = 0; c < built.constraints.size(); ++c) {
+      methods.push_back(built.constraints[c].method);
+      // A kernel majorant's norm is unpriced at radius 0 (see RobustMethod).
+      if (built.adaptation.uses_radius() && methods.back().kind == RobustMethodKind::kKernel &&
+          !(built.adaptation.radius.floor > 0)) {
+        return Status::Invalid("adaptation.radius.floor", "must be > 0 with a kernel constraint (constraints[" +
+                                                              std::to_string(c) + "])");
+      }
+    }
+    StatusOr<TubeAdaptation> adaptation =
+        TubeAdaptation::Create(built.adaptation, built.noise, controller->scenarios_, methods,
+                               controller->gains_.closed_loop, built.adaptation_seed);
+    if (!adaptation.ok()) return adaptation.status();
+    controller->adaptation_ = std::move(*adaptation);
+    controller->state_.window = ResidualWindow::Empty(built.adaptation.window, n, m);
+    if (built.adaptation.uses_refresh()) controller->offline_scenarios_ = controller->scenarios_;
+  }
   DRC_RETURN_IF_ERROR(controller->Build());
   return controller;
 }
@@ -195,11 +215,13 @@ Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
   for (int row = 0; row < n; ++row) {
     DRC_RETURN_IF_ERROR(nlp_->SetPlainBounds(first_dynamics_index_ + row, start[row], start[row]));
   }
-  if (!spec_.stationary) {
+  if (!spec_.stationary || robust_stale_) {
     const int per_stage = static_cast<int>(spec_.constraints.size());
     ProgramConstraint constraint;
     for (int i = 1; i <= horizon; ++i) {
-      const auto& at_time = counterparts_.at(ScenarioTime(i));
+      StatusOr<const std::vector<std::shared_ptr<const RobustCounterpart>>*> built = CounterpartsAt(ScenarioTime(i));
+      if (!built.ok()) return built.status();
+      const auto& at_time = **built;
       constraint.variables = StageVariables(i);
       for (int c = 0; c < per_stage; ++c) {
         constraint.robust = at_time[static_cast<size_t>(c)];
@@ -207,6 +229,7 @@ Status TubeController::UpdateParameters(const Eigen::VectorXd& e0) {
             nlp_->UpdateRobustConstraint(robust_indices_[static_cast<size_t>((i - 1) * per_stage + c)], constraint));
       }
     }
+    robust_stale_ = false;
   }
   // A cold start rolls the nominal forward with v = 0.
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(horizon * (m + n));
@@ -278,7 +301,23 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
   if (x.size() != n) return Status::Invalid("x", "must have " + std::to_string(n) + " entries");
   if (!x.allFinite()) return Status::Invalid("x", "must be finite");
   const Eigen::VectorXd e0 = x - state_.nominal;
-  DRC_RETURN_IF_ERROR(UpdateParameters(e0));
+  // The window is the step's own until the step succeeds (an error leaves
+  // the state as it was).
+  ResidualWindow window = state_.window;
+  AdaptationReport report;
+  if (spec_.adaptation.active()) {
+    window.Observe(x, spec_.system.A, spec_.system.B);
+    StatusOr<TubeAdaptation::Decision> decision = adaptation_.Decide(state_.step, window);
+    if (!decision.ok()) return decision.status();
+    report = decision->report;
+    ApplyAdaptation(std::move(*decision));
+  }
+  if (Status updated = UpdateParameters(e0); !updated.ok()) {
+    if (!refreshed_) return updated;
+    RevertRefresh();
+    report.scenario_source = ScenarioSource::kModel;
+    DRC_RETURN_IF_ERROR(UpdateParameters(e0));
+  }
 
   NlpWarmStart warm;
   if (state_.has_plan) warm = ShiftedPlan(state_.plan);
@@ -329,6 +368,11 @@ StatusOr<ControlStep> TubeController::Step(const Eigen::VectorXd& x) {
     }
   }
   step.u = gains_.K * e0 + step.v;
+  if (spec_.adaptation.active()) {
+    window.Remember(x, step.u);
+    state_.window = std::move(window);
+    step.adaptation = std::move(report);
+  }
   state_.nominal = next_nominal;
   ++state_.step;
   return step;
@@ -340,6 +384,9 @@ Status TubeController::Reset(const Eigen::VectorXd& x0) {
   }
   state_ = TubeControllerState{};
   state_.nominal = x0;
+  if (spec_.adaptation.active()) {
+    state_.window = ResidualWindow::Empty(spec_.adaptation.window, num_states_, num_inputs_);
+  }
   return Status();
 }
 
@@ -350,8 +397,46 @@ Status TubeController::RestoreState(TubeControllerState state) {
   if (state.has_plan && state.plan.w.size() != nlp_->num_variables()) {
     return Status::Invalid("state.plan", "does not match this controller's program");
   }
+  if (spec_.adaptation.active()) {
+    const ResidualWindow& window = state.window;
+    const bool fits = window.capacity == spec_.adaptation.window && window.inputs == num_inputs_ &&
+                      window.residuals.cols() == num_states_ &&
+                      window.residuals.rows() <= window.capacity &&
+                      (!window.has_last ||
+                       (window.last_state.size() == num_states_ && window.last_input.size() == num_inputs_));
+    if (!fits) return Status::Invalid("state.window", "does not match this controller's adaptation");
+  } else if (state.window.capacity != 0 || state.window.residuals.size() != 0) {
+    return Status::Invalid("state.window", "this controller has no adaptation");
+  }
   state_ = std::move(state);
   return Status();
+}
+
+void TubeController::ApplyAdaptation(TubeAdaptation::Decision decision) {
+  for (size_t c = 0; c < spec_.constraints.size(); ++c) {
+    if (spec_.constraints[c].method.kind != RobustMethodKind::kScenario) {
+      spec_.constraints[c].method.epsilon = decision.report.radius[c];
+    }
+  }
+  if (decision.scenarios.count() > 0) {
+    scenarios_ = std::move(decision.scenarios);
+    refreshed_ = true;
+  } else if (refreshed_) {
+    scenarios_ = offline_scenarios_;
+    refreshed_ = false;
+  }
+  // Every adaptive step rebuilds its rows, even when nothing changed, so
+  // that a controller restored from its window and one kept in memory run
+  // exactly the same updates.
+  counterparts_.clear();
+  robust_stale_ = true;
+}
+
+void TubeController::RevertRefresh() {
+  scenarios_ = offline_scenarios_;
+  refreshed_ = false;
+  counterparts_.clear();
+  robust_stale_ = true;
 }
 
 }  // namespace drc

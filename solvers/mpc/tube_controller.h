@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -13,6 +14,7 @@
 #include "solvers/mpc/error_scenarios.h"
 #include "solvers/backend/nlp_backend.h"
 #include "solvers/mpc/lti_system.h"
+#include "solvers/mpc/tube_adaptation.h"
 #include "solvers/nlp/ipopt_solver.h"
 #include "solvers/program/scenario_nlp.h"
 #include "solvers/program/scenario_program.h"
@@ -44,6 +46,15 @@ struct TubeControllerSpec {
   /// real_time_iterations > 0 the steps run in real-time mode (see
   /// ControlStep::status).
   SolverOptions options;
+  /// Online adaptation of the radius and the scenarios (tube_adaptation.h);
+  /// off by default.
+  AdaptationOptions adaptation;
+  /// The model's disturbance law, which the adaptation compares the
+  /// observed residuals with and pads the refresh pool from; read only when
+  /// adaptation is active.
+  NoiseModel noise;
+  /// The seed of the adaptation's draws (model samples, bootstrap, refresh).
+  std::uint64_t adaptation_seed = 1;
 };
 
 /// The answer of one control step.
@@ -75,6 +86,9 @@ struct ControlStep {
   double kkt_residual = 0;               ///< the KKT residual it reached
   /// The MPC cost of the plan on the expected states (incl. x(k)'Q x(k)).
   double objective = 0;
+  /// The radius and the scenario source this step's solve used; inactive
+  /// when adaptation is off.
+  AdaptationReport adaptation;
 };
 
 /// The state of a controller that changes with each step (what a daemon
@@ -84,6 +98,8 @@ struct TubeControllerState {
   Eigen::VectorXd nominal;      ///< z(k)
   bool has_plan = false;        ///< a previous solution exists
   NlpWarmStart plan;            ///< the previous solution (shifted at the next step)
+  /// The observed residuals (capacity 0 and empty when adaptation is off).
+  ResidualWindow window;
 };
 
 /// Tube-based stochastic MPC with indirect feedback (Hewing et al., as in
@@ -106,13 +122,19 @@ class TubeController {
   /// "input_bounds" when the tube's feedback leaves no input.
   static StatusOr<std::unique_ptr<TubeController>> Create(TubeControllerSpec spec, ErrorScenarios scenarios);
 
-  /// One control step at measurement `x` (length n). A failed solve is a
+  /// One control step at measurement `x` (length n). With adaptation on, the
+  /// step first turns x into the newest residual of the window, then solves
+  /// with the radius and scenarios TubeAdaptation::Decide gives for the
+  /// window; a refreshed set whose tightening fails (input bounds narrower
+  /// than its K e, a kernel basis it cannot build) is not used: the step
+  /// runs on the offline scenarios and reports the source "model". A failed solve is a
   /// status in the answer with the documented fallback, never an error;
   /// errors are for bad input: "x" (wrong length, non-finite), or
   /// "input_bounds" (the bounds minus the tube's feedback K e are empty).
   StatusOr<ControlStep> Step(const Eigen::VectorXd& x);
-  /// Starts again from x0: z(0) = x0, k = 0; the scenarios stay. Fails at
-  /// "x0" unless it has n finite entries.
+  /// Starts again from x0: z(0) = x0, k = 0; the offline scenarios stay and
+  /// the residual window is emptied (a new episode need not be the same
+  /// plant). Fails at "x0" unless it has n finite entries.
   Status Reset(const Eigen::VectorXd& x0);
 
   const DareSolution& gains() const { return gains_; }
@@ -149,6 +171,11 @@ class TubeController {
   void InputBoundsAt(int t, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
   int ScenarioTime(int stage) const;
   Status UpdateParameters(const Eigen::VectorXd& e0);
+  /// Puts `decision`'s radii and scenarios (or the offline ones) in place;
+  /// the robust rows follow at UpdateParameters.
+  void ApplyAdaptation(TubeAdaptation::Decision decision);
+  /// Back to the offline scenarios, keeping the adapted radii.
+  void RevertRefresh();
 
 
   int VIndex(int stage) const { return stage * num_inputs_; }
@@ -167,6 +194,10 @@ class TubeController {
   std::vector<int> robust_indices_;  // program constraint index of (stage, constraint)
   int first_dynamics_index_ = 0;     // program constraint index of the first dynamics row
   TubeControllerState state_;
+  TubeAdaptation adaptation_;
+  ErrorScenarios offline_scenarios_;  // a copy of the offline set, when the refresh may replace scenarios_
+  bool refreshed_ = false;            // scenarios_ is a refreshed set
+  bool robust_stale_ = false;         // the robust rows must be rebuilt from counterparts_
 };
 
 }  // namespace drc
