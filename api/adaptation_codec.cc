@@ -8,7 +8,7 @@ namespace {
 using json_reader::IntegerRange;
 using json_reader::Reader;
 
-constexpr int kMaxWindow = 5000;
+constexpr int kMaxWindow = 2000;
 
 void DecodeRadius(const Reader& reader, OnlineRadiusSpec* radius) {
   if (!reader.StrictObject({"concentration", "alpha", "resamples", "floor", "ceiling", "model_samples"})) return;
@@ -25,7 +25,7 @@ void DecodeRadius(const Reader& reader, OnlineRadiusSpec* radius) {
     (reader.Has("ceiling") ? ceiling : reader.Field("floor"))
         .Fail(reader.Has("ceiling") ? "must be at least the floor" : "must be at most the ceiling");
   }
-  reader.Field("model_samples").ReadInteger(&radius->model_samples, IntegerRange{2, 2000});
+  reader.Field("model_samples").ReadInteger(&radius->model_samples, IntegerRange{2, 1000});
 }
 
 void DecodeRefresh(const Reader& reader, ScenarioRefreshSpec* refresh) {

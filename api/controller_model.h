@@ -83,7 +83,7 @@ struct OnlineRadiusSpec {
   int resamples = 200;     ///< bootstrap resamples, 1..10000
   double floor = 0.001;    ///< smallest radius, >= 0 (> 0 with a kernel constraint)
   double ceiling = 1;      ///< largest radius, >= floor
-  int model_samples = 200;  ///< draws of the model's noise compared with the window, 2..2000
+  int model_samples = 200;  ///< draws of the model's noise compared with the window, 2..1000
 };
 
 /// {"min_window": ..}: the scenario refresh's settings.
@@ -95,7 +95,7 @@ struct ScenarioRefreshSpec {
 /// adaptation of the radius and the scenarios (solvers/mpc/tube_adaptation.h).
 struct AdaptationSpec {
   std::string mode = "off";  ///< off|auto|radius|refresh|radius_and_refresh
-  int window = 50;           ///< residuals kept, 2..5000
+  int window = 50;           ///< residuals kept, 2..2000
   OnlineRadiusSpec radius;
   ScenarioRefreshSpec refresh;
 };

@@ -2409,7 +2409,7 @@ components:
           type: integer
           description: Residuals kept (the newest); at least refresh.min_window.
           minimum: 2
-          maximum: 5000
+          maximum: 2000
           default: 50
         radius:
           type: object
@@ -2419,7 +2419,8 @@ components:
               type: string
               description: >-
                 lemma1: sqrt(1/N) + sqrt(2 ln(1/alpha)/N) for the scenario count N; bootstrap: the (1 - alpha)
-                quantile of MMD(resampled settled scenarios, scenarios), fixed at create.
+                quantile of MMD(resampled settled scenarios, scenarios) over the first 1000 settled scenarios,
+                fixed at create (resamples x scenarios^2 at most 2e9).
               enum: [lemma1, bootstrap]
               default: bootstrap
             alpha:
@@ -2445,7 +2446,7 @@ components:
               type: integer
               description: Draws of the model's noise the window is compared with.
               minimum: 2
-              maximum: 2000
+              maximum: 1000
               default: 200
         refresh:
           type: object
@@ -2454,7 +2455,7 @@ components:
             min_window:
               type: integer
               minimum: 1
-              maximum: 5000
+              maximum: 2000
               default: 10
     AdaptationReport:
       type: object

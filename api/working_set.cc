@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
 #include <variant>
 
 #include "solvers/kernel/support_points.h"
@@ -136,6 +137,12 @@ WorkingSetEstimate EstimateControllerWorkingSet(const ControllerBodySpec& body, 
     value_bytes = kSimulatedScenarioValueBytes;
   }
   double scenario_bytes = value_bytes * time_indices * count * n;
+  // A refreshing controller also keeps its offline set while a refreshed one
+  // is drawn beside it: two more dense copies.
+  const std::string mode = body.adaptation ? body.adaptation->mode : "off";
+  if (mode == "auto" || mode == "refresh" || mode == "radius_and_refresh") {
+    scenario_bytes += 2 * sizeof(double) * time_indices * count * n;
+  }
   // Kernel bases exist per time index the stages use (one when stationary).
   const double basis_times = body.stationary || supplied ? 1 : std::min(2 * horizon, time_indices);
   for (const StateConstraintSpec& constraint : body.constraints) {

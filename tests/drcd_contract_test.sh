@@ -92,7 +92,17 @@ printf '{"x": [10]}' > "$work/short.json"
 check 422 POST "/v1/controllers/$id/step" "$work/short.json"
 printf '{"initial_state": [10, 0]}' > "$work/reset.json"
 check 200 POST "/v1/controllers/$id/reset" "$work/reset.json"
+# An adaptive controller: its steps carry the adaptation report.
+check 201 POST /v1/controllers "$source/examples/controller-adaptive.json"
+adaptive=$(jq -r .id <<<"$body")
+check 200 POST "/v1/controllers/$adaptive/step" "$work/x.json"
+check 200 POST "/v1/controllers/$adaptive/step" "$work/x.json"
+[ "$(jq -r .adaptation.scenario_source <<<"$body")" = mixed ] || fail "the adaptive step has no report: $body"
+check 204 DELETE "/v1/controllers/$adaptive"
 check 404 GET /v1/controllers/0123456789abcdef0123456789abcdef
+jq '.adaptation = {"mode": "auto"} | .runs = 1 | .steps = 4' "$source/examples/experiment-small.json" \
+  > "$work/experiment-adaptive.json"
+check 202 POST /v1/experiments "$work/experiment-adaptive.json"
 check 202 POST /v1/experiments "$source/examples/experiment-small.json"
 experiment=$(jq -r .id <<<"$body")
 check 200 GET "/v1/experiments/$experiment"

@@ -261,8 +261,9 @@ bool EvaluateRow(const PaperExperiment& experiment, int runs_before, ProgressMet
     if (meter == nullptr) return;
     std::ostringstream context;
     context << "experiment: " << RobustMethodName(experiment.method) << " lambda " << experiment.lambda << " eps "
-            << experiment.epsilon << " N " << experiment.scenario_count << " adaptation "
-            << AdaptationModeName(experiment.adaptation.mode) << ", run " << done << "/" << total;
+            << experiment.epsilon << " N " << experiment.scenario_count;
+    if (experiment.adaptation.active()) context << " adaptation " << AdaptationModeName(experiment.adaptation.mode);
+    context << ", run " << done << "/" << total;
     if (std::optional<std::string> line = meter->Update(context.str(), runs_before + done, MonotonicSeconds())) {
       error << *line << "\n" << std::flush;
     }

@@ -43,6 +43,47 @@ TEST(ExperimentCommand, TableOneJsonMatchesTheLibrary) {
   EXPECT_EQ(error.str(), "");
 }
 
+// --adaptation gives one row per mode, each the library's closed loop with
+// that adaptation; bad adaptation flags name themselves.
+TEST(ExperimentCommand, AdaptationRowsMatchTheLibrary) {
+  std::ostringstream output, error;
+  const int code = RunExperimentCommand({"table1", "--json", "--runs", "2", "--steps", "4", "--lambda", "0.1",
+                                         "--method", "scenario", "--adaptation", "off", "--adaptation", "auto",
+                                         "--refresh-min-window", "3"},
+                                        output, error);
+  ASSERT_EQ(code, kExitOk) << error.str();
+  const nlohmann::json table = nlohmann::json::parse(output.str());
+  ASSERT_EQ(table["rows"].size(), 2u);
+  EXPECT_EQ(table["rows"][0]["adaptation"], "off");
+  EXPECT_FALSE(table["rows"][0].contains("refreshed_by_step"));
+  EXPECT_EQ(table["rows"][1]["adaptation"], "auto");
+  EXPECT_FALSE(table["rows"][1].contains("paper")) << "the paper's rates are of offline controllers";
+  // Step 0 has no residual yet; every later step draws from the residuals.
+  EXPECT_EQ(table["rows"][1]["refreshed_by_step"], nlohmann::json::array({0, 1, 1, 1}));
+  PaperExperiment experiment;
+  experiment.method = RobustMethodKind::kScenario;
+  experiment.lambda = 0.1;
+  experiment.runs = 2;
+  experiment.steps = 4;
+  experiment.adaptation.mode = AdaptationMode::kAuto;
+  experiment.adaptation.refresh.min_window = 3;
+  auto result = EvaluateClosedLoop(*BuildPaperClosedLoop(experiment));
+  ASSERT_TRUE(result.ok());
+  EXPECT_DOUBLE_EQ(table["rows"][1]["satisfaction"].get<double>(), result->satisfaction);
+  EXPECT_DOUBLE_EQ(table["rows"][1]["mean_cost"].get<double>(), result->mean_cost);
+
+  for (const std::vector<std::string>& flags :
+       {std::vector<std::string>{"--adaptation", "sometimes"}, {"--radius-concentration", "hoeffding"},
+        {"--radius-floor", "2"}, {"--adaptation-window", "0"}}) {
+    std::ostringstream bad_output, bad_error;
+    std::vector<std::string> arguments = {"table1", "--runs", "1", "--steps", "1"};
+    arguments.insert(arguments.end(), flags.begin(), flags.end());
+    EXPECT_EQ(RunExperimentCommand(arguments, bad_output, bad_error), kExitBadInput) << flags[0];
+    EXPECT_NE(bad_error.str().find(flags[0] == "--radius-floor" ? "radius.ceiling" : flags[0]), std::string::npos)
+        << bad_error.str();
+  }
+}
+
 // --solver reaches every step's solve: the rows are those of the library's
 // experiment with the same backend.
 TEST(ExperimentCommand, SolverFlagChoosesTheBackend) {

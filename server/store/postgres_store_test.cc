@@ -415,25 +415,7 @@ TEST_F(PostgresStoreTest, AVersionOneDatabaseGainsTheAdaptationColumnAndKeepsIts
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(raw.Query("SELECT version FROM schema_version"), "2");
   EXPECT_EQ(raw.Query(has_column), "1");
-  StatusOr<ControllerRecord> read = store->GetController(id, kAlice);
-  ASSERT_TRUE(read.ok()) << read.status().ToString();
-  EXPECT_EQ(read->created_unix_ms, 1700000000000);
-  EXPECT_EQ(testing::Bits(read->scenarios), testing::Bits(scenarios));
-  EXPECT_EQ(read->state.step, 4);
-  EXPECT_EQ(testing::Bits(read->state.nominal), testing::Bits(nominal));
-  EXPECT_TRUE(read->state.has_plan);
-  EXPECT_EQ(testing::Bits(read->state.plan), testing::Bits(plan));
-  EXPECT_TRUE(read->state.adaptation.empty());
-  EXPECT_EQ(read->state.revision, 5);
-
-  // The migrated row takes an adaptation like a new one.
-  ControllerStateRecord next = read->state;
-  next.step = 5;
-  next.adaptation = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
-  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 5, next).value(), 6);
-  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
-  ASSERT_TRUE(state.ok()) << state.status().ToString();
-  EXPECT_EQ(testing::Bits(state->adaptation), testing::Bits(next.adaptation));
+  testing::ExpectMigratedControllerTakesAnAdaptation(*store, id, scenarios, nominal, plan);
 }
 
 TEST_F(PostgresStoreTest, AnotherApplicationsControllersTableIsNotWrittenInto) {

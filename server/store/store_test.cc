@@ -116,25 +116,7 @@ TEST(StoreTest, AVersionTwoFileGainsTheAdaptationColumnAndKeepsItsControllers) {
   EXPECT_EQ(RawQuery(file, "SELECT version FROM schema_version"), "3");
   EXPECT_EQ(RawQuery(file, "SELECT count(*) FROM pragma_table_info('controller_states') WHERE name = 'adaptation'"),
             "1");
-  StatusOr<ControllerRecord> read = store->GetController(id, kAlice);
-  ASSERT_TRUE(read.ok()) << read.status().ToString();
-  EXPECT_EQ(read->created_unix_ms, 1700000000000);
-  EXPECT_EQ(Bits(read->scenarios), Bits(scenarios));
-  EXPECT_EQ(read->state.step, 4);
-  EXPECT_EQ(Bits(read->state.nominal), Bits(nominal));
-  EXPECT_TRUE(read->state.has_plan);
-  EXPECT_EQ(Bits(read->state.plan), Bits(plan));
-  EXPECT_TRUE(read->state.adaptation.empty());
-  EXPECT_EQ(read->state.revision, 5);
-
-  // The migrated row takes an adaptation like a new one.
-  ControllerStateRecord next = read->state;
-  next.step = 5;
-  next.adaptation = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
-  ASSERT_EQ(store->UpdateControllerState(id, kAlice, 5, next).value(), 6);
-  StatusOr<ControllerStateRecord> state = store->GetControllerState(id, kAlice);
-  ASSERT_TRUE(state.ok()) << state.status().ToString();
-  EXPECT_EQ(Bits(state->adaptation), Bits(next.adaptation));
+  testing::ExpectMigratedControllerTakesAnAdaptation(*store, id, scenarios, nominal, plan);
 }
 
 TEST(StoreTest, ADataDirUnderAFileGivesAStatusNamingThePath) {

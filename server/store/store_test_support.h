@@ -11,6 +11,7 @@
 #include <bit>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -190,6 +191,34 @@ inline std::string HexOf(const std::vector<double>& values) {
     hex.push_back(kDigits[byte & 0x0f]);
   }
   return hex;
+}
+
+/// What a migration must keep of controller `id` of kAlice, written by hand
+/// at the old schema version as step 4, revision 5, created at
+/// 1700000000000, with these scenarios, nominal and plan: it reads back bit
+/// for bit with no adaptation, and then stores one like a new controller.
+inline void ExpectMigratedControllerTakesAnAdaptation(Store& store, const std::string& id,
+                                                      const std::vector<double>& scenarios,
+                                                      const std::vector<double>& nominal,
+                                                      const std::vector<double>& plan) {
+  StatusOr<ControllerRecord> read = store.GetController(id, kAlice);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  EXPECT_EQ(read->created_unix_ms, 1700000000000);
+  EXPECT_EQ(Bits(read->scenarios), Bits(scenarios));
+  EXPECT_EQ(read->state.step, 4);
+  EXPECT_EQ(Bits(read->state.nominal), Bits(nominal));
+  EXPECT_TRUE(read->state.has_plan);
+  EXPECT_EQ(Bits(read->state.plan), Bits(plan));
+  EXPECT_TRUE(read->state.adaptation.empty());
+  EXPECT_EQ(read->state.revision, 5);
+
+  ControllerStateRecord next = read->state;
+  next.step = 5;
+  next.adaptation = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
+  ASSERT_EQ(store.UpdateControllerState(id, kAlice, 5, next).value(), 6);
+  StatusOr<ControllerStateRecord> state = store.GetControllerState(id, kAlice);
+  ASSERT_TRUE(state.ok()) << state.status().ToString();
+  EXPECT_EQ(Bits(state->adaptation), Bits(next.adaptation));
 }
 
 }  // namespace drc::store::testing

@@ -13,8 +13,12 @@ namespace drc {
 namespace {
 
 constexpr int kLayoutVersion = 1;
-constexpr int kMaxWindow = 5000;
-constexpr int kMaxModelSamples = 2000;
+constexpr int kMaxWindow = 2000;
+constexpr int kMaxModelSamples = 1000;
+// The bootstrap concentration resamples at most this many settled
+// scenarios, and at most kMaxBootstrapLookups Gram entries in all.
+constexpr Eigen::Index kMaxBootstrapScenarios = 1000;
+constexpr double kMaxBootstrapLookups = 2e9;
 constexpr int kMaxResamples = 10000;
 
 std::uint64_t Mix(std::uint64_t z) {
@@ -222,7 +226,7 @@ StatusOr<TubeAdaptation> TubeAdaptation::Create(const AdaptationOptions& options
     // 1e-6) and keeps their last step.
     const double rho = closed_loop.eigenvalues().cwiseAbs().maxCoeff();
     adaptation.settle_steps_ =
-        rho <= 1e-6 ? 1 : static_cast<int>(std::min(1000.0, std::ceil(std::log(1e-6) / std::log(std::min(rho, 0.999)))));
+        rho <= 1e-6 ? 1 : static_cast<int>(std::min(100.0, std::ceil(std::log(1e-6) / std::log(std::min(rho, 0.99)))));
   }
   adaptation.seed_ = seed;
   for (const RobustMethod& method : methods) {
@@ -248,7 +252,13 @@ StatusOr<TubeAdaptation> TubeAdaptation::Create(const AdaptationOptions& options
     return adaptation;
   }
   const Eigen::MatrixXd& settled = scenarios.At(scenarios.steps());
-  const Eigen::MatrixXd resampled = settled.topRows(std::min<Eigen::Index>(settled.rows(), kMaxMedianHeuristicSamples));
+  const Eigen::MatrixXd resampled = settled.topRows(std::min<Eigen::Index>(settled.rows(), kMaxBootstrapScenarios));
+  const double rows = static_cast<double>(resampled.rows());
+  if (options.radius.resamples * rows * rows > kMaxBootstrapLookups) {
+    return Status(StatusCode::kResourceExhausted,
+                  "resamples x scenarios^2 must be at most 2e9 (" + std::to_string(resampled.rows()) + " scenarios)",
+                  "adaptation.radius.resamples");
+  }
   BootstrapRadiusOptions bootstrap;
   bootstrap.resamples = options.radius.resamples;
   bootstrap.alpha = options.radius.alpha;
@@ -287,10 +297,28 @@ StatusOr<TubeAdaptation::Decision> TubeAdaptation::Decide(std::int64_t step, con
   const Eigen::MatrixXd pool =
       RefreshPool(window.residuals, model_samples_, options_.refresh.min_window, &report.scenario_source);
   if (pool.rows() == 0) return decision;
-  const int steps = scenario_steps_ == 0 ? settle_steps_ : scenario_steps_;
-  StatusOr<ErrorScenarios> refreshed = ErrorScenarios::Sample(
-      closed_loop_, NoiseModel::Bootstrap(pool), ErrorScenarioOptions{scenario_count_, steps, RefreshSeed(seed_, step)});
-  if (refreshed.ok() && scenario_steps_ == 0) refreshed = ErrorScenarios::FromSamples(refreshed->At(steps));
+  StatusOr<ErrorScenarios> refreshed = Status();
+  if (scenario_steps_ > 0) {
+    refreshed = ErrorScenarios::Sample(closed_loop_, NoiseModel::Bootstrap(pool),
+                                       ErrorScenarioOptions{scenario_count_, scenario_steps_, RefreshSeed(seed_, step)});
+  } else {
+    // Only the settled step is kept: e <- Phi e + w, one step of draws at a
+    // time, so that memory stays at one set.
+    const NoiseModel residuals = NoiseModel::Bootstrap(pool);
+    const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(closed_loop_.rows(), closed_loop_.cols());
+    Eigen::MatrixXd errors = Eigen::MatrixXd::Zero(scenario_count_, closed_loop_.rows());
+    Status drawn;
+    for (int t = 0; t < settle_steps_; ++t) {
+      StatusOr<ErrorScenarios> draws = ErrorScenarios::Sample(
+          zero, residuals, ErrorScenarioOptions{scenario_count_, 1, RefreshSeed(seed_ + static_cast<std::uint64_t>(t), step)});
+      if (!draws.ok()) {
+        drawn = draws.status();
+        break;
+      }
+      errors = errors * closed_loop_.transpose() + draws->At(1);
+    }
+    refreshed = drawn.ok() ? ErrorScenarios::FromSamples(errors) : StatusOr<ErrorScenarios>(drawn);
+  }
   if (!refreshed.ok()) {
     return Status::Invalid("adaptation.refresh", "the refreshed scenarios cannot be drawn: " + refreshed.status().message());
   }

@@ -67,7 +67,7 @@ struct OnlineRadiusOptions {
   /// norm is otherwise unpriced).
   double floor = 0.001;
   double ceiling = 1;   ///< largest radius, >= floor
-  /// Draws of the model's disturbance the window is compared with, in [2, 2000].
+  /// Draws of the model's disturbance the window is compared with, in [2, 1000].
   int model_samples = 200;
 };
 
@@ -81,7 +81,7 @@ struct ScenarioRefreshOptions {
 /// A controller's adaptation settings.
 struct AdaptationOptions {
   AdaptationMode mode = AdaptationMode::kOff;
-  int window = 50;  ///< residuals kept (the newest), in [2, 5000]
+  int window = 50;  ///< residuals kept (the newest), in [2, 2000]
   OnlineRadiusOptions radius;
   ScenarioRefreshOptions refresh;
 
@@ -189,7 +189,9 @@ class TubeAdaptation {
   /// constraints use `methods`, whose model noise is `noise`, seeded `seed`.
   /// Draws options.radius.model_samples disturbances from `noise`; the shift
   /// bandwidth is their median heuristic; the bootstrap concentration
-  /// resamples the settled scenarios e(steps) (the first 5000 of them) with
+  /// resamples the settled scenarios e(steps) (the first 1000 of them;
+  /// kResourceExhausted at "adaptation.radius.resamples" beyond 2e9 Gram
+  /// lookups) with
   /// the first kernel method's bandwidth when it has one, else their median
   /// heuristic. Fails with kInvalidArgument at "adaptation.window", "adaptation.radius.alpha", ... for invalid
   /// options, at "adaptation.radius.concentration" when a bootstrap has

@@ -13,6 +13,7 @@
 
 #include "solvers/kernel/gaussian_kernel.h"
 #include "solvers/mpc/error_scenarios.h"
+#include "solvers/mpc/tube_controller_test_support.h"
 #include "solvers/robust/robust_method.h"
 
 namespace drc {
@@ -31,33 +32,7 @@ void ExpectBitIdentical(const std::vector<double>& actual, const std::vector<dou
   for (std::size_t i = 0; i < actual.size(); ++i) EXPECT_EQ(Bits(actual[i]), Bits(expected[i])) << "entry " << i;
 }
 
-// Standard normals by the Box-Muller transform of the engine's raw output:
-// a second generator, independent of the Marsaglia polar method the code
-// under test uses.
-class BoxMuller {
- public:
-  explicit BoxMuller(std::uint64_t seed) : engine_(seed) {}
-
-  double Next() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    // u1 in (0, 1) (the + 0.5 keeps log away from 0), u2 in [0, 1).
-    const double u1 = (static_cast<double>(engine_() >> 11) + 0.5) * 0x1p-53;
-    const double u2 = static_cast<double>(engine_() >> 11) * 0x1p-53;
-    const double radius = std::sqrt(-2.0 * std::log(u1));
-    const double angle = 2.0 * std::numbers::pi * u2;
-    spare_ = radius * std::sin(angle);
-    has_spare_ = true;
-    return radius * std::cos(angle);
-  }
-
- private:
-  std::mt19937_64 engine_;
-  double spare_ = 0;
-  bool has_spare_ = false;
-};
+using testing_support::BoxMuller;
 
 RobustMethod Method(RobustMethodKind kind, double epsilon) {
   RobustMethod method;

@@ -20,29 +20,7 @@ namespace {
 using testing_support::DoubleIntegrator;
 using testing_support::Method;
 
-// Standard normals by Box-Muller on the engine's raw output (the plant's
-// disturbance; independent of the generator inside the code under test).
-class BoxMuller {
- public:
-  explicit BoxMuller(std::uint64_t seed) : engine_(seed) {}
-  double Next() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    const double u1 = (static_cast<double>(engine_() >> 11) + 0.5) * 0x1p-53;
-    const double u2 = static_cast<double>(engine_() >> 11) * 0x1p-53;
-    const double radius = std::sqrt(-2.0 * std::log(u1));
-    spare_ = radius * std::sin(2.0 * std::numbers::pi * u2);
-    has_spare_ = true;
-    return radius * std::cos(2.0 * std::numbers::pi * u2);
-  }
-
- private:
-  std::mt19937_64 engine_;
-  double spare_ = 0;
-  bool has_spare_ = false;
-};
+using testing_support::BoxMuller;
 
 const Eigen::Matrix2d kA = (Eigen::Matrix2d() << 1, 1, 0, 1).finished();
 const Eigen::Vector2d kB(0.5, 1);

@@ -5,6 +5,10 @@
 // constraint, and the two backends named for TEST_P.
 
 #include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <random>
 #include <fstream>
 #include <iterator>
 #include <ostream>
@@ -20,6 +24,35 @@
 #include "solvers/mpc/tube_controller.h"
 
 namespace drc::testing_support {
+
+// Standard normals by the Box-Muller transform of the engine's raw output:
+// a generator independent of the Marsaglia polar method the code under test
+// uses (for plants' disturbances and samples of known laws in tests).
+class BoxMuller {
+ public:
+  explicit BoxMuller(std::uint64_t seed) : engine_(seed) {}
+
+  double Next() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    // u1 in (0, 1) (the + 0.5 keeps log away from 0), u2 in [0, 1).
+    const double u1 = (static_cast<double>(engine_() >> 11) + 0.5) * 0x1p-53;
+    const double u2 = static_cast<double>(engine_() >> 11) * 0x1p-53;
+    const double radius = std::sqrt(-2.0 * std::log(u1));
+    const double angle = 2.0 * std::numbers::pi * u2;
+    spare_ = radius * std::sin(angle);
+    has_spare_ = true;
+    return radius * std::cos(angle);
+  }
+
+ private:
+  std::mt19937_64 engine_;
+  double spare_ = 0;
+  bool has_spare_ = false;
+};
+
 
 /// The shared P-exp scenarios: the numbers of bench/data's "scenarios"
 /// array in order, 34 x 2.

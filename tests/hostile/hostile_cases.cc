@@ -221,6 +221,7 @@ StatusOr<std::vector<ExampleRequest>> LoadExampleRequests(const CaseContext& con
       {"scenario-count", "/v1/scenario-count"}, {"mmd", "/v1/mmd"},         {"radius", "/v1/radius"},
       {"radius-bootstrap", "/v1/radius"},
       {"controller-pexp", "/v1/controllers"},   {"controller-pbox", "/v1/controllers"},
+      {"controller-adaptive", "/v1/controllers"},
       {"experiment-small", "/v1/experiments"},
   };
   std::vector<ExampleRequest> out;
