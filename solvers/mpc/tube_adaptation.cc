@@ -71,13 +71,19 @@ const char* ScenarioSourceName(ScenarioSource source) {
   return "model";
 }
 
-// The recommended combination ("auto") is the scenario refresh alone: on
-// the paper's closed loop it is what lifts satisfaction under mismatch at
-// the least cost, while the online radius on top of it only adds cost (see
-// the README's adaptation table, chosen on seed 1 and reported on seed 2).
+// The recommended combination ("auto") is the scenario refresh with a
+// radius of the concentration term alone: the refreshed scenarios already
+// carry the shift, so adding MMD_hat(model, window) again counts it twice
+// (on the paper's closed loop that makes steps infeasible), while what is
+// left is the sampling error of the scenarios, the bootstrap's radius
+// rather than Lemma 1's worst case (the README's adaptation tables, chosen
+// on seed 1 and reported on seed 2).
 bool AdaptationOptions::uses_radius() const {
-  return mode == AdaptationMode::kRadius || mode == AdaptationMode::kRadiusAndRefresh;
+  return mode == AdaptationMode::kAuto || mode == AdaptationMode::kRadius ||
+         mode == AdaptationMode::kRadiusAndRefresh;
 }
+
+bool AdaptationOptions::radius_includes_shift() const { return mode != AdaptationMode::kAuto; }
 
 bool AdaptationOptions::uses_refresh() const {
   return mode == AdaptationMode::kAuto || mode == AdaptationMode::kRefresh ||
@@ -287,7 +293,8 @@ StatusOr<TubeAdaptation::Decision> TubeAdaptation::Decide(std::int64_t step, con
   report.radius = offline_radius_;
   if (options_.uses_radius()) {
     report.concentration = concentration_;
-    const double radius = ClampedRadius(report.shift, concentration_, options_.radius);
+    const double radius =
+        ClampedRadius(options_.radius_includes_shift() ? report.shift : 0.0, concentration_, options_.radius);
     for (std::size_t c = 0; c < report.radius.size(); ++c) {
       if (has_radius_[c]) report.radius[c] = radius;
     }

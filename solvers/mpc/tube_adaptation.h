@@ -14,6 +14,7 @@
 //     eps_verify, with the window as the "test" sample), clamped to
 //     [floor, ceiling], replaces the radius of every constraint whose method
 //     has one (gradient, rkhs_norm, kernel; the scenario method has none);
+//     with the refresh in "auto", the concentration term alone;
 //   - the scenario refresh: the error scenarios are redrawn through Phi from
 //     a bootstrap of the window (padded with the model's own disturbance
 //     draws while the window is shorter than min_window), so the tube
@@ -37,7 +38,9 @@ namespace drc {
 /// Which mechanisms run.
 enum class AdaptationMode {
   kOff,               ///< neither: the paper's offline controller
-  kAuto,              ///< the recommended combination (uses_radius, uses_refresh)
+  /// The recommended combination: the refresh, and the radius of the
+  /// concentration term alone (the refreshed scenarios carry the shift).
+  kAuto,
   kRadius,            ///< the online radius only
   kRefresh,           ///< the scenario refresh only
   kRadiusAndRefresh,  ///< both
@@ -91,6 +94,9 @@ struct AdaptationOptions {
   bool uses_radius() const;
   /// The scenario refresh runs (kAuto resolved).
   bool uses_refresh() const;
+  /// The online radius adds the shift estimate to the concentration (all
+  /// but kAuto, whose refreshed scenarios already carry the shift).
+  bool radius_includes_shift() const;
   /// Checks every field; kInvalidArgument naming it relative to the
   /// adaptation object ("window", "radius.alpha", "refresh.min_window", ...).
   Status Validate() const;

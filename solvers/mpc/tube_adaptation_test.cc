@@ -419,10 +419,11 @@ TEST(AdaptationOptions, MechanismsPerMode) {
     AdaptationMode mode;
     bool active, radius, refresh;
   };
-  // "auto" resolves to the scenario refresh alone (tube_adaptation.cc: the
-  // recommended combination on the paper's closed loop).
+  // "auto" is the refresh with the concentration-only radius
+  // (tube_adaptation.cc: the recommended combination on the paper's closed
+  // loop); only it leaves the shift out of the radius.
   for (const Expected& e : {Expected{AdaptationMode::kOff, false, false, false},
-                            Expected{AdaptationMode::kAuto, true, false, true},
+                            Expected{AdaptationMode::kAuto, true, true, true},
                             Expected{AdaptationMode::kRadius, true, true, false},
                             Expected{AdaptationMode::kRefresh, true, false, true},
                             Expected{AdaptationMode::kRadiusAndRefresh, true, true, true}}) {
@@ -431,6 +432,7 @@ TEST(AdaptationOptions, MechanismsPerMode) {
     EXPECT_EQ(options.active(), e.active) << AdaptationModeName(e.mode);
     EXPECT_EQ(options.uses_radius(), e.radius) << AdaptationModeName(e.mode);
     EXPECT_EQ(options.uses_refresh(), e.refresh) << AdaptationModeName(e.mode);
+    EXPECT_EQ(options.radius_includes_shift(), e.mode != AdaptationMode::kAuto) << AdaptationModeName(e.mode);
   }
 }
 
