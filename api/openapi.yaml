@@ -2396,8 +2396,8 @@ components:
         clamp(MMD_hat(model noise draws, window) + concentration, floor, ceiling) at every step; the
         scenario refresh redraws the error scenarios through Phi from a bootstrap of the window (while the
         window holds fewer than min_window residuals, padded with model noise draws shifted by the
-        residuals' mean). "auto" is the scenario refresh alone (the combination that reaches the highest
-        satisfaction per cost on the paper's closed loop; see the README). A reset empties the window.
+        residuals' mean). "auto" is the scenario refresh with a radius of the concentration term alone
+        (the refreshed scenarios already carry the shift; see the README's tables). A reset empties the window.
         Absent, or mode off: the paper's offline controller.
       additionalProperties: false
       properties:
