@@ -15,10 +15,10 @@ test_name="drcd adaptation"
 dds_flags=(--dds off)
 source "$(dirname "$0")/lib/drcd_harness.sh"
 
-# Both mechanisms on a gradient constraint: the radius moves with the
-# window and the scenarios are redrawn from it.
+# "auto" on a gradient constraint: the radius (its concentration term) and
+# the scenarios redrawn from the window, both in every step.
 jq '.constraints[0].method = {"name": "gradient", "epsilon": 0.1}
-    | .adaptation = {"mode": "radius_and_refresh", "window": 50, "refresh": {"min_window": 2}}' \
+    | .adaptation = {"mode": "auto", "window": 50, "refresh": {"min_window": 2}}' \
   "$source/examples/controller-adaptive.json" > "$work/adaptive.json"
 # The measurements of a plant faster than the model (A + 0.1 I): the
 # residuals carry its bias.
