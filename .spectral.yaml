@@ -89,3 +89,53 @@ rules:
           properties:
             additionalProperties:
               const: false
+
+  # The API docs (/docs) show these descriptions as the only explanation of a
+  # field, so every one says what it is and its unit or dimensions. The rule
+  # runs on the unresolved document: a property that is a bare $ref to a
+  # shared schema must still say what it means here (a sibling description
+  # or allOf + description). Nested properties count too (inside items,
+  # allOf, oneOf and inline objects); only the subschemas of if/then/else/not
+  # are exempt, since they restate conditions on properties described beside
+  # them rather than declare fields.
+  drc-property-description:
+    description: Every property of every schema has a description (what it is, its unit or dimensions).
+    message: "{{path}}: a schema property needs a description saying what it is and its unit"
+    severity: error
+    resolved: false
+    given:
+      - "$.components.schemas..[?(@property === 'properties' && !@path.includes(\"['if']\") && !@path.includes(\"['then']\") && !@path.includes(\"['else']\") && !@path.includes(\"['not']\"))][*]"
+      - "$.paths..schema..[?(@property === 'properties' && !@path.includes(\"['if']\") && !@path.includes(\"['then']\") && !@path.includes(\"['else']\") && !@path.includes(\"['not']\"))][*]"
+    then:
+      field: description
+      function: truthy
+
+  drc-schema-description:
+    description: Every named schema says what it is (the docs list them on their own).
+    severity: error
+    resolved: false
+    given: "$.components.schemas[*]"
+    then:
+      field: description
+      function: truthy
+
+  drc-parameter-description:
+    description: Every parameter says what it is and its unit.
+    severity: error
+    given:
+      - "$.components.parameters[*]"
+      - "$.paths[*].parameters[*]"
+      - "$.paths[*][get,put,post,delete,patch].parameters[*]"
+    then:
+      field: description
+      function: truthy
+
+  drc-header-description:
+    description: Every response header says what it is and its unit.
+    severity: error
+    given:
+      - "$.components.headers[*]"
+      - "$.paths[*][get,put,post,delete,patch].responses[*].headers[*]"
+    then:
+      field: description
+      function: truthy

@@ -244,10 +244,30 @@ void DecodeStepResult(const Reader& reader, StepResponse* response) {
   reader.Field("adaptation").Decode(&response->adaptation, DecodeAdaptationReport);
 }
 
+void DecodeMatrices(const Reader& reader, std::vector<Matrix>* matrices) {
+  reader.ReadArray(matrices, json_reader::kAnySize,
+                   [](const Reader& element, Matrix* matrix) { element.ReadMatrix(matrix, json_reader::kAnySize); });
+}
+
+void DecodeTrajectorySample(const Reader& reader, TrajectorySampleModel* sample) {
+  if (!reader.StrictObject({"runs", "stride", "states", "nominal", "inputs"})) return;
+  reader.Required("runs").ReadArray(&sample->runs, json_reader::kAnySize,
+                                    [](const Reader& element, int* run) { element.ReadInteger(run, kCount); });
+  reader.Required("stride").ReadInteger(&sample->stride, json_reader::kPositiveInteger);
+  DecodeMatrices(reader.Required("states"), &sample->states);
+  DecodeMatrices(reader.Required("nominal"), &sample->nominal);
+  DecodeMatrices(reader.Required("inputs"), &sample->inputs);
+  const size_t runs = sample->runs.size();
+  reader.Field("states").Check(sample->states.size() == runs, "must have one entry per sampled run");
+  reader.Field("nominal").Check(sample->nominal.size() == runs, "must have one entry per sampled run");
+  reader.Field("inputs").Check(sample->inputs.size() == runs, "must have one entry per sampled run");
+}
+
 void DecodeResult(const Reader& reader, ClosedLoopResultModel* result) {
   if (!reader.StrictObject({"runs", "steps", "satisfaction", "standard_error", "satisfaction_by_constraint",
                             "satisfaction_by_step", "mean_cost", "cost_standard_error", "failed_steps",
-                            "solve_time_p50_ms", "solve_time_p99_ms", "radius_by_step", "refreshed_by_step"})) {
+                            "solve_time_p50_ms", "solve_time_p99_ms", "radius_by_step", "refreshed_by_step",
+                            "trajectories"})) {
     return;
   }
   reader.Required("runs").ReadInteger(&result->runs, kCount);
@@ -266,6 +286,7 @@ void DecodeResult(const Reader& reader, ClosedLoopResultModel* result) {
   reader.Field("radius_by_step").ReadNumbers(&result->radius_by_step, json_reader::kAnySize, json_reader::kNonNegative);
   reader.Field("refreshed_by_step")
       .ReadNumbers(&result->refreshed_by_step, json_reader::kAnySize, json_reader::kUnitInterval);
+  reader.Field("trajectories").Decode(&result->trajectories, DecodeTrajectorySample);
 }
 
 void DecodeProblem(const Reader& reader, ProblemDetails* problem) {
@@ -297,8 +318,8 @@ void DecodeExperiments(const Reader& reader, ExperimentList* list) {
 
 void DecodeRun(const Reader& reader, ClosedLoopRunModel* run) {
   if (!reader.StrictObject(
-          {"run", "satisfied", "cost", "failed_steps", "solve_time_ms", "states", "nominal", "inputs", "radius",
-           "refreshed"})) {
+          {"run", "satisfied", "cost", "failed_steps", "solve_time_ms", "states", "nominal", "inputs",
+           "trajectory_stride", "radius", "refreshed"})) {
     return;
   }
   reader.Required("run").ReadInteger(&run->run, kCount);
@@ -317,6 +338,7 @@ void DecodeRun(const Reader& reader, ClosedLoopRunModel* run) {
   reader.Field("states").ReadMatrix(&run->states, json_reader::kAnySize);
   reader.Field("nominal").ReadMatrix(&run->nominal, json_reader::kAnySize);
   reader.Field("inputs").ReadMatrix(&run->inputs, json_reader::kAnySize);
+  reader.Field("trajectory_stride").ReadInteger(&run->trajectory_stride, json_reader::kPositiveInteger);
   reader.Field("radius").ReadNumbers(&run->radius, json_reader::kAnySize, json_reader::kNonNegative);
   reader.Field("refreshed").ReadNumbers(&run->refreshed, json_reader::kAnySize, json_reader::kUnitInterval);
 }
@@ -512,6 +534,14 @@ json Encode(const ClosedLoopResultModel& result) {
                        {"solve_time_p99_ms", result.solve_time_p99_ms}});
   if (!result.radius_by_step.empty()) out["radius_by_step"] = result.radius_by_step;
   if (!result.refreshed_by_step.empty()) out["refreshed_by_step"] = result.refreshed_by_step;
+  if (result.trajectories) {
+    const TrajectorySampleModel& sample = *result.trajectories;
+    out["trajectories"] = json::object({{"runs", sample.runs},
+                                        {"stride", sample.stride},
+                                        {"states", sample.states},
+                                        {"nominal", sample.nominal},
+                                        {"inputs", sample.inputs}});
+  }
   return out;
 }
 
@@ -548,6 +578,7 @@ json Encode(const ClosedLoopRunModel& run) {
   if (!run.states.empty()) out["states"] = run.states;
   if (!run.nominal.empty()) out["nominal"] = run.nominal;
   if (!run.inputs.empty()) out["inputs"] = run.inputs;
+  if (run.trajectory_stride != 1) out["trajectory_stride"] = run.trajectory_stride;
   if (!run.radius.empty()) out["radius"] = run.radius;
   if (!run.refreshed.empty()) out["refreshed"] = run.refreshed;
   return out;

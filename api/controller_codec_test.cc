@@ -189,7 +189,7 @@ TEST(ControllerCodecRoundTrip, Responses) {
   ExpectRoundTrip(step, DecodeStepResponse);
 
   ClosedLoopResultModel result{2, 5, 0.5, 0.1, {0.9, 0.6}, {1, 0.5, 0.5, 0, 0.5}, 393.5, 2.49, 1, 436.6, 1434.1,
-                               {}, {}};
+                               {}, {}, std::nullopt};
   ExperimentView running{"e-51c2d0", "running", 0.4, 5, 2, 20, result, std::nullopt};
   ExpectRoundTrip(running, DecodeExperimentView);
   ExperimentView failed{"e-1", "failed", 0, 5, 0, 20, std::nullopt,
@@ -200,8 +200,14 @@ TEST(ControllerCodecRoundTrip, Responses) {
   result.radius_by_step = {0.1, 0.2, 0.3, 0.3, 0.3};
   result.refreshed_by_step = {0, 0.5, 1, 1, 1};
   ExpectRoundTrip(result, DecodeClosedLoopResult);
+  result.trajectories = TrajectorySampleModel{{0, 1},
+                                              2,
+                                              {{{10, 0}, {8, -1}, {7, 0.5}}, {{10, 0}, {8.5, -1}, {7.5, 0}}},
+                                              {{{10, 0}, {8, -1}, {7, 0}}, {{10, 0}, {8, -1}, {7, 0}}},
+                                              {{{-1}, {0.25}}, {{-1.5}, {0}}}};
+  ExpectRoundTrip(result, DecodeClosedLoopResult);
 
-  ClosedLoopRunModel run{3, {{true, false}, {true, true}}, 12.5, 1, {1.5, 2.5}, {}, {}, {}, {}, {}};
+  ClosedLoopRunModel run{3, {{true, false}, {true, true}}, 12.5, 1, {1.5, 2.5}, {}, {}, {}, {}, {}, 1};
   ExpectRoundTrip(run, DecodeClosedLoopRun);
   run.states = {{10, 0}, {9, -1}, {8, -1}};
   run.nominal = {{10, 0}, {9.1, -1}, {8.1, -1}};
@@ -210,8 +216,10 @@ TEST(ControllerCodecRoundTrip, Responses) {
   run.radius = {0.5, 0.25};
   run.refreshed = {0, 1};
   ExpectRoundTrip(run, DecodeClosedLoopRun);
+  run.trajectory_stride = 3;
+  ExpectRoundTrip(run, DecodeClosedLoopRun);
   // No constraints: T empty rows.
-  ExpectRoundTrip(ClosedLoopRunModel{0, {{}, {}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}}, DecodeClosedLoopRun);
+  ExpectRoundTrip(ClosedLoopRunModel{0, {{}, {}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}, 1}, DecodeClosedLoopRun);
 }
 
 TEST(ControllerCodecRoundTrip, NonFiniteResponseNumbersTravelAsNull) {

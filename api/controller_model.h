@@ -202,6 +202,22 @@ struct ExperimentCreateRequest {
   int steps = 1;  ///< T in 1..99999, T + horizon <= 100000
 };
 
+/// The TrajectorySample schema: what an experiment keeps of its runs'
+/// trajectories to draw, a bounded sample of the first runs.
+struct TrajectorySampleModel {
+  std::vector<int> runs;   ///< the sampled runs' indices, ascending
+  int stride = 1;          ///< rows are k = 0, stride, 2 stride, ..
+  std::vector<Matrix> states;   ///< per sampled run: rows x(k), n each
+  std::vector<Matrix> nominal;  ///< per sampled run: rows z(k), n each
+  std::vector<Matrix> inputs;   ///< per sampled run: rows u(k) (k < T), m each
+};
+
+/// Runs of an experiment whose trajectories its result keeps: runs 0..4.
+inline constexpr int kTrajectorySampleRuns = 5;
+/// Numbers of one sampled run's states, nominal states and inputs together
+/// at most (a longer run is thinned by a stride): 5 runs hold at most 100000.
+inline constexpr int kTrajectorySampleValuesPerRun = 20000;
+
 /// The ClosedLoopResult schema: the aggregate over the finished runs.
 struct ClosedLoopResultModel {
   int runs = 0;                       ///< runs aggregated
@@ -222,6 +238,8 @@ struct ClosedLoopResultModel {
   /// ... and the fraction of runs whose step drew its scenarios from the
   /// observed residuals (source mixed or residuals).
   Vector refreshed_by_step;
+  /// The sampled trajectories; absent until a run of the sample finished.
+  std::optional<TrajectorySampleModel> trajectories;
 };
 
 /// The Problem schema (RFC 9457 problem details), as an experiment's error.
@@ -269,6 +287,9 @@ struct ClosedLoopRunModel {
   Vector radius;
   /// ... and 1 when the step's scenarios came from the residuals, else 0.
   Vector refreshed;
+  /// states, nominal and inputs hold rows k = 0, stride, 2 stride, ..
+  /// (thinned to a number budget; 1: every step).
+  int trajectory_stride = 1;
 };
 
 }  // namespace drc::api

@@ -62,6 +62,8 @@ tags:
     description: Closed-loop experiments run as background jobs.
   - name: operations
     description: Health, readiness, metrics and this contract.
+  - name: web
+    description: The web view and the rendered contract, for browsers.
 
 paths:
   /v1/tighten:
@@ -193,7 +195,7 @@ paths:
                 value: {"level": 0.85, "beta": 0.15, "dimension": 2}
       responses:
         '200':
-          description: The bounds.
+          description: The scenario counts (simplified bound as a real and rounded up, and the exact count).
           content:
             application/json:
               schema:
@@ -239,7 +241,7 @@ paths:
                 value: {"x": [[-0.039149, 0.022618], [0.121232, -0.23717], [-0.140517, 0.15266], [-0.171888, -0.075679], [0.239272, 0.237078]], "y": [[0.318959, -0.074428], [0.22030899999999998, -0.097178], [0.633596, -0.036039], [0.8230230000000001, -0.043615], [0.320979, -0.004427]]}
       responses:
         '200':
-          description: The estimate.
+          description: The unbiased MMD^2 estimate, its square root and the kernel bandwidth used.
           content:
             application/json:
               schema:
@@ -412,7 +414,7 @@ paths:
       tags: [controllers]
       responses:
         '200':
-          description: The controller.
+          description: The controller, with its current step k and nominal state z(k).
           content:
             application/json:
               schema:
@@ -433,7 +435,7 @@ paths:
       tags: [controllers]
       responses:
         '204':
-          description: Deleted.
+          description: The controller and its stored state are gone; no body.
         '401':
           $ref: '#/components/responses/Unauthorized'
         '404':
@@ -442,6 +444,60 @@ paths:
           $ref: '#/components/responses/Overloaded'
         '507':
           $ref: '#/components/responses/InsufficientStorage'
+
+  /v1/controllers/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/ControllerId'
+    get:
+      operationId: controllerEvents
+      summary: The controller's live steps (server-sent events)
+      description: |
+        A `text/event-stream` (server-sent events) that stays open. The first
+        event, `controller`, is the Controller with `body`, the controller
+        object it was created from. Then, oldest first, the steps this daemon
+        took on it since its last reset (at most the last 256), and from then
+        on every step as it is taken, over HTTP or DDS: `step` events (`id:`
+        the step's k) whose data is the StepResponse plus `x`, the measured
+        state. `reset` carries the Controller after a reset (the trajectory
+        starts over); `deleted` ends the stream; `dropped` ({"missed": n})
+        says that this reader was too slow and n events were discarded
+        before it read them. A `: keepalive` comment comes every 15 s
+        without events. Each event's data is one line of JSON.
+
+        A slow or vanished reader never holds up a step: the daemon buffers a
+        bounded number of events per controller and each reader skips what
+        it missed. With several replicas on one store, a stream shows the
+        steps its replica applied. Browsers' EventSource cannot send a bearer
+        token; read the stream with fetch(). At most `--max-event-streams`
+        (default 16) streams are open at once: beyond, 503 with Retry-After.
+      tags: [controllers]
+      responses:
+        '200':
+          description: The event stream (until the controller is deleted or the client leaves).
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: >-
+                  Server-sent events: `event: controller|step|reset|deleted|dropped`, an optional `id:` (k of a
+                  step) and one `data:` line of JSON, each followed by a blank line.
+              examples:
+                first:
+                  summary: The first two events of a controller that took one step
+                  value: |+
+                    event: controller
+                    data: {"id":"c1","step":1,"body":{}}
+
+                    event: step
+                    id: 0
+                    data: {"step":0,"x":[10,0],"u":[-3.2]}
+
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '503':
+          $ref: '#/components/responses/Overloaded'
 
   /v1/controllers/{id}/step:
     parameters:
@@ -716,7 +772,7 @@ paths:
       security: []
       responses:
         '200':
-          description: Alive.
+          description: Alive, with the daemon's version.
           content:
             application/json:
               schema:
@@ -778,7 +834,7 @@ paths:
       security: []
       responses:
         '200':
-          description: The metrics.
+          description: The metrics in Prometheus text format (durations in seconds, as Prometheus names them).
           content:
             text/plain; version=0.0.4:
               schema:
@@ -802,7 +858,7 @@ paths:
       tags: [operations]
       responses:
         '200':
-          description: The OpenAPI document.
+          description: This OpenAPI document (YAML), byte for byte as built in.
           content:
             application/yaml:
               schema:
@@ -813,6 +869,98 @@ paths:
                   value: "openapi: 3.1.0\n"
         '401':
           $ref: '#/components/responses/Unauthorized'
+
+  /:
+    get:
+      operationId: webView
+      summary: The web view
+      description: >-
+        The browser page of this daemon (its files are compiled into drcd, no CDN): the controllers with their last
+        steps, one controller's state, nominal tube and inputs against its constraints as steps arrive, and the
+        experiments with their progress and results. Needs no token; the page asks for one when the API answers 401
+        and keeps it for the browser session.
+      tags: [web]
+      security: []
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
+                description: An HTML document.
+              examples:
+                page:
+                  summary: The document's start
+                  value: "<!doctype html>"
+
+  /docs:
+    get:
+      operationId: apiDocs
+      summary: This contract, rendered
+      description: >-
+        Swagger UI (served by drcd from its own files) on `/v1/openapi.yaml`. Needs no token; trying an operation
+        that needs one asks for it.
+      tags: [web]
+      security: []
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
+                description: An HTML document.
+              examples:
+                page:
+                  summary: The document's start
+                  value: "<!doctype html>"
+
+  /web/{asset}:
+    parameters:
+      - name: asset
+        in: path
+        required: true
+        description: A file of the web view or of /docs, e.g. `app.js` or `swagger-ui.css`.
+        schema:
+          type: string
+    get:
+      operationId: webAsset
+      summary: A file of the web view
+      description: >-
+        The scripts, styles and libraries of `/` and `/docs`, compiled into drcd (`web/manifest.txt`). Needs no token.
+      tags: [web]
+      security: []
+      responses:
+        '200':
+          description: The file, with the media type of its extension.
+          content:
+            text/javascript:
+              schema:
+                type: string
+                description: A script.
+              examples:
+                page:
+                  summary: A script's start
+                  value: "'use strict';"
+            text/css:
+              schema:
+                type: string
+                description: A style sheet.
+              examples:
+                page:
+                  summary: A style sheet's start
+                  value: ":root { color-scheme: light dark; }"
+            text/html:
+              schema:
+                type: string
+                description: An HTML document.
+              examples:
+                page:
+                  summary: The document's start
+                  value: "<!doctype html>"
+        '404':
+          $ref: '#/components/responses/NotFound'
 
 components:
   securitySchemes:
@@ -1346,13 +1494,16 @@ components:
       minimum: 0
       maximum: 2147483647
     PositiveInt:
+      description: A positive `int` (1 to 2147483647); a count, dimensionless.
       type: integer
       minimum: 1
       maximum: 2147483647
     NonNegative:
+      description: A number >= 0.
       type: number
       minimum: 0
     Positive:
+      description: A number > 0.
       type: number
       exclusiveMinimum: 0
     Probability:
@@ -1361,6 +1512,7 @@ components:
       exclusiveMinimum: 0
       exclusiveMaximum: 1
     UnitInterval:
+      description: A fraction in [0, 1], dimensionless.
       type: number
       minimum: 0
       maximum: 1
@@ -1368,16 +1520,20 @@ components:
       type: [number, 'null']
       description: A number; `null` when the solver produced a non-finite value.
     Vector:
+      description: A vector of numbers (its length and unit are stated where it is used).
       type: array
       items:
         type: number
     NullableVector:
+      description: A vector whose entries are `null` where the solver produced a non-finite value.
       type: array
       items:
         $ref: '#/components/schemas/NullableNumber'
     Matrix:
       type: array
-      description: Rows of equal, non-zero length (row-major).
+      description: >-
+        A matrix as the array of its rows (row-major), rows of equal, non-zero length; its dimensions and unit are
+        stated where it is used.
       items:
         type: array
         minItems: 1
@@ -1456,17 +1612,23 @@ components:
       required: [type, a, b]
       properties:
         type:
+          description: 'Discriminator: `linear`.'
           const: linear
         a:
+          description: The coefficients a of the decision x, length n (one per entry of x); C is in the units of a.x.
           type: array
           minItems: 1
           items:
             $ref: '#/components/schemas/LinearCoefficient'
         g:
+          description: >-
+            The coefficients g of the uncertainty xi, length m (one per scenario column); absent or empty means g = a
+            (then m = n).
           type: array
           items:
             $ref: '#/components/schemas/LinearCoefficient'
         b:
+          description: The offset b of C(x, xi) = a.x + g.xi - b, in the units of C.
           type: number
     LinearCoefficient:
       type: number
@@ -1480,8 +1642,12 @@ components:
       required: [type, expr]
       properties:
         type:
+          description: 'Discriminator: `expression`.'
           const: expression
         expr:
+          description: >-
+            C(x, xi) as a formula: x1..xn are the entries of the decision x, xi1..xim those of a scenario (the columns
+            of `scenarios`); C <= 0 is the constraint.
           $ref: '#/components/schemas/Expression'
     SvmConstraint:
       type: object
@@ -1490,21 +1656,25 @@ components:
       required: [type, support_vectors, coefficients, gamma]
       properties:
         type:
+          description: 'Discriminator: `svm`.'
           const: svm
         support_vectors:
+          description: The support vectors s_l, L x n (one per row, each of the length of s = x + xi, row-major rows).
           allOf:
             - $ref: '#/components/schemas/Matrix'
           minItems: 1
         coefficients:
-          description: One per support vector.
+          description: The coefficients c_l, one per support vector (length L), in the units of C.
           type: array
           minItems: 1
           items:
             type: number
         intercept:
+          description: The constant added to the kernel sum, in the units of C.
           type: number
           default: 0
         gamma:
+          description: The Gaussian kernel's gamma in exp(-gamma ||s_l - s||^2), in 1 / (units of s)^2.
           $ref: '#/components/schemas/Positive'
     MlpConstraint:
       type: object
@@ -1513,8 +1683,12 @@ components:
       required: [type, layers]
       properties:
         type:
+          description: 'Discriminator: `mlp`.'
           const: mlp
         layers:
+          description: >-
+            The dense layers from the input s = x + xi (the first layer's weights have one column per entry of s) to
+            the scalar output C (the last layer has one row).
           type: array
           minItems: 1
           items:
@@ -1526,16 +1700,18 @@ components:
       required: [weights, bias]
       properties:
         weights:
+          description: 'W, outputs x inputs: one row per output of the layer, one column per input (row-major rows).'
           allOf:
             - $ref: '#/components/schemas/Matrix'
           minItems: 1
         bias:
-          description: One per row of weights.
+          description: The bias, one per row of weights (one per output of the layer).
           type: array
           minItems: 1
           items:
             type: number
         activation:
+          description: Applied to every output; `identity` applies none.
           type: string
           enum: [tanh, relu, softplus, sigmoid, identity]
           default: identity
@@ -1559,8 +1735,10 @@ components:
       required: [name]
       properties:
         name:
+          description: 'Discriminator: `scenario` (no radius: the sampled scenarios alone).'
           const: scenario
         epsilon:
+          description: Accepted for symmetry with the other methods and ignored (the scenario method has no radius).
           allOf:
             - $ref: '#/components/schemas/NonNegative'
           maximum: 1.0e+150
@@ -1571,9 +1749,15 @@ components:
       required: [name, epsilon]
       properties:
         name:
+          description: >-
+            `gradient`: max_j C(x, xi_j) + epsilon max_j ||grad_xi C(x, xi_j)||; `rkhs_norm`: max_j C(x, xi_j) +
+            epsilon ||C||_H (SVM constraints only).
           type: string
           enum: [gradient, rkhs_norm]
         epsilon:
+          description: >-
+            The ambiguity radius: a Wasserstein-1 distance in the units of xi for `gradient`, an MMD (in the kernel's
+            RKHS norm, dimensionless) for `rkhs_norm`.
           allOf:
             - $ref: '#/components/schemas/NonNegative'
           maximum: 1.0e+150
@@ -1584,20 +1768,24 @@ components:
       required: [name, epsilon]
       properties:
         name:
+          description: 'Discriminator: `kernel`.'
           const: kernel
         epsilon:
-          description: |
-            The MMD radius, at most 100: with the Gaussian kernel every MMD is
-            at most sqrt(2), so larger radii describe the same ambiguity set.
+          description: >-
+            The MMD radius, in the Gaussian kernel's RKHS norm (dimensionless), at most 100: with the Gaussian kernel
+            every MMD is at most sqrt(2), so larger radii describe the same ambiguity set.
           allOf:
             - $ref: '#/components/schemas/NonNegative'
           maximum: 100
         bandwidth:
-          description: The Gaussian sigma, in [1e-150, 1e150] so that 2 sigma^2 is a normal double.
+          description: >-
+            The Gaussian sigma, k(a, b) = exp(-||a - b||^2 / (2 sigma^2)), in the units of xi; in [1e-150, 1e150] so
+            that 2 sigma^2 is a normal double.
           type: number
           minimum: 1.0e-150
           maximum: 1.0e+150
         grid:
+          description: The support points beyond the scenarios at which the majorant h must dominate C.
           $ref: '#/components/schemas/Grid'
     Grid:
       type: object
@@ -1605,14 +1793,17 @@ components:
       additionalProperties: false
       properties:
         points_per_dim:
+          description: >-
+            Grid points per uncertainty dimension (for m <= 3; for m > 3, points_per_dim^3 random points in the box
+            instead); a count.
           type: integer
           minimum: 2
           maximum: 64
           default: 7
         margin:
-          description: |
-            At most 1e150; a margin that puts a grid point where the
-            constraint is not finite is a 422 at this field.
+          description: >-
+            How far the grid's box extends beyond the scenarios' range in every coordinate, in the units of xi. At
+            most 1e150; a margin that puts a grid point where the constraint is not finite is a 422 at this field.
           type: number
           minimum: 0
           maximum: 1.0e+150
@@ -1620,19 +1811,26 @@ components:
 
     # ---- tighten ----------------------------------------------------------------
     TightenRequest:
+      description: >-
+        POST /v1/tighten: one uncertain constraint, its scenarios, the robust method and the decisions to evaluate at.
       type: object
       additionalProperties: false
       required: [constraint, scenarios, method]
       properties:
         constraint:
+          description: The uncertain constraint C(x, xi) <= 0.
           $ref: '#/components/schemas/Constraint'
         scenarios:
+          description: The scenarios xi_1..xi_N, N x m (one per row), in the units of xi.
           $ref: '#/components/schemas/ScenarioMatrix'
         method:
+          description: The robust counterpart g(x) to evaluate and its radius.
           $ref: '#/components/schemas/Method'
         points:
           type: array
-          description: Decisions x to evaluate at (at most 10000, each of the same length n <= 64); may be empty or absent.
+          description: >-
+            Decisions x to evaluate at, one per row (at most 10000 rows, each of the same length n <= 64), in the
+            units of x; may be empty or absent.
           maxItems: 10000
           items:
             type: array
@@ -1641,20 +1839,27 @@ components:
             items:
               type: number
     TightenResponse:
+      description: The robust counterpart at each requested point (and, for a linear constraint, its closed form).
       type: object
       additionalProperties: false
       required: [method, epsilon, scenario_count, points]
       properties:
         method:
+          description: The method as applied, with its defaults filled in.
           $ref: '#/components/schemas/Method'
         epsilon:
           type: number
-          description: The radius used (0 for `scenario`).
+          description: >-
+            The radius used (0 for `scenario`): a Wasserstein-1 distance in the units of xi for `gradient`, an MMD in
+            the kernel's RKHS norm (dimensionless) for `rkhs_norm` and `kernel`.
         scenario_count:
+          description: N, the number of scenarios used.
           $ref: '#/components/schemas/Count'
         linear:
+          description: 'Linear constraints only: the tightened closed form `a.x <= b_tightened`.'
           $ref: '#/components/schemas/LinearTightening'
         points:
+          description: One result per entry of `points`, in order.
           type: array
           items:
             $ref: '#/components/schemas/TightenPoint'
@@ -1665,31 +1870,35 @@ components:
       required: [a, b_tightened]
       properties:
         a:
+          description: The decision coefficients a, length n (as in the request).
           $ref: '#/components/schemas/Vector'
         b_tightened:
+          description: 'The tightened right-hand side: g(x) <= 0 exactly when a.x <= b_tightened; in the units of C.'
           type: number
         status:
-          description: Kernel method only; as in TightenPoint.
+          description: 'Kernel method only: how the majorant solve at x = 0 ended; as in TightenPoint.'
           $ref: '#/components/schemas/SolveStatus'
     TightenPoint:
+      description: The robust counterpart g(x) at one decision x.
       type: object
       additionalProperties: false
       required: [x, scenario_value, regularizer, robust_value, satisfied, argmax_scenario, gradient]
       properties:
         x:
+          description: The decision x, length n (as requested).
           $ref: '#/components/schemas/Vector'
         scenario_value:
           type: number
-          description: '`max_j C(x, xi_j)`.'
+          description: max_j C(x, xi_j), in the units of C.
         regularizer:
           type: number
-          description: '`robust_value - scenario_value`.'
+          description: 'robust_value - scenario_value: what robustness adds, in the units of C.'
         robust_value:
           type: number
-          description: g(x).
+          description: g(x), the robust counterpart of C at x, in the units of C.
         satisfied:
           type: boolean
-          description: '`robust_value <= 0`.'
+          description: robust_value <= 0.
         argmax_scenario:
           allOf:
             - $ref: '#/components/schemas/Count'
@@ -1697,8 +1906,9 @@ components:
         gradient:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: d g / d x.
+          description: d g / d x, length n, in units of C per unit of x.
         certificate:
+          description: 'Kernel method only: the majorant h that certifies `robust_value`, checkable without the solver.'
           $ref: '#/components/schemas/KernelCertificate'
         status:
           description: |
@@ -1715,34 +1925,49 @@ components:
       required: [f0, alpha, bandwidth, support_points, rkhs_norm]
       properties:
         f0:
+          description: The constant term f0 of h, in the units of C.
           type: number
         alpha:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: Over the scenarios, in their order.
+          description: The weights alpha_l, one per scenario in their order (length N), in the units of C.
         bandwidth:
+          description: The Gaussian kernel's sigma, k(a, b) = exp(-||a - b||^2 / (2 sigma^2)), in the units of xi.
           type: number
         support_points:
+          description: >-
+            The support points z_s at which h >= C was imposed, S x m: the N scenarios first, then the grid (row-major
+            rows).
           $ref: '#/components/schemas/Matrix'
         rkhs_norm:
+          description: >-
+            ||h||_H = sqrt(alpha' K alpha), K the scenarios' Gram matrix; the certificate's robust value is max_j
+            h(xi_j) + epsilon * rkhs_norm.
           type: number
 
     # ---- solve ------------------------------------------------------------------
     SolveRequest:
+      description: >-
+        POST /v1/solve: a scenario program: minimize the objective over box-bounded variables subject to plain and
+        robust constraints.
       type: object
       additionalProperties: false
       required: [variables, objective]
       properties:
         variables:
+          description: 'The decision variables x: their number and box bounds.'
           $ref: '#/components/schemas/Variables'
         objective:
+          description: The function of x to minimize.
           $ref: '#/components/schemas/Objective'
         constraints:
+          description: The constraints, plain or robust (at most 2000); may be empty or absent.
           type: array
           maxItems: 2000
           items:
             $ref: '#/components/schemas/ProgramConstraint'
         options:
+          description: The NLP backend and its settings; defaults when absent.
           $ref: '#/components/schemas/SolveOptions'
     Variables:
       type: object
@@ -1751,18 +1976,22 @@ components:
       required: [dimension]
       properties:
         dimension:
+          description: n, the number of decision variables.
           type: integer
           minimum: 1
           maximum: 5000
         lower:
+          description: 'Lower bounds on x, length n (empty or absent: unbounded below); in the units of x.'
           allOf:
             - $ref: '#/components/schemas/Vector'
           maxItems: 5000
         upper:
+          description: 'Upper bounds on x, length n (empty or absent: unbounded above); in the units of x.'
           allOf:
             - $ref: '#/components/schemas/Vector'
           maxItems: 5000
         initial:
+          description: 'The starting point, length n (empty or absent: zeros clipped to the bounds); in the units of x.'
           allOf:
             - $ref: '#/components/schemas/Vector'
           maxItems: 5000
@@ -1775,8 +2004,10 @@ components:
         - required: [quadratic]
       properties:
         expr:
+          description: The objective as a formula over x1..xn.
           $ref: '#/components/schemas/Expression'
         quadratic:
+          description: The objective as 0.5 x'Hx + c'x + constant.
           $ref: '#/components/schemas/QuadraticObjective'
     QuadraticObjective:
       type: object
@@ -1785,17 +2016,20 @@ components:
       required: [H]
       properties:
         H:
+          description: The Hessian H, n x n (square, row-major rows).
           allOf:
             - $ref: '#/components/schemas/Matrix'
           minItems: 1
           maxItems: 5000
         c:
+          description: The linear term c, length n (zeros when absent).
           type: array
           minItems: 1
           maxItems: 5000
           items:
             type: number
         constant:
+          description: The constant added to the objective, in the objective's units.
           type: number
           default: 0
     ProgramConstraint:
@@ -1815,10 +2049,13 @@ components:
             const: false
       properties:
         constraint:
+          description: C(x) (plain) or C(x, xi) (robust) over the variables that `variables` selects.
           $ref: '#/components/schemas/Constraint'
         scenarios:
+          description: 'The scenarios xi_1..xi_N, N x m (one per row); present: the constraint is robust.'
           $ref: '#/components/schemas/ScenarioMatrix'
         method:
+          description: 'Robust constraints only: the robust counterpart (default `scenario`).'
           $ref: '#/components/schemas/Method'
         variables:
           type: array
@@ -1826,6 +2063,7 @@ components:
           items:
             $ref: '#/components/schemas/Count'
         equality:
+          description: 'Plain constraints only: C(x) == 0 instead of C(x) <= 0.'
           type: boolean
           default: false
     SolveOptions:
@@ -1851,18 +2089,24 @@ components:
             last iterate (constraint violation <= 1e-6) is then the answer, with status `iteration_limit` and
             the `kkt_residual` it reached. A controller step applies it like an optimal one.
         tolerance:
+          description: >-
+            The KKT tolerance of either backend, in Ipopt's scaling (Ipopt's `tol`, the scaled NLP error);
+            dimensionless.
           type: number
           exclusiveMinimum: 0
           default: 1.0e-8
         max_iterations:
+          description: Ipopt's iteration limit; the SQP's is min(this, 200). A count.
           allOf:
             - $ref: '#/components/schemas/Count'
           default: 3000
         time_limit_s:
+          description: Wall-clock limit of the whole solve (both backends under `auto`), in seconds.
           type: number
           exclusiveMinimum: 0
           default: 10
         print_level:
+          description: The backend's verbosity in Ipopt's levels, 0 (silent, the default) to 12; dimensionless.
           type: integer
           minimum: 0
           maximum: 12
@@ -1876,15 +2120,19 @@ components:
       description: The solver's verdict (not an error of the call).
       enum: [optimal, infeasible, iteration_limit, time_limit, numerical_error, cancelled]
     SolveResponse:
+      description: The solver's verdict and the solution (a failed solve is a 200 with `status` other than `optimal`).
       type: object
       additionalProperties: false
       required: [status, x, objective, constraints, iterations, solve_time_ms, solver, kkt_residual]
       properties:
         status:
+          description: How the solve ended; the solution is trustworthy only when `optimal`.
           $ref: '#/components/schemas/SolveStatus'
         x:
+          description: The solution (the last iterate when not optimal), length n, in the units of x.
           $ref: '#/components/schemas/NullableVector'
         objective:
+          description: The objective's value at `x`.
           $ref: '#/components/schemas/NullableNumber'
         constraints:
           type: array
@@ -1894,30 +2142,38 @@ components:
         iterations:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: Iterations of the backend that answered.
+          description: Iterations of the backend that answered (a count).
         solve_time_ms:
           type: number
-          description: The whole solve (both backends under `auto`).
+          description: Wall-clock time of the NLP solve (both backends under `auto`), in milliseconds.
         solver:
+          description: The backend whose answer this is.
           $ref: '#/components/schemas/SolverName'
         kkt_residual:
           allOf:
             - $ref: '#/components/schemas/NullableNumber'
-          description: The KKT residual the answering backend reached (Ipopt's scaled NLP error), comparable with the tolerance.
+          description: >-
+            The KKT residual the answering backend reached (Ipopt's scaled NLP error, dimensionless), comparable with
+            the tolerance.
     ConstraintReport:
+      description: One request constraint at the returned x.
       type: object
       additionalProperties: false
       required: [robust_value, slack, satisfied]
       properties:
         robust_value:
+          description: g(x) for a robust constraint, C(x) for a plain one, at the returned x, in the units of C.
           $ref: '#/components/schemas/NullableNumber'
         slack:
+          description: '-robust_value: how far inside the constraint x is (negative: violated), in the units of C.'
           $ref: '#/components/schemas/NullableNumber'
         satisfied:
+          description: robust_value <= 1e-6 (|robust_value| <= 1e-6 for an equality).
           type: boolean
 
     # ---- statistics -------------------------------------------------------------
     ScenarioCountRequest:
+      description: 'POST /v1/scenario-count: the level, confidence and dimension of a scenario program.'
       type: object
       additionalProperties: false
       required: [level, beta, dimension]
@@ -1925,25 +2181,30 @@ components:
         level:
           allOf:
             - $ref: '#/components/schemas/Probability'
-          description: The level p.
+          description: 'The level p in (0, 1): the probability with which the constraint is to hold; dimensionless.'
         beta:
           allOf:
             - $ref: '#/components/schemas/Probability'
-          description: The confidence parameter beta.
+          description: >-
+            The confidence parameter beta in (0, 1): the bound may fail with probability at most beta; dimensionless.
         dimension:
           allOf:
             - $ref: '#/components/schemas/PositiveInt'
-          description: The number of decision variables d.
+          description: d, the number of decision variables (support constraints) of the scenario program.
     ScenarioCountResponse:
+      description: How many scenarios the scenario approach needs.
       type: object
       additionalProperties: false
       required: [simplified_bound, simplified, exact]
       properties:
         simplified_bound:
+          description: 2/(1-p) ((d-1) ln 2 - ln beta), not rounded; a number of scenarios.
           type: number
         simplified:
+          description: 'ceil(simplified_bound): the smallest integer N meeting the simplified bound.'
           $ref: '#/components/schemas/Count'
         exact:
+          description: The smallest N >= d with P(Binomial(N, 1-p) <= d-1) <= beta (Campi and Garatti).
           $ref: '#/components/schemas/Count'
     MmdRequest:
       type: object
@@ -1952,22 +2213,30 @@ components:
       required: [x, y]
       properties:
         x:
+          description: The first sample, one point per row (N_x x m).
           $ref: '#/components/schemas/SampleMatrix'
         y:
+          description: The second sample, one point per row (N_y x m, the same m as `x`).
           $ref: '#/components/schemas/SampleMatrix'
         bandwidth:
+          description: >-
+            The Gaussian kernel's sigma, in the units of the samples; the median heuristic over both samples when
+            absent.
           $ref: '#/components/schemas/Positive'
     MmdResponse:
+      description: The unbiased MMD estimate between the two samples.
       type: object
       additionalProperties: false
       required: [mmd2_unbiased, mmd, bandwidth]
       properties:
         mmd2_unbiased:
           type: number
-          description: May be negative.
+          description: The unbiased U-statistic estimate of MMD^2, dimensionless (kernel values); may be negative.
         mmd:
+          description: 'sqrt(max(mmd2_unbiased, 0)): the MMD in the kernel''s RKHS norm, dimensionless.'
           type: number
         bandwidth:
+          description: The Gaussian sigma used, in the units of the samples.
           type: number
     RadiusRequest:
       type: object
@@ -2000,6 +2269,8 @@ components:
             - required: [seed]
       properties:
         method:
+          description: >-
+            How the concentration term is computed: `lemma1` (closed form) or `bootstrap` (from the samples).
           type: string
           enum: [lemma1, bootstrap]
           default: lemma1
@@ -2010,15 +2281,17 @@ components:
         alpha:
           allOf:
             - $ref: '#/components/schemas/Probability'
-          description: The level; the radius holds with probability (about, for `bootstrap`) 1 - alpha.
+          description: 'The level, dimensionless: the radius holds with probability (about, for `bootstrap`) 1 - alpha.'
         kernel_bound:
           allOf:
             - $ref: '#/components/schemas/Positive'
-          description: C = sup k(x, x) (1 for the Gaussian kernel); `lemma1` only.
+          description: C = sup k(x, x) (1 for the Gaussian kernel), dimensionless; `lemma1` only.
           default: 1
         samples:
           type: array
-          description: '`bootstrap` only: the N samples, one per row (2 to 5000 rows, 1 to 64 columns).'
+          description: >-
+            `bootstrap` only: the N samples, one per row (2 to 5000 rows, 1 to 64 columns), in the units of the
+            samples.
           minItems: 2
           maxItems: 5000
           items:
@@ -2029,12 +2302,14 @@ components:
               type: number
         resamples:
           type: integer
-          description: '`bootstrap` only: the number of resamples B.'
+          description: '`bootstrap` only: the number of resamples B (a count).'
           minimum: 1
           maximum: 100000
           default: 200
         bandwidth:
-          description: '`bootstrap` only: the Gaussian sigma, in [1e-150, 1e150]; the median heuristic over `samples` when absent.'
+          description: >-
+            `bootstrap` only: the Gaussian sigma, in the units of the samples, in [1e-150, 1e150]; the median
+            heuristic over `samples` when absent.
           type: number
           minimum: 1.0e-150
           maximum: 1.0e+150
@@ -2043,6 +2318,7 @@ components:
             - $ref: '#/components/schemas/Seed'
           description: '`bootstrap` only: seed of the resampling draws; equal seeds give identical radii.'
         shift:
+          description: 'Optional: two samples whose unbiased MMD is added to the radius for a distribution shift.'
           $ref: '#/components/schemas/Shift'
     Shift:
       type: object
@@ -2051,12 +2327,17 @@ components:
       required: [train, test]
       properties:
         train:
+          description: The training (model) sample, one point per row.
           $ref: '#/components/schemas/SampleMatrix'
         test:
+          description: The shifted (test) sample, one point per row, with as many columns as `train`.
           $ref: '#/components/schemas/SampleMatrix'
         bandwidth:
+          description: >-
+            The Gaussian sigma of the shift MMD, in the units of the samples; the median heuristic when absent.
           $ref: '#/components/schemas/Positive'
     RadiusResponse:
+      description: The MMD ambiguity radius epsilon and its terms (all in the kernel's RKHS norm, dimensionless).
       type: object
       additionalProperties: false
       required: [epsilon, concentration, shift_mmd, method]
@@ -2075,23 +2356,24 @@ components:
       properties:
         epsilon:
           type: number
-          description: concentration + shift_mmd.
+          description: 'concentration + shift_mmd: the MMD radius, in the kernel''s RKHS norm (dimensionless).'
         concentration:
           type: number
-          description: The Lemma 1 term, or for `bootstrap` the quantile of the bootstrap MMDs.
+          description: The Lemma 1 term, or for `bootstrap` the quantile of the bootstrap MMDs; dimensionless.
         shift_mmd:
           type: number
-          description: 0 without `shift`.
+          description: The unbiased MMD between `shift.train` and `shift.test`, dimensionless; 0 without `shift`.
         method:
+          description: The method whose concentration term this is.
           type: string
           enum: [lemma1, bootstrap]
         resamples:
           type: integer
-          description: '`bootstrap` only: B.'
+          description: '`bootstrap` only: B, the number of resamples.'
           minimum: 1
         bandwidth:
           type: number
-          description: '`bootstrap` only: the Gaussian sigma of its MMDs.'
+          description: '`bootstrap` only: the Gaussian sigma of its MMDs, in the units of the samples.'
 
     # ---- controllers ------------------------------------------------------------
     System:
@@ -2101,8 +2383,10 @@ components:
       required: [A, B]
       properties:
         A:
+          description: 'A, n x n: the model''s state matrix (row-major rows).'
           $ref: '#/components/schemas/SmallMatrix'
         B:
+          description: 'B, n x m: the model''s input matrix (row-major rows).'
           $ref: '#/components/schemas/SmallMatrix'
     Cost:
       type: object
@@ -2111,12 +2395,14 @@ components:
       required: [Q, R]
       properties:
         Q:
+          description: 'Q, n x n symmetric positive semidefinite: the state weight (row-major rows).'
           $ref: '#/components/schemas/SmallMatrix'
         R:
+          description: 'R, m x m symmetric positive definite: the input weight (row-major rows).'
           $ref: '#/components/schemas/SmallMatrix'
     Horizon:
       type: integer
-      description: The MPC horizon N.
+      description: The MPC horizon N, in steps (1 to 200).
       minimum: 1
       maximum: 200
     StateConstraint:
@@ -2126,8 +2412,11 @@ components:
       required: [constraint, method]
       properties:
         constraint:
+          description: >-
+            C(x, xi) with x1..xn the nominal state z_i and xi1..xin the error e (both of the state dimension n).
           $ref: '#/components/schemas/Constraint'
         method:
+          description: The robust counterpart over the error scenarios and its radius.
           $ref: '#/components/schemas/Method'
     InputBounds:
       type: object
@@ -2135,8 +2424,10 @@ components:
       additionalProperties: false
       properties:
         lower:
+          description: 'Lower bounds on u, length m, in the input''s units; absent: unbounded below.'
           $ref: '#/components/schemas/StateVector'
         upper:
+          description: 'Upper bounds on u, length m, in the input''s units; absent: unbounded above.'
           $ref: '#/components/schemas/StateVector'
     Noise:
       description: The disturbance w the error scenarios sample.
@@ -2150,6 +2441,8 @@ components:
       required: [covariance]
       properties:
         covariance:
+          description: >-
+            The covariance of w, n x n symmetric positive semidefinite, in (state units)^2 (row-major rows).
           $ref: '#/components/schemas/SmallMatrix'
     BootstrapNoise:
       type: object
@@ -2158,6 +2451,7 @@ components:
       required: [samples]
       properties:
         samples:
+          description: Draws of w, one per row (1 to 100000 rows of n numbers), in the state's units.
           type: array
           minItems: 1
           maxItems: 100000
@@ -2174,6 +2468,7 @@ components:
       required: [count]
       properties:
         count:
+          description: N_s, the number of error trajectories to sample.
           type: integer
           minimum: 1
           maximum: 100000
@@ -2186,11 +2481,14 @@ components:
         level:
           allOf:
             - $ref: '#/components/schemas/Probability'
-          description: The chance level p.
+          description: >-
+            The chance level p in (0, 1): the probability with which each constraint is to hold; dimensionless.
         beta:
           allOf:
             - $ref: '#/components/schemas/Probability'
-          description: The confidence parameter beta.
+          description: >-
+            The confidence parameter beta in (0, 1): the scenario bound may fail with probability at most beta;
+            dimensionless.
         bound:
           type: string
           description: |
@@ -2211,6 +2509,7 @@ components:
       required: [error_samples]
       properties:
         error_samples:
+          description: The error scenarios e, one per row (1 to 100000 rows of n numbers), in the state's units.
           type: array
           minItems: 1
           maxItems: 100000
@@ -2237,31 +2536,42 @@ components:
       minimum: 0
       default: 1
     ControllerCreateRequest:
+      description: >-
+        POST /v1/controllers: the model, cost, constraints, disturbance and scenarios of a tube MPC controller.
       type: object
       additionalProperties: false
       required: [system, cost, horizon, noise, scenarios, initial_state]
       properties:
         system:
+          description: The model x+ = A x + B u + w.
           $ref: '#/components/schemas/System'
         cost:
+          description: The stage cost x'Qx + u'Ru.
           $ref: '#/components/schemas/Cost'
         horizon:
+          description: The prediction horizon N, in steps.
           $ref: '#/components/schemas/Horizon'
         constraints:
+          description: The state constraints, each robustified over the error scenarios; may be empty or absent.
           type: array
           items:
             $ref: '#/components/schemas/StateConstraint'
         input_bounds:
+          description: 'Bounds on u; absent: unbounded.'
           $ref: '#/components/schemas/InputBounds'
         noise:
+          description: 'The disturbance w (required, even with `error_samples`: the adaptation compares with it).'
           $ref: '#/components/schemas/Noise'
         scenarios:
+          description: >-
+            How the offline error scenarios are obtained: a count, a level and confidence, or given samples.
           $ref: '#/components/schemas/ControllerScenarios'
         initial_state:
           allOf:
             - $ref: '#/components/schemas/StateVector'
-          description: x(0) = z(0).
+          description: x(0) = z(0), length n, in the state's units.
         seed:
+          description: Seed of the scenario draws and of the adaptation's draws.
           $ref: '#/components/schemas/Seed'
         stationary:
           type: boolean
@@ -2273,56 +2583,67 @@ components:
           minimum: 1
           maximum: 3600000
         options:
+          description: The solver options of every step's solve; defaults when absent.
           $ref: '#/components/schemas/SolveOptions'
         adaptation:
+          description: 'Online adaptation to the plant; absent: off (the paper''s offline controller).'
           $ref: '#/components/schemas/Adaptation'
     Controller:
+      description: 'A stored tube MPC controller: its gains, sizes and where it is (what create, get and reset return).'
       type: object
       additionalProperties: false
       required: [id, gain_K, scenario_count, state_dimension, input_dimension, horizon, step]
       properties:
         id:
+          description: The controller's id, used in its URLs.
           $ref: '#/components/schemas/Id'
         gain_K:
           allOf:
             - $ref: '#/components/schemas/Matrix'
-          description: The LQR gain K, m x n (u = K x).
+          description: The LQR gain K, m x n (row-major rows; the tube feedback u = K (x - z) + v).
         terminal_P:
           allOf:
             - $ref: '#/components/schemas/Matrix'
-          description: The DARE solution P, n x n.
+          description: 'The DARE solution P, n x n (row-major rows): the terminal cost z_N'' P z_N.'
         scenario_count:
+          description: N_s, the number of error scenario trajectories it tightens with.
           type: integer
           minimum: 1
           maximum: 100000
         state_dimension:
+          description: n, the length of x.
           type: integer
           minimum: 1
           maximum: 64
         input_dimension:
+          description: m, the length of u.
           type: integer
           minimum: 1
           maximum: 64
         horizon:
+          description: The prediction horizon N, in steps.
           $ref: '#/components/schemas/Horizon'
         step:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: The next step's k.
+          description: The next step's k (0 after create or reset).
         nominal_state:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: z(k).
+          description: z(k), the nominal state the next step starts from, length n, in the state's units.
     ControllerList:
+      description: The caller's controllers.
       type: object
       additionalProperties: false
       required: [controllers]
       properties:
         controllers:
+          description: Every controller of the calling token, oldest first.
           type: array
           items:
             $ref: '#/components/schemas/Controller'
     StepRequest:
+      description: 'POST /v1/controllers/{id}/step: the measured state.'
       type: object
       additionalProperties: false
       required: [x]
@@ -2330,15 +2651,18 @@ components:
         x:
           allOf:
             - $ref: '#/components/schemas/StateVector'
-          description: The measured state x(k).
+          description: The measured state x(k), length n, in the state's units.
     ResetRequest:
+      description: 'POST /v1/controllers/{id}/reset: the state to start again from.'
       type: object
       additionalProperties: false
       required: [initial_state]
       properties:
         initial_state:
+          description: x(0) = z(0), length n, in the state's units.
           $ref: '#/components/schemas/StateVector'
     StepResponse:
+      description: 'One control step: the input to apply, the nominal plan and how the solve went.'
       type: object
       additionalProperties: false
       required: [step, u, v, nominal_state, predicted_nominal, status, fallback, solve_time_ms, iterations, objective,
@@ -2347,45 +2671,49 @@ components:
         step:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: k of this step.
+          description: k of this step (0 for the first step after create or reset).
         u:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: The input to apply, K (x - z) + v_0.
+          description: The input to apply, u = K (x - z) + v_0, length m, in the input's units.
         v:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: v_0.
+          description: v_0, the first nominal input of the plan, length m, in the input's units.
         nominal_state:
           allOf:
             - $ref: '#/components/schemas/Vector'
-          description: z(k).
+          description: z(k), the nominal state of this step, length n, in the state's units.
         predicted_nominal:
           allOf:
             - $ref: '#/components/schemas/Matrix'
-          description: (N + 1) x n, z_0 = z(k) .. z_N.
+          description: The nominal plan z_0 = z(k) .. z_N, (N + 1) x n (one state per row), in the state's units.
         status:
+          description: How this step's solve ended (see `fallback`).
           $ref: '#/components/schemas/SolveStatus'
         fallback:
           type: boolean
           description: True when the solve failed and u comes from the shifted previous plan.
         solve_time_ms:
+          description: Wall-clock time of this step's solve (both backends under `auto`), in milliseconds.
           type: number
         iterations:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: Iterations of the backend that answered.
+          description: Iterations of the backend that answered (a count).
         objective:
           allOf:
             - $ref: '#/components/schemas/NullableNumber'
-          description: The plan's cost on the expected states (including x(k)'Q x(k)).
+          description: The plan's cost on the expected states (including x(k)'Q x(k)), in the stage cost's units.
         solver:
+          description: The backend whose answer this step used.
           $ref: '#/components/schemas/SolverName'
         kkt_residual:
           allOf:
             - $ref: '#/components/schemas/NullableNumber'
-          description: The KKT residual the answering backend reached.
+          description: The KKT residual the answering backend reached (Ipopt's scaling, dimensionless).
         adaptation:
+          description: What this step's adaptation used; absent when adaptation is off.
           $ref: '#/components/schemas/AdaptationReport'
     Adaptation:
       type: object
@@ -2402,16 +2730,20 @@ components:
       additionalProperties: false
       properties:
         mode:
+          description: >-
+            off: none; radius: the online radius; refresh: the scenario refresh; radius_and_refresh: both; auto: the
+            refresh with a radius of the concentration term alone.
           type: string
           enum: ['off', auto, radius, refresh, radius_and_refresh]
           default: 'off'
         window:
           type: integer
-          description: Residuals kept (the newest); at least refresh.min_window.
+          description: Residuals kept (the newest), a count; at least refresh.min_window.
           minimum: 2
           maximum: 2000
           default: 50
         radius:
+          description: The online radius's settings (modes radius, radius_and_refresh and auto).
           type: object
           additionalProperties: false
           properties:
@@ -2424,10 +2756,13 @@ components:
               enum: [lemma1, bootstrap]
               default: bootstrap
             alpha:
+              description: >-
+                The concentration term's level: the radius holds with probability about 1 - alpha; dimensionless.
               allOf:
                 - $ref: '#/components/schemas/Probability'
               default: 0.15
             resamples:
+              description: Bootstrap resamples B of the concentration term (`bootstrap` only); a count.
               type: integer
               minimum: 1
               maximum: 10000
@@ -2436,23 +2771,27 @@ components:
               type: number
               minimum: 0
               default: 0.001
-              description: Smallest radius; must be > 0 with a kernel constraint.
+              description: The smallest online radius (an MMD, dimensionless); must be > 0 with a kernel constraint.
             ceiling:
               type: number
               minimum: 0
               default: 1
-              description: Largest radius; at least the floor.
+              description: The largest online radius (an MMD, dimensionless); at least the floor.
             model_samples:
               type: integer
-              description: Draws of the model's noise the window is compared with.
+              description: Draws of the model's noise the window is compared with (a count).
               minimum: 2
               maximum: 1000
               default: 200
         refresh:
+          description: The scenario refresh's settings (modes refresh, radius_and_refresh and auto).
           type: object
           additionalProperties: false
           properties:
             min_window:
+              description: >-
+                Residuals needed before the refresh draws from the window alone; below, the pool is padded with model
+                draws shifted by the residuals' mean. 1 to `window`.
               type: integer
               minimum: 1
               maximum: 2000
@@ -2465,18 +2804,21 @@ components:
       properties:
         radius:
           type: array
-          description: Per state constraint, the radius of this step's solve (0 for the scenario method).
+          description: >-
+            Per state constraint, the radius of this step's solve: the online radius (an MMD, dimensionless) when the
+            mode includes it, else the constraint's own epsilon; 0 for the scenario method.
           items:
             type: number
             minimum: 0
         shift:
           type: number
           minimum: 0
-          description: MMD_hat(model noise draws, window); 0 below 2 residuals.
+          description: >-
+            MMD_hat(model noise draws, window), in the kernel's RKHS norm (dimensionless); 0 below 2 residuals.
         concentration:
           type: number
           minimum: 0
-          description: The online radius's concentration term (0 without it).
+          description: The online radius's concentration term (0 without it), dimensionless.
         scenario_source:
           type: string
           description: >-
@@ -2486,7 +2828,7 @@ components:
         window:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: Residuals in the window.
+          description: Residuals in the window now (a count).
 
     # ---- experiments ------------------------------------------------------------
     Plant:
@@ -2496,15 +2838,19 @@ components:
       required: [mismatch_lambda]
       properties:
         mismatch_lambda:
+          description: >-
+            lambda, the model mismatch: the plant's state matrix is A + lambda D; dimensionless (0: the model itself).
           type: number
         mismatch_pattern:
           allOf:
             - $ref: '#/components/schemas/SmallMatrix'
-          description: D, n x n; absent means the identity. All ones is the "lambda on every entry of A" reading.
+          description: >-
+            D, n x n (row-major rows, dimensionless); absent means the identity. All ones is the "lambda on every
+            entry of A" reading.
         B:
           allOf:
             - $ref: '#/components/schemas/SmallMatrix'
-          description: B_p, n x m; absent means the model's B.
+          description: B_p, the plant's input matrix, n x m (row-major rows); absent means the model's B.
         noise:
           allOf:
             - $ref: '#/components/schemas/Noise'
@@ -2516,83 +2862,111 @@ components:
       required: [system, cost, horizon, noise, scenarios, initial_state, plant, runs, steps]
       properties:
         system:
+          description: The controller's model x+ = A x + B u + w.
           $ref: '#/components/schemas/System'
         cost:
+          description: The stage cost x'Qx + u'Ru (of the controller and of the reported cost).
           $ref: '#/components/schemas/Cost'
         horizon:
+          description: The prediction horizon N, in steps.
           $ref: '#/components/schemas/Horizon'
         constraints:
+          description: >-
+            The state constraints, each robustified over the error scenarios; satisfaction is measured against them.
           type: array
           items:
             $ref: '#/components/schemas/StateConstraint'
         input_bounds:
+          description: 'Bounds on u; absent: unbounded.'
           $ref: '#/components/schemas/InputBounds'
         noise:
+          description: The model's disturbance w (the scenarios sample it; the plant's too unless `plant.noise`).
           $ref: '#/components/schemas/Noise'
         scenarios:
+          description: 'How many offline error scenarios each run samples: a count, or a level and confidence.'
           $ref: '#/components/schemas/ExperimentScenarios'
         initial_state:
           allOf:
             - $ref: '#/components/schemas/StateVector'
-          description: x(0) of every run.
+          description: x(0) of every run, length n, in the state's units.
         seed:
+          description: >-
+            Seed of every run's scenario and plant noise draws (run r draws from (seed, r) alone, so methods compare
+            on common random numbers).
           $ref: '#/components/schemas/Seed'
         stationary:
+          description: Tighten every stage with the last stored step's scenarios instead of those of time k + i.
           type: boolean
           default: false
         options:
+          description: The solver options of every step's solve; defaults when absent.
           $ref: '#/components/schemas/SolveOptions'
         adaptation:
+          description: 'Online adaptation to the plant; absent: off.'
           $ref: '#/components/schemas/Adaptation'
         plant:
+          description: The simulated plant the controller runs against.
           $ref: '#/components/schemas/Plant'
         runs:
           allOf:
             - $ref: '#/components/schemas/PositiveInt'
-          description: R independent runs.
+          description: R, the number of independent runs.
         steps:
           type: integer
-          description: T steps per run (T + horizon <= 100000).
+          description: T, the steps per run (T + horizon <= 100000).
           minimum: 1
           maximum: 99999
     ExperimentStatus:
+      description: >-
+        queued: waiting for a worker; running: runs being computed; done: every run finished; failed: a run failed
+        (see `error`); cancelled: stopped by DELETE.
       type: string
       enum: [queued, running, done, failed, cancelled]
     Experiment:
+      description: 'A closed-loop experiment: its progress and (partial) result.'
       type: object
       additionalProperties: false
       required: [id, status, progress, runs, runs_done, steps]
       properties:
         id:
+          description: The experiment's id, used in its URL.
           $ref: '#/components/schemas/Id'
         status:
+          description: Where the experiment is.
           $ref: '#/components/schemas/ExperimentStatus'
         progress:
           allOf:
             - $ref: '#/components/schemas/UnitInterval'
-          description: runs_done / runs.
+          description: runs_done / runs, a fraction in [0, 1].
         runs:
           allOf:
             - $ref: '#/components/schemas/PositiveInt'
-          description: Runs requested.
+          description: R, the runs requested.
         runs_done:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: Runs finished.
+          description: Runs finished so far.
         steps:
+          description: T, the steps per run (as requested).
           type: integer
           minimum: 1
           maximum: 99999
         result:
+          description: >-
+            The aggregate over the runs finished so far: partial while running, final when done; absent until a run
+            finished.
           $ref: '#/components/schemas/ClosedLoopResult'
         error:
+          description: 'Status failed only: why, as a problem detail.'
           $ref: '#/components/schemas/Problem'
     ExperimentList:
+      description: The caller's experiments.
       type: object
       additionalProperties: false
       required: [experiments]
       properties:
         experiments:
+          description: Every experiment of the calling token, oldest first.
           type: array
           items:
             $ref: '#/components/schemas/Experiment'
@@ -2604,41 +2978,56 @@ components:
                  mean_cost, cost_standard_error, failed_steps, solve_time_p50_ms, solve_time_p99_ms]
       properties:
         runs:
+          description: The number of finished runs aggregated here.
           $ref: '#/components/schemas/Count'
         steps:
+          description: T, the steps per run.
           $ref: '#/components/schemas/Count'
         satisfaction:
           allOf:
             - $ref: '#/components/schemas/UnitInterval'
-          description: Fraction of (run, step) pairs, k = 1..T, with every constraint satisfied.
+          description: >-
+            The fraction of (run, step) pairs, k = 1..T, with every constraint satisfied at x(k); dimensionless.
         standard_error:
           type: number
           minimum: 0
-          description: Of `satisfaction` across runs (0 for one run).
+          description: The standard error of `satisfaction` across runs (0 for one run); dimensionless.
         satisfaction_by_constraint:
+          description: >-
+            Per state constraint, in request order: the fraction of (run, step) pairs, k = 1..T, where it holds.
           type: array
           items:
             $ref: '#/components/schemas/UnitInterval'
         satisfaction_by_step:
           type: array
-          description: Length T.
+          description: 'Per step k = 1..T (length T): the fraction of runs with every constraint satisfied at x(k).'
           items:
             $ref: '#/components/schemas/UnitInterval'
         mean_cost:
+          description: >-
+            The mean over runs of each run's cost sum_{k<T} x(k)'Q x(k) + u(k)'R u(k) (plant states, applied inputs),
+            in the stage cost's units; null if not finite.
           $ref: '#/components/schemas/NullableNumber'
         cost_standard_error:
+          description: >-
+            The standard error of `mean_cost` across runs (0 for one run), in the stage cost's units; null if not
+            finite.
           $ref: '#/components/schemas/NullableNumber'
         failed_steps:
           allOf:
             - $ref: '#/components/schemas/Count'
-          description: Steps whose solve was not optimal.
+          description: Steps, over all runs, whose solve was not optimal (a count).
         solve_time_p50_ms:
+          description: The median wall-clock solve time of one step, over every step of every run, in milliseconds.
           type: number
         solve_time_p99_ms:
+          description: The 99th percentile of the steps' wall-clock solve times, in milliseconds.
           type: number
         radius_by_step:
           type: array
-          description: With adaptation, length T; the mean over runs of each step's radius (mean over the constraints that have one).
+          description: >-
+            With adaptation, length T: the mean over runs of each step's radius (the mean over the constraints that
+            have one, as in AdaptationReport.radius).
           items:
             type: number
             minimum: 0
@@ -2647,37 +3036,84 @@ components:
           description: With adaptation, length T; the fraction of runs whose step drew its scenarios from the residuals.
           items:
             $ref: '#/components/schemas/UnitInterval'
+        trajectories:
+          description: A bounded sample of the first runs' trajectories, to draw; absent until one of them finished.
+          $ref: '#/components/schemas/TrajectorySample'
+
+    TrajectorySample:
+      type: object
+      description: >-
+        The trajectories an experiment keeps to draw: runs 0..4 (those finished), each thinned by `stride` so that a
+        run holds at most 20000 numbers (states, nominal states and inputs together).
+      additionalProperties: false
+      required: [runs, stride, states, nominal, inputs]
+      properties:
+        runs:
+          type: array
+          description: The sampled runs' indices (0-based), ascending; the arrays below have one entry per run here.
+          maxItems: 5
+          items:
+            $ref: '#/components/schemas/Count'
+        stride:
+          type: integer
+          minimum: 1
+          description: Rows are the steps k = 0, stride, 2 stride, ...; 1 keeps every step.
+        states:
+          type: array
+          description: Per sampled run, the plant states x(k) as rows of n numbers (the state's units), k = 0..T.
+          items:
+            $ref: '#/components/schemas/Matrix'
+        nominal:
+          type: array
+          description: Per sampled run, the nominal states z(k) as rows of n numbers (the state's units), k = 0..T.
+          items:
+            $ref: '#/components/schemas/Matrix'
+        inputs:
+          type: array
+          description: Per sampled run, the applied inputs u(k) as rows of m numbers (the input's units), k < T.
+          items:
+            $ref: '#/components/schemas/Matrix'
 
     # ---- operations -------------------------------------------------------------
     Health:
+      description: The liveness answer.
       type: object
       additionalProperties: false
       required: [status]
       properties:
         status:
+          description: Always `ok` (a daemon that cannot answer does not answer at all).
           const: ok
         version:
+          description: The daemon's version, e.g. `0.1.0`.
           type: string
     Readiness:
+      description: 'The readiness answer: the workers, the queue and the DDS endpoint.'
       type: object
       additionalProperties: false
       required: [status, workers, workers_alive, queue_depth, queue_capacity, dds]
       properties:
         status:
+          description: Always `ready` (not ready is a 503 problem).
           const: ready
         workers:
+          description: Solver worker processes configured (`--workers`).
           type: integer
           minimum: 1
           maximum: 2
         workers_alive:
+          description: Solver worker processes alive now.
           type: integer
           minimum: 0
           maximum: 2
         queue_depth:
+          description: Jobs waiting for a worker now (interactive and batch).
           $ref: '#/components/schemas/Count'
         queue_capacity:
+          description: Jobs that may wait beyond the running ones before requests get 503 (`--queue`).
           $ref: '#/components/schemas/PositiveInt'
         dds:
+          description: The DDS endpoint's state.
           $ref: '#/components/schemas/DdsReadiness'
 
     DdsReadiness:
@@ -2687,12 +3123,16 @@ components:
       required: [enabled]
       properties:
         enabled:
+          description: Whether the DDS endpoint runs (`--dds`); the other fields are present only when it does.
           type: boolean
         domain:
+          description: The DDS domain id joined.
           type: integer
           minimum: 0
           maximum: 230
         participant:
+          description: >-
+            alive: the participant and its readers and writers answer; down: they do not (readiness then fails).
           type: string
           enum: [alive, down]
         config:
@@ -2700,10 +3140,13 @@ components:
           enum: [loopback, custom]
           description: "loopback: the embedded configuration (lo only, no multicast, peer 127.0.0.1)."
         control_subscribers:
+          description: DDS readers matched by the daemon's control writer (plants listening for inputs).
           $ref: '#/components/schemas/Count'
         state_publishers:
+          description: DDS writers matched by the daemon's state reader (plants publishing measurements).
           $ref: '#/components/schemas/Count'
         waiting_measurements:
+          description: State measurements received over DDS and not yet answered.
           $ref: '#/components/schemas/Count'
 
     # ---- errors -----------------------------------------------------------------
@@ -2738,6 +3181,7 @@ components:
           type: string
           description: A short summary of the kind, the same for every occurrence.
         status:
+          description: The HTTP status code, the same as the response's.
           type: integer
           minimum: 400
           maximum: 599
@@ -2745,6 +3189,9 @@ components:
           type: string
           description: What went wrong in this request (the Status message).
         field:
+          description: >-
+            The offending field: a JSON pointer into the request body (a header as `/headers/<lower-case name>`);
+            absent when no field applies.
           $ref: '#/components/schemas/JsonPointer'
         instance:
           type: string

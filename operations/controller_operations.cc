@@ -476,7 +476,34 @@ StatusOr<ClosedLoopSpec> BuildClosedLoopSpec(const api::ExperimentCreateRequest&
   return spec;
 }
 
-api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool include_trajectories) {
+int TrajectoryStride(int steps, int state_dimension, int input_dimension, int budget) {
+  if (budget <= 0) return 1;
+  const long long values = (static_cast<long long>(steps) + 1) * 2 * state_dimension +
+                           static_cast<long long>(steps) * input_dimension;
+  // Rows kept with stride s: ceil((T + 1) / s) of states, ceil(T / s) of
+  // inputs, both at most ceil((T + 1) / s).
+  const long long per_row = 2LL * state_dimension + input_dimension;
+  if (values <= budget || per_row <= 0) return 1;
+  const long long rows = std::max<long long>(1, budget / per_row);
+  return static_cast<int>((static_cast<long long>(steps) + 1 + rows - 1) / rows);
+}
+
+namespace {
+
+// Rows 0, stride, 2 stride, .. of `matrix`.
+api::Matrix EveryStrideRow(const Eigen::MatrixXd& matrix, int stride) {
+  api::Matrix rows;
+  for (Eigen::Index row = 0; row < matrix.rows(); row += stride) {
+    api::Vector& out = rows.emplace_back(static_cast<size_t>(matrix.cols()));
+    for (Eigen::Index c = 0; c < matrix.cols(); ++c) out[static_cast<size_t>(c)] = matrix(row, c);
+  }
+  return rows;
+}
+
+}  // namespace
+
+api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool include_trajectories,
+                                   int trajectory_values) {
   api::ClosedLoopRunModel model;
   model.run = run_index;
   model.satisfied.resize(static_cast<size_t>(run.satisfied.rows()));
@@ -491,9 +518,12 @@ api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool
     model.refreshed.push_back(step.scenario_source == ScenarioSource::kModel ? 0 : 1);
   }
   if (include_trajectories) {
-    model.states = FromEigen(run.states);
-    model.nominal = FromEigen(run.nominal);
-    model.inputs = FromEigen(run.inputs);
+    const int stride = TrajectoryStride(static_cast<int>(run.inputs.rows()), static_cast<int>(run.states.cols()),
+                                        static_cast<int>(run.inputs.cols()), trajectory_values);
+    model.trajectory_stride = stride;
+    model.states = EveryStrideRow(run.states, stride);
+    model.nominal = EveryStrideRow(run.nominal, stride);
+    model.inputs = EveryStrideRow(run.inputs, stride);
   }
   return model;
 }
@@ -521,7 +551,7 @@ StatusOr<ExperimentChunk> RunExperimentChunk(const api::ExperimentCreateRequest&
     // A solve can only have hit the deadline-derived limit if the deadline
     // has passed by now; such a run is not the run without a deadline.
     if (options.deadline && SecondsLeft(*options.deadline) <= 0) break;
-    chunk.runs.push_back(ToRunModel(*result, run, options.include_trajectories));
+    chunk.runs.push_back(ToRunModel(*result, run, options.include_trajectories, options.trajectory_values));
   }
   chunk.complete = static_cast<int>(chunk.runs.size()) == run_count;
   if (chunk.runs.empty()) {
@@ -583,6 +613,28 @@ StatusOr<api::ClosedLoopResultModel> AggregateClosedLoopRuns(const std::vector<a
   model.solve_time_p99_ms = result.solve_time_p99_ms;
   model.radius_by_step = result.radius_by_step;
   model.refreshed_by_step = result.refreshed_by_step;
+  // The first runs (by index) that carry trajectories, at most the sample's.
+  std::vector<const api::ClosedLoopRunModel*> sampled;
+  for (const api::ClosedLoopRunModel& run : runs) {
+    if (!run.states.empty() && run.run < api::kTrajectorySampleRuns) sampled.push_back(&run);
+  }
+  std::sort(sampled.begin(), sampled.end(), [](const auto* a, const auto* b) { return a->run < b->run; });
+  if (!sampled.empty()) {
+    api::TrajectorySampleModel sample;
+    sample.stride = sampled.front()->trajectory_stride;
+    for (const api::ClosedLoopRunModel* run : sampled) {
+      // Every run of one experiment has the same shape, hence the same stride.
+      if (run->trajectory_stride != sample.stride) {
+        return Status::Invalid("/runs/" + std::to_string(run->run) + "/trajectory_stride",
+                               "differs from the other sampled runs'");
+      }
+      sample.runs.push_back(run->run);
+      sample.states.push_back(run->states);
+      sample.nominal.push_back(run->nominal);
+      sample.inputs.push_back(run->inputs);
+    }
+    model.trajectories = std::move(sample);
+  }
   return model;
 }
 

@@ -254,6 +254,9 @@ StatusOr<ClosedLoopSpec> BuildClosedLoopSpec(const api::ExperimentCreateRequest&
 struct ExperimentChunkOptions {
   /// Also report each run's states, nominal states and inputs.
   bool include_trajectories = false;
+  /// > 0: thin each reported run's trajectories by a stride so that they
+  /// hold at most this many numbers together (0: every step).
+  int trajectory_values = 0;
   /// Each run's solves stop at the deadline; a run during which it passed
   /// is dropped (its result would depend on the deadline) and the chunk
   /// ends incomplete.
@@ -276,8 +279,15 @@ struct ExperimentChunk {
 StatusOr<ExperimentChunk> RunExperimentChunk(const api::ExperimentCreateRequest& request, int first_run,
                                              int run_count, const ExperimentChunkOptions& options = {});
 
-/// The model of one simulated run (trajectories only when asked for).
-api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool include_trajectories);
+/// The model of one simulated run (trajectories only when asked for,
+/// thinned to at most `trajectory_values` numbers when that is > 0).
+api::ClosedLoopRunModel ToRunModel(const ClosedLoopRun& run, int run_index, bool include_trajectories,
+                                   int trajectory_values = 0);
+
+/// The stride that thins (T + 1) rows of states and nominal states (n
+/// each) and T rows of inputs (m each) to at most `budget` numbers (>= 1;
+/// 1 when `budget` <= 0 or they fit).
+int TrajectoryStride(int steps, int state_dimension, int input_dimension, int budget);
 
 /// The experiment result over decoded runs (AggregateClosedLoop). Fails
 /// with kInvalidArgument at "/runs/i/..." when the runs disagree in steps

@@ -502,7 +502,7 @@ api::ExperimentCreateRequest PaperExperiment(int runs, int steps) {
 
 TEST(RunExperimentChunk, EqualsSimulateClosedLoopRunDirectly) {
   const api::ExperimentCreateRequest request = PaperExperiment(3, 4);
-  StatusOr<ExperimentChunk> chunk = RunExperimentChunk(request, 1, 2, ExperimentChunkOptions{true, {}});
+  StatusOr<ExperimentChunk> chunk = RunExperimentChunk(request, 1, 2, ExperimentChunkOptions{true, 0, {}});
   ASSERT_TRUE(chunk.ok()) << chunk.status().ToString();
   ASSERT_EQ(chunk->runs.size(), 2u);
   EXPECT_TRUE(chunk->complete);
@@ -553,6 +553,48 @@ TEST(RunExperimentChunk, EqualsSimulateClosedLoopRunDirectly) {
   EXPECT_EQ(result->satisfaction_by_step, expected.satisfaction_by_step);
   EXPECT_EQ(result->mean_cost, expected.mean_cost);
   EXPECT_EQ(result->failed_steps, expected.failed_steps);
+  // Both runs carry trajectories, and both are among the first five: the
+  // sample holds them in run order, every step.
+  ASSERT_TRUE(result->trajectories.has_value());
+  EXPECT_EQ(result->trajectories->runs, (std::vector<int>{1, 2}));
+  EXPECT_EQ(result->trajectories->stride, 1);
+  ASSERT_EQ(result->trajectories->states.size(), 2u);
+  EXPECT_EQ(result->trajectories->states[1], ToRunModel(direct[1], 2, true).states);
+  EXPECT_EQ(result->trajectories->inputs[0], ToRunModel(direct[0], 1, true).inputs);
+}
+
+TEST(RunExperimentChunk, TrajectoriesAreThinnedToTheirBudget) {
+  // T = 99, n = 2, m = 1: 100 rows of 2 + 2 and 99 of 1 are 499 numbers.
+  // 100 allowed: 20 rows of 5, stride ceil(100 / 20) = 5, which keeps
+  // k = 0, 5, .., 95: 20 rows of states and nominal (80) and 20 of inputs.
+  EXPECT_EQ(TrajectoryStride(99, 2, 1, 100), 5);
+  EXPECT_EQ(TrajectoryStride(99, 2, 1, 499), 1);
+  EXPECT_EQ(TrajectoryStride(99, 2, 1, 0), 1);
+  EXPECT_EQ(TrajectoryStride(99, 2, 1, 3), 100);  // not even a row fits: the first row alone
+
+  const api::ExperimentCreateRequest request = PaperExperiment(1, 12);
+  StatusOr<ExperimentChunk> full = RunExperimentChunk(request, 0, 1, ExperimentChunkOptions{true, 0, {}});
+  // 13 rows of 4 and 12 of 1 are 64 numbers; 30 allowed: 6 rows of 5, stride 3.
+  StatusOr<ExperimentChunk> thinned = RunExperimentChunk(request, 0, 1, ExperimentChunkOptions{true, 30, {}});
+  ASSERT_TRUE(full.ok() && thinned.ok());
+  const api::ClosedLoopRunModel& all = full->runs[0];
+  const api::ClosedLoopRunModel& some = thinned->runs[0];
+  EXPECT_EQ(some.trajectory_stride, 3);
+  ASSERT_EQ(all.states.size(), 13u);
+  ASSERT_EQ(some.states.size(), 5u);  // k = 0, 3, 6, 9, 12
+  ASSERT_EQ(some.inputs.size(), 4u);  // k = 0, 3, 6, 9
+  for (size_t row = 0; row < some.states.size(); ++row) {
+    EXPECT_EQ(some.states[row], all.states[3 * row]);
+    EXPECT_EQ(some.nominal[row], all.nominal[3 * row]);
+  }
+  for (size_t row = 0; row < some.inputs.size(); ++row) EXPECT_EQ(some.inputs[row], all.inputs[3 * row]);
+  EXPECT_LE(2 * some.states.size() * 2 + some.inputs.size(), 30u);
+  // The aggregate carries the run's stride.
+  StatusOr<api::ClosedLoopResultModel> result = AggregateClosedLoopRuns(thinned->runs);
+  ASSERT_TRUE(result.ok());
+  ASSERT_TRUE(result->trajectories.has_value());
+  EXPECT_EQ(result->trajectories->stride, 3);
+  EXPECT_EQ(result->trajectories->runs, (std::vector<int>{0}));
 }
 
 TEST(RunExperimentChunk, RangeAndRunShapesAreChecked) {
@@ -563,8 +605,8 @@ TEST(RunExperimentChunk, RangeAndRunShapesAreChecked) {
   bad_plant.plant.B = {{1, 2}, {3, 4}};
   EXPECT_EQ(RunExperimentChunk(bad_plant, 0, 1).status().field(), "/plant/B");
 
-  api::ClosedLoopRunModel one{0, {{true}, {false}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}};
-  api::ClosedLoopRunModel other{1, {{true}}, 1, 0, {1}, {}, {}, {}, {}, {}};
+  api::ClosedLoopRunModel one{0, {{true}, {false}}, 1, 0, {1, 1}, {}, {}, {}, {}, {}, 1};
+  api::ClosedLoopRunModel other{1, {{true}}, 1, 0, {1}, {}, {}, {}, {}, {}, 1};
   EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied");
   other.satisfied = {{true, true}, {true, true}};
   EXPECT_EQ(AggregateClosedLoopRuns({one, other}).status().field(), "/runs/1/satisfied/0");

@@ -189,6 +189,7 @@ StatusOr<json> RunChunk(const json& job, const Job& envelope) {
   reader.Required("first_run").ReadInteger(&first_run);
   reader.Required("run_count").ReadInteger(&run_count);
   reader.Field("include_trajectories").ReadBoolean(&options.include_trajectories);
+  reader.Field("trajectory_values").ReadInteger(&options.trajectory_values, api::json_reader::kNonNegativeInteger);
   if (context.failed()) return BadJob(context.status());
   options.deadline = envelope.deadline;
   StatusOr<ExperimentChunk> chunk = RunExperimentChunk(*request, first_run, run_count, options);

@@ -52,7 +52,8 @@
 //          or  {"cache_miss": true} as for a step.
 //   "experiment.chunk"           request: ExperimentCreateRequest
 //       fields: "first_run", "run_count" (integers), "include_trajectories"
-//               (optional bool)
+//               (optional bool), "trajectory_values" (optional integer:
+//               thin the trajectories to at most this many numbers a run)
 //       reply: {"runs": [RUN, ...], "complete": bool}; RUN is
 //               DecodeClosedLoopRun's JSON; complete is false when the
 //               deadline cut the chunk short (the runs given are exact; run

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs drc's dependencies from Debian's packages (idempotent), then
 # configures and builds into ./build.
-# Usage: scripts/setup.sh [--sanitize] [--deploy] [--no-build]
+# Usage: scripts/setup.sh [--sanitize] [--deploy] [--test] [--no-build]
 #   --sanitize  also installs clang-14 and its sanitizer and libFuzzer
 #               runtimes (libclang-rt-14-dev) for scripts/sanitize-build.sh
 #               and scripts/fuzz.sh;
@@ -10,6 +10,10 @@
 #               names), mmdebstrap for the image's Debian base, systemd's
 #               systemd-analyze for the unit, strace and iproute2 for its
 #               sandbox checks;
+#   --test      also installs what the client and browser tests need:
+#               Debian's python3 with venv, setuptools and matplotlib (the
+#               Python client, its install and its example) and chromium
+#               (the web view's headless-browser test);
 #   --no-build  installs only (deploy/container/Containerfile installs
 #               before it copies the sources, so that the layer is cached).
 # Environment:
@@ -17,15 +21,17 @@
 #                          DRC_CPU, e.g. x86-64 for an image that runs
 #                          anywhere); default: this machine's
 #   DRC_BUILD_TARGETS="T.."  build only these targets (default: all)
+#   DRC_NPM_OMIT_DEV=1     npm ci only the libraries drcd embeds (no test tools)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-sanitize=0 deploy=0 build=1
+sanitize=0 deploy=0 test=0 build=1
 for argument in "$@"; do
   case "$argument" in
     --sanitize) sanitize=1 ;;
     --deploy) deploy=1 ;;
+    --test) test=1 ;;
     --no-build) build=0 ;;
-    *) echo "setup: unknown option '$argument' (--sanitize, --deploy, --no-build)" >&2; exit 2 ;;
+    *) echo "setup: unknown option '$argument' (--sanitize, --deploy, --test, --no-build)" >&2; exit 2 ;;
   esac
 done
 
@@ -51,6 +57,7 @@ packages=(
 command -v node >/dev/null || packages+=(nodejs)
 command -v npm >/dev/null || packages+=(npm)
 if ((sanitize)); then packages+=(clang-14 libclang-rt-14-dev); fi
+if ((test)); then packages+=(python3 python3-venv python3-pip python3-setuptools python3-matplotlib chromium); fi
 if ((deploy)); then packages+=(podman runc mmdebstrap podman-compose golang-github-containernetworking-plugin-dnsname systemd strace iproute2); fi
 missing=()
 for package in "${packages[@]}"; do
@@ -68,6 +75,20 @@ if ((${#missing[@]})); then
 fi
 
 ((build)) || exit 0
+
+# drcd embeds the web view's libraries (web/manifest.txt) from node_modules:
+# the versions pinned in package-lock.json, installed when node_modules is
+# missing or older than the lock file (--engine-strict: a Node.js outside
+# the engines of package.json fails here, with npm's message naming both).
+npm_marker=node_modules/.package-lock.json  # written by npm ci / npm install
+# DRC_NPM_OMIT_DEV=1 (the image build) installs only those libraries, not
+# the test tools of devDependencies.
+npm_omit=()
+[ "${DRC_NPM_OMIT_DEV:-0}" = 1 ] && npm_omit=(--omit=dev)
+if [[ ! -f "$npm_marker" || package-lock.json -nt "$npm_marker" ]]; then
+  echo "setup: npm ci (package-lock.json)"
+  npm ci --no-audit --no-fund --engine-strict ${npm_omit[@]+"${npm_omit[@]}"}
+fi
 
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON

@@ -10,7 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize=${DRC_SANITIZE_TESTS:-1}
 # --deploy: podman, runc, mmdebstrap and systemd-analyze for the deploy/ tests.
-if [ "$sanitize" = 1 ]; then scripts/setup.sh --sanitize --deploy; else scripts/setup.sh --deploy; fi
+# --test: python3 and chromium for the Python client's and the web view's tests.
+if [ "$sanitize" = 1 ]; then scripts/setup.sh --sanitize --deploy --test; else scripts/setup.sh --deploy --test; fi
 ctest --test-dir build --output-on-failure -j 2 --timeout 600
 [ "$sanitize" = 1 ] || exit 0
 
@@ -28,6 +29,10 @@ excluded=(
   # slowdown make meaningless; the decoders and the HTTP handling they drive
   # are exercised under ASan by the unit tests and the fuzz targets.
   '^hostile_requests$'
+  # A page in headless Chromium waiting for drawn points within seconds; the
+  # event streams and the routes it drives run under ASan in drcd_events,
+  # drcd_contract and the unit tests.
+  '^web_view$'
   '^drcd_soak$'
   # A statistical check over many closed-loop runs (over its 300 s limit
   # when instrumented); the same closed loop runs under ASan in the shorter

@@ -30,6 +30,13 @@ drcd_script_test(drcd_end_to_end drcd_end_to_end.sh)
 # behind Prism's validating proxy and every endpoint is driven through it.
 drcd_script_test(drcd_contract drcd_contract_test.sh)
 
+# The API docs' rules (.spectral.yaml): every schema, property (nested
+# too), parameter and header of api/openapi.yaml has a description, and a
+# copy missing any one of them fails the lint at that path. Needs no build.
+add_test(NAME openapi_descriptions
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/openapi_descriptions_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(openapi_descriptions PROPERTIES TIMEOUT 300 RESOURCE_LOCK drc_node_modules)
+
 # Robustness on 127.0.0.1: a request deadline (504), a full queue (503 +
 # Retry-After), a worker SIGKILLed mid-step, two tokens that cannot see each
 # other's resources, an experiment resumed after kill -9.
@@ -42,6 +49,10 @@ drcd_script_test(drcd_store drcd_store_test.sh)
 # Adaptive controllers: the radius and scenario source of every step, the
 # same next step after kill -9, /metrics, an experiment's adaptation by step.
 drcd_script_test(drcd_adaptation drcd_adaptation_test.sh)
+
+# Controller event streams: stalled and vanished readers hold up no step,
+# a reader that reads sees every step as answered, the stream limit's 503.
+drcd_script_test(drcd_events drcd_events_test.sh)
 
 # The kill -9 tests again with --durability process (no fsync per step):
 # what an acknowledged step survives there is every process's death.
@@ -116,6 +127,21 @@ set_tests_properties(deploy_systemd_unit PROPERTIES SKIP_RETURN_CODE 77)
 # README itself, runs against a drcd and must answer as the README says.
 drcd_script_test(readme_curl readme_curl_test.sh)
 
+# The Python client (clients/python) pip-installed into a venv of Debian's
+# python3 and its unittest suite run against a drcd with tokens: every
+# endpoint, errors with their field, tokens, 503/connection retries, events,
+# a closed loop equal to drc-dds --in-process, the example's PNG.
+drcd_script_test(python_client python_client_test.sh)
+set_tests_properties(python_client PROPERTIES TIMEOUT 400)
+
+# The web view (/) and /docs in Debian's headless Chromium (playwright-core):
+# the token form, a controller stepped over HTTP drawn step by step from its
+# events, an experiment's progress to done with its result and trajectories,
+# the API docs; no console error or failed request. Screenshots in
+# test-artifacts/web/. It may run `npm ci`, like deploy_k8s_manifests: never at once.
+drcd_script_test(web_view web_view_test.sh)
+set_tests_properties(web_view PROPERTIES TIMEOUT 420 RESOURCE_LOCK drc_node_modules)
+
 # A DDS peer whose StateMeasurement has an unbounded x (sequence<double>
 # without drcd's bound), for drcd_dds's oversized samples (it links no drc
 # library: same type names).
@@ -123,6 +149,17 @@ idlc_generate(TARGET drc_unbounded_state_idl FILES dds/unbounded_state_measureme
 add_executable(unbounded_state_publisher dds/unbounded_state_publisher.cc)
 target_link_libraries(unbounded_state_publisher PRIVATE drc_unbounded_state_idl CycloneDDS::ddsc)
 target_include_directories(unbounded_state_publisher PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
+# drcd --dds-naming ros2 against a peer that names, types and QoSes its
+# reader and writer as a ROS 2 node with rmw_cyclonedds does (C, its own
+# compilation of the ROS 2 IDL, no drc library): the match, the names it
+# sees, a step equal to HTTP's; drc-dds plant --dds-naming ros2 equal to the
+# in-process loop; each naming deaf to the other.
+idlc_generate(TARGET drc_ros2_peer_idl FILES ${PROJECT_SOURCE_DIR}/api/dds/ros2/drc_ros2.idl DEFAULT_EXTENSIBILITY final)
+add_executable(ros2_peer dds/ros2_peer.c)
+target_link_libraries(ros2_peer PRIVATE drc_ros2_peer_idl CycloneDDS::ddsc)
+target_include_directories(ros2_peer PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+drcd_script_test(drcd_ros2_naming drcd_ros2_naming_test.sh)
 
 # Hostile requests: several hundred malformed, oversized and
 # extreme requests, generated from examples/ and the limits, against a real

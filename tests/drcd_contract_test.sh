@@ -99,15 +99,48 @@ check 200 POST "/v1/controllers/$adaptive/step" "$work/x.json"
 check 200 POST "/v1/controllers/$adaptive/step" "$work/x.json"
 [ "$(jq -r .adaptation.scenario_source <<<"$body")" = mixed ] || fail "the adaptive step has no report: $body"
 check 204 DELETE "/v1/controllers/$adaptive"
+# The event stream, through Prism (which validates it once it has ended):
+# the controller with its body, the steps so far, and deleted at the end.
+check 201 POST /v1/controllers "$source/examples/controller-pbox.json"
+watched=$(jq -r .id <<<"$body")
+check 200 POST "/v1/controllers/$watched/step" "$work/x.json"
+command curl -sS -m 60 -N -H 'Authorization: Bearer contract-test-token' -D "$work/events-headers" \
+  -o "$work/events" "$request_base/v1/controllers/$watched/events" &
+events_pid=$!
+for _ in $(seq 1 100); do
+  [ "$(metric drcd_event_streams)" = 1 ] && break
+  sleep 0.1
+done
+check 200 POST "/v1/controllers/$watched/step" "$work/x.json"
+check 204 DELETE "/v1/controllers/$watched"
+wait "$events_pid" || fail "the event stream did not end with its controller"
+grep -qi '^sl-violations:' "$work/events-headers" && fail "events: contract violation: $(grep -i '^sl-violations:' "$work/events-headers")"
+grep -qi '^content-type: text/event-stream' "$work/events-headers" || fail "events: not an event stream: $(cat "$work/events-headers")"
+[ "$(grep -c '^event: step$' "$work/events")" = 2 ] || fail "events: not the two steps: $(cat "$work/events")"
+grep -q '^event: controller$' "$work/events" && grep -q '^event: deleted$' "$work/events" ||
+  fail "events: no controller or deleted event: $(cat "$work/events")"
+check 200 GET /
+check 200 GET /docs
+check 200 GET /web/app.js
+check 404 GET /web/none.js
 check 404 GET /v1/controllers/0123456789abcdef0123456789abcdef
 jq '.adaptation = {"mode": "auto"} | .runs = 1 | .steps = 4' "$source/examples/experiment-small.json" \
   > "$work/experiment-adaptive.json"
 check 202 POST /v1/experiments "$work/experiment-adaptive.json"
+finished=$(jq -r .id <<<"$body")
 check 202 POST /v1/experiments "$source/examples/experiment-small.json"
 experiment=$(jq -r .id <<<"$body")
 check 200 GET "/v1/experiments/$experiment"
 check 200 GET /v1/experiments
 check 200 DELETE "/v1/experiments/$experiment"
+# The one-run experiment finishes: its result holds the run's trajectory.
+for _ in $(seq 1 600); do
+  check 200 GET "/v1/experiments/$finished"
+  [ "$(jq -r .status <<<"$body")" = done ] && break
+  sleep 0.1
+done
+[ "$(jq -c .result.trajectories.runs <<<"$body")" = "[0]" ] || fail "the finished experiment keeps no trajectory: $body"
+[ "$(jq '.result.trajectories.states[0] | length' <<<"$body")" = 5 ] || fail "not T + 1 = 5 states: $body"
 check 204 DELETE "/v1/controllers/$id"
 check 404 GET "/v1/controllers/$id"
 # A wrong token reaches drcd (Prism only checks that one is sent): 401.

@@ -1,6 +1,7 @@
 #include "api/dds/dds_entities.h"
 
 #include "api/dds/idl_codec.h"
+#include "api/dds/ros2_codec.h"
 
 namespace drc::api::dds {
 
@@ -16,16 +17,48 @@ Status DdsError(const std::string& what, dds_return_t rc) {
   return Status(StatusCode::kUnavailable, what + ": " + dds_strretcode(rc));
 }
 
-StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos) {
+StatusOr<DdsNaming> ParseDdsNaming(const std::string& text, const std::string& field) {
+  if (text == "dds") return DdsNaming::kDds;
+  if (text == "ros2") return DdsNaming::kRos2;
+  return Status::Invalid(field, "must be dds or ros2, got '" + text + "'");
+}
+
+const char* DdsNamingName(DdsNaming naming) { return naming == DdsNaming::kRos2 ? "ros2" : "dds"; }
+
+DrcTopicNames TopicNamesOf(DdsNaming naming) {
+  if (naming == DdsNaming::kRos2) {
+    return {kRos2StateTopic, kRos2ControlTopic, kRos2TightenRequestTopic, kRos2TightenReplyTopic};
+  }
+  return {kStateTopic, kControlTopic, kTightenRequestTopic, kTightenReplyTopic};
+}
+
+dds_qos_t* CreateRos2Qos() {
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, kRos2HistoryDepth);
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  dds_qset_writer_data_lifecycle(qos, false);
+  const dds_data_representation_id_t xcdr1[] = {DDS_DATA_REPRESENTATION_XCDR1};
+  dds_qset_data_representation(qos, 1, xcdr1);
+  return qos;
+}
+
+dds_qos_t* CreateQos(DdsNaming naming) { return naming == DdsNaming::kRos2 ? CreateRos2Qos() : CreateControlQos(); }
+
+StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos, DdsNaming naming) {
   DrcTopics topics;
+  const bool ros2 = naming == DdsNaming::kRos2;
+  const DrcTopicNames names = TopicNamesOf(naming);
   const struct {
     dds_entity_t* topic;
     const dds_topic_descriptor_t* descriptor;
     const char* name;
-  } specs[] = {{&topics.state, &drc_StateMeasurement_desc, kStateTopic},
-               {&topics.control, &drc_ControlAction_desc, kControlTopic},
-               {&topics.tighten_request, &drc_TightenRequest_desc, kTightenRequestTopic},
-               {&topics.tighten_reply, &drc_TightenReply_desc, kTightenReplyTopic}};
+  } specs[] = {
+      {&topics.state, ros2 ? &drc_msg_dds__StateMeasurement__desc : &drc_StateMeasurement_desc, names.state},
+      {&topics.control, ros2 ? &drc_msg_dds__ControlAction__desc : &drc_ControlAction_desc, names.control},
+      {&topics.tighten_request, ros2 ? &drc_msg_dds__TightenRequest__desc : &drc_TightenRequest_desc,
+       names.tighten_request},
+      {&topics.tighten_reply, ros2 ? &drc_msg_dds__TightenReply__desc : &drc_TightenReply_desc, names.tighten_reply}};
   for (const auto& spec : specs) {
     *spec.topic = dds_create_topic(participant, spec.descriptor, spec.name, qos, nullptr);
     if (*spec.topic < 0) return DdsError(std::string("dds_create_topic ") + spec.name, *spec.topic);
@@ -33,9 +66,9 @@ StatusOr<DrcTopics> CreateTopics(dds_entity_t participant, const dds_qos_t* qos)
   return topics;
 }
 
-StatusOr<DrcEndpoints> CreateEndpoints(dds_entity_t participant, DrcSide side) {
-  dds_qos_t* qos = CreateControlQos();
-  StatusOr<DrcTopics> topics = CreateTopics(participant, qos);
+StatusOr<DrcEndpoints> CreateEndpoints(dds_entity_t participant, DrcSide side, DdsNaming naming) {
+  dds_qos_t* qos = CreateQos(naming);
+  StatusOr<DrcTopics> topics = CreateTopics(participant, qos, naming);
   if (!topics.ok()) {
     dds_delete_qos(qos);
     return topics.status();

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "api/dds/dds_entities.h"
+#include "api/dds/ros2_codec.h"
 
 namespace drc::dds_client {
 namespace {
@@ -56,8 +57,10 @@ StatusOr<Answer> AwaitAnswer(dds_entity_t waitset, dds_entity_t reader, Publish 
 
 }  // namespace
 
-StatusOr<std::unique_ptr<DdsControlClient>> DdsControlClient::Connect(std::uint32_t domain_id, const std::string& config) {
+StatusOr<std::unique_ptr<DdsControlClient>> DdsControlClient::Connect(std::uint32_t domain_id, const std::string& config,
+                                                                      api::dds::DdsNaming naming) {
   std::unique_ptr<DdsControlClient> client(new DdsControlClient());
+  client->naming_ = naming;
   DRC_RETURN_IF_ERROR(client->CreateEntities(domain_id, config));
   return client;
 }
@@ -66,7 +69,8 @@ Status DdsControlClient::CreateEntities(std::uint32_t domain_id, const std::stri
   StatusOr<dds_entity_t> participant = api::dds::CreateConfiguredParticipant(domain_id, config, &domain_);
   if (!participant.ok()) return participant.status();
   participant_ = *participant;
-  StatusOr<api::dds::DrcEndpoints> endpoints = api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kPlant);
+  StatusOr<api::dds::DrcEndpoints> endpoints =
+      api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kPlant, naming_);
   if (!endpoints.ok()) return endpoints.status();
   state_writer_ = endpoints->state;
   control_reader_ = endpoints->control;
@@ -119,13 +123,18 @@ StatusOr<ControlExchange> DdsControlClient::Exchange(const std::string& controll
   const api::dds::StateMeasurementValues measurement{controller_id, seq, x};
   DRC_RETURN_IF_ERROR(api::dds::CheckSequenceBounds(measurement));
   const drc_StateMeasurement sample = measurement.View();
+  const drc_msg_dds__StateMeasurement_ ros2_sample = api::dds::ToRos2Sample(sample);
+  const void* published = ros2() ? static_cast<const void*>(&ros2_sample) : &sample;
   const Clock::time_point start = Clock::now();
   ControlExchange exchange;
   StatusOr<api::dds::ControlActionValues> action = AwaitAnswer<api::dds::ControlActionValues>(
-      control_waitset_, control_reader_, [&] { return dds_write(state_writer_, &sample); },
+      control_waitset_, control_reader_, [&] { return dds_write(state_writer_, published); },
       [&](const void* received) -> std::optional<api::dds::ControlActionValues> {
+        // Under ROS 2's naming every controller's answers share one topic
+        // instance: those of other controllers are skipped here.
         api::dds::ControlActionValues candidate =
-            api::dds::DecodeControlAction(*static_cast<const drc_ControlAction*>(received));
+            ros2() ? api::dds::DecodeRos2ControlAction(*static_cast<const drc_msg_dds__ControlAction_*>(received))
+                   : api::dds::DecodeControlAction(*static_cast<const drc_ControlAction*>(received));
         if (candidate.controller_id != controller_id || candidate.seq != seq) return std::nullopt;
         return candidate;
       },
@@ -143,18 +152,23 @@ StatusOr<api::dds::TightenReplyValues> DdsControlClient::Tighten(const api::Tigh
   StatusOr<api::dds::TightenRequestValues> values = api::dds::EncodeTightenRequest(request, client_id, request_id);
   if (!values.ok()) return values.status();
   const drc_TightenRequest sample = values->View();
+  const drc_msg_dds__TightenRequest_ ros2_sample = api::dds::ToRos2Sample(sample);
+  const void* published = ros2() ? static_cast<const void*>(&ros2_sample) : &sample;
   int attempts = 0;
   StatusOr<api::dds::TightenReplyValues> reply = AwaitAnswer<api::dds::TightenReplyValues>(
-      reply_waitset_, reply_reader_, [&] { return dds_write(tighten_writer_, &sample); },
+      reply_waitset_, reply_reader_, [&] { return dds_write(tighten_writer_, published); },
       [&](const void* received) -> std::optional<api::dds::TightenReplyValues> {
         api::dds::TightenReplyValues candidate =
-            api::dds::DecodeTightenReply(*static_cast<const drc_TightenReply*>(received));
+            ros2() ? api::dds::DecodeRos2TightenReply(*static_cast<const drc_msg_dds__TightenReply_*>(received))
+                   : api::dds::DecodeTightenReply(*static_cast<const drc_TightenReply*>(received));
         if (candidate.client_id != client_id || candidate.request_id != request_id) return std::nullopt;
         return candidate;
       },
       retry_after, deadline, &attempts);
   // The request is answered: unregister its instance so that neither side
   // keeps it. A failure is reported only when there is no reply to return.
+  // ROS 2's keyless topic has one instance, which stays registered.
+  if (ros2()) return reply;
   const dds_return_t unregistered = dds_unregister_instance(tighten_writer_, &sample);
   if (unregistered < 0 && reply.ok()) {
     std::cerr << "drc-dds: dds_unregister_instance: " << dds_strretcode(unregistered) << "\n";

@@ -12,6 +12,7 @@
 
 #include <dds/dds.h>
 
+#include "api/dds/dds_entities.h"
 #include "api/dds/idl_codec.h"
 #include "api/model.h"
 #include "common/status.h"
@@ -30,8 +31,10 @@ struct ControlExchange {
 class DdsControlClient {
  public:
   /// Joins domain `domain_id` with `config` (empty: loopback only, as
-  /// drcd's default). kUnavailable with Cyclone's reason on failure.
-  static StatusOr<std::unique_ptr<DdsControlClient>> Connect(std::uint32_t domain_id, const std::string& config);
+  /// drcd's default), on the topics of `naming` (drcd's --dds-naming).
+  /// kUnavailable with Cyclone's reason on failure.
+  static StatusOr<std::unique_ptr<DdsControlClient>> Connect(std::uint32_t domain_id, const std::string& config,
+                                                             api::dds::DdsNaming naming = api::dds::DdsNaming::kDds);
   ~DdsControlClient();
   DdsControlClient(const DdsControlClient&) = delete;
   DdsControlClient& operator=(const DdsControlClient&) = delete;
@@ -60,6 +63,10 @@ class DdsControlClient {
  private:
   DdsControlClient() = default;
   Status CreateEntities(std::uint32_t domain_id, const std::string& config);
+  /// Whether the topics carry ROS 2's types (api/dds/ros2_codec.h).
+  bool ros2() const { return naming_ == api::dds::DdsNaming::kRos2; }
+
+  api::dds::DdsNaming naming_ = api::dds::DdsNaming::kDds;  ///< Connect's naming
 
   dds_entity_t domain_ = 0;
   dds_entity_t participant_ = 0;

@@ -6,12 +6,14 @@
 //   drc-dds plant --controller FILE --server http://127.0.0.1:8080 [--steps 30] [--runs 1]
 //                 [--lambda 0.1] [--seed 1] [--dds-domain 0] [--dds-config XML|file://PATH]
 //                 [--deadline-ms 10000] [--retry-ms 500] [--controller-id ID] [--first-seq 1]
-//                 [--in-process] [--keep-controllers]
-//   drc-dds tighten FILE [--dds-domain 0] [--dds-config ..] [--deadline-ms 10000]
+//                 [--dds-naming dds|ros2] [--in-process] [--keep-controllers]
+//   drc-dds tighten FILE [--dds-domain 0] [--dds-config ..] [--dds-naming dds|ros2] [--deadline-ms 10000]
 //   drc-dds --help, drc-dds plant --help, drc-dds tighten --help
 //
 // The DDS flags are drcd's names for the same settings (--dds-domain,
-// --dds-config), so one domain number is spelled the same on both sides.
+// --dds-config, --dds-naming), so one domain number is spelled the same on
+// both sides. --dds-naming ros2 uses the topics and types a ROS 2 node sees
+// (rt/drc_state, drc::msg::dds_::StateMeasurement_; clients/ros2/drc).
 //
 // `plant` creates the controller of FILE (the body of POST /v1/controllers)
 // over HTTP and deletes it again when it ends, however it ends, unless
@@ -90,6 +92,9 @@ void AddDdsFlags(CommandLine& line, CLI::App* command) {
   AddValueFlag(line, command, "--dds-domain", "N", "DDS domain of the drcd (its --dds-domain), 0..230; default 0");
   AddValueFlag(line, command, "--dds-config", "CONFIG",
                "Cyclone XML or file:// URIs (drcd's --dds-config); default: loopback only");
+  AddValueFlag(line, command, "--dds-naming", "dds|ros2",
+               "the topics' names and types (drcd's --dds-naming): dds (drc_state ...) or ros2 (rt/drc_state ...); "
+               "default dds");
   AddValueFlag(line, command, "--deadline-ms", "MS", "how long to wait for each answer; default 10000");
   command->add_option("--domain", line.texts["--domain"], "renamed --dds-domain")->group("");
 }
@@ -300,8 +305,10 @@ int RunPlant(const Arguments& arguments) {
     id = (*created)["id"].get<std::string>();
     if (!arguments.keep_controllers) created_here.emplace(server, id);
   }
-  StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client =
-      dds_client::DdsControlClient::Connect(static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""));
+  StatusOr<api::dds::DdsNaming> naming = api::dds::ParseDdsNaming(Option(arguments, "--dds-naming", "dds"), "--dds-naming");
+  if (!naming.ok()) return Fail(naming.status());
+  StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client = dds_client::DdsControlClient::Connect(
+      static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""), *naming);
   if (!client.ok()) return Fail(client.status());
   if (Status found = (*client)->WaitForServer(std::chrono::seconds(30)); !found.ok()) return Fail(found);
   dds_client::DdsController remote(**client, id, server, std::chrono::milliseconds(static_cast<long long>(*retry_ms)),
@@ -326,8 +333,10 @@ int RunTighten(const Arguments& arguments) {
   if (!domain.ok()) return Fail(domain.status());
   if (!deadline_ms.ok()) return Fail(deadline_ms.status());
   if (Status ranges = CheckRanges(*domain, *deadline_ms, 1000); !ranges.ok()) return Fail(ranges);
-  StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client =
-      dds_client::DdsControlClient::Connect(static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""));
+  StatusOr<api::dds::DdsNaming> naming = api::dds::ParseDdsNaming(Option(arguments, "--dds-naming", "dds"), "--dds-naming");
+  if (!naming.ok()) return Fail(naming.status());
+  StatusOr<std::unique_ptr<dds_client::DdsControlClient>> client = dds_client::DdsControlClient::Connect(
+      static_cast<std::uint32_t>(*domain), Option(arguments, "--dds-config", ""), *naming);
   if (!client.ok()) return Fail(client.status());
   if (Status found = (*client)->WaitForServer(std::chrono::seconds(30)); !found.ok()) return Fail(found);
   const std::string client_id = "drc-dds-" + std::to_string(getpid());

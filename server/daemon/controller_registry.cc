@@ -167,11 +167,25 @@ StatusOr<nlohmann::json> ControllerRegistry::Get(const std::string& owner, const
   return View((*spec)[kViewKey], id, record->state.step, &record->state.nominal);
 }
 
+StatusOr<nlohmann::json> ControllerRegistry::Describe(const std::string& owner, const std::string& id) {
+  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
+  if (!record.ok()) return record.status();
+  StatusOr<nlohmann::json> spec = StoredSpec(*record);
+  if (!spec.ok()) return spec.status();
+  nlohmann::json view = View((*spec)[kViewKey], id, record->state.step, &record->state.nominal);
+  // The create request is the controller body plus the daemon's deadline_ms.
+  nlohmann::json body = (*spec)[kRequestKey];
+  if (body.is_object()) body.erase("deadline_ms");
+  view["body"] = std::move(body);
+  return view;
+}
+
 Status ControllerRegistry::Delete(const std::string& owner, const std::string& id) {
   std::shared_ptr<std::mutex> lock = LockFor(id);
   std::lock_guard<std::mutex> guard(*lock);
   DRC_RETURN_IF_ERROR(store_.DeleteController(id, owner));
   --count_;
+  if (event_hub_ != nullptr) event_hub_->PublishDeleted(id);
   return Status();
 }
 
@@ -275,6 +289,13 @@ StatusOr<ControllerAnswer> ControllerRegistry::Advance(
   metrics.controller_operation_duration_seconds.Observe({operation},
                                                         std::chrono::duration<double>(end - start).count());
   ObserveAdaptation(*body, metrics);
+  if (event_hub_ != nullptr) {
+    if (operation == "controller.step") {
+      event_hub_->PublishStep(id, request.value("x", nlohmann::json::array()), *body);
+    } else {
+      event_hub_->PublishReset(id, *body);
+    }
+  }
   return ControllerAnswer{std::move(*body), false};
 }
 

@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/daemon/controller_events.h"
 #include "server/daemon/job_runner.h"
 #include "server/daemon/quota.h"
 #include "server/store/store.h"
@@ -65,6 +66,10 @@ class ControllerRegistry {
   StatusOr<nlohmann::json> List(const std::string& owner);
   /// GET /v1/controllers/{id}; kNotFound for another owner's id too.
   StatusOr<nlohmann::json> Get(const std::string& owner, const std::string& id);
+  /// The Controller JSON (as Get) plus "body": the create request's
+  /// controller fields (without deadline_ms), as the events stream's first
+  /// event shows it.
+  StatusOr<nlohmann::json> Describe(const std::string& owner, const std::string& id);
   /// DELETE /v1/controllers/{id}.
   Status Delete(const std::string& owner, const std::string& id);
   /// POST /v1/controllers/{id}/step: the StepResponse JSON, after the new
@@ -110,6 +115,11 @@ class ControllerRegistry {
   /// (the DDS endpoint forgets the controller's seq history). Set it before
   /// requests are served; it must be thread-safe and must not throw.
   void SetResetObserver(std::function<void(const std::string& id)> observer) { reset_observer_ = std::move(observer); }
+  /// `hub` (which must outlive this registry; null: none) receives every
+  /// step and reset applied (not replayed ones), under the controller's
+  /// lock so that its events are in step order, and every delete. Set it
+  /// before requests are served.
+  void SetEventHub(ControllerEventHub* hub) { event_hub_ = hub; }
 
  private:
   /// Runs `operation` on controller `id` of `owner` under its lock, turns
@@ -143,6 +153,7 @@ class ControllerRegistry {
   const Quota controller_quota_;
   std::atomic<long long> count_{0};
   std::function<void(const std::string& id)> reset_observer_;
+  ControllerEventHub* event_hub_ = nullptr;
   std::mutex locks_mutex_;
   std::map<std::string, std::weak_ptr<std::mutex>> locks_;
 };

@@ -150,6 +150,53 @@ TEST_F(RegistryFixture, AKeyedResetIsAppliedOnce) {
   EXPECT_EQ(observed, 1) << "the reset observer (DDS seq history) saw the reset once";
 }
 
+TEST_F(RegistryFixture, TheEventHubSeesEveryAppliedStepResetAndDeleteOnce) {
+  ControllerEventHub hub;
+  registry_->SetEventHub(&hub);
+  const std::string id = Create();
+  StatusOr<nlohmann::json> described = registry_->Describe(kOwner, id);
+  ASSERT_TRUE(described.ok()) << described.status().ToString();
+  EXPECT_EQ(described->at("body").at("horizon"), described->at("horizon")) << "the body is the create request's";
+  EXPECT_FALSE(described->at("body").contains("deadline_ms"));
+  EXPECT_EQ(registry_->Describe("someone else", id).status().code(), StatusCode::kNotFound);
+  StatusOr<std::shared_ptr<http::ResponseStream>> stream = hub.Open(id, *described);
+  ASSERT_TRUE(stream.ok());
+
+  std::string text;
+  auto read = [&] {
+    for (int pulls = 0; pulls < 20; ++pulls) {
+      std::optional<std::string> piece = (*stream)->Next(std::chrono::milliseconds(10));
+      if (!piece.has_value()) return false;
+      text += *piece;
+    }
+    return true;
+  };
+  StatusOr<ControllerAnswer> first = registry_->IdempotentStep(kOwner, id, {{"x", {10, 0}}}, Soon(), "s-0");
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  // A replayed answer and a failed step are no steps: no events.
+  ASSERT_TRUE(registry_->IdempotentStep(kOwner, id, {{"x", {10, 0}}}, Soon(), "s-0").ok());
+  ASSERT_FALSE(registry_->Step(kOwner, id, {{"x", {1, 2, 3}}}, Soon()).ok());
+  // Read before the reset, which discards the steps nobody read yet.
+  EXPECT_TRUE(read());
+  ASSERT_TRUE(registry_->Reset(kOwner, id, {{"initial_state", {5, 0}}}, Soon()).ok());
+  EXPECT_TRUE(read()) << "the stream ended before the controller was deleted";
+  ASSERT_TRUE(registry_->Delete(kOwner, id).ok());
+  EXPECT_FALSE(read()) << "the stream did not end with the delete";
+  std::vector<std::string> names;
+  std::vector<nlohmann::json> data;
+  for (size_t at = text.find("event: "); at != std::string::npos; at = text.find("event: ", at + 1)) {
+    names.push_back(text.substr(at + 7, text.find('\n', at) - at - 7));
+    const size_t data_at = text.find("data: ", at) + 6;
+    data.push_back(nlohmann::json::parse(text.substr(data_at, text.find('\n', data_at) - data_at)));
+  }
+  ASSERT_EQ(names, (std::vector<std::string>{"controller", "step", "reset", "deleted"}));
+  nlohmann::json expected_step = first->body;
+  expected_step["x"] = {10, 0};
+  EXPECT_EQ(data[1], expected_step) << "the step event is the answer plus the measured state";
+  EXPECT_EQ(data[2].at("nominal_state"), nlohmann::json({5, 0}));
+  EXPECT_EQ(data[3].at("id"), id);
+}
+
 TEST_F(RegistryFixture, AFailedKeyedStepIsNotStoredAndItsRepeatRunsAgain) {
   const std::string id = Create();
   StatusOr<ControllerAnswer> wrong = registry_->IdempotentStep(kOwner, id, {{"x", {1, 2, 3}}}, Soon(), "k-0");

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "api/json_codec.h"
+#include "server/daemon/controller_events.h"
 #include "server/daemon/controller_registry.h"
 #include "server/daemon/dds_binding.h"
 #include "server/dds/dds_adapter.h"
@@ -20,6 +21,7 @@
 #include "server/http/metrics.h"
 #include "server/pool/worker_pool.h"
 #include "server/store/store.h"
+#include "server/web/web_assets.h"
 
 namespace drc::daemon {
 namespace {
@@ -150,6 +152,17 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
       !routes.ok()) {
     return fail("cannot register the routes", routes);
   }
+  ControllerEventHubOptions event_options;
+  event_options.max_streams = options.max_event_streams;
+  ControllerEventHub events(event_options);
+  controllers.SetEventHub(&events);
+  metrics.event_streams.SetCallback({}, [&events] { return double(events.open_streams()); });
+  if (Status routes = RegisterEventRoutes(application, controllers, events); !routes.ok()) {
+    return fail("cannot register the event routes", routes);
+  }
+  if (Status routes = web::RegisterWebRoutes(application.router()); !routes.ok()) {
+    return fail("cannot register the web view's routes", routes);
+  }
   if (Status started = experiments.Start(); !started.ok()) return fail("cannot resume the experiments", started);
 
   // Declared after everything its threads call, so that it stops first.
@@ -159,6 +172,7 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
     server_dds::DdsAdapterOptions dds_options;
     dds_options.domain_id = static_cast<std::uint32_t>(options.dds_domain);
     dds_options.config = options.dds_config;
+    dds_options.naming = options.dds_naming;
     dds_options.deadline = options.default_deadline;
     StatusOr<std::unique_ptr<server_dds::DdsAdapter>> started =
         server_dds::DdsAdapter::Start(dds_options, dds_service, DdsMetrics(registry));
@@ -171,9 +185,11 @@ int RunDaemon(const DaemonOptions& options, const std::function<void(const std::
       log("drcd: DDS with --dds-config: any participant of the domain may step any controller whose id it "
           "knows; govern the domain with DDS Security when it is not loopback");
     }
+    const api::dds::DrcTopicNames topics = api::dds::TopicNamesOf(options.dds_naming);
     log("drcd: DDS domain " + std::to_string(options.dds_domain) + " (" +
-        (options.dds_config.empty() ? std::string("loopback only") : std::string("--dds-config")) +
-        "): topics drc_state, drc_control, drc_tighten_request, drc_tighten_reply");
+        (options.dds_config.empty() ? std::string("loopback only") : std::string("--dds-config")) + "): topics " +
+        topics.state + ", " + topics.control + ", " + topics.tighten_request + ", " + topics.tighten_reply +
+        " (--dds-naming " + api::dds::DdsNamingName(options.dds_naming) + ")");
   }
 
   http::HttpServerOptions server_options;

@@ -135,6 +135,14 @@ const std::vector<Setting>& Settings() {
          options->dds_config = text;
          return Status();
        }},
+      {"--dds-naming", "DRCD_DDS_NAMING", "dds|ros2",
+       "default dds: api/drc.idl's names; ros2: ROS 2's (rt/drc_state, drc::msg::dds_::StateMeasurement_ ...)",
+       [](const std::string& text, DaemonOptions* options) -> Status {
+         StatusOr<api::dds::DdsNaming> naming = api::dds::ParseDdsNaming(text, "--dds-naming");
+         if (!naming.ok()) return Problem("must be dds or ros2, got '" + text + "'");
+         options->dds_naming = *naming;
+         return Status();
+       }},
       // Store quotas per token.
       IntegerSetting("--max-controllers", "DRCD_MAX_CONTROLLERS", "N",
                      "default 1000 per token; beyond: 429 (0: no limit)", 0, 1ll << 40,
@@ -142,6 +150,9 @@ const std::vector<Setting>& Settings() {
       IntegerSetting("--max-experiment-runs", "DRCD_MAX_EXPERIMENT_RUNS", "N",
                      "default 100000 unfinished runs per token; beyond: 429 (0: no limit)", 0, 1ll << 40,
                      [](long long v, DaemonOptions* o) { o->max_experiment_runs = v; }),
+      IntegerSetting("--max-event-streams", "DRCD_MAX_EVENT_STREAMS", "N",
+                     "default 16 controller event streams open at once; beyond: 503", 1, 4096,
+                     [](long long v, DaemonOptions* o) { o->max_event_streams = static_cast<int>(v); }),
   };
   return settings;
 }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "api/dds/dds_entities.h"
 #include "common/status.h"
 #include "server/store/durability.h"
 
@@ -57,6 +58,11 @@ struct DaemonOptions {
   /// --dds-config, DRCD_DDS_CONFIG: Cyclone XML or file:// URIs; empty pins
   /// DDS to loopback (no multicast, peer 127.0.0.1).
   std::string dds_config;
+  /// --dds-naming dds|ros2, DRCD_DDS_NAMING: the topics' names and types:
+  /// api/drc.idl's (drc_state, drc::StateMeasurement; the default) or ROS
+  /// 2's (rt/drc_state, drc::msg::dds_::StateMeasurement_, for ROS 2 nodes
+  /// with rmw_cyclonedds; api/dds/ros2/drc_ros2.idl).
+  api::dds::DdsNaming dds_naming = api::dds::DdsNaming::kDds;
   // ---- Store quotas per token (0: no limit) ----
   /// --max-controllers, DRCD_MAX_CONTROLLERS: controllers a token may own;
   /// past it POST /v1/controllers is 429 quota-exceeded.
@@ -65,6 +71,10 @@ struct DaemonOptions {
   /// experiments may have unfinished; past it POST /v1/experiments is 429
   /// quota-exceeded at /runs (422 at /runs for one experiment larger).
   long long max_experiment_runs = 100000;
+  /// --max-event-streams, DRCD_MAX_EVENT_STREAMS: GET
+  /// /v1/controllers/{id}/events streams open at once (each holds an HTTP
+  /// connection thread while it is open); past it 503 + Retry-After.
+  int max_event_streams = 16;
   bool worker_mode = false;               ///< --worker: internal, run as a solver worker on fd 3
   bool show_version = false;              ///< --version
   bool show_help = false;                 ///< --help

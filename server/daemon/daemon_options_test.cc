@@ -58,6 +58,23 @@ TEST(DaemonOptions, DdsSettingsComeFromFlagsAndEnvironment) {
   EXPECT_EQ(options->dds_config, "file:///etc/dds.xml");
 }
 
+TEST(DaemonOptions, DdsNamingIsDdsOrRos2) {
+  StatusOr<DaemonOptions> defaults = ParseDaemonOptions({}, Environment({}));
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->dds_naming, api::dds::DdsNaming::kDds);
+  StatusOr<DaemonOptions> variable = ParseDaemonOptions({}, Environment({{"DRCD_DDS_NAMING", "ros2"}}));
+  ASSERT_TRUE(variable.ok()) << variable.status().ToString();
+  EXPECT_EQ(variable->dds_naming, api::dds::DdsNaming::kRos2);
+  StatusOr<DaemonOptions> flag = ParseDaemonOptions({"--dds-naming", "dds"}, Environment({{"DRCD_DDS_NAMING", "ros2"}}));
+  ASSERT_TRUE(flag.ok()) << flag.status().ToString();
+  EXPECT_EQ(flag->dds_naming, api::dds::DdsNaming::kDds) << "the flag wins";
+  StatusOr<DaemonOptions> bad = ParseDaemonOptions({"--dds-naming", "ros"}, Environment({}));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().field(), "--dds-naming");
+  EXPECT_NE(DaemonUsage().find("--dds-naming dds|ros2"), std::string::npos);
+  EXPECT_NE(DaemonUsage().find("DRCD_DDS_NAMING"), std::string::npos);
+}
+
 TEST(DaemonOptions, FlagsOverrideTheEnvironment) {
   StatusOr<DaemonOptions> options =
       ParseDaemonOptions({"--workers", "1", "--listen=[::1]:0", "--deadline-ms", "250"},

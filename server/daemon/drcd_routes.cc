@@ -193,4 +193,23 @@ Status RegisterDrcdRoutes(http::HttpApplication& application, JobRunner& runner,
   return Status();
 }
 
+Status RegisterEventRoutes(http::HttpApplication& application, ControllerRegistry& controllers,
+                           ControllerEventHub& hub) {
+  return application.router().Add(
+      "GET", "/v1/controllers/{id}/events", [&controllers, &hub](const HttpRequest& request, const RequestContext& context) {
+        const std::string& id = request.path_params.at("id");
+        StatusOr<nlohmann::json> snapshot = controllers.Describe(context.principal.owner_key, id);
+        if (!snapshot.ok()) return http::ProblemFromStatus(snapshot.status());
+        StatusOr<std::shared_ptr<http::ResponseStream>> stream = hub.Open(id, std::move(*snapshot));
+        if (!stream.ok()) return http::OverloadedProblem(stream.status().message(), 5);
+        HttpResponse response;
+        response.content_type = "text/event-stream";
+        // A proxy must pass each event on as it comes, not buffer the stream.
+        response.headers.emplace_back("Cache-Control", "no-cache");
+        response.headers.emplace_back("X-Accel-Buffering", "no");
+        response.stream = std::move(*stream);
+        return response;
+      });
+}
+
 }  // namespace drc::daemon

@@ -44,4 +44,11 @@ Status ValidateRequestBody(const std::string& route, const nlohmann::json& body)
 Status RegisterDrcdRoutes(http::HttpApplication& application, JobRunner& runner, ControllerRegistry& controllers,
                           ExperimentRunner& experiments, const DeadlinePolicy& policy);
 
+/// Registers GET /v1/controllers/{id}/events: the controller's server-sent
+/// events from `hub` (see controller_events.h), after the owner check of
+/// GET /v1/controllers/{id}; 503 + Retry-After when the hub has its most
+/// streams open. Both objects must outlive the application.
+Status RegisterEventRoutes(http::HttpApplication& application, ControllerRegistry& controllers,
+                           ControllerEventHub& hub);
+
 }  // namespace drc::daemon

@@ -232,8 +232,14 @@ ExperimentRunner::ChunkOutcome ExperimentRunner::RunClaimedChunks() {
   }
   const JobPlacement placement{pool::JobPriority::kBatch, std::chrono::steady_clock::now() + kChunkDeadline, ""};
   auto chunk_job = [&](std::size_t i) {
-    return nlohmann::json{
-        {"op", "experiment.chunk"}, {"request", *requests[i]}, {"first_run", claims[i]->run_index()}, {"run_count", 1}};
+    // The result keeps the first runs' trajectories (thinned) to draw.
+    const int run = claims[i]->run_index();
+    return nlohmann::json{{"op", "experiment.chunk"},
+                          {"request", *requests[i]},
+                          {"first_run", run},
+                          {"run_count", 1},
+                          {"include_trajectories", run < api::kTrajectorySampleRuns},
+                          {"trajectory_values", api::kTrajectorySampleValuesPerRun}};
   };
   // Run publishes each chunk's pool job id in current_jobs_ right after
   // Submit, so that Cancel and Stop can withdraw the running chunks.

@@ -5,6 +5,7 @@
 
 #include "api/dds/dds_entities.h"
 #include "api/dds/idl_codec.h"
+#include "api/dds/ros2_codec.h"
 
 namespace drc::server_dds {
 namespace {
@@ -81,7 +82,8 @@ Status DdsAdapter::CreateEntities() {
       api::dds::CreateConfiguredParticipant(options_.domain_id, options_.config, &domain_);
   if (!participant.ok()) return participant.status();
   participant_ = *participant;
-  StatusOr<api::dds::DrcEndpoints> endpoints = api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kDaemon);
+  StatusOr<api::dds::DrcEndpoints> endpoints =
+      api::dds::CreateEndpoints(participant_, api::dds::DrcSide::kDaemon, options_.naming);
   if (!endpoints.ok()) return endpoints.status();
   state_reader_ = endpoints->state;
   control_writer_ = endpoints->control;
@@ -138,7 +140,10 @@ void DdsAdapter::TakeMeasurements() {
     for (int i = 0; i < taken; ++i) {
       if (!infos[i].valid_data) continue;  // an instance state change, not a measurement
       if (observer_.received) observer_.received(api::dds::kStateTopic);
-      const auto& sample = *static_cast<const drc_StateMeasurement*>(samples[i]);
+      // A ROS 2 sample is viewed as its api/drc.idl twin (same fields).
+      const drc_StateMeasurement sample =
+          ros2() ? api::dds::FromRos2Sample(*static_cast<const drc_msg_dds__StateMeasurement_*>(samples[i]))
+                 : *static_cast<const drc_StateMeasurement*>(samples[i]);
       StatusOr<api::dds::StateMeasurementValues> measurement = api::dds::DecodeStateMeasurement(sample);
       if (!measurement.ok()) {
         Drop("invalid");
@@ -207,7 +212,8 @@ void DdsAdapter::TakeTightenRequests() {
       if (!infos[i].valid_data) continue;
       if (observer_.received) observer_.received(api::dds::kTightenRequestTopic);
       api::dds::TightenRequestValues request =
-          api::dds::CopyTightenRequest(*static_cast<const drc_TightenRequest*>(samples[i]));
+          ros2() ? api::dds::CopyRos2TightenRequest(*static_cast<const drc_msg_dds__TightenRequest_*>(samples[i]))
+                 : api::dds::CopyTightenRequest(*static_cast<const drc_TightenRequest*>(samples[i]));
       std::lock_guard<std::mutex> lock(mutex_);
       if (stopping_ || tightenings_.size() >= options_.max_waiting_tightenings) {
         immediate.push_back(api::dds::EncodeTightenReply(
@@ -296,7 +302,8 @@ void DdsAdapter::NoteAnsweredElsewhereLocked(const std::string& controller_id, b
 // and dds_write is thread-safe: publications need no lock of ours.
 void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::time_point received_at) {
   const drc_ControlAction sample = action.View();
-  if (dds_write(control_writer_, &sample) < 0) {
+  const drc_msg_dds__ControlAction_ ros2_sample = api::dds::ToRos2Sample(sample);
+  if (dds_write(control_writer_, ros2() ? static_cast<const void*>(&ros2_sample) : &sample) < 0) {
     Drop("unpublished");
     return;
   }
@@ -307,14 +314,16 @@ void DdsAdapter::Publish(const api::dds::ControlActionValues& action, Clock::tim
 
 void DdsAdapter::Publish(api::dds::TightenReplyValues& reply, Clock::time_point received_at) {
   const drc_TightenReply sample = reply.View();
-  if (dds_write(tighten_writer_, &sample) < 0) {
+  const drc_msg_dds__TightenReply_ ros2_sample = api::dds::ToRos2Sample(sample);
+  if (dds_write(tighten_writer_, ros2() ? static_cast<const void*>(&ros2_sample) : &sample) < 0) {
     Drop("unpublished");
     return;
   }
   // Each request is its own instance: unregister it, or the writer would
   // keep every reply's instance for ever (a failure here would leak them:
-  // /readyz reports it).
-  if (dds_unregister_instance(tighten_writer_, &sample) < 0) receiving_ = false;
+  // /readyz reports it). ROS 2's keyless topic has one instance, which
+  // stays registered while drcd runs.
+  if (!ros2() && dds_unregister_instance(tighten_writer_, &sample) < 0) receiving_ = false;
   if (observer_.answered) {
     observer_.answered(api::dds::kTightenReplyTopic, std::chrono::duration<double>(Clock::now() - received_at).count());
   }

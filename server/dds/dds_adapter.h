@@ -3,8 +3,10 @@
 // drcd's DDS endpoint: subscribes to drc_state and
 // drc_tighten_request, submits each sample to the DdsService (so to the
 // same worker pool as HTTP) and publishes the answer on drc_control or
-// drc_tighten_reply. QoS: api/dds/dds_entities.h. Admission of
-// measurements: measurement_inbox.h.
+// drc_tighten_reply. Under DdsNaming::kRos2 the same four topics go by
+// ROS 2's names and types (rt/drc_state, drc::msg::dds_::StateMeasurement_,
+// api/dds/ros2_codec.h); everything past decoding is the same. QoS:
+// api/dds/dds_entities.h. Admission of measurements: measurement_inbox.h.
 //
 // Threads: one DDS thread waits on a waitset (both readers and a guard
 // condition for shutdown), takes samples and files them; `dispatchers`
@@ -25,6 +27,7 @@
 
 #include <dds/dds.h>
 
+#include "api/dds/dds_entities.h"
 #include "server/dds/dds_service.h"
 #include "server/dds/measurement_inbox.h"
 
@@ -38,6 +41,8 @@ struct DdsAdapterOptions {
   std::string config;
   /// How long a measurement or tightening may take from its arrival.
   std::chrono::milliseconds deadline{10000};
+  /// The topics' names and types: api/drc.idl's, or ROS 2's (--dds-naming).
+  api::dds::DdsNaming naming = api::dds::DdsNaming::kDds;
   int dispatchers = 4;                ///< threads waiting on the service
   size_t max_waiting_tightenings = 64;  ///< beyond it, replies "unavailable"
 
@@ -49,7 +54,8 @@ struct DdsAdapterOptions {
 /// Callbacks for metrics; any may be empty. Called from the adapter's
 /// threads; they must be thread-safe and must not throw.
 struct DdsObserver {
-  /// A sample arrived on `topic`.
+  /// A sample arrived on `topic`: drc_state or drc_tighten_request under
+  /// either naming (so that metrics keep their labels); likewise below.
   std::function<void(const std::string& topic)> received;
   /// An answer to a sample of `topic` was published `seconds` after arrival.
   std::function<void(const std::string& topic, double seconds)> answered;
@@ -106,6 +112,8 @@ class DdsAdapter {
   void Publish(const api::dds::ControlActionValues& action, std::chrono::steady_clock::time_point received_at);
   void Publish(api::dds::TightenReplyValues& reply, std::chrono::steady_clock::time_point received_at);
   void Drop(const std::string& reason);
+  /// Whether the topics carry ROS 2's types (api/dds/ros2_codec.h).
+  bool ros2() const { return options_.naming == api::dds::DdsNaming::kRos2; }
   /// Remembers (or forgets) that another replica answers `controller_id`,
   /// so that this one gives none of its immediate answers either. Under
   /// mutex_.

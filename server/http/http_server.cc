@@ -4,10 +4,13 @@
 #include <sys/socket.h>
 
 #include <cctype>
+#include <chrono>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
 #include <exception>
+#include <memory>
+#include <optional>
 #include <utility>
 
 #include "server/http/growing_thread_pool.h"
@@ -34,9 +37,31 @@ HttpRequest ToHttpRequestHead(const httplib::Request& in) {
   return out;
 }
 
+// How long one pull of a ResponseStream may wait: httplib checks for its
+// own shutdown between pulls, so this bounds how long a stream delays Stop.
+constexpr std::chrono::milliseconds kStreamPullWait{500};
+
 void WriteResponse(const HttpResponse& in, httplib::Response& out) {
   out.status = in.status;
   for (const auto& [name, value] : in.headers) out.set_header(name, value);
+  if (in.stream) {
+    // httplib calls the provider until it writes zero bytes or calls
+    // done(); a pull that found nothing writes nothing and is asked again.
+    std::shared_ptr<ResponseStream> stream = in.stream;
+    out.set_chunked_content_provider(
+        in.content_type,
+        [stream](size_t, httplib::DataSink& sink) {
+          std::optional<std::string> piece = stream->Next(kStreamPullWait);
+          if (!piece.has_value()) {
+            sink.done();
+            return true;
+          }
+          if (piece->empty()) return true;
+          return sink.write(piece->data(), piece->size());
+        },
+        [stream](bool) { stream->Close(); });
+    return;
+  }
   if (!in.content_type.empty()) {
     out.set_content(in.body, in.content_type);
   } else {

@@ -5,7 +5,9 @@
 // everything above it (routing, auth, limits, problems, handlers) is plain
 // code that tests drive without a socket.
 
+#include <chrono>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -39,6 +41,23 @@ struct HttpRequest {
   std::string remote_address;
 };
 
+/// A response body produced while it is sent (server-sent events): the
+/// transport pulls pieces from a connection thread until the stream ends,
+/// the peer goes away or the server stops. Whoever produces the pieces
+/// never waits for the peer: a slow reader only blocks the connection
+/// thread that writes to it.
+class ResponseStream {
+ public:
+  virtual ~ResponseStream() = default;
+  /// Waits at most `wait` for the next bytes to send. Returns them (empty:
+  /// nothing yet, ask again), or nullopt when the stream has ended. Called
+  /// from one connection thread at a time; must not throw.
+  virtual std::optional<std::string> Next(std::chrono::milliseconds wait) = 0;
+  /// The transport is done with the stream (ended, peer gone or server
+  /// stopping); called once, after the last Next. Must not throw.
+  virtual void Close() = 0;
+};
+
 /// One HTTP response. `headers` holds extra fields (Allow, Retry-After,
 /// WWW-Authenticate, Location, ...); Content-Type travels in `content_type`
 /// and Content-Length is the transport's business.
@@ -49,6 +68,9 @@ struct HttpResponse {
   std::string content_type;
   /// The body bytes.
   std::string body;
+  /// When set, the body is this stream instead of `body` (sent chunked,
+  /// with `content_type`); shared because the response value is copied.
+  std::shared_ptr<ResponseStream> stream;
   /// Extra header fields in the order they are sent.
   std::vector<std::pair<std::string, std::string>> headers;
 };

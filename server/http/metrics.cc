@@ -326,6 +326,7 @@ DrcdMetrics::DrcdMetrics(MetricsRegistry& registry)
           AdaptationBuckets())),
       adaptive_shift(registry.AddHistogram("drcd_adaptive_shift",
                                            "The shift estimate MMD_hat(model noise, residual window) of an adaptive step.",
-                                           {}, AdaptationBuckets())) {}
+                                           {}, AdaptationBuckets())),
+      event_streams(registry.AddGauge("drcd_event_streams", "Controller event streams (server-sent events) open.")) {}
 
 }  // namespace drc::http

@@ -221,6 +221,8 @@ struct DrcdMetrics {
   /// The shift estimate MMD_hat(model noise, residual window) of an
   /// adaptive step (ControllerRegistry).
   HistogramFamily& adaptive_shift;
+  /// GET /v1/controllers/{id}/events streams open now (ControllerEventHub).
+  GaugeFamily& event_streams;
 };
 
 }  // namespace drc::http
