@@ -18,6 +18,11 @@
 #   DRC_IMAGE_CCACHE=DIR   the build's ccache (default /var/tmp/drc-image-ccache)
 #   DRC_IMAGE_CCACHE_SIZE  its size limit (default 2G)
 #   DRC_IMAGE_NAME=NAME    the image's name (default localhost/drcd)
+#   DRC_IMAGE_EXTRA_CA=FILE  CA certificates (PEM) that the network between
+#                          here and npm's registry re-signs HTTPS with (a
+#                          TLS-inspecting proxy), for the build stage's npm ci
+#                          only (mounted, never in an image). Default:
+#                          $NODE_EXTRA_CA_CERTS when that is set.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
@@ -42,6 +47,13 @@ trap 'rm -rf "$context"' EXIT
 # file, such as a tokens file beside the manifests, never enters the build.
 git ls-files -z --cached | tar --null --files-from=- --ignore-failed-read -cf - | tar -xf - -C "$context"
 
+extra_ca=()
+extra_ca_file=${DRC_IMAGE_EXTRA_CA:-${NODE_EXTRA_CA_CERTS:-}}
+if [ -n "$extra_ca_file" ]; then
+  [ -r "$extra_ca_file" ] || { echo "build: cannot read the extra CA file $extra_ca_file" >&2; exit 1; }
+  extra_ca=(--volume "$extra_ca_file:/drc-extra-ca.pem:ro" --build-arg NPM_EXTRA_CA=/drc-extra-ca.pem)
+fi
+
 echo "build: $name:$version from $base (runtime: $runtime_base)" >&2
 start=$(date +%s)
 # --format docker: OCI image configs have no HEALTHCHECK. Host network for
@@ -49,7 +61,7 @@ start=$(date +%s)
 # goes to stderr, so that the last line of stdout is the image's name.
 podman build --format docker --network host --layers \
   --build-arg BASE="$base" --build-arg RUNTIME_BASE="$runtime_base" --build-arg VERSION="$version" \
-  --volume "$ccache_dir:/ccache" --build-arg CCACHE_MAXSIZE="${DRC_IMAGE_CCACHE_SIZE:-2G}" \
+  --volume "$ccache_dir:/ccache" --build-arg CCACHE_MAXSIZE="${DRC_IMAGE_CCACHE_SIZE:-2G}" ${extra_ca[@]+"${extra_ca[@]}"} \
   --file "$context/deploy/container/Containerfile" \
   --tag "$name:$version" --tag "$name:latest" "$context" >&2
 size=$(podman image inspect --format '{{.Size}}' "$name:$version")

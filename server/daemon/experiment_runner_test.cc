@@ -93,7 +93,10 @@ TEST_F(ExperimentFixture, WithNoInteractiveWorkAnExperimentRunsOnBothWorkersAndG
   ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
   std::vector<api::ClosedLoopRunModel> runs;
   for (int run = 0; run < 8; ++run) {
-    StatusOr<operations::ExperimentChunk> chunk = operations::RunExperimentChunk(*decoded, run, 1, {});
+    // As the runner asks for them: the first runs with their trajectories.
+    const operations::ExperimentChunkOptions options{run < api::kTrajectorySampleRuns,
+                                                     api::kTrajectorySampleValuesPerRun, {}};
+    StatusOr<operations::ExperimentChunk> chunk = operations::RunExperimentChunk(*decoded, run, 1, options);
     ASSERT_TRUE(chunk.ok()) << chunk.status().ToString();
     ASSERT_EQ(chunk->runs.size(), 1u);
     runs.push_back(chunk->runs[0]);

@@ -394,6 +394,10 @@ struct WorkerPool::Impl {
       if (fds[0].revents == 0) continue;
 
       StatusOr<Frame> reply = ReadFrame(worker.fd(), std::min(kill_at, SaturatingAdd(Clock::now(), kReplyReadTimeout)));
+      // The kill time came while the late reply was still arriving: the job
+      // overran its grace like one that never answered, and the loop's top
+      // kills the worker for it (not a broken worker).
+      if (!reply.ok() && reply.status().code() == StatusCode::kDeadlineExceeded && Clock::now() >= kill_at) continue;
       Status broken;
       if (!reply.ok()) {
         broken = reply.status();
