@@ -13,6 +13,7 @@ namespace drc::daemon {
 struct BufferedEvent {
   std::uint64_t sequence = 0;
   std::string text;
+  bool starts_over = false;  // a reset: what came before it is discarded
 };
 
 // One controller's buffer. Sequences count every event ever appended, so a
@@ -56,7 +57,7 @@ class ControllerEventHub::Stream final : public http::ResponseStream {
     std::lock_guard lock(channel_->mutex);
     cursor_ = channel_->start_sequence;
     if (!channel_->events.empty() && channel_->events.front().sequence == cursor_ &&
-        channel_->events.front().text.rfind("event: reset\n", 0) == 0) {
+        channel_->events.front().starts_over) {
       ++cursor_;
     }
   }
@@ -146,7 +147,7 @@ void ControllerEventHub::Append(const std::string& id, std::string name, const n
     }
     channel->bytes += text.size();
     counters_->buffered_bytes.fetch_add(text.size());
-    channel->events.push_back({channel->next_sequence++, std::move(text)});
+    channel->events.push_back({channel->next_sequence++, std::move(text), starts_over});
     while (channel->events.size() > 1 &&
            (channel->events.size() > static_cast<std::size_t>(std::max(1, options_.buffered_events)) ||
             channel->bytes > options_.buffered_bytes_per_controller ||
@@ -185,7 +186,7 @@ void ControllerEventHub::PublishDeleted(const std::string& id) {
     channel->bytes = 0;
     std::string text = FormatServerSentEvent("deleted", {{"id", id}});
     channel->start_sequence = channel->next_sequence;
-    channel->events.push_back({channel->next_sequence++, std::move(text)});
+    channel->events.push_back({channel->next_sequence++, std::move(text), false});
     channel->deleted = true;
   }
   channel->changed.notify_all();

@@ -160,23 +160,26 @@ StatusOr<nlohmann::json> ControllerRegistry::List(const std::string& owner) {
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::Get(const std::string& owner, const std::string& id) {
-  StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
-  if (!record.ok()) return record.status();
-  StatusOr<nlohmann::json> spec = StoredSpec(*record);
-  if (!spec.ok()) return spec.status();
-  return View((*spec)[kViewKey], id, record->state.step, &record->state.nominal);
+  return ViewOf(owner, id, false);
 }
 
 StatusOr<nlohmann::json> ControllerRegistry::Describe(const std::string& owner, const std::string& id) {
+  return ViewOf(owner, id, true);
+}
+
+StatusOr<nlohmann::json> ControllerRegistry::ViewOf(const std::string& owner, const std::string& id,
+                                                     bool with_body) {
   StatusOr<store::ControllerRecord> record = store_.GetController(id, owner);
   if (!record.ok()) return record.status();
   StatusOr<nlohmann::json> spec = StoredSpec(*record);
   if (!spec.ok()) return spec.status();
   nlohmann::json view = View((*spec)[kViewKey], id, record->state.step, &record->state.nominal);
-  // The create request is the controller body plus the daemon's deadline_ms.
-  nlohmann::json body = (*spec)[kRequestKey];
-  if (body.is_object()) body.erase("deadline_ms");
-  view["body"] = std::move(body);
+  if (with_body) {
+    // The create request is the controller body plus the daemon's deadline_ms.
+    nlohmann::json body = (*spec)[kRequestKey];
+    if (body.is_object()) body.erase("deadline_ms");
+    view["body"] = std::move(body);
+  }
   return view;
 }
 

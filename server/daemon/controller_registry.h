@@ -122,6 +122,9 @@ class ControllerRegistry {
   void SetEventHub(ControllerEventHub* hub) { event_hub_ = hub; }
 
  private:
+  /// The Controller JSON of `id` (Get), with the creation body when
+  /// `with_body` (Describe).
+  StatusOr<nlohmann::json> ViewOf(const std::string& owner, const std::string& id, bool with_body);
   /// Runs `operation` on controller `id` of `owner` under its lock, turns
   /// the worker's reply into the answer with `answer_of`, and stores the
   /// reply's state (and, with a key, the answer) before returning it; a
